@@ -1,0 +1,198 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Typed, documented configuration shared by the core, the nodes and the CLI.
+
+A configuration is a frozen dataclass whose fields are made with :func:`param`:
+each carries its unit, a description, an optional closed range and where the
+number comes from.  The same metadata declares the ROS parameters of a node
+(with descriptors and ranges), validates values read from a YAML file and
+writes the documentation, so a parameter is described in exactly one place.
+
+YAML files use the ROS 2 parameter-file shape
+``<node_name>: {ros__parameters: {...}}``; nested keys flatten to dotted names
+(``vehicle.mass``), as ROS does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, unknown, of the wrong type or out of range."""
+
+
+def param(default: Any, *, unit: str, description: str, low: float | None = None,
+          high: float | None = None, source: str = '', length: int | None = None) -> Any:
+    """
+    Declare a configuration field.
+
+    :param default: default value (float, int, bool, str or tuple of floats).
+    :param unit: SI unit or datasheet unit of the value ('' when dimensionless).
+    :param description: one sentence saying what the value is.
+    :param low: inclusive lower bound for numbers (each element of a tuple).
+    :param high: inclusive upper bound for numbers (each element of a tuple).
+    :param source: where the number comes from.
+    :param length: required length of a tuple value.
+    :return: a dataclass field.
+    """
+    if isinstance(default, list):
+        default = tuple(default)
+    meta = {'unit': unit, 'description': description, 'low': low, 'high': high,
+            'source': source, 'length': length if length is not None else (
+                len(default) if isinstance(default, tuple) else None)}
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
+    default = field.default
+    meta = field.metadata
+
+    def number(v: Any, kind: type) -> float | int:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ConfigError(f'parameter {name!r}: expected a number, got {v!r}')
+        if kind is int:
+            if isinstance(v, float) and not v.is_integer():
+                raise ConfigError(f'parameter {name!r}: expected an integer, got {v!r}')
+            v = int(v)
+        else:
+            v = float(v)
+            if not math.isfinite(v):
+                raise ConfigError(f'parameter {name!r}: expected a finite number, got {v!r}')
+        low, high = meta.get('low'), meta.get('high')
+        if low is not None and v < low or high is not None and v > high:
+            raise ConfigError(f'parameter {name!r}: {v!r} is outside [{low}, {high}] '
+                              f'{meta.get("unit", "")}'.rstrip())
+        return v
+
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f'parameter {name!r}: expected true or false, got {value!r}')
+        return value
+    if isinstance(default, int):
+        return number(value, int)
+    if isinstance(default, float):
+        return number(value, float)
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(f'parameter {name!r}: expected a string, got {value!r}')
+        return value
+    if isinstance(default, tuple):
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f'parameter {name!r}: expected a list of numbers, got {value!r}')
+        length = meta.get('length')
+        if length is not None and len(value) != length:
+            raise ConfigError(f'parameter {name!r}: expected {length} numbers, '
+                              f'got {len(value)}')
+        return tuple(number(v, float) for v in value)
+    raise ConfigError(f'parameter {name!r}: unsupported type {type(default).__name__}')
+
+
+def from_mapping(cls: type, values: Mapping[str, Any], *, prefix: str = '',
+                 strict: bool = True) -> Any:
+    """
+    Build and validate a configuration dataclass from flat dotted names.
+
+    :param cls: a dataclass type whose fields were made with :func:`param`.
+    :param values: flat mapping, e.g. ``{'vehicle.mass': 100.0}``.
+    :param prefix: prefix of this dataclass's names, e.g. ``'vehicle.'``.
+    :param strict: refuse names under ``prefix`` that ``cls`` does not know.
+    :return: an instance of ``cls``.
+    :raises ConfigError: naming the offending parameter.
+    """
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs = {}
+    for key, value in values.items():
+        if not key.startswith(prefix):
+            continue
+        short = key[len(prefix):]
+        if short in known:
+            kwargs[short] = _coerce(key, known[short], value)
+        elif strict and '.' not in short:
+            raise ConfigError(f'unknown parameter {key!r}; known: '
+                              f'{", ".join(prefix + k for k in sorted(known))}')
+    return cls(**kwargs)
+
+
+def describe(cls: type, *, prefix: str = '') -> list[dict[str, Any]]:
+    """
+    List the parameters of a configuration dataclass.
+
+    :param cls: a dataclass type whose fields were made with :func:`param`.
+    :param prefix: dotted prefix to put before each name.
+    :return: one dict per field: name, default, unit, description, low, high, source.
+    """
+    out = []
+    for f in dataclasses.fields(cls):
+        out.append({'name': prefix + f.name, 'default': f.default, **f.metadata})
+    return out
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    """
+    Flatten nested mappings into dotted names, as ROS 2 parameter files do.
+
+    :param tree: nested mapping.
+    :param prefix: prefix for the names.
+    :return: flat mapping.
+    """
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            out.update(flatten(value, name + '.'))
+        else:
+            out[name] = value
+    return out
+
+
+def load_parameter_file(path: str | Path, node_name: str) -> dict[str, Any]:
+    """
+    Read the ``ros__parameters`` of one node from a ROS 2 parameter file.
+
+    Accepts ``node_name``, ``/node_name`` and the wildcard ``/**`` as top-level keys.
+
+    :param path: YAML file.
+    :param node_name: node whose parameters to return.
+    :return: flat mapping of dotted names to values.
+    :raises ConfigError: when the file cannot be read or has the wrong shape.
+    """
+    path = Path(path)
+    try:
+        tree = yaml.safe_load(path.read_text(encoding='utf-8'))
+    except OSError as err:
+        raise ConfigError(f'cannot read parameter file {path}: {err.strerror}') from err
+    except yaml.YAMLError as err:
+        raise ConfigError(f'parameter file {path} is not valid YAML: {err}') from err
+    if not isinstance(tree, Mapping):
+        raise ConfigError(f'parameter file {path}: expected a mapping at the top level')
+    out: dict[str, Any] = {}
+    for key in ('/**', node_name, '/' + node_name):
+        section = tree.get(key)
+        if section is None:
+            continue
+        if not isinstance(section, Mapping) or not isinstance(
+                section.get('ros__parameters'), Mapping):
+            raise ConfigError(f'parameter file {path}: {key!r} has no ros__parameters mapping')
+        out.update(flatten(section['ros__parameters']))
+    if not out:
+        raise ConfigError(f'parameter file {path}: no section for node {node_name!r}')
+    return out
