@@ -1,0 +1,141 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``auv-attitude`` command.
+
+``auv-attitude run``        the main job: the simulated launch as a real ROS graph, with a summary
+``auv-attitude plot``       PNGs of the paper's Figures 2-4 (truth, accelerometer, gyro)
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+from pathlib import Path
+import sys
+import time
+
+from auv_attitude.core.params import ConfigError, load_parameter_file
+
+DEFAULT_RUNS_DIR = Path('runs')
+
+
+def _run_dir(base: Path, name: str | None) -> Path:
+    stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+    path = base / (name or f'run-{stamp}')
+    if path.exists():
+        raise SystemExit(f'auv-attitude: {path} exists; choose another --name')
+    path.mkdir(parents=True)
+    return path
+
+
+def _launch_config(path: Path | None):
+    from auv_attitude.core.dataset import LaunchConfig
+    from auv_attitude.runner import config_file
+    path = path or config_file('launch_sim.yaml')
+    return path, LaunchConfig.from_flat(load_parameter_file(path, 'launch_sim'))
+
+
+def cmd_run(args) -> int:
+    """Run launch_sim as a process, watch its topics, print what was published."""
+    from auv_attitude.nodes.monitor import watch_launch
+    from auv_attitude.runner import node_command, ProcessGroup
+    cfg_path, _ = _launch_config(args.config)  # validate before starting anything
+    run_dir = _run_dir(args.runs_dir, args.name)
+    argv = node_command('launch_sim') + [
+        '--ros-args', '--params-file', str(cfg_path),
+        '-p', f'real_time_factor:={args.real_time_factor}', '-p', f'seed:={args.seed}',
+        '-p', 'wait_for_subscribers:=1']
+    print(f'auv-attitude run: {run_dir} (launch_sim, seed {args.seed}, '
+          f'real_time_factor {args.real_time_factor})', flush=True)
+    with ProcessGroup(run_dir / 'logs') as group:
+        group.start('launch_sim', argv)
+        summary = watch_launch(group, timeout=args.timeout)
+        rc = group.wait('launch_sim', timeout=10.0)
+    if summary is None or rc != 0:
+        print(f'auv-attitude run: launch_sim failed (exit code {rc}); last lines of its log:\n'
+              + group.log_tail('launch_sim'), file=sys.stderr)
+        return 1
+    text = summary.render()
+    (run_dir / 'summary.txt').write_text(text + '\n')
+    print(text)
+    return 0
+
+
+def cmd_plot(args) -> int:
+    """Write the paper's Figures 2-4 as PNGs."""
+    import numpy as np
+
+    from auv_attitude import plots
+    from auv_attitude.core.dataset import make_launch_data
+    _, config = _launch_config(args.config)
+    t0 = time.monotonic()
+    data = make_launch_data(config, rate_hz=args.rate_hz, runs=args.runs, seed=args.seed)
+    out = Path(args.out)
+    written = [
+        plots.figure_euler(data.t, data.euler[0], out / 'fig2_euler_true.png'),
+        plots.figure_accel(data.t, data.f_true[0], data.f_meas, out / 'fig3_accel.png'),
+        plots.figure_gyro(data.t, data.omega_true[0], data.omega_meas, out / 'fig4_gyro.png'),
+    ]
+    roll = np.degrees(data.euler[0, :, 0])
+    print(f'auv-attitude plot: {args.runs} runs, seed {args.seed}, {time.monotonic() - t0:.1f} s; '
+          f'peak |roll| {np.abs(roll).max():.1f} deg at t = {data.t[np.abs(roll).argmax()]:.2f} s')
+    for path in written:
+        print(f'  wrote {path}')
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of the command."""
+    parser = argparse.ArgumentParser(prog='auv-attitude', description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest='command', required=True)
+
+    run = sub.add_parser('run', help='the main job: run the simulated launch as ROS processes')
+    run.add_argument('--config', type=Path, help='launch_sim parameter file')
+    run.add_argument('--seed', type=int, default=0, help='seed of the sensor-error draws')
+    run.add_argument('--real-time-factor', type=float, default=0.0,
+                     help='0 = as fast as possible (default), 1 = real time')
+    run.add_argument('--runs-dir', type=Path, default=DEFAULT_RUNS_DIR,
+                     help='folder for run folders (default runs/)')
+    run.add_argument('--name', help='name of the run folder (default run-<date>-<time>)')
+    run.add_argument('--timeout', type=float, default=300.0, help='give up after this many s')
+    run.set_defaults(func=cmd_run)
+
+    plot = sub.add_parser('plot', help="PNGs of the paper's Figures 2-4")
+    plot.add_argument('--out', default='runs/plots', help='output folder')
+    plot.add_argument('--runs', type=int, default=10, help='runs with sensor errors drawn')
+    plot.add_argument('--seed', type=int, default=0)
+    plot.add_argument('--rate-hz', type=float, default=100.0)
+    plot.add_argument('--config', type=Path, help='launch_sim parameter file')
+    plot.set_defaults(func=cmd_plot)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``auv-attitude``."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as err:
+        print(f'auv-attitude: invalid configuration: {err}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('auv-attitude: interrupted; all processes stopped', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

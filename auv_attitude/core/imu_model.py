@@ -1,0 +1,469 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Accelerometer and gyro error model (paper section 3, eqs. (2)-(3), Table 1).
+
+Per run the constant errors are drawn once; per sample white noise is added::
+
+    y = (I + S + M) x + b + n
+
+with ``x`` the true specific force (m/s^2) or body rate (rad/s) in FRD body
+axes at the IMU, ``S = diag(s)`` the scale-factor error, ``M`` the
+misalignment / cross-axis matrix (zero diagonal, six independent off-diagonal
+terms), ``b`` the turn-on bias and ``n ~ N(0, sigma^2)`` white noise.
+
+The datasheet figures are kept in the datasheet's own units in :class:`ImuSpec`
+and converted to SI once, in :func:`spec_si`.  Arrays carry a leading run axis
+``R`` and a sample axis ``S``: ``(R, S, 3)``.  Random generators are always
+passed in explicitly.  See ``docs/IMU_MODEL.md`` for the conventions and the
+error budget.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Mapping, NamedTuple
+
+from auv_attitude.core.params import ConfigError, from_mapping, param
+import numpy as np
+
+STANDARD_GRAVITY = 9.80665  # m/s^2, the conventional value of 1 g
+DEG = math.pi / 180.0  # rad per degree
+
+SPEC_IS_CHOICES = ('sigma', 'max')
+NOISE_IS_CHOICES = ('per_sample', 'density')
+
+_TABLE1 = 'paper Table 1'
+
+
+@dataclasses.dataclass(frozen=True)
+class ImuSpec:
+    """
+    Datasheet description of the IMU, in the datasheet's units.
+
+    ``spec_is`` says how bias, scale factor and misalignment figures are read
+    ('sigma': 1-sigma of a zero-mean normal; 'max': bound of a uniform
+    distribution in [-value, +value]).  ``noise_is`` says how the noise figures
+    are read ('per_sample': 1-sigma of each sample, independent of the rate;
+    'density': one-sided amplitude spectral density per sqrt(Hz), so that
+    sigma_sample = density * sqrt(rate / 2) behind an ideal anti-alias filter
+    at the Nyquist frequency).
+    """
+
+    accel_bias: float = param(
+        0.1, unit='mg', low=0.0, high=100.0, source=_TABLE1,
+        description='accelerometer turn-on bias per axis, drawn once per run')
+    accel_scale_factor: float = param(
+        300.0, unit='ppm', low=0.0, high=1.0e5, source=_TABLE1,
+        description='accelerometer scale-factor error per axis, drawn once per run')
+    accel_misalignment: float = param(
+        10.0, unit='mrad', low=0.0, high=100.0, source=_TABLE1,
+        description='accelerometer misalignment, each of the six off-diagonal terms')
+    accel_noise: float = param(
+        1.0, unit='mg (per sample) or mg/sqrt(Hz) (density)', low=0.0, high=100.0,
+        source=_TABLE1 + ' (random noise, read as per-sample 1-sigma)',
+        description='accelerometer white noise per axis, read as noise_is says')
+    gyro_bias: float = param(
+        80.0, unit='deg/h', low=0.0, high=36000.0, source=_TABLE1,
+        description='gyro turn-on bias per axis, drawn once per run')
+    gyro_scale_factor: float = param(
+        5000.0, unit='ppm', low=0.0, high=1.0e5, source=_TABLE1,
+        description='gyro scale-factor error per axis, drawn once per run')
+    gyro_misalignment: float = param(
+        1.0, unit='deg', low=0.0, high=10.0, source=_TABLE1,
+        description='gyro misalignment, each of the six off-diagonal terms')
+    gyro_noise: float = param(
+        0.25, unit='deg/s (per sample) or deg/s/sqrt(Hz) (density)', low=0.0, high=10.0,
+        source=_TABLE1 + ' (random noise, read as per-sample 1-sigma)',
+        description='gyro white noise per axis, read as noise_is says')
+    spec_is: str = param(
+        'sigma', unit='', source='design choice; the paper does not say (DESIGN.md section 5)',
+        description="'sigma': bias, SF and misalignment figures are 1-sigma of a normal; "
+                    "'max': they bound a uniform distribution in [-value, value]")
+    noise_is: str = param(
+        'per_sample', unit='',
+        source='design choice; the paper gives a plain 1 mg / 0.25 deg/s',
+        description="'per_sample': noise figures are the 1-sigma of one sample at any rate; "
+                    "'density': one-sided density, sigma_sample = density*sqrt(rate/2)")
+    r_imu: tuple = param(
+        (0.0, 0.0, 0.05), unit='m', low=-5.0, high=5.0, length=3,
+        source='assumed: research notes section 3 (5 cm); paper: IMU near the CG',
+        description='IMU position from the body origin, FRD body axes (x fwd, y stbd, z down)')
+    g: float = param(
+        STANDARD_GRAVITY, unit='m/s^2', low=9.7, high=9.9, source='standard gravity',
+        description='value of 1 g used to convert the mg and g figures to m/s^2')
+    clip_to_range: bool = param(
+        True, unit='', source='typical MEMS IMU (e.g. +-2000 deg/s, +-16 g full scale)',
+        description='saturate each measured axis at the sensor full-scale range')
+    gyro_range: float = param(
+        2000.0, unit='deg/s', low=1.0, high=1.0e5,
+        source='typical MEMS full scale; launch peak roll rate is about 154 deg/s',
+        description='gyro full-scale range per axis (+-value)')
+    accel_range: float = param(
+        16.0, unit='g', low=0.1, high=1000.0,
+        source='typical MEMS full scale; launch peak specific force is about 1.4 g',
+        description='accelerometer full-scale range per axis (+-value)')
+
+    def __post_init__(self) -> None:
+        """Validate every field against its declared type, range, length and choices."""
+        for f in dataclasses.fields(self):
+            _validate_field(f.name, f, getattr(self, f.name))
+
+
+def _validate_field(name: str, field: dataclasses.Field, value: Any) -> None:
+    meta = field.metadata
+    if name == 'spec_is':
+        _check_choice(name, value, SPEC_IS_CHOICES)
+        return
+    if name == 'noise_is':
+        _check_choice(name, value, NOISE_IS_CHOICES)
+        return
+    if isinstance(field.default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f'parameter {name!r}: expected true or false, got {value!r}')
+        return
+    values = value
+    if isinstance(field.default, tuple):
+        if not isinstance(value, (tuple, list)) or len(value) != meta['length']:
+            raise ConfigError(f'parameter {name!r}: expected {meta["length"]} numbers, '
+                              f'got {value!r}')
+    else:
+        values = (value,)
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError(f'parameter {name!r}: expected a finite number, got {v!r}')
+        low, high = meta.get('low'), meta.get('high')
+        if low is not None and v < low or high is not None and v > high:
+            raise ConfigError(f'parameter {name!r}: {v!r} is outside [{low}, {high}] '
+                              f'{meta.get("unit", "")}'.rstrip())
+
+
+def _check_choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ConfigError(f'parameter {name!r}: expected one of {", ".join(choices)}, '
+                          f'got {value!r}')
+
+
+def load_imu_spec(flat: Mapping[str, Any], *, prefix: str = 'imu.') -> ImuSpec:
+    """
+    Build an :class:`ImuSpec` from flat dotted parameter names.
+
+    :param flat: flat mapping, e.g. from ``params.load_parameter_file``
+        (``{'imu.gyro_bias': 80.0, ...}``); names outside ``prefix`` are ignored.
+    :param prefix: prefix of the IMU parameters.
+    :return: the validated spec; missing names keep their defaults.
+    :raises ConfigError: naming the offending parameter.
+    """
+    for name, choices in (('spec_is', SPEC_IS_CHOICES), ('noise_is', NOISE_IS_CHOICES)):
+        if prefix + name in flat:
+            _check_choice(prefix + name, flat[prefix + name], choices)
+    return from_mapping(ImuSpec, flat, prefix=prefix)
+
+
+class SiSpec(NamedTuple):
+    """The magnitudes of an :class:`ImuSpec` in SI units (still 'sigma' or 'max' figures)."""
+
+    accel_bias: float          # m/s^2
+    accel_scale_factor: float  # dimensionless
+    accel_misalignment: float  # rad
+    accel_noise: float         # m/s^2 per sample, or m/s^2/sqrt(Hz) when noise_is='density'
+    gyro_bias: float           # rad/s
+    gyro_scale_factor: float   # dimensionless
+    gyro_misalignment: float   # rad
+    gyro_noise: float          # rad/s per sample, or rad/s/sqrt(Hz) when noise_is='density'
+    accel_range: float         # m/s^2
+    gyro_range: float          # rad/s
+
+
+def spec_si(spec: ImuSpec) -> SiSpec:
+    """
+    Convert the datasheet figures to SI, once.
+
+    mg -> m/s^2 with ``spec.g``; ppm -> 1e-6; mrad -> 1e-3 rad; deg/h -> rad/s;
+    deg, deg/s -> rad, rad/s; g -> m/s^2.
+
+    :param spec: the IMU spec.
+    :return: the same magnitudes in SI units.
+    """
+    mg = 1.0e-3 * spec.g
+    return SiSpec(
+        accel_bias=spec.accel_bias * mg,
+        accel_scale_factor=spec.accel_scale_factor * 1.0e-6,
+        accel_misalignment=spec.accel_misalignment * 1.0e-3,
+        accel_noise=spec.accel_noise * mg,
+        gyro_bias=spec.gyro_bias * DEG / 3600.0,
+        gyro_scale_factor=spec.gyro_scale_factor * 1.0e-6,
+        gyro_misalignment=spec.gyro_misalignment * DEG,
+        gyro_noise=spec.gyro_noise * DEG,
+        accel_range=spec.accel_range * spec.g,
+        gyro_range=spec.gyro_range * DEG,
+    )
+
+
+def _check_rate(rate_hz: float) -> float:
+    rate = float(rate_hz)
+    if not math.isfinite(rate) or rate <= 0.0:
+        raise ValueError(f'rate_hz must be a positive finite number, got {rate_hz!r}')
+    return rate
+
+
+def noise_sigma(spec: ImuSpec, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the per-sample white-noise 1-sigma at a given sample rate.
+
+    'per_sample': the figure itself (the rate is checked but does not change it).
+    'density': ``density * sqrt(rate_hz / 2)`` (one-sided density, ideal
+    anti-alias filter with bandwidth rate/2).
+
+    :param spec: the IMU spec.
+    :param rate_hz: IMU sample rate, Hz.
+    :return: ``(accel_sigma (3,) m/s^2, gyro_sigma (3,) rad/s)``, per axis.
+    """
+    rate = _check_rate(rate_hz)
+    si = spec_si(spec)
+    factor = 1.0 if spec.noise_is == 'per_sample' else math.sqrt(rate / 2.0)
+    return (np.full(3, si.accel_noise * factor), np.full(3, si.gyro_noise * factor))
+
+
+def noise_covariance(spec: ImuSpec, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the per-sample noise variances for the sensor_msgs/Imu covariance diagonals.
+
+    The diagonal is the same in FRD and FLU (the axis flips only change the
+    signs of off-diagonal terms, which are zero here).  Only the white noise
+    is included: the per-run constant errors are unknown to a consumer.
+
+    :param spec: the IMU spec.
+    :param rate_hz: IMU sample rate, Hz.
+    :return: ``(accel_var (3,) (m/s^2)^2, gyro_var (3,) (rad/s)^2)``.
+    """
+    accel_sigma, gyro_sigma = noise_sigma(spec, rate_hz)
+    return accel_sigma ** 2, gyro_sigma ** 2
+
+
+def random_walk(spec: ImuSpec, rate_hz: float) -> tuple[float, float]:
+    """
+    Return the velocity and angle random walk implied by the noise at a rate.
+
+    ``VRW = sigma_a * sqrt(dt)`` and ``ARW = sigma_g * sqrt(dt)``: the 1-sigma
+    growth of the integrated noise, per sqrt(s).  With 'per_sample' noise these
+    depend on the rate; with 'density' they do not (density / sqrt(2)).
+
+    :param spec: the IMU spec.
+    :param rate_hz: IMU sample rate, Hz.
+    :return: ``(vrw m/s/sqrt(s), arw rad/sqrt(s))``.
+    """
+    accel_sigma, gyro_sigma = noise_sigma(spec, rate_hz)
+    root_dt = math.sqrt(1.0 / _check_rate(rate_hz))
+    return float(accel_sigma[0] * root_dt), float(gyro_sigma[0] * root_dt)
+
+
+@dataclasses.dataclass(frozen=True)
+class ImuErrors:
+    """
+    Sensor errors of R Monte Carlo runs, SI units, FRD body axes.
+
+    :param accel_bias: (R, 3) m/s^2.
+    :param accel_scale: (R, 3) scale-factor errors, dimensionless (diagonal of S).
+    :param accel_misalignment: (R, 3, 3) rad, zero diagonal.
+    :param accel_noise_sigma: (3,) m/s^2 per sample.
+    :param gyro_bias: (R, 3) rad/s.
+    :param gyro_scale: (R, 3) dimensionless.
+    :param gyro_misalignment: (R, 3, 3) rad, zero diagonal.
+    :param gyro_noise_sigma: (3,) rad/s per sample.
+    :param rate_hz: sample rate the noise sigmas hold for, Hz.
+    """
+
+    accel_bias: np.ndarray
+    accel_scale: np.ndarray
+    accel_misalignment: np.ndarray
+    accel_noise_sigma: np.ndarray
+    gyro_bias: np.ndarray
+    gyro_scale: np.ndarray
+    gyro_misalignment: np.ndarray
+    gyro_noise_sigma: np.ndarray
+    rate_hz: float
+
+    @property
+    def runs(self) -> int:
+        """Return the number of runs R."""
+        return int(self.accel_bias.shape[0])
+
+    def accel_matrix(self) -> np.ndarray:
+        """
+        Return the accelerometer error matrix ``S + M`` (without I).
+
+        :return: (R, 3, 3).
+        """
+        return _error_matrix(self.accel_scale, self.accel_misalignment)
+
+    def gyro_matrix(self) -> np.ndarray:
+        """
+        Return the gyro error matrix ``S + M`` (without I).
+
+        :return: (R, 3, 3).
+        """
+        return _error_matrix(self.gyro_scale, self.gyro_misalignment)
+
+
+def _error_matrix(scale: np.ndarray, misalignment: np.ndarray) -> np.ndarray:
+    out = np.array(misalignment, dtype=float, copy=True)
+    idx = np.arange(3)
+    out[:, idx, idx] += scale
+    return out
+
+
+_OFF_DIAGONAL = (np.array([0, 0, 1, 1, 2, 2]), np.array([1, 2, 0, 2, 0, 1]))
+
+
+def _misalignment(draws: np.ndarray) -> np.ndarray:
+    out = np.zeros((draws.shape[0], 3, 3))
+    out[:, _OFF_DIAGONAL[0], _OFF_DIAGONAL[1]] = draws
+    return out
+
+
+def draw_errors(spec: ImuSpec, runs: int, rng: np.random.Generator, *,
+                rate_hz: float) -> ImuErrors:
+    """
+    Draw the constant sensor errors of ``runs`` Monte Carlo runs.
+
+    One block of ``(runs, 24)`` unit draws is taken from ``rng``, in this column
+    order: accel bias xyz, accel SF xyz, accel misalignment (xy, xz, yx, yz, zx,
+    zy), gyro bias, gyro SF, gyro misalignment.  Each row is one run, so the
+    first k runs of a draw are the same for any ``runs >= k`` with the same
+    seed.  'sigma' draws standard normals; 'max' draws uniforms in [-1, 1)
+    (std = value / sqrt(3)).  Both are scaled by the SI figures.
+
+    :param spec: the IMU spec.
+    :param runs: number of runs R >= 1.
+    :param rng: seeded numpy Generator (consumed: 24 * R values).
+    :param rate_hz: IMU sample rate, Hz (sets the per-sample noise sigma).
+    :return: the errors, SI, FRD body axes.
+    """
+    if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 1:
+        raise ValueError(f'runs must be a positive integer, got {runs!r}')
+    si = spec_si(spec)
+    if spec.spec_is == 'sigma':
+        unit = rng.standard_normal((int(runs), 24))
+    else:
+        unit = rng.uniform(-1.0, 1.0, size=(int(runs), 24))
+    accel_sigma, gyro_sigma = noise_sigma(spec, rate_hz)
+    return ImuErrors(
+        accel_bias=si.accel_bias * unit[:, 0:3],
+        accel_scale=si.accel_scale_factor * unit[:, 3:6],
+        accel_misalignment=_misalignment(si.accel_misalignment * unit[:, 6:12]),
+        accel_noise_sigma=accel_sigma,
+        gyro_bias=si.gyro_bias * unit[:, 12:15],
+        gyro_scale=si.gyro_scale_factor * unit[:, 15:18],
+        gyro_misalignment=_misalignment(si.gyro_misalignment * unit[:, 18:24]),
+        gyro_noise_sigma=gyro_sigma,
+        rate_hz=_check_rate(rate_hz),
+    )
+
+
+def lever_arm_specific_force(f_origin_frd: np.ndarray, omega_frd: np.ndarray,
+                             omega_dot_frd: np.ndarray, r_imu_frd: np.ndarray) -> np.ndarray:
+    """
+    Move a specific force from the body origin to the IMU position.
+
+    ``f_imu = f_origin + omega_dot x r + omega x (omega x r)`` (rigid body).
+
+    :param f_origin_frd: (R, S, 3) specific force at the body origin, m/s^2, FRD.
+    :param omega_frd: (R, S, 3) body rate, rad/s, FRD.
+    :param omega_dot_frd: (R, S, 3) body angular acceleration, rad/s^2, FRD.
+    :param r_imu_frd: (3,) (or broadcastable) IMU position from the origin, m, FRD.
+    :return: (R, S, 3) specific force at the IMU, m/s^2, FRD.
+    """
+    f = np.asarray(f_origin_frd, dtype=float)
+    w = np.asarray(omega_frd, dtype=float)
+    w_dot = np.asarray(omega_dot_frd, dtype=float)
+    r = np.broadcast_to(np.asarray(r_imu_frd, dtype=float), w.shape)
+    return f + np.cross(w_dot, r) + np.cross(w, np.cross(w, r))
+
+
+class Measurement(NamedTuple):
+    """Measured IMU samples and how many were clipped."""
+
+    f_meas_frd: np.ndarray      # (R, S, 3) m/s^2, FRD
+    omega_meas_frd: np.ndarray  # (R, S, 3) rad/s, FRD
+    accel_clipped: np.ndarray   # (R,) samples with any accel axis at full scale
+    gyro_clipped: np.ndarray    # (R,) samples with any gyro axis at full scale
+
+
+def measure_counted(spec: ImuSpec, errors: ImuErrors, f_true_frd: np.ndarray,
+                    omega_true_frd: np.ndarray, rng: np.random.Generator) -> Measurement:
+    """
+    Apply the error model to true IMU signals and count the clipped samples.
+
+    ``y = x + (S + M) x + b + sigma * N(0, 1)``, then (if ``spec.clip_to_range``)
+    each axis is saturated at the full-scale range.  Noise is drawn from ``rng``
+    as one ``(R, S, 3)`` block for the accelerometer, then one for the gyro.
+
+    :param spec: the IMU spec (for the range clip).
+    :param errors: the per-run errors, from :func:`draw_errors`.
+    :param f_true_frd: (R, S, 3) or (1, S, 3) true specific force at the IMU,
+        m/s^2, FRD (see :func:`lever_arm_specific_force`).
+    :param omega_true_frd: (R, S, 3) or (1, S, 3) true body rate, rad/s, FRD.
+    :param rng: seeded numpy Generator for the noise.
+    :return: measured specific force and rate, (R, S, 3) FRD, and the per-run
+        counts of clipped samples.
+    """
+    f_meas = _apply(errors.accel_matrix(), errors.accel_bias, errors.accel_noise_sigma,
+                    f_true_frd, errors.runs, rng, 'f_true_frd')
+    omega_meas = _apply(errors.gyro_matrix(), errors.gyro_bias, errors.gyro_noise_sigma,
+                        omega_true_frd, errors.runs, rng, 'omega_true_frd')
+    runs = errors.runs
+    accel_clipped = np.zeros(runs, dtype=int)
+    gyro_clipped = np.zeros(runs, dtype=int)
+    if spec.clip_to_range:
+        si = spec_si(spec)
+        f_meas, accel_clipped = _clip(f_meas, si.accel_range)
+        omega_meas, gyro_clipped = _clip(omega_meas, si.gyro_range)
+    return Measurement(f_meas, omega_meas, accel_clipped, gyro_clipped)
+
+
+def measure(spec: ImuSpec, errors: ImuErrors, f_true_frd: np.ndarray,
+            omega_true_frd: np.ndarray, rng: np.random.Generator
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Apply the error model to true IMU signals.
+
+    Same as :func:`measure_counted` without the clip counts.
+
+    :param spec: the IMU spec (for the range clip).
+    :param errors: the per-run errors, from :func:`draw_errors`.
+    :param f_true_frd: (R, S, 3) or (1, S, 3) true specific force at the IMU, m/s^2, FRD.
+    :param omega_true_frd: (R, S, 3) or (1, S, 3) true body rate, rad/s, FRD.
+    :param rng: seeded numpy Generator for the noise.
+    :return: ``(f_meas_frd, omega_meas_frd)``, each (R, S, 3): m/s^2 and rad/s, FRD.
+    """
+    out = measure_counted(spec, errors, f_true_frd, omega_true_frd, rng)
+    return out.f_meas_frd, out.omega_meas_frd
+
+
+def _apply(matrix: np.ndarray, bias: np.ndarray, sigma: np.ndarray, x: np.ndarray,
+           runs: int, rng: np.random.Generator, name: str) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 3 or x.shape[-1] != 3 or x.shape[0] not in (1, runs):
+        raise ValueError(f'{name} must have shape ({runs}, S, 3) or (1, S, 3), got {x.shape}')
+    x = np.broadcast_to(x, (runs,) + x.shape[1:])
+    noise = rng.standard_normal(x.shape) * sigma
+    return x + np.einsum('rij,rsj->rsi', matrix, x) + bias[:, None, :] + noise
+
+
+def _clip(y: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]:
+    hit = np.abs(y) >= limit
+    return np.clip(y, -limit, limit), np.count_nonzero(hit.any(axis=-1), axis=-1)

@@ -1,0 +1,253 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``launch_sim`` node: a simulated tube launch publishing error-modelled IMU data.
+
+The whole launch is computed when the node starts (the core's 6-DOF model and IMU error model,
+one run); the node then publishes it sample by sample, paced by ``real_time_factor``, and exits
+when the scenario ends.
+
+Topics (relative names, so a namespace or a remap moves them):
+
+* ``imu/data_raw`` (sensor_msgs/Imu): error-modelled IMU, FLU body frame, specific force in
+  m/s^2 (+g on z when level at rest), rad/s, ``orientation_covariance[0] = -1``, diagonal
+  per-sample covariances from the noise model (REP 145).
+* ``imu/data_true`` (sensor_msgs/Imu): the same sample without sensor errors.
+* ``ground_truth/pose`` (geometry_msgs/PoseStamped): true attitude of the body (FLU) in the
+  world (ENU) and position, same stamps as the IMU samples.
+* ``/clock`` (rosgraph_msgs/Clock): simulation time, for nodes with ``use_sim_time``.
+* ``launch_sim/finished`` (std_msgs/Header, transient local): the last stamp, sent once at the
+  end of the scenario.
+
+QoS: every publisher is RELIABLE (a reliable publisher serves both reliable and best-effort
+subscribers), KEEP_ALL when ``real_time_factor`` is 0 (as fast as possible: the node waits for
+every subscriber to acknowledge each block, so a subscriber that keeps up loses nothing), else
+KEEP_LAST with a depth of one second of samples.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from auv_attitude import convert
+from auv_attitude.core import frames, imu_model, vehicle
+from auv_attitude.core.dataset import LaunchConfig, make_launch_data
+from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.nodes.ros_params import declare_dataclass
+
+from geometry_msgs.msg import PoseStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Header
+
+
+@dataclasses.dataclass(frozen=True)
+class LaunchSimParams:
+    """Node-level parameters of ``launch_sim`` (the model's are under vehicle., imu., ...)."""
+
+    rate_hz: float = param(100.0, unit='Hz', low=1.0, high=2000.0,
+                           description='IMU sample rate; the dynamics step must divide 1/rate_hz')
+    real_time_factor: float = param(
+        1.0, unit='', low=0.0, high=1000.0,
+        description='Simulated seconds per wall second; 0 publishes as fast as possible '
+                    'without losing messages to subscribers that keep up')
+    seed: int = param(0, unit='', low=0, high=2**31 - 1,
+                      description='Seed of the sensor-error and dispersion draws')
+    sensor_errors: bool = param(True, unit='', description='Apply the IMU error model')
+    disperse: bool = param(False, unit='', description='Draw the launch dispersions')
+    frame_id: str = param('imu_link', unit='', description='frame_id of the IMU messages')
+    world_frame_id: str = param('odom', unit='', description='ENU world frame of the truth')
+    wait_for_subscribers: int = param(
+        0, unit='', low=0, high=100,
+        description='Wait until this many subscribers match imu/data_raw before starting')
+    wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
+                                description='Give up waiting for subscribers after this long')
+    block_size: int = param(100, unit='samples', low=1, high=100000,
+                            description='As-fast-as-possible mode: samples per acknowledged block')
+
+
+class LaunchSim(Node):
+    """Publish one simulated launch, then stop."""
+
+    def __init__(self, **kwargs):
+        super().__init__('launch_sim', **kwargs)
+        flat = declare_dataclass(self, LaunchSimParams, prefix='')
+        for cls, prefix in ((vehicle.VehicleParams, 'vehicle.'),
+                            (vehicle.ScenarioParams, 'scenario.'),
+                            (vehicle.AutopilotParams, 'autopilot.'),
+                            (imu_model.ImuSpec, 'imu.')):
+            flat.update(declare_dataclass(self, cls, prefix=prefix))
+        self.params = from_mapping(LaunchSimParams, flat, strict=False)
+        self.config = LaunchConfig.from_flat(flat)
+        p = self.params
+        t0 = time.monotonic()
+        data = make_launch_data(self.config, rate_hz=p.rate_hz, runs=1, seed=p.seed,
+                                disperse=p.disperse, sensor_errors=p.sensor_errors)
+        self._prepare(data)
+        self.get_logger().info(
+            f'launch_sim: {self.n_samples} samples at {p.rate_hz:g} Hz '
+            f'({self.t_ns[-1] / 1e9:.2f} s, computed in {time.monotonic() - t0:.1f} s), '
+            f'real_time_factor={p.real_time_factor:g}, seed={p.seed}, '
+            f'sensor_errors={p.sensor_errors}, disperse={p.disperse}, frame_id={p.frame_id}')
+
+        fast = p.real_time_factor == 0.0
+        depth = max(10, int(math.ceil(p.rate_hz)))
+        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_ALL if fast else HistoryPolicy.KEEP_LAST,
+                         depth=depth)
+        self.pub_raw = self.create_publisher(Imu, 'imu/data_raw', qos)
+        self.pub_true = self.create_publisher(Imu, 'imu/data_true', qos)
+        self.pub_pose = self.create_publisher(PoseStamped, 'ground_truth/pose', qos)
+        self.pub_clock = self.create_publisher(Clock, '/clock', qos)
+        latched = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.pub_finished = self.create_publisher(Header, 'launch_sim/finished', latched)
+        self.next_index = 0
+        self.published = 0
+        self.done = False
+        self.start_wall = None
+        self.wait_start = time.monotonic()
+        self.timer = self.create_timer(0.002 if not fast else 0.0, self._tick)
+
+    def _prepare(self, data) -> None:
+        """Convert the run to ROS frames once, before publishing starts."""
+        self.n_samples = data.t.size
+        self.t_ns = np.round(data.t * 1e9).astype(np.int64)
+        self.f_raw = frames.frd_to_flu(data.f_meas[0])
+        self.w_raw = frames.frd_to_flu(data.omega_meas[0])
+        self.f_true = frames.frd_to_flu(data.f_true[0])
+        self.w_true = frames.frd_to_flu(data.omega_true[0])
+        self.q_enu_flu = frames.q_ned_frd_to_enu_flu(data.q_ned_frd[0])
+        self.p_enu = frames.ned_to_enu(data.p_ned[0])
+        # Variances are those of the noise in each FLU axis (a sign flip keeps variances).
+        self.accel_var = np.asarray(data.accel_var, dtype=float)
+        self.gyro_var = np.asarray(data.gyro_var, dtype=float)
+        if not (np.all(np.isfinite(self.f_raw)) and np.all(np.isfinite(self.q_enu_flu))):
+            raise ConfigError('the simulation produced non-finite values; check the parameters')
+        self.summary = {
+            'samples': int(self.n_samples),
+            'duration_s': float(data.t[-1]),
+            'peak_abs_roll_deg': float(np.degrees(np.abs(data.euler[0, :, 0]).max())),
+        }
+
+    def _publish(self, k: int) -> None:
+        p = self.params
+        t_ns = int(self.t_ns[k])
+        raw = Imu()
+        convert.fill_imu(raw, t_ns=t_ns, frame_id=p.frame_id, f_flu=self.f_raw[k],
+                         omega_flu=self.w_raw[k], accel_var=self.accel_var,
+                         gyro_var=self.gyro_var)
+        true = Imu()
+        convert.fill_imu(true, t_ns=t_ns, frame_id=p.frame_id, f_flu=self.f_true[k],
+                         omega_flu=self.w_true[k], accel_var=np.zeros(3), gyro_var=np.zeros(3))
+        pose = PoseStamped()
+        convert.fill_pose(pose, t_ns=t_ns, frame_id=p.world_frame_id,
+                          q_enu_flu=self.q_enu_flu[k], p_enu=self.p_enu[k])
+        clock = Clock()
+        convert.set_stamp(clock.clock, t_ns)
+        self.pub_clock.publish(clock)
+        self.pub_raw.publish(raw)
+        self.pub_true.publish(true)
+        self.pub_pose.publish(pose)
+        self.published += 1
+
+    def _ready(self) -> bool:
+        p = self.params
+        if self.pub_raw.get_subscription_count() >= p.wait_for_subscribers:
+            return True
+        if time.monotonic() - self.wait_start > p.wait_timeout:
+            self.get_logger().warning(
+                f'only {self.pub_raw.get_subscription_count()} of {p.wait_for_subscribers} '
+                f'subscribers after {p.wait_timeout:g} s; starting anyway')
+            return True
+        return False
+
+    def _tick(self) -> None:
+        if self.done:
+            return
+        p = self.params
+        if self.start_wall is None:
+            if not self._ready():
+                return
+            self.start_wall = time.monotonic()
+        if p.real_time_factor == 0.0:
+            end = min(self.n_samples, self.next_index + p.block_size)
+            for k in range(self.next_index, end):
+                self._publish(k)
+            self.next_index = end
+            for pub in (self.pub_raw, self.pub_true, self.pub_pose, self.pub_clock):
+                pub.wait_for_all_acked(Duration(seconds=10.0))
+        else:
+            sim_now_ns = (time.monotonic() - self.start_wall) * p.real_time_factor * 1e9
+            while self.next_index < self.n_samples and self.t_ns[self.next_index] <= sim_now_ns:
+                self._publish(self.next_index)
+                self.next_index += 1
+        if self.next_index >= self.n_samples:
+            self._finish()
+
+    def _finish(self) -> None:
+        self.done = True
+        for pub in (self.pub_raw, self.pub_true, self.pub_pose, self.pub_clock):
+            pub.wait_for_all_acked(Duration(seconds=5.0))
+        msg = Header()
+        convert.set_stamp(msg.stamp, int(self.t_ns[-1]))
+        msg.frame_id = 'finished'
+        self.pub_finished.publish(msg)
+        wall = time.monotonic() - self.start_wall
+        self.get_logger().info(
+            f'launch_sim finished: {self.published} samples on each of imu/data_raw, '
+            f'imu/data_true, ground_truth/pose, /clock in {wall:.2f} s wall '
+            f'(peak |roll| {self.summary["peak_abs_roll_deg"]:.1f} deg)')
+
+
+def main(args=None) -> int:
+    """Run the node until the scenario ends, Ctrl-C or an external shutdown."""
+    rclpy.init(args=args)
+    node = None
+    rc = 0
+    try:
+        node = LaunchSim()
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        if node.done:
+            # Give late-joining transient-local subscribers a moment to fetch the end marker.
+            end = time.monotonic() + 0.5
+            while rclpy.ok() and time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.05)
+    except (ConfigError, ParameterException) as err:
+        print(f'launch_sim: invalid parameter: {err}', file=sys.stderr)
+        rc = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return rc
+
+
+if __name__ == '__main__':
+    sys.exit(main())

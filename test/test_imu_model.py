@@ -1,0 +1,464 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Tests of the IMU error model (auv_attitude.core.imu_model)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+from auv_attitude.core import imu_model
+from auv_attitude.core.imu_model import (
+    draw_errors, ImuErrors, ImuSpec, lever_arm_specific_force, load_imu_spec, measure,
+    measure_counted, noise_covariance, noise_sigma, random_walk, spec_si)
+from auv_attitude.core.params import ConfigError, describe, load_parameter_file
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+G0 = 9.80665
+RATE = 100.0
+N_RUNS = 20000
+
+ERROR_FIELDS = ('accel_bias', 'accel_scale_factor', 'accel_misalignment', 'accel_noise',
+                'gyro_bias', 'gyro_scale_factor', 'gyro_misalignment', 'gyro_noise')
+
+
+def zero_spec(**kw) -> ImuSpec:
+    """Return a spec with every error term zero, plus overrides."""
+    values = dict.fromkeys(ERROR_FIELDS, 0.0)
+    values.update(kw)
+    return ImuSpec(**values)
+
+
+def level_at_rest(samples: int, runs: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Return true (f, omega) of a level vehicle at rest, FRD, (runs, samples, 3)."""
+    f = np.zeros((runs, samples, 3))
+    f[..., 2] = -G0
+    return f, np.zeros((runs, samples, 3))
+
+
+# --- spec and conversions ---------------------------------------------------------------
+
+
+def test_defaults_are_table1_in_datasheet_units():
+    """Check the defaults are the paper's Table 1 in datasheet units."""
+    spec = ImuSpec()
+    assert (spec.accel_bias, spec.accel_scale_factor, spec.accel_misalignment,
+            spec.accel_noise) == (0.1, 300.0, 10.0, 1.0)
+    assert (spec.gyro_bias, spec.gyro_scale_factor, spec.gyro_misalignment,
+            spec.gyro_noise) == (80.0, 5000.0, 1.0, 0.25)
+    assert spec.spec_is == 'sigma' and spec.noise_is == 'per_sample'
+    assert spec.g == G0
+    assert len(spec.r_imu) == 3
+
+
+def test_every_field_is_documented():
+    """Check every field has a unit, a description and a source."""
+    for entry in describe(ImuSpec, prefix='imu.'):
+        assert entry['description'], entry['name']
+        assert entry['source'], entry['name']
+        assert 'unit' in entry
+
+
+def test_si_conversion():
+    """Check the datasheet -> SI conversions."""
+    si = spec_si(ImuSpec())
+    assert si.accel_bias == pytest.approx(0.1e-3 * G0)
+    assert si.accel_scale_factor == pytest.approx(3.0e-4)
+    assert si.accel_misalignment == pytest.approx(0.010)
+    assert si.accel_noise == pytest.approx(1.0e-3 * G0)
+    assert si.gyro_bias == pytest.approx(80.0 / 3600.0 * math.pi / 180.0)
+    assert si.gyro_bias == pytest.approx(3.8785e-4, rel=1e-4)
+    assert si.gyro_scale_factor == pytest.approx(5.0e-3)
+    assert si.gyro_misalignment == pytest.approx(math.radians(1.0))
+    assert si.gyro_noise == pytest.approx(math.radians(0.25))
+    assert si.accel_range == pytest.approx(16.0 * G0)
+    assert si.gyro_range == pytest.approx(math.radians(2000.0))
+
+
+# --- drawn statistics ---------------------------------------------------------------------
+
+
+@pytest.fixture(scope='module')
+def sigma_draw() -> ImuErrors:
+    """Return 20000 runs drawn from the default spec."""
+    return draw_errors(ImuSpec(), N_RUNS, np.random.default_rng(20260101), rate_hz=RATE)
+
+
+def test_sigma_draw_shapes(sigma_draw):
+    """Check the shapes of the drawn errors."""
+    e = sigma_draw
+    assert e.runs == N_RUNS
+    for name in ('accel_bias', 'accel_scale', 'gyro_bias', 'gyro_scale'):
+        assert getattr(e, name).shape == (N_RUNS, 3), name
+    assert e.accel_misalignment.shape == (N_RUNS, 3, 3)
+    assert e.gyro_misalignment.shape == (N_RUNS, 3, 3)
+    assert e.accel_noise_sigma.shape == (3,) and e.gyro_noise_sigma.shape == (3,)
+    assert e.rate_hz == RATE
+
+
+def test_sigma_draw_statistics(sigma_draw):
+    """Check the drawn std against the 1-sigma figures, zero diagonal, independence."""
+    e, si = sigma_draw, spec_si(ImuSpec())
+    # Sample std of N normals has relative std error 1/sqrt(2N) = 0.5 %: 3 % is 6 sigma.
+    pairs = [(e.accel_bias, si.accel_bias), (e.accel_scale, si.accel_scale_factor),
+             (e.gyro_bias, si.gyro_bias), (e.gyro_scale, si.gyro_scale_factor)]
+    for values, sigma in pairs:
+        np.testing.assert_allclose(values.std(axis=0), sigma, rtol=0.03)
+        np.testing.assert_allclose(values.mean(axis=0), 0.0, atol=4.0 * sigma / math.sqrt(N_RUNS))
+    off = ~np.eye(3, dtype=bool)
+    for m, sigma in ((e.accel_misalignment, si.accel_misalignment),
+                     (e.gyro_misalignment, si.gyro_misalignment)):
+        np.testing.assert_allclose(m[:, off].std(axis=0), sigma, rtol=0.03)
+        assert np.all(np.diagonal(m, axis1=1, axis2=2) == 0.0)
+        # Six independent off-diagonal terms: not skew-symmetric, uncorrelated.
+        corr = np.corrcoef(m[:, off].T)
+        assert np.max(np.abs(corr - np.eye(6))) < 0.05
+    assert np.corrcoef(e.accel_bias[:, 0], e.gyro_bias[:, 0])[0, 1] == pytest.approx(0, abs=0.05)
+
+
+def test_max_mode_is_uniform_and_bounded():
+    """Check 'max' draws stay within +-value with std value/sqrt(3)."""
+    spec = ImuSpec(spec_is='max')
+    si = spec_si(spec)
+    e = draw_errors(spec, N_RUNS, np.random.default_rng(7), rate_hz=RATE)
+    off = ~np.eye(3, dtype=bool)
+    cases = [(e.accel_bias, si.accel_bias), (e.accel_scale, si.accel_scale_factor),
+             (e.accel_misalignment[:, off], si.accel_misalignment),
+             (e.gyro_bias, si.gyro_bias), (e.gyro_scale, si.gyro_scale_factor),
+             (e.gyro_misalignment[:, off], si.gyro_misalignment)]
+    for values, bound in cases:
+        assert np.all(np.abs(values) <= bound)
+        assert np.max(np.abs(values)) > 0.99 * bound  # the whole interval is used
+        np.testing.assert_allclose(values.std(axis=0), bound / math.sqrt(3.0), rtol=0.03)
+    assert np.all(np.diagonal(e.gyro_misalignment, axis1=1, axis2=2) == 0.0)
+    # The noise stays a normal with the same per-sample sigma.
+    np.testing.assert_allclose(e.gyro_noise_sigma, si.gyro_noise)
+
+
+def test_same_seed_identical_and_different_seed_different():
+    """Check seeding: equal seeds bit-identical, different seeds differ."""
+    spec = ImuSpec()
+    a = draw_errors(spec, 50, np.random.default_rng(42), rate_hz=RATE)
+    b = draw_errors(spec, 50, np.random.default_rng(42), rate_hz=RATE)
+    c = draw_errors(spec, 50, np.random.default_rng(43), rate_hz=RATE)
+    for f in dataclasses.fields(ImuErrors):
+        va, vb = getattr(a, f.name), getattr(b, f.name)
+        assert np.array_equal(va, vb), f.name
+    assert not np.array_equal(a.gyro_bias, c.gyro_bias)
+    assert not np.array_equal(a.accel_misalignment, c.accel_misalignment)
+
+    f_true, w_true = level_at_rest(200, runs=50)
+    m1 = measure(spec, a, f_true, w_true, np.random.default_rng(5))
+    m2 = measure(spec, b, f_true, w_true, np.random.default_rng(5))
+    m3 = measure(spec, a, f_true, w_true, np.random.default_rng(6))
+    assert np.array_equal(m1[0], m2[0]) and np.array_equal(m1[1], m2[1])
+    assert not np.array_equal(m1[0], m3[0]) and not np.array_equal(m1[1], m3[1])
+
+
+def test_first_runs_do_not_depend_on_run_count():
+    """Check the first runs of a draw do not depend on the run count."""
+    spec = ImuSpec()
+    small = draw_errors(spec, 5, np.random.default_rng(9), rate_hz=RATE)
+    large = draw_errors(spec, 500, np.random.default_rng(9), rate_hz=RATE)
+    assert np.array_equal(small.gyro_bias, large.gyro_bias[:5])
+    assert np.array_equal(small.accel_misalignment, large.accel_misalignment[:5])
+
+
+def test_bad_runs_and_rate_are_refused():
+    """Check a bad run count or rate raises ValueError."""
+    rng = np.random.default_rng(0)
+    for runs in (0, -3, 2.5, True):
+        with pytest.raises(ValueError):
+            draw_errors(ImuSpec(), runs, rng, rate_hz=RATE)
+    for rate in (0.0, -100.0, math.inf, math.nan):
+        with pytest.raises(ValueError):
+            draw_errors(ImuSpec(), 3, rng, rate_hz=rate)
+        with pytest.raises(ValueError):
+            noise_covariance(ImuSpec(), rate)
+
+
+# --- measurement ---------------------------------------------------------------------------
+
+
+def test_error_free_spec_returns_input_exactly():
+    """Check an all-zero spec returns the input bit for bit."""
+    spec = zero_spec()
+    rng = np.random.default_rng(1)
+    e = draw_errors(spec, 4, rng, rate_hz=RATE)
+    f_true = rng.normal(0.0, 20.0, (4, 300, 3))
+    w_true = rng.normal(0.0, 2.0, (4, 300, 3))
+    f, w = measure(spec, e, f_true, w_true, np.random.default_rng(2))
+    assert np.array_equal(f, f_true)
+    assert np.array_equal(w, w_true)
+
+
+def test_static_noise_std_matches_sigma():
+    """Check the noise of a long static record against the per-sample sigma."""
+    spec = zero_spec(accel_noise=1.0, gyro_noise=0.25)
+    e = draw_errors(spec, 2, np.random.default_rng(3), rate_hz=RATE)
+    f_true, w_true = level_at_rest(100000, runs=2)
+    f, w = measure(spec, e, f_true, w_true, np.random.default_rng(4))
+    np.testing.assert_allclose((f - f_true).std(axis=1), 1.0e-3 * G0, rtol=0.02)
+    np.testing.assert_allclose((w - w_true).std(axis=1), math.radians(0.25), rtol=0.02)
+    np.testing.assert_allclose((w - w_true).mean(axis=1), 0.0, atol=5 * math.radians(0.25) / 300)
+    # Samples are white: lag-1 autocorrelation near zero.
+    d = (w - w_true)[0, :, 0]
+    assert abs(np.corrcoef(d[:-1], d[1:])[0, 1]) < 0.02
+
+
+def test_static_bias_is_constant_per_run():
+    """Check the bias is the drawn constant on every sample of its run."""
+    spec = zero_spec(accel_bias=0.1, gyro_bias=80.0)
+    e = draw_errors(spec, 3, np.random.default_rng(3), rate_hz=RATE)
+    f_true, w_true = level_at_rest(10, runs=3)
+    f, w = measure(spec, e, f_true, w_true, np.random.default_rng(4))
+    np.testing.assert_allclose(w, np.broadcast_to(e.gyro_bias[:, None, :], w.shape), atol=0)
+    np.testing.assert_allclose(f - f_true, np.broadcast_to(e.accel_bias[:, None, :], f.shape),
+                               rtol=1e-9, atol=1e-15)
+
+
+def test_scale_factor_and_misalignment_on_known_input():
+    """Check (I + S + M) x on a hand-computed case."""
+    spec = zero_spec()
+    e = draw_errors(spec, 1, np.random.default_rng(0), rate_hz=RATE)
+    s_a = np.array([[1e-3, -2e-3, 3e-3]])
+    s_g = np.array([[5e-3, 0.0, -5e-3]])
+    m_g = np.zeros((1, 3, 3))
+    m_g[0, 1, 0] = 0.01  # x rate leaks into y
+    m_g[0, 2, 0] = -0.02  # and into z
+    e = dataclasses.replace(e, accel_scale=s_a, gyro_scale=s_g, gyro_misalignment=m_g)
+    f_true = np.array([[[1.0, 2.0, -G0]]])
+    w_true = np.array([[[2.0, 0.0, 0.5]]])
+    f, w = measure(spec, e, f_true, w_true, np.random.default_rng(1))
+    np.testing.assert_allclose(f[0, 0], [1.001, 2.0 * 0.998, -G0 * 1.003], rtol=1e-12)
+    np.testing.assert_allclose(w[0, 0], [2.0 * 1.005, 0.01 * 2.0, 0.5 * 0.995 - 0.02 * 2.0],
+                               rtol=1e-12)
+
+
+def test_drawn_scale_factor_statistics_through_measure():
+    """Check the scale-factor spread seen through measure()."""
+    spec = zero_spec(gyro_scale_factor=5000.0)
+    e = draw_errors(spec, N_RUNS, np.random.default_rng(11), rate_hz=RATE)
+    w_true = np.zeros((1, 1, 3))
+    w_true[..., 0] = math.radians(100.0)
+    _, w = measure(spec, e, np.zeros((1, 1, 3)), w_true, np.random.default_rng(1))
+    ratio = w[:, 0, 0] / w_true[0, 0, 0] - 1.0
+    assert ratio.std() == pytest.approx(5.0e-3, rel=0.03)
+    np.testing.assert_array_equal(w[:, 0, 1:], 0.0)
+
+
+def test_one_trajectory_broadcasts_over_runs():
+    """Check one trajectory broadcasts over runs and bad shapes are refused."""
+    spec = ImuSpec()
+    e = draw_errors(spec, 7, np.random.default_rng(0), rate_hz=RATE)
+    f_true, w_true = level_at_rest(20, runs=1)
+    f, w = measure(spec, e, f_true, w_true, np.random.default_rng(1))
+    assert f.shape == (7, 20, 3) and w.shape == (7, 20, 3)
+    with pytest.raises(ValueError, match='f_true_frd'):
+        measure(spec, e, np.zeros((3, 20, 3)), np.zeros((3, 20, 3)), np.random.default_rng(1))
+    with pytest.raises(ValueError, match='omega_true_frd'):
+        measure(spec, e, f_true, np.zeros((20, 3)), np.random.default_rng(1))
+
+
+def test_range_clip_saturates_and_counts():
+    """Check the full-scale clip and the per-run clip counts."""
+    spec = zero_spec()
+    e = draw_errors(spec, 2, np.random.default_rng(0), rate_hz=RATE)
+    w_true = np.zeros((2, 5, 3))
+    w_true[0, 1, 2] = math.radians(2500.0)
+    w_true[0, 3, 0] = -math.radians(3000.0)
+    w_true[0, 3, 1] = math.radians(2100.0)  # same sample: counted once
+    f_true = np.zeros((2, 5, 3))
+    f_true[1, 4, 0] = 20.0 * G0
+    out = measure_counted(spec, e, f_true, w_true, np.random.default_rng(1))
+    assert np.max(np.abs(out.omega_meas_frd)) == pytest.approx(math.radians(2000.0))
+    assert out.omega_meas_frd[0, 3, 0] == pytest.approx(-math.radians(2000.0))
+    assert out.f_meas_frd[1, 4, 0] == pytest.approx(16.0 * G0)
+    np.testing.assert_array_equal(out.gyro_clipped, [2, 0])
+    np.testing.assert_array_equal(out.accel_clipped, [0, 1])
+    off = dataclasses.replace(spec, clip_to_range=False)
+    out = measure_counted(off, e, f_true, w_true, np.random.default_rng(1))
+    assert np.array_equal(out.omega_meas_frd, w_true)
+    np.testing.assert_array_equal(out.gyro_clipped, [0, 0])
+
+
+# --- noise conventions ---------------------------------------------------------------------
+
+
+def test_per_sample_noise_is_independent_of_rate():
+    """Check per-sample variances do not depend on the rate."""
+    spec = ImuSpec()
+    for rate in (50.0, 100.0, 400.0):
+        accel_var, gyro_var = noise_covariance(spec, rate)
+        np.testing.assert_allclose(accel_var, (1.0e-3 * G0) ** 2)
+        np.testing.assert_allclose(gyro_var, math.radians(0.25) ** 2)
+        assert accel_var.shape == (3,) and gyro_var.shape == (3,)
+
+
+def test_density_conversion():
+    """Check sigma = density * sqrt(rate / 2) and its random walk."""
+    spec = ImuSpec(noise_is='density', accel_noise=0.1, gyro_noise=0.01)
+    for rate in (100.0, 200.0):
+        accel_sigma, gyro_sigma = noise_sigma(spec, rate)
+        np.testing.assert_allclose(accel_sigma, 0.1e-3 * G0 * math.sqrt(rate / 2.0))
+        np.testing.assert_allclose(gyro_sigma, math.radians(0.01) * math.sqrt(rate / 2.0))
+        accel_var, gyro_var = noise_covariance(spec, rate)
+        np.testing.assert_allclose(gyro_var, gyro_sigma ** 2)
+        # With a density the random walk does not depend on the rate: density / sqrt(2).
+        vrw, arw = random_walk(spec, rate)
+        assert arw == pytest.approx(math.radians(0.01) / math.sqrt(2.0))
+        assert vrw == pytest.approx(0.1e-3 * G0 / math.sqrt(2.0))
+    # Round trip: the per-sample sigma at 100 Hz, given back as a density, gives it again.
+    per_sample = ImuSpec()
+    density = ImuSpec(noise_is='density', gyro_noise=0.25 / math.sqrt(50.0),
+                      accel_noise=1.0 / math.sqrt(50.0))
+    for a, b in zip(noise_sigma(per_sample, 100.0), noise_sigma(density, 100.0)):
+        np.testing.assert_allclose(a, b)
+    assert not np.allclose(noise_sigma(per_sample, 400.0)[1], noise_sigma(density, 400.0)[1])
+
+
+def test_density_noise_drawn_at_rate():
+    """Check density noise is drawn with the rate given to draw_errors."""
+    spec = zero_spec(noise_is='density', gyro_noise=0.01)
+    e = draw_errors(spec, 1, np.random.default_rng(0), rate_hz=800.0)
+    _, w = measure(spec, e, *level_at_rest(50000), np.random.default_rng(1))
+    assert w.std() == pytest.approx(math.radians(0.01) * 20.0, rel=0.02)
+
+
+def test_random_walk_at_100hz():
+    """Check ARW and VRW of Table 1 at 100 Hz."""
+    vrw, arw = random_walk(ImuSpec(), 100.0)
+    assert math.degrees(arw) * 60.0 == pytest.approx(1.5)  # deg/sqrt(h)
+    assert vrw * 60.0 == pytest.approx(0.0588, rel=1e-3)  # m/s/sqrt(h)
+    assert math.degrees(arw * math.sqrt(20.0)) == pytest.approx(0.1118, rel=1e-3)
+
+
+def test_integrated_gyro_noise_matches_arw():
+    """Check integrated gyro noise grows as ARW * sqrt(t)."""
+    spec = zero_spec(gyro_noise=0.25)
+    e = draw_errors(spec, 4000, np.random.default_rng(0), rate_hz=RATE)
+    _, w = measure(spec, e, *level_at_rest(1000), np.random.default_rng(1))
+    angle = w[:, :, 0].sum(axis=1) / RATE  # 10 s of integration
+    _, arw = random_walk(spec, RATE)
+    assert angle.std() == pytest.approx(arw * math.sqrt(10.0), rel=0.05)
+
+
+# --- lever arm -----------------------------------------------------------------------------
+
+
+def test_lever_arm_centripetal():
+    """Check constant yaw rate with r along x gives -omega^2 r on x."""
+    w0 = 3.0
+    r = np.array([0.2, 0.0, 0.0])
+    f0 = np.zeros((1, 4, 3))
+    f0[..., 2] = -G0
+    omega = np.zeros((1, 4, 3))
+    omega[..., 2] = w0
+    f = lever_arm_specific_force(f0, omega, np.zeros_like(omega), r)
+    np.testing.assert_allclose(f[..., 0], -w0 ** 2 * 0.2)
+    np.testing.assert_allclose(f[..., 1], 0.0, atol=1e-15)
+    np.testing.assert_allclose(f[..., 2], -G0)
+
+
+def test_lever_arm_tangential():
+    """Check angular acceleration about z with r along x gives +omega_dot r on y."""
+    r = np.array([0.2, 0.0, 0.0])
+    omega_dot = np.zeros((2, 3, 3))
+    omega_dot[..., 2] = 5.0
+    f = lever_arm_specific_force(np.zeros((2, 3, 3)), np.zeros((2, 3, 3)), omega_dot, r)
+    np.testing.assert_allclose(f[..., 1], 5.0 * 0.2)  # z x x = +y
+    np.testing.assert_allclose(f[..., [0, 2]], 0.0)
+
+
+def test_lever_arm_roll_about_x_with_radial_offset():
+    """Check the launch roll case with the IMU below the roll axis."""
+    p, p_dot = 2.7, 33.0
+    r = np.array([0.0, 0.0, 0.05])
+    f = lever_arm_specific_force(np.zeros((1, 1, 3)), np.array([[[p, 0.0, 0.0]]]),
+                                 np.array([[[p_dot, 0.0, 0.0]]]), r)
+    np.testing.assert_allclose(f[0, 0], [0.0, -p_dot * 0.05, -p ** 2 * 0.05])
+
+
+def test_lever_arm_zero_offset_and_general_case():
+    """Check r = 0 is exact and a general case against the BAC-CAB form."""
+    rng = np.random.default_rng(3)
+    f0 = rng.normal(size=(5, 7, 3))
+    w = rng.normal(size=(5, 7, 3))
+    wd = rng.normal(size=(5, 7, 3))
+    assert np.array_equal(lever_arm_specific_force(f0, w, wd, np.zeros(3)), f0)
+    r = rng.normal(size=3)
+    f = lever_arm_specific_force(f0, w, wd, r)
+    expected = f0 + np.cross(wd, r) + w * (w @ r)[..., None] - r * (w * w).sum(-1)[..., None]
+    np.testing.assert_allclose(f, expected, atol=1e-12)
+
+
+# --- configuration -------------------------------------------------------------------------
+
+
+def test_load_imu_spec_defaults_and_values():
+    """Check loading from flat dotted names."""
+    assert load_imu_spec({}) == ImuSpec()
+    spec = load_imu_spec({'imu.gyro_bias': 10, 'imu.r_imu': [0.1, 0.0, 0.0],
+                          'imu.spec_is': 'max', 'vehicle.mass': 100.0})
+    assert spec.gyro_bias == 10.0 and spec.r_imu == (0.1, 0.0, 0.0) and spec.spec_is == 'max'
+
+
+@pytest.mark.parametrize('key, value', [
+    ('imu.accel_bias', -0.1),
+    ('imu.gyro_noise', -1.0),
+    ('imu.r_imu', [0.1, 0.2]),
+    ('imu.spec_is', 'maximum'),
+    ('imu.noise_is', 'psd'),
+    ('imu.gyro_bias', 'eighty'),
+    ('imu.clip_to_range', 1),
+    ('imu.gyro_bais', 80.0),
+])
+def test_bad_values_raise_config_error_naming_the_parameter(key, value):
+    """Check a bad value raises ConfigError naming the parameter."""
+    with pytest.raises(ConfigError, match=key.replace('.', r'\.')):
+        load_imu_spec({key: value})
+
+
+@pytest.mark.parametrize('name, value', [
+    ('accel_bias', -0.1), ('r_imu', (0.1, 0.2)), ('spec_is', 'maximum'),
+    ('noise_is', 'psd'), ('gyro_noise', math.nan),
+])
+def test_direct_construction_is_validated(name, value):
+    """Check ImuSpec(...) validates its fields too."""
+    with pytest.raises(ConfigError, match=name):
+        ImuSpec(**{name: value})
+
+
+def test_launch_sim_yaml_imu_section_equals_defaults():
+    """Check config/launch_sim.yaml imu: equals the defaults and is commented."""
+    path = ROOT / 'config' / 'launch_sim.yaml'
+    flat = load_parameter_file(path, 'launch_sim')
+    imu_keys = {k[len('imu.'):] for k in flat if k.startswith('imu.')}
+    assert imu_keys == {f.name for f in dataclasses.fields(ImuSpec)}
+    assert load_imu_spec(flat) == ImuSpec()
+    text = path.read_text(encoding='utf-8')
+    block = text[text.index('    imu:'):]
+    for f in dataclasses.fields(ImuSpec):
+        line = next(ln for ln in block.splitlines() if ln.strip().startswith(f.name + ':'))
+        assert '#' in line, f'{f.name} has no unit/source comment'
+
+
+def test_module_has_no_ros_imports():
+    """Check the core module imports no ROS."""
+    source = Path(imu_model.__file__).read_text(encoding='utf-8')
+    assert 'rclpy' not in source and '_msgs' not in source.replace('sensor_msgs/Imu', '')

@@ -1,0 +1,94 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Prove the installed layout the way ``ros2 run auv_attitude <exe>`` finds it.
+
+A real ``colcon build`` of this checkout into a temporary workspace, then, in a fresh shell
+that only sources the workspace's ``setup.bash``: the ament index knows the package, the
+executables are in ``lib/auv_attitude/`` (what ros2run looks up), the config and package.xml
+are in ``share/``, and the installed ``launch_sim`` runs a short launch to its end.
+"""
+
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope='module')
+def workspace(tmp_path_factory):
+    colcon = shutil.which('colcon') or str(Path(sys.executable).with_name('colcon'))
+    ws = tmp_path_factory.mktemp('ws')
+    result = subprocess.run(
+        [colcon, '--log-base', str(ws / 'log'), 'build', '--base-paths', str(ROOT),
+         '--build-base', str(ws / 'build'), '--install-base', str(ws / 'install')],
+        cwd=ws, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return ws / 'install'
+
+
+def _bash(install: Path, script: str, timeout: float = 120.0):
+    env = {k: v for k, v in os.environ.items()
+           if k not in ('AMENT_PREFIX_PATH', 'PYTHONPATH', 'COLCON_PREFIX_PATH')}
+    # The interpreter that has rclpy (the venv, or a sourced Jazzy) stays on PATH.
+    env['PATH'] = str(Path(sys.executable).parent) + os.pathsep + env.get('PATH', '')
+    full = f'set -e\nsource {install}/setup.bash\n' + textwrap.dedent(script)
+    return subprocess.run(['bash', '-c', full], env=env, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_colcon_identifies_an_ament_python_package():
+    colcon = shutil.which('colcon') or str(Path(sys.executable).with_name('colcon'))
+    out = subprocess.run([colcon, 'list', '--base-paths', str(ROOT)], capture_output=True,
+                         text=True, timeout=60).stdout
+    assert 'auv_attitude' in out and '(ros.ament_python)' in out, out
+
+
+def test_ament_index_and_lib_layout(workspace):
+    result = _bash(workspace, '''
+        python3 - <<'PY'
+        import os
+        from ament_index_python.packages import get_package_prefix, get_package_share_directory
+        prefix = get_package_prefix('auv_attitude')
+        for exe in ('launch_sim', 'auv-attitude'):
+            path = os.path.join(prefix, 'lib', 'auv_attitude', exe)
+            assert os.path.isfile(path) and os.access(path, os.X_OK), path
+        share = get_package_share_directory('auv_attitude')
+        for f in ('package.xml', 'config/launch_sim.yaml'):
+            assert os.path.isfile(os.path.join(share, f)), f
+        print('PREFIX', prefix)
+        PY
+        ''')
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert f'PREFIX {workspace}/auv_attitude' in result.stdout
+
+
+def test_installed_launch_sim_runs_to_the_end(workspace):
+    result = _bash(workspace, '''
+        prefix=$(python3 -c "from ament_index_python.packages import get_package_prefix as g
+print(g('auv_attitude'))")
+        share=$prefix/share/auv_attitude
+        "$prefix/lib/auv_attitude/launch_sim" --ros-args \\
+            --params-file "$share/config/launch_sim.yaml" \\
+            -p real_time_factor:=0.0 -p scenario.duration:=0.5
+        ''')
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert 'launch_sim finished: 51 samples' in result.stdout + result.stderr
