@@ -1,5 +1,19 @@
+# Parameters of the launch_sim node (ROS 2 parameter file). Every parameter is here with its
+# default (test/test_config_files.py checks them against the code), its unit and its source.
+# Use: ros2 run auv_attitude launch_sim --ros-args --params-file config/launch_sim.yaml
 launch_sim:
   ros__parameters:
+    # Node (auv_attitude/nodes/launch_sim.py, LaunchSimParams)
+    rate_hz: 100.0              # Hz, IMU sample rate (paper: 100 Hz); the dynamics step divides 1/rate
+    real_time_factor: 1.0       # sim s per wall s; 0 = as fast as possible, lossless for subscribers
+    seed: 0                     # seed of the sensor-error and dispersion draws
+    sensor_errors: true         # apply the IMU error model (false: imu/data_raw = imu/data_true)
+    disperse: false             # draw launch dispersions (scenario.*_sigma)
+    frame_id: imu_link          # frame_id of the IMU messages (REP 145 default)
+    world_frame_id: odom        # ENU world frame of ground_truth/pose (REP 105)
+    wait_for_subscribers: 0     # wait for this many imu/data_raw subscribers before starting
+    wait_timeout: 30.0          # s, start anyway after this long
+    block_size: 100             # samples per acknowledged block when real_time_factor = 0
     imu:
       # IMU error model (auv_attitude/core/imu_model.py, docs/IMU_MODEL.md).
       # Datasheet units; converted to SI once in code.

@@ -332,6 +332,17 @@ def test_density_conversion():
     assert not np.allclose(noise_sigma(per_sample, 400.0)[1], noise_sigma(density, 400.0)[1])
 
 
+def test_rate_is_optional_only_for_per_sample_noise():
+    """Check draw_errors needs rate_hz for density noise, not for per-sample noise."""
+    e = draw_errors(ImuSpec(), 3, np.random.default_rng(0))
+    assert e.rate_hz is None
+    np.testing.assert_allclose(e.gyro_noise_sigma, math.radians(0.25))
+    with_rate = draw_errors(ImuSpec(), 3, np.random.default_rng(0), rate_hz=RATE)
+    assert np.array_equal(e.gyro_bias, with_rate.gyro_bias)
+    with pytest.raises(ValueError, match='rate_hz'):
+        draw_errors(ImuSpec(noise_is='density'), 3, np.random.default_rng(0))
+
+
 def test_density_noise_drawn_at_rate():
     """Check density noise is drawn with the rate given to draw_errors."""
     spec = zero_spec(noise_is='density', gyro_noise=0.01)

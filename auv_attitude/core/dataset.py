@@ -97,12 +97,12 @@ def make_launch_data(config: LaunchConfig, *, rate_hz: float, runs: int, seed: i
                             runs=sim_runs, rng=rng_launch, disperse=disperse)
     shape = (runs,) + traj.f_frd.shape[1:]
     f_true = imu_model.lever_arm_specific_force(traj.f_frd, traj.omega_frd, traj.omega_dot_frd,
-                                                config.imu.lever_arm)
+                                                config.imu.r_imu)
     f_true = np.broadcast_to(f_true, shape)
     omega_true = np.broadcast_to(traj.omega_frd, shape)
     accel_var, gyro_var = imu_model.noise_covariance(config.imu, rate_hz)
     if sensor_errors:
-        errors = imu_model.draw_errors(config.imu, runs, rng_errors)
+        errors = imu_model.draw_errors(config.imu, runs, rng_errors, rate_hz=rate_hz)
         f_meas, omega_meas = imu_model.measure(config.imu, errors, f_true, omega_true, rng_noise)
     else:
         f_meas, omega_meas = f_true.copy(), omega_true.copy()

@@ -284,7 +284,8 @@ class ImuErrors:
     :param gyro_scale: (R, 3) dimensionless.
     :param gyro_misalignment: (R, 3, 3) rad, zero diagonal.
     :param gyro_noise_sigma: (3,) rad/s per sample.
-    :param rate_hz: sample rate the noise sigmas hold for, Hz.
+    :param rate_hz: sample rate the noise sigmas were computed for, Hz, or None
+        (per-sample noise drawn without a rate: valid at any rate).
     """
 
     accel_bias: np.ndarray
@@ -295,7 +296,7 @@ class ImuErrors:
     gyro_scale: np.ndarray
     gyro_misalignment: np.ndarray
     gyro_noise_sigma: np.ndarray
-    rate_hz: float
+    rate_hz: float | None
 
     @property
     def runs(self) -> int:
@@ -336,7 +337,7 @@ def _misalignment(draws: np.ndarray) -> np.ndarray:
 
 
 def draw_errors(spec: ImuSpec, runs: int, rng: np.random.Generator, *,
-                rate_hz: float) -> ImuErrors:
+                rate_hz: float | None = None) -> ImuErrors:
     """
     Draw the constant sensor errors of ``runs`` Monte Carlo runs.
 
@@ -350,8 +351,11 @@ def draw_errors(spec: ImuSpec, runs: int, rng: np.random.Generator, *,
     :param spec: the IMU spec.
     :param runs: number of runs R >= 1.
     :param rng: seeded numpy Generator (consumed: 24 * R values).
-    :param rate_hz: IMU sample rate, Hz (sets the per-sample noise sigma).
+    :param rate_hz: IMU sample rate, Hz.  Required when ``spec.noise_is`` is
+        'density' (it sets the per-sample sigma); with 'per_sample' noise it is
+        only checked and recorded.
     :return: the errors, SI, FRD body axes.
+    :raises ValueError: on a bad run count or rate, or a missing rate for 'density'.
     """
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 1:
         raise ValueError(f'runs must be a positive integer, got {runs!r}')
@@ -360,7 +364,13 @@ def draw_errors(spec: ImuSpec, runs: int, rng: np.random.Generator, *,
         unit = rng.standard_normal((int(runs), 24))
     else:
         unit = rng.uniform(-1.0, 1.0, size=(int(runs), 24))
-    accel_sigma, gyro_sigma = noise_sigma(spec, rate_hz)
+    if rate_hz is None:
+        if spec.noise_is == 'density':
+            raise ValueError("rate_hz is required when noise_is is 'density'")
+        accel_sigma, gyro_sigma = noise_sigma(spec, 1.0)  # per-sample: rate-independent
+    else:
+        rate_hz = _check_rate(rate_hz)
+        accel_sigma, gyro_sigma = noise_sigma(spec, rate_hz)
     return ImuErrors(
         accel_bias=si.accel_bias * unit[:, 0:3],
         accel_scale=si.accel_scale_factor * unit[:, 3:6],
@@ -370,7 +380,7 @@ def draw_errors(spec: ImuSpec, runs: int, rng: np.random.Generator, *,
         gyro_scale=si.gyro_scale_factor * unit[:, 15:18],
         gyro_misalignment=_misalignment(si.gyro_misalignment * unit[:, 18:24]),
         gyro_noise_sigma=gyro_sigma,
-        rate_hz=_check_rate(rate_hz),
+        rate_hz=rate_hz,
     )
 
 

@@ -1,0 +1,851 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+6-DOF launch-phase dynamics of a tube-launched decoy AUV, with events and autopilot.
+
+The model follows Fossen's REMUS 100 / torpedo structure (research notes sections 1-2)::
+
+    M nu_dot + C_RB(nu) nu + C_A(nu) nu + D(nu) nu + g(q) = tau_prop + tau_fins + tau_cover
+
+Frames and units: world NED, body FRD with its origin CO at the centre of buoyancy, the centre
+of gravity ``z_g`` below it; state in SI; attitude the xyzw quaternion ``q_ned_frd``
+(body-to-world).  Terms:
+
+- rigid body about CO (parallel-axis inertia, CG offset coupling) and diagonal added mass
+  (Lamb's k-factors); the added-mass Coriolis forces are kept, the destabilising Munk moment is
+  scaled by ``munk_moment_scale`` (0, as Fossen zeroes it, by default);
+- axial quadratic drag, linear hull lift at CO, strip-theory cross-flow drag (which also damps
+  pitch and yaw rates), linear plus quadratic roll damping;
+- four cruciform fins with lift from the LOCAL inflow ``v + omega x r_fin`` (so the fins damp
+  p, q and r), a lift cap at the stall angle, induced drag, first-order actuator lag with angle
+  and rate limits; the fins are stowed (no force) until deployment;
+- a propeller (linearised Wageningen K_T, K_Q with the windmilling branch clamped) with a
+  first-order spin-up lag; the hull takes the reaction of the motor torque (hydrodynamic torque
+  plus rotor spin-up) and the rotor's gyroscopic moment;
+- the tail cover, a drogue-like drag and a moment impulse during its separation window;
+- neutral (or configurable) buoyancy with the CG below CB giving the roll/pitch pendulum.
+
+The roll, pitch and yaw autopilot (pole placement as in MSS, propeller-torque feed-forward,
+conditional-integration anti-windup, pitch/yaw commands de-rotated by roll) is switched on at
+``ScenarioParams.autopilot_enable_time``; before that the fins are held at zero.
+
+All runs are integrated together: the state has a trailing run axis inside the integrator and
+the outputs a leading run axis ``(R, S, ...)``.  One fixed-step RK4 step advances every run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Mapping
+
+import numpy as np
+
+from auv_attitude.core import frames
+from auv_attitude.core.params import ConfigError, from_mapping, param
+
+DEG = math.pi / 180.0  # rad per degree
+TWO_PI = 2.0 * math.pi
+
+_R22 = 'research §2.2'
+_ASSUMED = 'research §2.2 [ASSUMED]'
+_REMUS = 'Fossen remus100 (research §1.2-1.3)'
+
+# Fin roll positions: fin i sits at angle gamma_i = i * 90 deg about +x, measured from the top
+# (-z); its radial unit vector is (0, sin g, -cos g) and its lift normal (0, cos g, sin g), so
+# the fins are 0 = top, 1 = starboard, 2 = bottom, 3 = port.
+_FIN_GAMMA = np.arange(4) * (0.5 * math.pi)
+_FIN_COS = np.round(np.cos(_FIN_GAMMA), 12)
+_FIN_SIN = np.round(np.sin(_FIN_GAMMA), 12)
+
+# Order of the Monte Carlo draws (columns of one standard-normal (R, 8) matrix).
+_DRAWS = ('launch_speed', 'tipoff_roll_rate', 'tipoff_pitch_rate', 'tipoff_yaw_rate',
+          'cover_time', 'prop_torque_scale', 'cover_impulse_pitch', 'cover_impulse_yaw')
+
+
+def _validate(obj: Any, prefix: str) -> None:
+    """
+    Check every field of a configuration dataclass against its declared range.
+
+    :param obj: a dataclass instance whose fields were made with ``param``.
+    :param prefix: dotted prefix used to name a parameter in the error message.
+    :raises ConfigError: naming the first offending parameter.
+    """
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        low, high = f.metadata.get('low'), f.metadata.get('high')
+        if not math.isfinite(value) or (low is not None and value < low) or (
+                high is not None and value > high):
+            unit = f.metadata.get('unit', '')
+            raise ConfigError(f'parameter {prefix + f.name!r}: {value!r} is outside '
+                              f'[{low}, {high}] {unit}'.rstrip())
+
+
+@dataclasses.dataclass(frozen=True)
+class VehicleParams:
+    """
+    Hull, mass, hydrodynamic, fin and propeller parameters of the decoy (SI units).
+
+    Defaults: the 2.5 m x 0.25 m decoy of research §2.2, with Fossen's REMUS 100 structure and
+    propeller coefficients.  Hydrodynamic coefficients use Fossen's sign convention (damping
+    and added-mass derivatives are negative).
+    """
+
+    length: float = param(2.5, unit='m', low=0.5, high=10.0, source=_R22 + ' scenario sizing',
+                          description='hull length L')
+    diameter: float = param(0.25, unit='m', low=0.05, high=1.0,
+                            source=_R22 + ' scenario sizing', description='hull diameter D')
+    mass: float = param(100.0, unit='kg', low=1.0, high=5000.0,
+                        source=_ASSUMED + ' near-neutral, rho*0.8*pi*D^2*L/4',
+                        description='vehicle mass m')
+    buoyancy_ratio: float = param(1.0, unit='', low=0.9, high=1.1,
+                                  source=_ASSUMED + ' W = B (neutral)',
+                                  description='buoyancy over weight B/W')
+    z_g: float = param(0.01, unit='m', low=0.0, high=0.1, source=_ASSUMED + ' REMUS 0.02',
+                       description='centre of gravity below the body origin (centre of '
+                                   'buoyancy), FRD z')
+    ixx: float = param(0.78, unit='kg m^2', low=1e-3, high=1e3,
+                       source=_ASSUMED + ' solid cylinder 0.5*m*r^2',
+                       description='roll inertia about the CG')
+    iyy: float = param(42.0, unit='kg m^2', low=1e-3, high=1e5,
+                       source=_ASSUMED + ' 0.8*m*(3r^2+L^2)/12',
+                       description='pitch inertia about the CG')
+    izz: float = param(42.0, unit='kg m^2', low=1e-3, high=1e5,
+                       source=_ASSUMED + ' 0.8*m*(3r^2+L^2)/12',
+                       description='yaw inertia about the CG')
+    x_udot: float = param(-2.1, unit='kg', low=-1e4, high=0.0,
+                          source=_R22 + ' Lamb k1 = 0.0207 at L/D = 10',
+                          description='surge added mass X_udot')
+    y_vdot: float = param(-96.0, unit='kg', low=-1e5, high=0.0,
+                          source=_R22 + ' Lamb k2 = 0.960',
+                          description='sway and heave added mass Y_vdot = Z_wdot')
+    m_qdot: float = param(-28.0, unit='kg m^2', low=-1e5, high=0.0,
+                          source=_R22 + " Lamb k' = 0.8835",
+                          description='pitch and yaw added inertia M_qdot = N_rdot')
+    k_pdot: float = param(-0.23, unit='kg m^2', low=-1e3, high=0.0,
+                          source=_R22 + ' Fossen r44 = 0.3 * Ixx',
+                          description='roll added inertia K_pdot')
+    munk_moment_scale: float = param(0.0, unit='', low=0.0, high=1.0,
+                                     source=_REMUS + ' zeroes the Munk moment',
+                                     description='fraction of the added-mass Munk moment kept')
+    axial_drag_coefficient: float = param(0.2, unit='', low=0.0, high=2.0,
+                                          source=_R22 + ' Prestero cdu = 0.2 (range 0.1-0.42)',
+                                          description='axial drag coefficient on the frontal '
+                                                      'area pi*D^2/4')
+    hull_lift_slope: float = param(0.224, unit='1/rad', low=0.0, high=5.0,
+                                   source=_REMUS + ' CL_alpha = pi*AR/(1+sqrt(1+(AR/2)^2)), '
+                                                   'AR = D^2/S',
+                                   description='hull lift slope on S = 0.7*L*D, acting at CO')
+    crossflow_drag_coefficient: float = param(1.1, unit='', low=0.0, high=3.0,
+                                              source=_REMUS + ' Hoerner 2-D cylinder',
+                                              description='strip-theory cross-flow drag '
+                                                          'coefficient on D per unit length')
+    crossflow_strips: int = param(20, unit='', low=2, high=200, source=_REMUS,
+                                  description='number of strips of the cross-flow integral')
+    roll_linear_damping: float = param(-1.0, unit='N m s', low=-100.0, high=0.0,
+                                       source=_ASSUMED + ' Fossen 2*zeta*w*M44 with zeta = '
+                                                         '0.3 gives -1.9',
+                                       description='linear roll damping K_p of the bare hull')
+    roll_quadratic_damping: float = param(-0.3, unit='N m s^2', low=-100.0, high=0.0,
+                                          source=_ASSUMED + ' Prestero REMUS -0.13',
+                                          description='quadratic roll damping K_p|p|')
+    fin_area: float = param(0.008, unit='m^2', low=0.0, high=1.0, source=_ASSUMED,
+                            description='planform area of one fin')
+    fin_lift_slope: float = param(3.0, unit='1/rad', low=0.0, high=10.0,
+                                  source=_R22 + ' after Prestero 3.12',
+                                  description='fin lift-curve slope CL_alpha')
+    fin_radius: float = param(0.17, unit='m', low=0.0, high=1.0, source=_ASSUMED,
+                              description='radial distance of the fin centre of pressure')
+    fin_x: float = param(-1.15, unit='m', low=-10.0, high=0.0, source=_ASSUMED,
+                         description='axial position of the fins, FRD x from CO')
+    fin_max_angle_deg: float = param(15.0, unit='deg', low=1.0, high=45.0, source=_REMUS,
+                                     description='fin deflection limit')
+    fin_max_rate_deg: float = param(100.0, unit='deg/s', low=1.0, high=2000.0, source=_ASSUMED,
+                                    description='fin deflection rate limit')
+    fin_time_constant: float = param(0.1, unit='s', low=1e-3, high=2.0, source=_REMUS,
+                                     description='fin actuator first-order time constant')
+    fin_stall_angle_deg: float = param(20.0, unit='deg', low=1.0, high=60.0,
+                                       source='assumed, typical low-AR fin',
+                                       description='effective angle of attack at which the '
+                                                   'fin lift is capped')
+    prop_diameter: float = param(0.18, unit='m', low=0.01, high=2.0,
+                                 source=_ASSUMED + ' REMUS 0.14 scaled',
+                                 description='propeller diameter D_p')
+    prop_kt0: float = param(0.4566, unit='', low=0.0, high=2.0,
+                            source=_REMUS + ' Wageningen B3-0.718, P/D = 1',
+                            description='thrust coefficient K_T at J = 0')
+    prop_kq0: float = param(0.0700, unit='', low=0.0, high=1.0,
+                            source=_REMUS + ' Wageningen B3-0.718, P/D = 1',
+                            description='torque coefficient K_Q at J = 0')
+    prop_kt_jmax: float = param(0.1798, unit='', low=-1.0, high=2.0, source=_REMUS,
+                                description='thrust coefficient K_T at J = J_max')
+    prop_kq_jmax: float = param(0.0312, unit='', low=-1.0, high=1.0, source=_REMUS,
+                                description='torque coefficient K_Q at J = J_max')
+    prop_jmax: float = param(0.6632, unit='', low=0.01, high=3.0, source=_REMUS,
+                             description='advance ratio of the second linearisation point')
+    prop_kt_min: float = param(-0.05, unit='', low=-1.0, high=0.0,
+                               source='assumed: bounded windmilling drag (research §2.1)',
+                               description='lower clamp of K_T (windmilling at high J)')
+    prop_kq_min: float = param(-0.01, unit='', low=-1.0, high=0.0,
+                               source='assumed: bounded windmilling torque (research §2.1)',
+                               description='lower clamp of K_Q (windmilling at high J)')
+    prop_wake_fraction: float = param(0.056, unit='', low=0.0, high=0.9,
+                                      source=_REMUS + ' V_a = 0.944 U',
+                                      description='wake fraction w, V_a = (1 - w) u')
+    prop_thrust_deduction: float = param(0.1, unit='', low=0.0, high=0.9, source=_REMUS,
+                                         description='thrust deduction t, X = (1 - t) T')
+    prop_max_rps: float = param(70.0, unit='rev/s', low=0.0, high=500.0,
+                                source=_ASSUMED + ' 4200 rpm, about 10 kW',
+                                description='commanded propeller speed after motor start')
+    prop_time_constant: float = param(0.5, unit='s', low=0.01, high=10.0,
+                                      source=_ASSUMED + ' REMUS 1.0 s, torpedo 0.1 s',
+                                      description='spin-up lag T_n, n_dot = (n_cmd - n) / T_n')
+    prop_rotor_inertia: float = param(4e-3, unit='kg m^2', low=0.0, high=1.0, source=_ASSUMED,
+                                      description='rotor (motor + propeller) inertia about x')
+    prop_handedness: int = param(1, unit='', low=-1, high=1,
+                                 source='assumed; +1 spins about +x, the hull rolls negative',
+                                 description='propeller spin direction s_prop (+1 or -1)')
+    cover_drag_coefficient: float = param(1.2, unit='', low=0.0, high=5.0,
+                                          source=_ASSUMED + ' disk/cup-like drogue; sets the '
+                                                            'paper Fig. 3 dip near 1 s',
+                                          description='tail-cover drag coefficient while it '
+                                                      'separates')
+    cover_area: float = param(0.0491, unit='m^2', low=0.0, high=2.0,
+                              source=_ASSUMED + ' the frontal area pi*D^2/4',
+                              description='reference area of the tail-cover drag')
+    water_density: float = param(1025.0, unit='kg/m^3', low=990.0, high=1050.0,
+                                 source='sea water', description='water density rho')
+    gravity: float = param(9.80665, unit='m/s^2', low=9.7, high=9.9,
+                           source='standard gravity (same g as the IMU model)',
+                           description='gravitational acceleration g')
+
+    def __post_init__(self) -> None:
+        """Validate ranges and the propeller handedness."""
+        _validate(self, 'vehicle.')
+        if self.prop_handedness not in (-1, 1):
+            raise ConfigError(f'parameter \'vehicle.prop_handedness\': expected +1 or -1, '
+                              f'got {self.prop_handedness!r}')
+
+
+@dataclasses.dataclass(frozen=True)
+class ScenarioParams:
+    """
+    Launch scenario: tube exit state, event times, duration, step and Monte Carlo dispersions.
+
+    Time 0 is the tube exit, which is also IMU power-on: the ejection impulse is never in the
+    data.  Dispersions are 1-sigma normal and apply only when ``simulate(disperse=True)``.
+    """
+
+    launch_speed: float = param(10.0, unit='m/s', low=0.0, high=30.0,
+                                source=_ASSUMED + ' u0 = 10 m/s (tune over 6-15)',
+                                description='forward speed at tube exit (body x)')
+    launch_depth: float = param(20.0, unit='m', low=0.0, high=1000.0, source='assumed',
+                                description='depth of the tube exit (NED z)')
+    tube_roll_deg: float = param(0.0, unit='deg', low=-180.0, high=180.0, source='assumed',
+                                 description='roll at tube exit')
+    tube_pitch_deg: float = param(0.0, unit='deg', low=-60.0, high=60.0,
+                                  source='assumed, horizontal tube',
+                                  description='pitch (elevation) at tube exit')
+    tube_yaw_deg: float = param(0.0, unit='deg', low=-180.0, high=180.0, source='assumed',
+                                description='yaw (heading) at tube exit')
+    tipoff_roll_rate_dps: float = param(0.0, unit='deg/s', low=-360.0, high=360.0,
+                                        source=_ASSUMED + ' p0 = 0',
+                                        description='roll rate at tube exit')
+    tipoff_pitch_rate_dps: float = param(3.0, unit='deg/s', low=-360.0, high=360.0,
+                                         source=_ASSUMED + ' 1-sigma 3 deg/s; a nominal tip-off'
+                                                           ' gives the pitch wobble',
+                                         description='pitch rate at tube exit')
+    tipoff_yaw_rate_dps: float = param(-3.0, unit='deg/s', low=-360.0, high=360.0,
+                                       source=_ASSUMED + ' 1-sigma 3 deg/s; a nominal tip-off '
+                                                         'gives the yaw wobble',
+                                       description='yaw rate at tube exit')
+    motor_start_time: float = param(0.3, unit='s', low=0.0, high=1000.0, source=_ASSUMED,
+                                    description='time the motor is commanded to full speed')
+    cover_separation_time: float = param(1.0, unit='s', low=0.0, high=1000.0,
+                                         source=_ASSUMED + ' paper: about 1 s',
+                                         description='start of the tail-cover separation')
+    cover_separation_duration: float = param(0.08, unit='s', low=0.0, high=1.0,
+                                             source=_ASSUMED,
+                                             description='time the separating cover drags')
+    cover_impulse_pitch: float = param(1.0, unit='N m s', low=-100.0, high=100.0,
+                                       source=_ASSUMED + ' 1-3 N m s',
+                                       description='pitch moment impulse of the separation')
+    cover_impulse_yaw: float = param(-1.0, unit='N m s', low=-100.0, high=100.0,
+                                     source=_ASSUMED + ' 1-3 N m s',
+                                     description='yaw moment impulse of the separation')
+    fin_deploy_time: float = param(1.0, unit='s', low=0.0, high=1000.0,
+                                   source=_ASSUMED + ' at cover separation; no fin damping '
+                                                     'before it (the roll transient)',
+                                   description='time the fins deploy (stowed: no force)')
+    autopilot_enable_time: float = param(2.0, unit='s', low=0.0, high=1000.0,
+                                         source=_ASSUMED + ' late roll control gives the '
+                                                           '>100 deg roll of paper Fig. 2',
+                                         description='time the autopilot takes the fins')
+    duration: float = param(20.0, unit='s', low=0.01, high=3600.0,
+                            source='paper: 20 s after launch',
+                            description='simulated time from tube exit')
+    dt: float = param(0.001, unit='s', low=1e-5, high=0.05,
+                      source='research §2.1: RK4 at 1 ms',
+                      description='fixed RK4 step of the dynamics')
+    sigma_launch_speed: float = param(0.5, unit='m/s', low=0.0, high=10.0, source='assumed',
+                                      description='1-sigma dispersion of the launch speed')
+    sigma_tipoff_rate_dps: float = param(3.0, unit='deg/s', low=0.0, high=100.0,
+                                         source=_ASSUMED + ' N(0, 3 deg/s)',
+                                         description='1-sigma dispersion of each tip-off rate')
+    sigma_cover_time: float = param(0.05, unit='s', low=0.0, high=1.0,
+                                    source=_ASSUMED + ' t_sep 1.0 +- 0.05 s',
+                                    description='1-sigma dispersion of the cover separation '
+                                                'time')
+    sigma_prop_torque_scale: float = param(0.1, unit='', low=0.0, high=0.5, source='assumed',
+                                           description='1-sigma relative dispersion of the '
+                                                       'propeller torque (not known to the '
+                                                       'autopilot feed-forward)')
+    sigma_cover_impulse: float = param(1.0, unit='N m s', low=0.0, high=100.0,
+                                       source=_ASSUMED + ' N(0, (1-3 N m s)^2)',
+                                       description='1-sigma dispersion of each cover moment '
+                                                   'impulse')
+
+    def __post_init__(self) -> None:
+        """Validate ranges."""
+        _validate(self, 'scenario.')
+
+
+@dataclasses.dataclass(frozen=True)
+class AutopilotParams:
+    """
+    Roll, pitch and yaw autopilot, designed by pole placement as in MSS ``SIMremus100``.
+
+    Per axis with total inertia M (rigid body plus added mass): ``Kp = M w^2``,
+    ``Kd = 2 zeta w M``, ``Ki = Kp w / integral_ratio``; gains are moments per rad, turned into
+    fin angles by the fin moment per rad at the current speed (gain scheduling on u^2).  The
+    natural fin damping adds to Kd.
+    """
+
+    roll_omega: float = param(6.0, unit='rad/s', low=0.1, high=50.0,
+                              source='assumed: brings roll back within about 3 s of enable',
+                              description='roll loop natural frequency w')
+    roll_zeta: float = param(0.9, unit='', low=0.1, high=3.0, source=_R22 + ' roll AP',
+                             description='roll loop damping ratio')
+    pitch_omega: float = param(2.0, unit='rad/s', low=0.05, high=20.0,
+                               source='assumed: above the 0.8-1.5 of research §2.2, because '
+                                      'the fin damping slows the loop',
+                               description='pitch loop natural frequency w')
+    pitch_zeta: float = param(0.8, unit='', low=0.1, high=3.0, source='MSS SIMremus100',
+                              description='pitch loop damping ratio')
+    yaw_omega: float = param(2.0, unit='rad/s', low=0.05, high=20.0,
+                             source='assumed, as pitch', description='yaw loop natural frequency')
+    yaw_zeta: float = param(0.8, unit='', low=0.1, high=3.0, source='MSS SIMremus100',
+                            description='yaw loop damping ratio')
+    integral_ratio: float = param(10.0, unit='', low=1.0, high=1000.0, source='MSS SIMremus100',
+                                  description='Ki = Kp * w / integral_ratio')
+    integral_enable_deg: float = param(15.0, unit='deg', low=0.0, high=180.0, source=_R22,
+                                       description='integrate an axis only while its error is '
+                                                   'smaller (anti-windup)')
+    integral_limit: float = param(0.2, unit='rad s', low=0.0, high=10.0, source='assumed',
+                                  description='clamp of each integrator state (anti-windup)')
+    torque_feedforward_gain: float = param(1.0, unit='', low=0.0, high=2.0, source=_R22,
+                                           description='gain of the model-based propeller '
+                                                       'reaction-torque feed-forward')
+    hold_tube_attitude: bool = param(True, unit='',
+                                     source='assumed: hold the tube pitch and yaw',
+                                     description='pitch and yaw references: the tube attitude '
+                                                 '(true) or level at the tube yaw (false)')
+    min_schedule_speed: float = param(2.0, unit='m/s', low=0.1, high=30.0, source='assumed',
+                                      description='lowest speed used in the u^2 gain '
+                                                  'scheduling')
+
+    def __post_init__(self) -> None:
+        """Validate ranges."""
+        _validate(self, 'autopilot.')
+
+
+@dataclasses.dataclass(frozen=True)
+class Trajectory:
+    """
+    True motion of R launches sampled at the IMU rate, NED/FRD, SI units.
+
+    ``t`` (S,) s from IMU power-on (tube exit) with ``t[k] = k / rate_hz`` for k = 0..K
+    INCLUSIVE of ``duration`` (S = duration * rate_hz + 1).  Per run and sample:
+    ``q_ned_frd`` (R, S, 4) xyzw; ``euler`` (R, S, 3) roll, pitch, yaw rad (ZYX);
+    ``v_frd`` and ``v_dot_frd`` (R, S, 3) body velocity m/s and its derivative m/s^2;
+    ``omega_frd`` (R, S, 3) rad/s and ``omega_dot_frd`` (R, S, 3) rad/s^2; ``f_frd``
+    (R, S, 3) true specific force at the body origin m/s^2, ``v_dot + omega x v - R^T g``
+    (a level vehicle at rest reads (0, 0, -g)); ``p_ned`` (R, S, 3) m; ``rps`` (R, S)
+    propeller rev/s; ``fins`` (R, S, 4) fin angles rad (top, starboard, bottom, port);
+    ``events`` name -> (R,) event times s; ``gravity`` m/s^2 used for ``f_frd``.
+    """
+
+    t: np.ndarray
+    q_ned_frd: np.ndarray
+    euler: np.ndarray
+    v_frd: np.ndarray
+    v_dot_frd: np.ndarray
+    omega_frd: np.ndarray
+    omega_dot_frd: np.ndarray
+    f_frd: np.ndarray
+    p_ned: np.ndarray
+    rps: np.ndarray
+    fins: np.ndarray
+    events: dict
+    rate_hz: float
+    gravity: float
+
+    @property
+    def runs(self) -> int:
+        """Return the number of runs R."""
+        return int(self.q_ned_frd.shape[0])
+
+
+def load_config(flat: Mapping[str, Any]) -> tuple[VehicleParams, ScenarioParams,
+                                                  AutopilotParams]:
+    """
+    Build the vehicle, scenario and autopilot configuration from flat dotted names.
+
+    :param flat: e.g. ``{'vehicle.mass': 100.0, 'scenario.duration': 20.0}``; names outside
+        ``vehicle.``, ``scenario.`` and ``autopilot.`` are ignored.
+    :return: (vehicle, scenario, autopilot).
+    :raises ConfigError: naming the offending parameter.
+    """
+    return (from_mapping(VehicleParams, flat, prefix='vehicle.'),
+            from_mapping(ScenarioParams, flat, prefix='scenario.'),
+            from_mapping(AutopilotParams, flat, prefix='autopilot.'))
+
+
+def mass_matrix(vehicle: VehicleParams) -> np.ndarray:
+    """
+    Return the 6x6 rigid-body plus added-mass matrix about the body origin CO.
+
+    :param vehicle: vehicle parameters.
+    :return: (6, 6) kg, kg m, kg m^2, ordered (u, v, w, p, q, r), FRD.
+    """
+    m, zg = vehicle.mass, vehicle.z_g
+    mrb = np.zeros((6, 6))
+    mrb[:3, :3] = m * np.eye(3)
+    # -m S(r_g) and m S(r_g) with r_g = (0, 0, z_g).
+    mrb[0, 4] = mrb[4, 0] = m * zg
+    mrb[1, 3] = mrb[3, 1] = -m * zg
+    mrb[3:, 3:] = np.diag([vehicle.ixx + m * zg * zg, vehicle.iyy + m * zg * zg, vehicle.izz])
+    added = -np.array([vehicle.x_udot, vehicle.y_vdot, vehicle.y_vdot,
+                       vehicle.k_pdot, vehicle.m_qdot, vehicle.m_qdot])
+    return mrb + np.diag(added)
+
+
+def autopilot_gains(vehicle: VehicleParams, autopilot: AutopilotParams) -> np.ndarray:
+    """
+    Return the PID gains of the roll, pitch and yaw loops.
+
+    :param vehicle: vehicle parameters (for the inertias).
+    :param autopilot: autopilot parameters.
+    :return: (3, 3) rows roll, pitch, yaw; columns Kp N m/rad, Kd N m s/rad, Ki N m/(rad s).
+    """
+    inertia = np.diag(mass_matrix(vehicle))[3:]
+    omega = np.array([autopilot.roll_omega, autopilot.pitch_omega, autopilot.yaw_omega])
+    zeta = np.array([autopilot.roll_zeta, autopilot.pitch_zeta, autopilot.yaw_zeta])
+    kp = inertia * omega ** 2
+    kd = 2.0 * zeta * omega * inertia
+    ki = kp * omega / autopilot.integral_ratio
+    return np.stack([kp, kd, ki], axis=-1)
+
+
+class _Plant:
+    """Precomputed coefficients and the state derivative; the state is (NX, R)."""
+
+    NX = 15  # u v w p q r | qx qy qz qw | n | fin0..fin3
+
+    def __init__(self, vp: VehicleParams) -> None:
+        rho = vp.water_density
+        self.g = vp.gravity
+        self.weight = vp.mass * vp.gravity
+        self.w_minus_b = self.weight * (1.0 - vp.buoyancy_ratio)
+        self.zg_w = vp.z_g * self.weight
+        self.mzg = vp.mass * vp.z_g
+        mmat = mass_matrix(vp)
+        self.minv = np.linalg.inv(mmat)
+        a_lin = -np.array([vp.x_udot, vp.y_vdot, vp.y_vdot])
+        self.m11, self.m22, self.m33 = vp.mass + a_lin
+        self.i44, self.i55, self.i66 = np.diag(mmat)[3:]
+        self.munk_mw = vp.munk_moment_scale * (a_lin[0] - a_lin[2])  # pitch: * u w
+        self.munk_nv = vp.munk_moment_scale * (a_lin[1] - a_lin[0])  # yaw: * u v
+        frontal = 0.25 * math.pi * vp.diameter ** 2
+        self.xuu = -0.5 * rho * vp.axial_drag_coefficient * frontal
+        self.cl_hull = 0.5 * rho * 0.7 * vp.length * vp.diameter * vp.hull_lift_slope
+        ns = vp.crossflow_strips
+        dx = vp.length / ns
+        xs = -0.5 * vp.length + dx * (np.arange(ns) + 0.5)
+        self.xs = xs[:, None]
+        self.strip_sum = np.stack([np.ones(ns), xs])  # (2, Ns): sum and first moment
+        self.cf = -0.5 * rho * vp.crossflow_drag_coefficient * vp.diameter * dx
+        self.kp_lin = vp.roll_linear_damping
+        self.kp_quad = vp.roll_quadratic_damping
+        self.kf = 0.5 * rho * vp.fin_area * vp.fin_lift_slope
+        self.rf = vp.fin_radius
+        self.xf = vp.fin_x
+        self.fin_cos = _FIN_COS[:, None]
+        self.fin_sin = _FIN_SIN[:, None]
+        self.fin_sum = np.stack([np.ones(4), _FIN_COS, _FIN_SIN])  # (3, 4)
+        self.fin_max = vp.fin_max_angle_deg * DEG
+        self.fin_rate = vp.fin_max_rate_deg * DEG
+        self.inv_tf = 1.0 / vp.fin_time_constant
+        self.tan_stall = math.tan(vp.fin_stall_angle_deg * DEG)
+        d = vp.prop_diameter
+        self.t0 = rho * d ** 4 * vp.prop_kt0
+        self.t1 = rho * d ** 3 * (vp.prop_kt_jmax - vp.prop_kt0) / vp.prop_jmax
+        self.tmin = rho * d ** 4 * vp.prop_kt_min
+        self.q0 = rho * d ** 5 * vp.prop_kq0
+        self.q1 = rho * d ** 4 * (vp.prop_kq_jmax - vp.prop_kq0) / vp.prop_jmax
+        self.qmin = rho * d ** 5 * vp.prop_kq_min
+        self.wake1 = 1.0 - vp.prop_wake_fraction
+        self.thrust1 = 1.0 - vp.prop_thrust_deduction
+        self.inv_tn = 1.0 / vp.prop_time_constant
+        self.s_prop = float(vp.prop_handedness)
+        self.spin_h = TWO_PI * vp.prop_rotor_inertia  # rotor angular momentum per rev/s
+        self.n_max = vp.prop_max_rps
+        self.cover = -0.5 * rho * vp.cover_drag_coefficient * vp.cover_area
+
+    def prop_torque(self, n: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """
+        Return the hydrodynamic propeller torque (before any dispersion scale).
+
+        :param n: (R,) rev/s, n >= 0.
+        :param u: (R,) surge speed m/s.
+        :return: (R,) N m about +x, positive resisting a propeller spinning about +x.
+        """
+        nn = n * np.abs(n)
+        q = self.q0 * nn + self.q1 * self.wake1 * u * np.abs(n)
+        return np.maximum(q, self.qmin * nn)
+
+    def deriv(self, x: np.ndarray, inp: tuple) -> np.ndarray:
+        """
+        Return the state derivative.
+
+        :param x: (NX, R) state: body velocity m/s and rate rad/s (FRD), q_ned_frd xyzw,
+            propeller rev/s, fin angles rad.
+        :param inp: inputs held over the step (n_cmd, fin_on, cover_coef, cover_m, cover_n,
+            torque_scale, fin_cmd).
+        :return: (NX, R) derivative.
+        """
+        n_cmd, fin_on, cover_coef, cover_m, cover_n, torque_scale, fin_cmd = inp
+        u, v, w, p, q, r, ex, ey, ez, ew, n = x[:11]
+        fins = x[11:]
+        # Gravity direction in body axes: R^T (0, 0, 1).
+        gx = 2.0 * (ex * ez - ey * ew)
+        gy = 2.0 * (ey * ez + ex * ew)
+        gz = 1.0 - 2.0 * (ex * ex + ey * ey)
+        uabs = np.abs(u)
+        uu = u * uabs
+        # Axial drag, tail cover, hull lift, net weight.
+        fx = (self.xuu + cover_coef) * uu + self.w_minus_b * gx
+        fy = -self.cl_hull * u * v + self.w_minus_b * gy
+        fz = -self.cl_hull * u * w + self.w_minus_b * gz
+        # Roll damping, CG pendulum, cover impulse moments.
+        mx = (self.kp_lin + self.kp_quad * np.abs(p)) * p - self.zg_w * gy
+        my = self.zg_w * gx + cover_m
+        mz = cover_n
+        # Cross-flow drag by strips: local (v + x r, w - x q).
+        vs = v + self.xs * r
+        ws = w - self.xs * q
+        speed = np.sqrt(vs * vs + ws * ws)
+        sy = self.strip_sum @ (vs * speed)
+        sz = self.strip_sum @ (ws * speed)
+        fy = fy + self.cf * sy[0]
+        fz = fz + self.cf * sz[0]
+        my = my - self.cf * sz[1]
+        mz = mz + self.cf * sy[1]
+        # Propeller: thrust, reaction of the motor torque, rotor gyroscopic moment.
+        nabs = np.abs(n)
+        nn = n * nabs
+        va_n = self.wake1 * u * nabs
+        thrust = np.maximum(self.t0 * nn + self.t1 * va_n, self.tmin * nn)
+        torque = np.maximum(self.q0 * nn + self.q1 * va_n, self.qmin * nn) * torque_scale
+        n_dot = (n_cmd - n) * self.inv_tn
+        fx = fx + self.thrust1 * thrust
+        mx = mx - self.s_prop * (torque + self.spin_h * n_dot)
+        h_rotor = self.s_prop * self.spin_h * n
+        my = my - r * h_rotor
+        mz = mz + q * h_rotor
+        # Fins: lift normal to each fin from the local inflow, capped at stall.
+        if fin_on:
+            wn = (self.fin_cos * (v + self.xf * r) + self.fin_sin * (w - self.xf * q)
+                  + self.rf * p)
+            cap = self.tan_stall * uabs
+            e = np.minimum(np.maximum(u * fins - wn, -cap), cap)
+            lift = self.fin_sum @ (self.kf * uabs * e)
+            fx = fx - self.kf * (e * e).sum(axis=0)
+            fy = fy + lift[1]
+            fz = fz + lift[2]
+            mx = mx + self.rf * lift[0]
+            my = my - self.xf * lift[2]
+            mz = mz + self.xf * lift[1]
+        # Rigid-body and added-mass Coriolis and centripetal terms.
+        mu, mv, mw = self.m11 * u, self.m22 * v, self.m33 * w
+        fx = fx - (q * mw - r * mv) - self.mzg * p * r
+        fy = fy - (r * mu - p * mw) - self.mzg * q * r
+        fz = fz - (p * mv - q * mu) + self.mzg * (p * p + q * q)
+        hp, hq, hr = self.i44 * p, self.i55 * q, self.i66 * r
+        mx = mx - (q * hr - r * hq) + self.mzg * (r * u - p * w)
+        my = my - (r * hp - p * hr) - self.mzg * (q * w - r * v) - self.munk_mw * u * w
+        mz = mz - (p * hq - q * hp) - self.munk_nv * u * v
+        dx = np.empty_like(x)
+        dx[:6] = self.minv @ np.stack([fx, fy, fz, mx, my, mz])
+        dx[6] = 0.5 * (ew * p + ey * r - ez * q)
+        dx[7] = 0.5 * (ew * q - ex * r + ez * p)
+        dx[8] = 0.5 * (ew * r + ex * q - ey * p)
+        dx[9] = -0.5 * (ex * p + ey * q + ez * r)
+        dx[10] = n_dot
+        dx[11:] = np.minimum(np.maximum((fin_cmd - fins) * self.inv_tf, -self.fin_rate),
+                             self.fin_rate)
+        return dx
+
+
+def _rotate_to_ned(x: np.ndarray) -> np.ndarray:
+    """
+    Rotate the body velocity of the state into NED.
+
+    :param x: (NX, R) state.
+    :return: (3, R) velocity m/s, NED.
+    """
+    u, v, w, ex, ey, ez, ew = x[0], x[1], x[2], x[6], x[7], x[8], x[9]
+    tx = 2.0 * (ey * w - ez * v)
+    ty = 2.0 * (ez * u - ex * w)
+    tz = 2.0 * (ex * v - ey * u)
+    return np.stack([u + ew * tx + ey * tz - ez * ty,
+                     v + ew * ty + ez * tx - ex * tz,
+                     w + ew * tz + ex * ty - ey * tx])
+
+
+class _Autopilot:
+    """Roll/pitch/yaw PID with feed-forward, anti-windup and fin mixing (state (3, R))."""
+
+    def __init__(self, vp: VehicleParams, ap: AutopilotParams, plant: _Plant,
+                 ref: tuple[float, float], dt: float, runs: int) -> None:
+        gains = autopilot_gains(vp, ap)
+        self.kp, self.kd, self.ki = (gains[:, i][:, None] for i in range(3))
+        self.ff = ap.torque_feedforward_gain
+        self.i_enable = ap.integral_enable_deg * DEG
+        self.i_limit = ap.integral_limit
+        self.u_min = ap.min_schedule_speed
+        self.theta_ref, self.psi_ref = ref
+        self.plant = plant
+        self.dt = dt
+        self.integ = np.zeros((3, runs))
+
+    def command(self, x: np.ndarray) -> np.ndarray:
+        """
+        Return the fin commands and advance the integrators by one step.
+
+        :param x: (NX, R) state at the start of the step.
+        :return: (4, R) fin angle commands rad, within the fin limit.
+        """
+        pl = self.plant
+        u, p, q, r, ex, ey, ez, ew = x[0], x[3], x[4], x[5], x[6], x[7], x[8], x[9]
+        phi = np.arctan2(2.0 * (ew * ex + ey * ez), 1.0 - 2.0 * (ex * ex + ey * ey))
+        theta = np.arcsin(np.clip(2.0 * (ew * ey - ez * ex), -1.0, 1.0))
+        psi = np.arctan2(2.0 * (ew * ez + ex * ey), 1.0 - 2.0 * (ey * ey + ez * ez))
+        err = np.stack([frames.wrap_angle(phi), theta - self.theta_ref,
+                        frames.wrap_angle(psi - self.psi_ref)])
+        cphi, sphi = np.cos(phi), np.sin(phi)
+        # Rates about the roll axis and the de-rotated (level-frame) pitch and yaw axes.
+        rate = np.stack([p, q * cphi - r * sphi, q * sphi + r * cphi])
+        tau = -(self.kp * err + self.kd * rate + self.ki * self.integ)
+        tau[0] += self.ff * pl.s_prop * pl.prop_torque(x[10], u)
+        tau_m = cphi * tau[1] + sphi * tau[2]
+        tau_n = -sphi * tau[1] + cphi * tau[2]
+        per_rad = pl.kf * np.maximum(u, self.u_min) ** 2  # fin force per rad, N
+        d_a = tau[0] / (4.0 * pl.rf * per_rad)
+        d_e = tau_m / (-2.0 * pl.xf * per_rad)
+        d_r = tau_n / (2.0 * pl.xf * per_rad)
+        cmd = d_a + pl.fin_sin * d_e + pl.fin_cos * d_r
+        saturated = np.any(np.abs(cmd) > pl.fin_max, axis=0)
+        active = (np.abs(err) < self.i_enable) & ~saturated
+        self.integ = np.clip(self.integ + np.where(active, err * self.dt, 0.0),
+                             -self.i_limit, self.i_limit)
+        return np.clip(cmd, -pl.fin_max, pl.fin_max)
+
+
+def _check_rate(scenario: ScenarioParams, rate_hz: float) -> tuple[int, int]:
+    """
+    Check the IMU rate against the step and duration.
+
+    :param scenario: scenario parameters.
+    :param rate_hz: IMU sample rate, Hz.
+    :return: (dynamics steps per sample, number of sample intervals K).
+    :raises ConfigError: naming rate_hz when it does not fit.
+    """
+    if not (isinstance(rate_hz, (int, float)) and math.isfinite(rate_hz) and rate_hz > 0.0):
+        raise ConfigError(f'parameter \'rate_hz\': expected a positive rate in Hz, '
+                          f'got {rate_hz!r}')
+    ratio = 1.0 / (rate_hz * scenario.dt)
+    per = int(round(ratio))
+    if per < 1 or abs(ratio - per) > 1e-9 * max(ratio, 1.0):
+        raise ConfigError(f'parameter \'rate_hz\': {rate_hz!r} Hz is not 1 / (k * dt) for an '
+                          f'integer k with scenario.dt = {scenario.dt!r} s')
+    samples = scenario.duration * rate_hz
+    count = int(round(samples))
+    if count < 1 or abs(samples - count) > 1e-6:
+        raise ConfigError(f'parameter \'rate_hz\': scenario.duration = {scenario.duration!r} s '
+                          f'is not a whole number of samples at {rate_hz!r} Hz')
+    return per, count
+
+
+def _initial_conditions(scenario: ScenarioParams, runs: int, rng: np.random.Generator | None,
+                        disperse: bool) -> dict[str, np.ndarray]:
+    """
+    Return the per-run launch values, dispersed or nominal.
+
+    :param scenario: scenario parameters.
+    :param runs: number of runs R.
+    :param rng: random generator (used only when disperse).
+    :param disperse: draw the Monte Carlo dispersions.
+    :return: name -> (R,) values (SI: m/s, rad/s, s, scale, N m s).
+    """
+    sc = scenario
+    nominal = np.array([sc.launch_speed, sc.tipoff_roll_rate_dps * DEG,
+                        sc.tipoff_pitch_rate_dps * DEG, sc.tipoff_yaw_rate_dps * DEG,
+                        sc.cover_separation_time, 1.0, sc.cover_impulse_pitch,
+                        sc.cover_impulse_yaw])
+    values = np.broadcast_to(nominal, (runs, len(_DRAWS))).copy()
+    if disperse:
+        if rng is None:
+            raise ConfigError('simulate(disperse=True) needs an explicit rng')
+        sigma = np.array([sc.sigma_launch_speed] + [sc.sigma_tipoff_rate_dps * DEG] * 3
+                         + [sc.sigma_cover_time, sc.sigma_prop_torque_scale]
+                         + [sc.sigma_cover_impulse] * 2)
+        values += sigma * rng.standard_normal((runs, len(_DRAWS)))
+        values[:, 0] = np.maximum(values[:, 0], 0.0)
+        values[:, 4] = np.maximum(values[:, 4], 0.0)
+        values[:, 5] = np.maximum(values[:, 5], 0.0)
+    return {name: values[:, i] for i, name in enumerate(_DRAWS)}
+
+
+def simulate(vehicle: VehicleParams, scenario: ScenarioParams, autopilot: AutopilotParams, *,
+             rate_hz: float = 100.0, runs: int = 1, rng: np.random.Generator | None = None,
+             disperse: bool = False) -> Trajectory:
+    """
+    Simulate R launches at once with fixed-step RK4 and sample them at the IMU rate.
+
+    Inputs (motor command, fin deployment, cover drag, autopilot fin commands) are evaluated at
+    the start of each step and held over it; the autopilot runs at the dynamics rate on the
+    true state.  The quaternion is renormalised after every step; the position is integrated
+    with the trapezoidal rule.  ``v_dot`` and ``omega_dot`` are the model derivatives at each
+    sample (not finite differences), so ``f_frd`` is exact.
+
+    :param vehicle: vehicle parameters.
+    :param scenario: scenario parameters (duration, step, events, dispersions).
+    :param autopilot: autopilot parameters.
+    :param rate_hz: IMU sample rate, Hz; ``1 / (rate_hz * dt)`` must be an integer and
+        ``duration * rate_hz`` a whole number.
+    :param runs: number of runs R (>= 1).
+    :param rng: random generator for the dispersions (required when ``disperse``).
+    :param disperse: draw launch speed, tip-off rates, cover time and impulse and propeller
+        torque scale per run from the scenario's sigmas (else all runs are nominal).
+    :return: the sampled trajectory, leading axis = run.
+    :raises ConfigError: for an incompatible rate, a bad run count or a missing rng.
+    """
+    if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 1:
+        raise ConfigError(f'parameter \'runs\': expected an integer >= 1, got {runs!r}')
+    runs = int(runs)
+    per, count = _check_rate(scenario, rate_hz)
+    dt = scenario.dt
+    steps = per * count
+    plant = _Plant(vehicle)
+    init = _initial_conditions(scenario, runs, rng, disperse)
+
+    tube = np.array([scenario.tube_roll_deg, scenario.tube_pitch_deg, scenario.tube_yaw_deg])
+    q0 = frames.euler_to_quat(tube * DEG)
+    x = np.zeros((_Plant.NX, runs))
+    x[0] = init['launch_speed']
+    x[3] = init['tipoff_roll_rate']
+    x[4] = init['tipoff_pitch_rate']
+    x[5] = init['tipoff_yaw_rate']
+    x[6:10] = q0[:, None]
+    theta_ref = tube[1] * DEG if autopilot.hold_tube_attitude else 0.0
+    ap = _Autopilot(vehicle, autopilot, plant, (theta_ref, tube[2] * DEG), dt, runs)
+
+    t_cover = init['cover_time']
+    t_cover_end = t_cover + scenario.cover_separation_duration
+    cover_len = max(scenario.cover_separation_duration, dt)
+    cover_rate_m = init['cover_impulse_pitch'] / cover_len
+    cover_rate_n = init['cover_impulse_yaw'] / cover_len
+    torque_scale = init['prop_torque_scale']
+    zero_cmd = np.zeros((4, runs))
+    zero_r = np.zeros(runs)
+
+    n_s = count + 1
+    xs_out = np.empty((n_s, _Plant.NX, runs))
+    dx_out = np.empty((n_s, 6, runs))
+    pos_out = np.empty((n_s, 3, runs))
+    pos = np.zeros((3, runs))
+    pos[2] = scenario.launch_depth
+    vel_ned = _rotate_to_ned(x)
+    half = 0.5 * dt
+    # A tiny tolerance so that event times on the step grid switch on that step.
+    eps = 1e-9 * dt
+
+    def inputs(k: int) -> tuple:
+        t = k * dt + eps
+        n_cmd = plant.n_max if t >= scenario.motor_start_time else 0.0
+        fin_on = t >= scenario.fin_deploy_time
+        on = (t >= t_cover) & (t < t_cover_end)
+        if on.any():
+            cover = (plant.cover * on, cover_rate_m * on, cover_rate_n * on)
+        else:
+            cover = (zero_r, zero_r, zero_r)
+        cmd = ap.command(x) if t >= scenario.autopilot_enable_time else zero_cmd
+        return (n_cmd, fin_on) + cover + (torque_scale, cmd)
+
+    for k in range(steps + 1):
+        inp = inputs(k)
+        k1 = plant.deriv(x, inp)
+        if k % per == 0:
+            j = k // per
+            xs_out[j] = x
+            dx_out[j] = k1[:6]
+            pos_out[j] = pos
+        if k == steps:
+            break
+        k2 = plant.deriv(x + half * k1, inp)
+        k3 = plant.deriv(x + half * k2, inp)
+        k4 = plant.deriv(x + dt * k3, inp)
+        x = x + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        x[6:10] /= np.sqrt((x[6:10] * x[6:10]).sum(axis=0))
+        vel_next = _rotate_to_ned(x)
+        pos = pos + half * (vel_ned + vel_next)
+        vel_ned = vel_next
+
+    states = np.moveaxis(xs_out, -1, 0)  # (R, S, NX)
+    derivs = np.moveaxis(dx_out, -1, 0)  # (R, S, 6)
+    q_ned_frd = states[..., 6:10] / np.linalg.norm(states[..., 6:10], axis=-1, keepdims=True)
+    v_frd = states[..., 0:3]
+    omega = states[..., 3:6]
+    v_dot = derivs[..., 0:3]
+    g_frd = frames.quat_rotate_inverse(q_ned_frd, np.array([0.0, 0.0, vehicle.gravity]))
+    f_frd = v_dot + np.cross(omega, v_frd) - g_frd
+    events = {
+        'motor_start': np.full(runs, scenario.motor_start_time),
+        'cover_separation': t_cover.copy(),
+        'cover_released': t_cover_end.copy(),
+        'fin_deploy': np.full(runs, scenario.fin_deploy_time),
+        'autopilot_enable': np.full(runs, scenario.autopilot_enable_time),
+    }
+    return Trajectory(
+        t=np.arange(n_s) / float(rate_hz), q_ned_frd=q_ned_frd,
+        euler=frames.quat_to_euler(q_ned_frd), v_frd=np.ascontiguousarray(v_frd),
+        v_dot_frd=np.ascontiguousarray(v_dot), omega_frd=np.ascontiguousarray(omega),
+        omega_dot_frd=np.ascontiguousarray(derivs[..., 3:6]), f_frd=f_frd,
+        p_ned=np.moveaxis(pos_out, -1, 0), rps=np.ascontiguousarray(states[..., 10]),
+        fins=np.ascontiguousarray(states[..., 11:15]), events=events,
+        rate_hz=float(rate_hz), gravity=vehicle.gravity)

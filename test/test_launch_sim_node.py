@@ -1,0 +1,173 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+In-process tests of the ``launch_sim`` node: a private rclpy context, the node and a probe
+node on one executor, spun until the scenario ends.
+"""
+
+from pathlib import Path
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from auv_attitude import convert
+from auv_attitude.core import imu_model
+from auv_attitude.nodes.launch_sim import LaunchSim
+
+from geometry_msgs.msg import PoseStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Header
+
+pytestmark = pytest.mark.ros
+CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'launch_sim.yaml'
+G = 9.80665
+
+
+def run_sim(overrides, *, timeout=60.0):
+    """Run launch_sim with the shipped config plus overrides; return what a probe received."""
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    received = {'imu/data_raw': [], 'imu/data_true': [], 'ground_truth/pose': [], '/clock': [],
+                'launch_sim/finished': []}
+    executor = SingleThreadedExecutor(context=context)
+    sim = probe = None
+    try:
+        sim = LaunchSim(context=context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
+                        parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+        probe = rclpy.create_node('probe', context=context)
+        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_ALL, depth=1000)
+        for name, msg_type in (('imu/data_raw', Imu), ('imu/data_true', Imu),
+                               ('ground_truth/pose', PoseStamped), ('/clock', Clock)):
+            probe.create_subscription(msg_type, name, received[name].append, qos)
+        probe.create_subscription(
+            Header, 'launch_sim/finished', received['launch_sim/finished'].append,
+            QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        executor.add_node(sim)
+        executor.add_node(probe)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+            if sim.done and received['launch_sim/finished'] and \
+                    len(received['/clock']) == sim.n_samples:
+                break
+        return sim, received
+    finally:
+        executor.shutdown()
+        for node in (sim, probe):
+            if node is not None:
+                node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture(scope='module')
+def fast_run():
+    return run_sim({'real_time_factor': 0.0, 'scenario.duration': 3.0,
+                    'wait_for_subscribers': 1, 'seed': 7})
+
+
+def test_every_sample_arrives_once_with_the_same_stamps(fast_run):
+    sim, rx = fast_run
+    n = sim.n_samples
+    assert n == 301
+    stamps = {k: [convert.stamp_to_ns(m.header.stamp) for m in v]
+              for k, v in rx.items() if k not in ('/clock', 'launch_sim/finished')}
+    stamps['/clock'] = [convert.stamp_to_ns(m.clock) for m in rx['/clock']]
+    for name, s in stamps.items():
+        assert len(s) == n, name
+        assert s == stamps['imu/data_raw'], name
+    s = np.array(stamps['imu/data_raw'])
+    assert s[0] == 0
+    assert np.all(np.diff(s) == 10_000_000)
+    assert convert.stamp_to_ns(rx['launch_sim/finished'][0].stamp) == s[-1]
+
+
+def test_frames_units_and_covariances(fast_run):
+    sim, rx = fast_run
+    raw = rx['imu/data_raw']
+    assert {m.header.frame_id for m in raw} == {'imu_link'}
+    assert {m.header.frame_id for m in rx['ground_truth/pose']} == {'odom'}
+    spec = sim.config.imu
+    acc_var, gyr_var = imu_model.noise_covariance(spec, 100.0)
+    for m in raw[:5]:
+        assert m.orientation_covariance[0] == -1.0
+        np.testing.assert_allclose(np.asarray(m.linear_acceleration_covariance)[[0, 4, 8]],
+                                   acc_var)
+        np.testing.assert_allclose(np.asarray(m.angular_velocity_covariance)[[0, 4, 8]],
+                                   gyr_var)
+    # Table 1: 1 mg and 0.25 deg/s per sample.
+    assert np.sqrt(acc_var[0]) == pytest.approx(1e-3 * G, rel=1e-6)
+    assert np.sqrt(gyr_var[0]) == pytest.approx(np.radians(0.25), rel=1e-6)
+    # REP 145 / REP 103: specific force in m/s^2, FLU, about +g on z while nearly level; the
+    # launch begins with a drag deceleration, so forward specific force is negative.
+    _, f0, _ = convert.imu_arrays(rx['imu/data_true'][0])
+    assert f0[0] < -1.0
+    assert 0.9 * G < f0[2] < 1.1 * G
+    q = np.array([convert.pose_arrays(m)[1] for m in rx['ground_truth/pose']])
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
+
+
+def test_raw_differs_from_true_by_the_modelled_errors(fast_run):
+    _, rx = fast_run
+    raw = np.array([convert.imu_arrays(m)[2] for m in rx['imu/data_raw']])
+    true = np.array([convert.imu_arrays(m)[2] for m in rx['imu/data_true']])
+    err = raw - true
+    assert 0.5 * np.radians(0.25) < err.std() < 3 * np.radians(0.25)
+
+
+def test_without_sensor_errors_raw_equals_true():
+    sim, rx = run_sim({'real_time_factor': 0.0, 'scenario.duration': 0.5,
+                       'wait_for_subscribers': 1, 'sensor_errors': False})
+    for a, b in zip(rx['imu/data_raw'], rx['imu/data_true']):
+        assert convert.imu_arrays(a)[1:] == pytest.approx(convert.imu_arrays(b)[1:])
+    assert len(rx['imu/data_raw']) == sim.n_samples == 51
+
+
+def test_real_time_pacing_follows_the_factor():
+    start = time.monotonic()
+    sim, rx = run_sim({'real_time_factor': 2.0, 'scenario.duration': 1.0,
+                       'wait_for_subscribers': 1})
+    wall = time.monotonic() - start
+    assert len(rx['imu/data_raw']) == sim.n_samples == 101
+    # 1 s of simulated time at twice real time needs at least 0.5 s of wall time.
+    assert wall >= 0.5
+
+
+def test_same_seed_same_data_other_seed_other_data():
+    def gyro(seed):
+        _, rx = run_sim({'real_time_factor': 0.0, 'scenario.duration': 0.2,
+                         'wait_for_subscribers': 1, 'seed': seed})
+        return np.array([convert.imu_arrays(m)[2] for m in rx['imu/data_raw']])
+    a, b, c = gyro(3), gyro(3), gyro(4)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_out_of_range_parameter_is_refused_with_its_name():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        with pytest.raises(Exception, match='rate_hz'):
+            LaunchSim(context=context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
+                      parameter_overrides=[Parameter('rate_hz', value=-1.0)])
+    finally:
+        rclpy.try_shutdown(context=context)
