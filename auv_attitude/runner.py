@@ -37,22 +37,22 @@ def node_command(executable: str) -> list[str]:
     """
     Return the command that starts one of the package's executables.
 
-    Uses the installed layout that ``ros2 run`` uses (ament index, then
-    ``lib/auv_attitude/<exe>``) when the package is installed and sourced, else the module in
-    this checkout with the current interpreter.
+    When this code runs from an installed, sourced workspace, that is the executable where
+    ``ros2 run`` finds it (ament index, then ``lib/auv_attitude/<exe>``); when it runs from a
+    checkout, the module of the same checkout with the current interpreter, so a stale install
+    is never mixed with newer sources.
 
     :param executable: e.g. ``'launch_sim'``.
     :return: argv.
     """
+    here = Path(__file__).resolve()
     try:
-        from ament_index_python.packages import get_package_prefix, PackageNotFoundError
-        try:
-            exe = Path(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE / executable
-            if exe.is_file() and os.access(exe, os.X_OK):
-                return [str(exe)]
-        except PackageNotFoundError:
-            pass
-    except ImportError:
+        from ament_index_python.packages import get_package_prefix
+        prefix = Path(get_package_prefix(PACKAGE)).resolve()
+        exe = prefix / 'lib' / PACKAGE / executable
+        if prefix in here.parents and exe.is_file() and os.access(exe, os.X_OK):
+            return [str(exe)]
+    except (ImportError, LookupError, OSError):
         pass
     return [sys.executable, '-m', f'{PACKAGE}.nodes.{executable}']
 

@@ -23,11 +23,10 @@ defaults, the code defaults and what a node loads can never drift apart.
 import dataclasses
 from pathlib import Path
 
-import pytest
-
 from auv_attitude.core import imu_model, vehicle
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
 from auv_attitude.nodes.launch_sim import LaunchSimParams
+import pytest
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 

@@ -14,9 +14,8 @@
 
 """Tests of the per-sample input checks shared by the estimator node and the replay."""
 
-import numpy as np
-
 from auv_attitude.core.input_guard import GuardParams, InputGuard, RESET, SKIP, USE
+import numpy as np
 
 F = np.array([0.0, 0.0, 9.8])
 W = np.zeros(3)

@@ -63,7 +63,7 @@ def test_colcon_identifies_an_ament_python_package():
 
 
 def test_ament_index_and_lib_layout(workspace):
-    result = _bash(workspace, '''
+    result = _bash(workspace, """
         python3 - <<'PY'
         import os
         from ament_index_python.packages import get_package_prefix, get_package_share_directory
@@ -76,19 +76,19 @@ def test_ament_index_and_lib_layout(workspace):
             assert os.path.isfile(os.path.join(share, f)), f
         print('PREFIX', prefix)
         PY
-        ''')
+        """)
     assert result.returncode == 0, result.stdout + result.stderr
     assert f'PREFIX {workspace}/auv_attitude' in result.stdout
 
 
 def test_installed_launch_sim_runs_to_the_end(workspace):
-    result = _bash(workspace, '''
+    result = _bash(workspace, """
         prefix=$(python3 -c "from ament_index_python.packages import get_package_prefix as g
 print(g('auv_attitude'))")
         share=$prefix/share/auv_attitude
         "$prefix/lib/auv_attitude/launch_sim" --ros-args \\
             --params-file "$share/config/launch_sim.yaml" \\
             -p real_time_factor:=0.0 -p scenario.duration:=0.5
-        ''')
+        """)
     assert result.returncode == 0, result.stdout + result.stderr
     assert 'launch_sim finished: 51 samples' in result.stdout + result.stderr

@@ -13,25 +13,25 @@
 # limitations under the License.
 
 """
-In-process tests of the ``launch_sim`` node: a private rclpy context, the node and a probe
-node on one executor, spun until the scenario ends.
+In-process tests of the ``launch_sim`` node.
+
+A private rclpy context, the node and a probe node on one executor, spun until the scenario
+ends; the probe checks counts, stamps, frames, units and covariances.
 """
 
 from pathlib import Path
 import time
 
+from auv_attitude import convert
+from auv_attitude.core import imu_model
+from auv_attitude.nodes.launch_sim import LaunchSim
+from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-from auv_attitude import convert
-from auv_attitude.core import imu_model
-from auv_attitude.nodes.launch_sim import LaunchSim
-
-from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
@@ -126,19 +126,27 @@ def test_frames_units_and_covariances(fast_run):
     np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
 
 
-def test_raw_differs_from_true_by_the_modelled_errors(fast_run):
+def test_raw_differs_from_true_by_the_published_noise(fast_run):
     _, rx = fast_run
-    raw = np.array([convert.imu_arrays(m)[2] for m in rx['imu/data_raw']])
-    true = np.array([convert.imu_arrays(m)[2] for m in rx['imu/data_true']])
-    err = raw - true
-    assert 0.5 * np.radians(0.25) < err.std() < 3 * np.radians(0.25)
+    for field, var in ((2, np.radians(0.25) ** 2), (1, (1e-3 * G) ** 2)):
+        raw = np.array([convert.imu_arrays(m)[field] for m in rx['imu/data_raw']])
+        true = np.array([convert.imu_arrays(m)[field] for m in rx['imu/data_true']])
+        # Differencing the error removes bias and the slowly varying scale-factor and
+        # misalignment terms and leaves twice the white-noise variance; the median absolute
+        # deviation ignores the few samples of the sharp cover-separation spike.
+        d = np.diff(raw - true, axis=0)
+        mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0)
+        noise_var = (1.4826 * mad) ** 2 / 2.0
+        np.testing.assert_allclose(noise_var, var, rtol=0.3)
 
 
 def test_without_sensor_errors_raw_equals_true():
     sim, rx = run_sim({'real_time_factor': 0.0, 'scenario.duration': 0.5,
                        'wait_for_subscribers': 1, 'sensor_errors': False})
     for a, b in zip(rx['imu/data_raw'], rx['imu/data_true']):
-        assert convert.imu_arrays(a)[1:] == pytest.approx(convert.imu_arrays(b)[1:])
+        _, fa, wa = convert.imu_arrays(a)
+        _, fb, wb = convert.imu_arrays(b)
+        assert np.array_equal(fa, fb) and np.array_equal(wa, wb)
     assert len(rx['imu/data_raw']) == sim.n_samples == 51
 
 

@@ -14,10 +14,9 @@
 
 """Tests of the shared error statistics."""
 
+from auv_attitude.core import frames, metrics
 import numpy as np
 import pytest
-
-from auv_attitude.core import frames, metrics
 
 
 def test_errors_are_wrapped():

@@ -26,9 +26,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Mapping
 
-import numpy as np
-
 from auv_attitude.core import imu_model, vehicle
+import numpy as np
 
 
 @dataclasses.dataclass(frozen=True)

@@ -38,9 +38,8 @@ from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
-
 from auv_attitude.core.params import param
+import numpy as np
 
 USE, SKIP, RESET = 'use', 'skip', 'reset'
 COUNTERS = ('accepted', 'nonfinite', 'zero_norm', 'duplicate', 'backwards', 'restart', 'gap',

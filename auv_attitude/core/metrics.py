@@ -25,9 +25,8 @@ Euler wrapping and blind to yaw.
 
 from __future__ import annotations
 
-import numpy as np
-
 from auv_attitude.core import frames
+import numpy as np
 
 #: Phases of the launch (s since IMU power-on), as the paper describes Fig. 8.
 PHASES = {'transient': (0.0, 4.0), 'blending': (4.0, 6.0), 'steady': (6.0, np.inf)}

@@ -51,10 +51,9 @@ import dataclasses
 import math
 from typing import Any, Mapping
 
-import numpy as np
-
 from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError, from_mapping, param
+import numpy as np
 
 DEG = math.pi / 180.0  # rad per degree
 TWO_PI = 2.0 * math.pi
@@ -156,9 +155,10 @@ class VehicleParams:
                                                           'coefficient on D per unit length')
     crossflow_strips: int = param(20, unit='', low=2, high=200, source=_REMUS,
                                   description='number of strips of the cross-flow integral')
-    roll_linear_damping: float = param(-1.0, unit='N m s', low=-100.0, high=0.0,
-                                       source=_ASSUMED + ' Fossen 2*zeta*w*M44 with zeta = '
-                                                         '0.3 gives -1.9',
+    roll_linear_damping: float = param(-0.5, unit='N m s', low=-100.0, high=0.0,
+                                       source=_ASSUMED + ' bare hull, low so the unfinned '
+                                                         'roll passes 100 deg (paper Fig. 2);'
+                                                         ' Fossen zeta = 0.3 would give -1.9',
                                        description='linear roll damping K_p of the bare hull')
     roll_quadratic_damping: float = param(-0.3, unit='N m s^2', low=-100.0, high=0.0,
                                           source=_ASSUMED + ' Prestero REMUS -0.13',
@@ -216,9 +216,11 @@ class VehicleParams:
                                       description='spin-up lag T_n, n_dot = (n_cmd - n) / T_n')
     prop_rotor_inertia: float = param(4e-3, unit='kg m^2', low=0.0, high=1.0, source=_ASSUMED,
                                       description='rotor (motor + propeller) inertia about x')
-    prop_handedness: int = param(1, unit='', low=-1, high=1,
-                                 source='assumed; +1 spins about +x, the hull rolls negative',
-                                 description='propeller spin direction s_prop (+1 or -1)')
+    prop_handedness: int = param(-1, unit='', low=-1, high=1,
+                                 source='assumed; -1 spins about -x so the hull rolls '
+                                        'positive and f_y reads about -g, as paper Fig. 3',
+                                 description='propeller spin direction s_prop (+1 about +x, '
+                                             '-1 about -x)')
     cover_drag_coefficient: float = param(1.2, unit='', low=0.0, high=5.0,
                                           source=_ASSUMED + ' disk/cup-like drogue; sets the '
                                                             'paper Fig. 3 dip near 1 s',
@@ -237,7 +239,7 @@ class VehicleParams:
         """Validate ranges and the propeller handedness."""
         _validate(self, 'vehicle.')
         if self.prop_handedness not in (-1, 1):
-            raise ConfigError(f'parameter \'vehicle.prop_handedness\': expected +1 or -1, '
+            raise ConfigError(f"parameter 'vehicle.prop_handedness': expected +1 or -1, "
                               f'got {self.prop_handedness!r}')
 
 
@@ -340,21 +342,29 @@ class AutopilotParams:
                               description='roll loop natural frequency w')
     roll_zeta: float = param(0.9, unit='', low=0.1, high=3.0, source=_R22 + ' roll AP',
                              description='roll loop damping ratio')
-    pitch_omega: float = param(2.0, unit='rad/s', low=0.05, high=20.0,
-                               source='assumed: above the 0.8-1.5 of research §2.2, because '
-                                      'the fin damping slows the loop',
+    pitch_omega: float = param(4.0, unit='rad/s', low=0.05, high=20.0,
+                               source='assumed: above the 0.8-1.5 of research §2.2 because the '
+                                      'fin damping over-damps the loop; settles by 4-5 s',
                                description='pitch loop natural frequency w')
     pitch_zeta: float = param(0.8, unit='', low=0.1, high=3.0, source='MSS SIMremus100',
                               description='pitch loop damping ratio')
-    yaw_omega: float = param(2.0, unit='rad/s', low=0.05, high=20.0,
-                             source='assumed, as pitch', description='yaw loop natural frequency')
+    yaw_omega: float = param(4.0, unit='rad/s', low=0.05, high=20.0,
+                             source='assumed, as pitch',
+                             description='yaw loop natural frequency w')
     yaw_zeta: float = param(0.8, unit='', low=0.1, high=3.0, source='MSS SIMremus100',
                             description='yaw loop damping ratio')
     integral_ratio: float = param(10.0, unit='', low=1.0, high=1000.0, source='MSS SIMremus100',
                                   description='Ki = Kp * w / integral_ratio')
-    integral_enable_deg: float = param(15.0, unit='deg', low=0.0, high=180.0, source=_R22,
-                                       description='integrate an axis only while its error is '
-                                                   'smaller (anti-windup)')
+    roll_integral_enable_deg: float = param(15.0, unit='deg', low=0.0, high=180.0,
+                                            source=_R22 + ' roll AP',
+                                            description='integrate roll only while its error '
+                                                        'is smaller (anti-windup)')
+    pitch_yaw_integral_enable_deg: float = param(1.0, unit='deg', low=0.0, high=180.0,
+                                                 source='assumed: no steady pitch/yaw load at '
+                                                        'neutral buoyancy; keeps the transient '
+                                                        'out of the integrators',
+                                                 description='integrate pitch and yaw only '
+                                                             'while their error is smaller')
     integral_limit: float = param(0.2, unit='rad s', low=0.0, high=10.0, source='assumed',
                                   description='clamp of each integrator state (anti-windup)')
     torque_feedforward_gain: float = param(1.0, unit='', low=0.0, high=2.0, source=_R22,
@@ -364,6 +374,10 @@ class AutopilotParams:
                                      source='assumed: hold the tube pitch and yaw',
                                      description='pitch and yaw references: the tube attitude '
                                                  '(true) or level at the tube yaw (false)')
+    rate_hz: float = param(200.0, unit='Hz', low=1.0, high=10000.0,
+                           source='assumed, typical digital autopilot loop',
+                           description='autopilot update rate (commands held in between); '
+                                       '1 / (rate_hz * scenario.dt) must be an integer')
     min_schedule_speed: float = param(2.0, unit='m/s', low=0.1, high=30.0, source='assumed',
                                       description='lowest speed used in the u^2 gain '
                                                   'scheduling')
@@ -386,7 +400,10 @@ class Trajectory:
     (R, S, 3) true specific force at the body origin m/s^2, ``v_dot + omega x v - R^T g``
     (a level vehicle at rest reads (0, 0, -g)); ``p_ned`` (R, S, 3) m; ``rps`` (R, S)
     propeller rev/s; ``fins`` (R, S, 4) fin angles rad (top, starboard, bottom, port);
-    ``events`` name -> (R,) event times s; ``gravity`` m/s^2 used for ``f_frd``.
+    ``events`` name -> (R,) event times s (motor_start, cover_separation, cover_released,
+    fin_deploy, autopilot_enable); ``launch`` name -> (R,) per-run launch values actually
+    flown, SI (launch_speed m/s, tipoff_roll/pitch/yaw_rate rad/s, cover_time s,
+    prop_torque_scale, cover_impulse_pitch/yaw N m s); ``gravity`` m/s^2 used for ``f_frd``.
     """
 
     t: np.ndarray
@@ -401,6 +418,7 @@ class Trajectory:
     rps: np.ndarray
     fins: np.ndarray
     events: dict
+    launch: dict
     rate_hz: float
     gravity: float
 
@@ -461,42 +479,160 @@ def autopilot_gains(vehicle: VehicleParams, autopilot: AutopilotParams) -> np.nd
     return np.stack([kp, kd, ki], axis=-1)
 
 
+# Names of the first ten state rows, for the term table of _Plant.
+_Z = ('u', 'v', 'w', 'p', 'q', 'r', 'ex', 'ey', 'ez', 'ew')
+_ZI = {name: i for i, name in enumerate(_Z)}
+# Generalised-force rows.
+_X, _Y, _ZF, _K, _M, _N = range(6)
+# Feature rows (see _Plant): products z_a z_b of the first ten states, then the rest.
+_F_SQ = 100       # nu_i |nu_i|, 6 rows
+_F_LIN = 106      # nu_i, 6 rows
+_F_THRUST = 112   # propeller thrust T, N
+_F_TORQUE = 113   # motor torque on the rotor (hydrodynamic + spin-up), N m
+_F_GYRO = 114     # n q, n r (rotor gyroscopic moment), 2 rows
+_F_COVER = 116    # cover drag coefficient * u|u|, N
+_F_COVER_M = 117  # cover moment (pitch, yaw), N m, 2 rows
+_F_CROSS = 119    # cross-flow sums: sum(v_s |.|), sum(x v_s |.|), sum(w_s |.|), sum(x w_s |.|)
+_F_FIN = 123      # |u| e_i per fin (lift / kf), 4 rows
+_F_FIN_SQ = 127   # e_i^2 per fin (induced drag / kf), 4 rows
+_NF = 131
+
+
 class _Plant:
-    """Precomputed coefficients and the state derivative; the state is (NX, R)."""
+    """
+    Precomputed coefficients and the state derivative; the state is (NX, R).
+
+    The generalised force is linear in a feature vector: the products ``z_a z_b`` of velocity,
+    rate and quaternion components (Coriolis, hull lift, restoring and quaternion kinematics
+    are all bilinear in them), ``nu |nu|``, ``nu`` and a few nonlinear rows (propeller,
+    cover, cross-flow strips, fins).  The term table in ``__init__`` writes each physical term
+    once; ``deriv`` then needs one matrix product ``A @ features`` with
+    ``A = [M^-1 C; kinematics]``, which keeps the per-step numpy call count small.
+    """
 
     NX = 15  # u v w p q r | qx qy qz qw | n | fin0..fin3
 
     def __init__(self, vp: VehicleParams) -> None:
         rho = vp.water_density
-        self.g = vp.gravity
-        self.weight = vp.mass * vp.gravity
-        self.w_minus_b = self.weight * (1.0 - vp.buoyancy_ratio)
-        self.zg_w = vp.z_g * self.weight
-        self.mzg = vp.mass * vp.z_g
+        weight = vp.mass * vp.gravity
+        wb = weight * (1.0 - vp.buoyancy_ratio)  # net weight W - B
+        zgw = vp.z_g * weight
+        mzg = vp.mass * vp.z_g
         mmat = mass_matrix(vp)
-        self.minv = np.linalg.inv(mmat)
         a_lin = -np.array([vp.x_udot, vp.y_vdot, vp.y_vdot])
-        self.m11, self.m22, self.m33 = vp.mass + a_lin
-        self.i44, self.i55, self.i66 = np.diag(mmat)[3:]
-        self.munk_mw = vp.munk_moment_scale * (a_lin[0] - a_lin[2])  # pitch: * u w
-        self.munk_nv = vp.munk_moment_scale * (a_lin[1] - a_lin[0])  # yaw: * u v
+        m11, m22, m33 = vp.mass + a_lin
+        i44, i55, i66 = np.diag(mmat)[3:]
         frontal = 0.25 * math.pi * vp.diameter ** 2
-        self.xuu = -0.5 * rho * vp.axial_drag_coefficient * frontal
-        self.cl_hull = 0.5 * rho * 0.7 * vp.length * vp.diameter * vp.hull_lift_slope
+        cl_hull = 0.5 * rho * 0.7 * vp.length * vp.diameter * vp.hull_lift_slope
         ns = vp.crossflow_strips
         dx = vp.length / ns
         xs = -0.5 * vp.length + dx * (np.arange(ns) + 0.5)
-        self.xs = xs[:, None]
-        self.strip_sum = np.stack([np.ones(ns), xs])  # (2, Ns): sum and first moment
-        self.cf = -0.5 * rho * vp.crossflow_drag_coefficient * vp.diameter * dx
-        self.kp_lin = vp.roll_linear_damping
-        self.kp_quad = vp.roll_quadratic_damping
+        cf = -0.5 * rho * vp.crossflow_drag_coefficient * vp.diameter * dx
         self.kf = 0.5 * rho * vp.fin_area * vp.fin_lift_slope
         self.rf = vp.fin_radius
         self.xf = vp.fin_x
+        kf, rf, xf = self.kf, self.rf, self.xf
+        s_prop = float(vp.prop_handedness)
+        spin_h = TWO_PI * vp.prop_rotor_inertia  # rotor angular momentum per rev/s
+
+        c = np.zeros((6, _NF))
+
+        def quad(row: int, a: str, b: str, coef: float) -> None:
+            i, j = sorted((_ZI[a], _ZI[b]))
+            c[row, 10 * i + j] += coef
+
+        # Axial drag, hull lift at CO, roll damping.
+        c[_X, _F_SQ + 0] = -0.5 * rho * vp.axial_drag_coefficient * frontal
+        quad(_Y, 'u', 'v', -cl_hull)
+        quad(_ZF, 'u', 'w', -cl_hull)
+        c[_K, _F_LIN + 3] = vp.roll_linear_damping
+        c[_K, _F_SQ + 3] = vp.roll_quadratic_damping
+        # Gravity direction in body axes g_b = R^T (0, 0, 1) for a unit quaternion:
+        # (2(xz - yw), 2(yz + xw), w^2 + z^2 - x^2 - y^2).  Net weight at CO, weight moment
+        # r_g x W g_b = z_g W (-g_by, g_bx, 0).
+        g_b = ((('ex', 'ez', 2.0), ('ey', 'ew', -2.0)),
+               (('ey', 'ez', 2.0), ('ex', 'ew', 2.0)),
+               (('ew', 'ew', 1.0), ('ez', 'ez', 1.0), ('ex', 'ex', -1.0), ('ey', 'ey', -1.0)))
+        for axis, terms in enumerate(g_b):
+            for a, b, k in terms:
+                quad(_X + axis, a, b, wb * k)
+        for a, b, k in g_b[1]:
+            quad(_K, a, b, -zgw * k)
+        for a, b, k in g_b[0]:
+            quad(_M, a, b, zgw * k)
+        # Rigid-body plus added-mass Coriolis: -omega x ((m + A) v) and -omega x (I omega),
+        # CG offset: -m omega x (omega x r_g) and -m r_g x (omega x v), Munk moment -(v x A v).
+        quad(_X, 'q', 'w', -m33)
+        quad(_X, 'r', 'v', m22)
+        quad(_Y, 'r', 'u', -m11)
+        quad(_Y, 'p', 'w', m33)
+        quad(_ZF, 'p', 'v', -m22)
+        quad(_ZF, 'q', 'u', m11)
+        quad(_K, 'q', 'r', i55 - i66)
+        quad(_M, 'r', 'p', i66 - i44)
+        quad(_N, 'p', 'q', i44 - i55)
+        quad(_X, 'p', 'r', -mzg)
+        quad(_Y, 'q', 'r', -mzg)
+        quad(_ZF, 'p', 'p', mzg)
+        quad(_ZF, 'q', 'q', mzg)
+        quad(_K, 'r', 'u', mzg)
+        quad(_K, 'p', 'w', -mzg)
+        quad(_M, 'q', 'w', -mzg)
+        quad(_M, 'r', 'v', mzg)
+        quad(_M, 'u', 'w', -vp.munk_moment_scale * (a_lin[0] - a_lin[2]))
+        quad(_N, 'u', 'v', -vp.munk_moment_scale * (a_lin[1] - a_lin[0]))
+        # Propeller thrust, reaction of the motor torque, rotor gyroscopic moment -omega x h.
+        c[_X, _F_THRUST] = 1.0 - vp.prop_thrust_deduction
+        c[_K, _F_TORQUE] = -s_prop
+        c[_M, _F_GYRO + 1] = -s_prop * spin_h
+        c[_N, _F_GYRO + 0] = s_prop * spin_h
+        # Tail cover.
+        c[_X, _F_COVER] = 1.0
+        c[_M, _F_COVER_M] = 1.0
+        c[_N, _F_COVER_M + 1] = 1.0
+        # Cross-flow strips: force cf * (v_s, w_s) |.|, moment (0, -x F_z, x F_y).
+        c[_Y, _F_CROSS + 0] = cf
+        c[_N, _F_CROSS + 1] = cf
+        c[_ZF, _F_CROSS + 2] = cf
+        c[_M, _F_CROSS + 3] = -cf
+        # Fins: lift kf |u| e_i along the normal (0, cos g, sin g) at (x_f, r_f radial):
+        # moment (r_f F, -x_f sin g F, x_f cos g F); induced drag -kf e_i^2.
+        for i in range(4):
+            c[_Y, _F_FIN + i] = kf * _FIN_COS[i]
+            c[_ZF, _F_FIN + i] = kf * _FIN_SIN[i]
+            c[_K, _F_FIN + i] = kf * rf
+            c[_M, _F_FIN + i] = -xf * kf * _FIN_SIN[i]
+            c[_N, _F_FIN + i] = xf * kf * _FIN_COS[i]
+            c[_X, _F_FIN_SQ + i] = -kf
+        self.gen_force = c
+        # Quaternion kinematics q_dot = 0.5 q (x) (omega, 0), bilinear in omega and q.
+        kin = np.zeros((4, _NF))
+        rows = ((('ew', 'p', 1), ('ey', 'r', 1), ('ez', 'q', -1)),
+                (('ew', 'q', 1), ('ex', 'r', -1), ('ez', 'p', 1)),
+                (('ew', 'r', 1), ('ex', 'q', 1), ('ey', 'p', -1)),
+                (('ex', 'p', -1), ('ey', 'q', -1), ('ez', 'r', -1)))
+        for row, terms in enumerate(rows):
+            for a, b, k in terms:
+                i, j = sorted((_ZI[a], _ZI[b]))
+                kin[row, 10 * i + j] += 0.5 * k
+        self.minv = np.linalg.inv(mmat)
+        self.a_mat = np.concatenate([self.minv @ c, kin])  # (10, NF)
+        # Cross-flow: local (v + x r, w - x q) per strip; sums [1, x] per component.
+        self.xs2 = np.stack([xs, -xs])[:, :, None]  # (2, Ns, 1)
+        cross = np.zeros((4, 2 * ns))
+        cross[0, :ns], cross[1, :ns] = 1.0, xs
+        cross[2, ns:], cross[3, ns:] = 1.0, xs
+        self.cross_sum = cross
+        # Fin local normal inflow w_n = cos g (v + x_f r) + sin g (w - x_f q) + r_f p.
+        wn = np.zeros((4, 6))
+        wn[:, 1] = _FIN_COS
+        wn[:, 5] = xf * _FIN_COS
+        wn[:, 2] = _FIN_SIN
+        wn[:, 4] = -xf * _FIN_SIN
+        wn[:, 3] = rf
+        self.fin_inflow = wn
         self.fin_cos = _FIN_COS[:, None]
         self.fin_sin = _FIN_SIN[:, None]
-        self.fin_sum = np.stack([np.ones(4), _FIN_COS, _FIN_SIN])  # (3, 4)
         self.fin_max = vp.fin_max_angle_deg * DEG
         self.fin_rate = vp.fin_max_rate_deg * DEG
         self.inv_tf = 1.0 / vp.fin_time_constant
@@ -509,12 +645,12 @@ class _Plant:
         self.q1 = rho * d ** 4 * (vp.prop_kq_jmax - vp.prop_kq0) / vp.prop_jmax
         self.qmin = rho * d ** 5 * vp.prop_kq_min
         self.wake1 = 1.0 - vp.prop_wake_fraction
-        self.thrust1 = 1.0 - vp.prop_thrust_deduction
         self.inv_tn = 1.0 / vp.prop_time_constant
-        self.s_prop = float(vp.prop_handedness)
-        self.spin_h = TWO_PI * vp.prop_rotor_inertia  # rotor angular momentum per rev/s
+        self.s_prop = s_prop
+        self.spin_h = spin_h
         self.n_max = vp.prop_max_rps
         self.cover = -0.5 * rho * vp.cover_drag_coefficient * vp.cover_area
+        self._feat: np.ndarray | None = None
 
     def prop_torque(self, n: np.ndarray, u: np.ndarray) -> np.ndarray:
         """
@@ -522,7 +658,7 @@ class _Plant:
 
         :param n: (R,) rev/s, n >= 0.
         :param u: (R,) surge speed m/s.
-        :return: (R,) N m about +x, positive resisting a propeller spinning about +x.
+        :return: (R,) N m, resisting a propeller that spins about +x.
         """
         nn = n * np.abs(n)
         q = self.q0 * nn + self.q1 * self.wake1 * u * np.abs(n)
@@ -534,77 +670,52 @@ class _Plant:
 
         :param x: (NX, R) state: body velocity m/s and rate rad/s (FRD), q_ned_frd xyzw,
             propeller rev/s, fin angles rad.
-        :param inp: inputs held over the step (n_cmd, fin_on, cover_coef, cover_m, cover_n,
-            torque_scale, fin_cmd).
+        :param inp: inputs held over the step (n_cmd, fin_on, cover_coef (R,),
+            cover_moment (2, R) N m, torque_scale (R,), fin_cmd (4, R) rad).
         :return: (NX, R) derivative.
         """
-        n_cmd, fin_on, cover_coef, cover_m, cover_n, torque_scale, fin_cmd = inp
-        u, v, w, p, q, r, ex, ey, ez, ew, n = x[:11]
-        fins = x[11:]
-        # Gravity direction in body axes: R^T (0, 0, 1).
-        gx = 2.0 * (ex * ez - ey * ew)
-        gy = 2.0 * (ey * ez + ex * ew)
-        gz = 1.0 - 2.0 * (ex * ex + ey * ey)
-        uabs = np.abs(u)
-        uu = u * uabs
-        # Axial drag, tail cover, hull lift, net weight.
-        fx = (self.xuu + cover_coef) * uu + self.w_minus_b * gx
-        fy = -self.cl_hull * u * v + self.w_minus_b * gy
-        fz = -self.cl_hull * u * w + self.w_minus_b * gz
-        # Roll damping, CG pendulum, cover impulse moments.
-        mx = (self.kp_lin + self.kp_quad * np.abs(p)) * p - self.zg_w * gy
-        my = self.zg_w * gx + cover_m
-        mz = cover_n
-        # Cross-flow drag by strips: local (v + x r, w - x q).
-        vs = v + self.xs * r
-        ws = w - self.xs * q
-        speed = np.sqrt(vs * vs + ws * ws)
-        sy = self.strip_sum @ (vs * speed)
-        sz = self.strip_sum @ (ws * speed)
-        fy = fy + self.cf * sy[0]
-        fz = fz + self.cf * sz[0]
-        my = my - self.cf * sz[1]
-        mz = mz + self.cf * sy[1]
-        # Propeller: thrust, reaction of the motor torque, rotor gyroscopic moment.
+        n_cmd, fin_on, cover_coef, cover_moment, torque_scale, fin_cmd = inp
+        runs = x.shape[1]
+        feat = self._feat
+        if feat is None or feat.shape[1] != runs:
+            feat = self._feat = np.zeros((_NF, runs))
+        z = x[:10]
+        nu = x[:6]
+        np.multiply(z[:, None, :], z[None, :, :], out=feat[:100].reshape(10, 10, runs))
+        nu_abs = np.abs(nu)
+        np.multiply(nu, nu_abs, out=feat[_F_SQ:_F_SQ + 6])
+        feat[_F_LIN:_F_LIN + 6] = nu
+        u = x[0]
+        uabs = nu_abs[0]
+        # Propeller (Fossen's linearised K_T(J), K_Q(J) written with n and V_a, clamped).
+        n = x[10]
         nabs = np.abs(n)
         nn = n * nabs
-        va_n = self.wake1 * u * nabs
-        thrust = np.maximum(self.t0 * nn + self.t1 * va_n, self.tmin * nn)
-        torque = np.maximum(self.q0 * nn + self.q1 * va_n, self.qmin * nn) * torque_scale
+        va_n = (self.wake1 * nabs) * u
+        np.maximum(self.t0 * nn + self.t1 * va_n, self.tmin * nn, out=feat[_F_THRUST])
         n_dot = (n_cmd - n) * self.inv_tn
-        fx = fx + self.thrust1 * thrust
-        mx = mx - self.s_prop * (torque + self.spin_h * n_dot)
-        h_rotor = self.s_prop * self.spin_h * n
-        my = my - r * h_rotor
-        mz = mz + q * h_rotor
-        # Fins: lift normal to each fin from the local inflow, capped at stall.
+        feat[_F_TORQUE] = (np.maximum(self.q0 * nn + self.q1 * va_n, self.qmin * nn)
+                           * torque_scale + self.spin_h * n_dot)
+        np.multiply(n, x[4:6], out=feat[_F_GYRO:_F_GYRO + 2])
+        # Tail cover.
+        np.multiply(cover_coef, feat[_F_SQ], out=feat[_F_COVER])
+        feat[_F_COVER_M:_F_COVER_M + 2] = cover_moment
+        # Cross-flow strips.
+        vw = x[1:3, None, :] + self.xs2 * x[5:3:-1, None, :]
+        speed = np.sqrt(vw[0] * vw[0] + vw[1] * vw[1])
+        np.matmul(self.cross_sum, (vw * speed).reshape(-1, runs),
+                  out=feat[_F_CROSS:_F_CROSS + 4])
+        # Fins (stowed: no force).
+        fins = x[11:]
         if fin_on:
-            wn = (self.fin_cos * (v + self.xf * r) + self.fin_sin * (w - self.xf * q)
-                  + self.rf * p)
             cap = self.tan_stall * uabs
-            e = np.minimum(np.maximum(u * fins - wn, -cap), cap)
-            lift = self.fin_sum @ (self.kf * uabs * e)
-            fx = fx - self.kf * (e * e).sum(axis=0)
-            fy = fy + lift[1]
-            fz = fz + lift[2]
-            mx = mx + self.rf * lift[0]
-            my = my - self.xf * lift[2]
-            mz = mz + self.xf * lift[1]
-        # Rigid-body and added-mass Coriolis and centripetal terms.
-        mu, mv, mw = self.m11 * u, self.m22 * v, self.m33 * w
-        fx = fx - (q * mw - r * mv) - self.mzg * p * r
-        fy = fy - (r * mu - p * mw) - self.mzg * q * r
-        fz = fz - (p * mv - q * mu) + self.mzg * (p * p + q * q)
-        hp, hq, hr = self.i44 * p, self.i55 * q, self.i66 * r
-        mx = mx - (q * hr - r * hq) + self.mzg * (r * u - p * w)
-        my = my - (r * hp - p * hr) - self.mzg * (q * w - r * v) - self.munk_mw * u * w
-        mz = mz - (p * hq - q * hp) - self.munk_nv * u * v
+            e = np.minimum(np.maximum(u * fins - self.fin_inflow @ nu, -cap), cap)
+            np.multiply(uabs, e, out=feat[_F_FIN:_F_FIN + 4])
+            np.multiply(e, e, out=feat[_F_FIN_SQ:_F_FIN_SQ + 4])
+        else:
+            feat[_F_FIN:] = 0.0
         dx = np.empty_like(x)
-        dx[:6] = self.minv @ np.stack([fx, fy, fz, mx, my, mz])
-        dx[6] = 0.5 * (ew * p + ey * r - ez * q)
-        dx[7] = 0.5 * (ew * q - ex * r + ez * p)
-        dx[8] = 0.5 * (ew * r + ex * q - ey * p)
-        dx[9] = -0.5 * (ex * p + ey * q + ez * r)
+        np.matmul(self.a_mat, feat, out=dx[:10])
         dx[10] = n_dot
         dx[11:] = np.minimum(np.maximum((fin_cmd - fins) * self.inv_tf, -self.fin_rate),
                              self.fin_rate)
@@ -635,13 +746,16 @@ class _Autopilot:
         gains = autopilot_gains(vp, ap)
         self.kp, self.kd, self.ki = (gains[:, i][:, None] for i in range(3))
         self.ff = ap.torque_feedforward_gain
-        self.i_enable = ap.integral_enable_deg * DEG
+        self.i_enable = np.array([ap.roll_integral_enable_deg, ap.pitch_yaw_integral_enable_deg,
+                                  ap.pitch_yaw_integral_enable_deg])[:, None] * DEG
         self.i_limit = ap.integral_limit
         self.u_min = ap.min_schedule_speed
         self.theta_ref, self.psi_ref = ref
         self.plant = plant
         self.dt = dt
         self.integ = np.zeros((3, runs))
+        self._err = np.zeros((3, runs))
+        self._rate = np.zeros((3, runs))
 
     def command(self, x: np.ndarray) -> np.ndarray:
         """
@@ -652,53 +766,73 @@ class _Autopilot:
         """
         pl = self.plant
         u, p, q, r, ex, ey, ez, ew = x[0], x[3], x[4], x[5], x[6], x[7], x[8], x[9]
+        err, rate = self._err, self._rate
         phi = np.arctan2(2.0 * (ew * ex + ey * ez), 1.0 - 2.0 * (ex * ex + ey * ey))
-        theta = np.arcsin(np.clip(2.0 * (ew * ey - ez * ex), -1.0, 1.0))
-        psi = np.arctan2(2.0 * (ew * ez + ex * ey), 1.0 - 2.0 * (ey * ey + ez * ez))
-        err = np.stack([frames.wrap_angle(phi), theta - self.theta_ref,
-                        frames.wrap_angle(psi - self.psi_ref)])
+        err[0] = frames.wrap_angle(phi)
+        err[1] = np.arcsin(np.minimum(np.maximum(2.0 * (ew * ey - ez * ex), -1.0), 1.0))
+        err[1] -= self.theta_ref
+        err[2] = frames.wrap_angle(
+            np.arctan2(2.0 * (ew * ez + ex * ey), 1.0 - 2.0 * (ey * ey + ez * ez))
+            - self.psi_ref)
         cphi, sphi = np.cos(phi), np.sin(phi)
         # Rates about the roll axis and the de-rotated (level-frame) pitch and yaw axes.
-        rate = np.stack([p, q * cphi - r * sphi, q * sphi + r * cphi])
+        rate[0] = p
+        rate[1] = q * cphi - r * sphi
+        rate[2] = q * sphi + r * cphi
         tau = -(self.kp * err + self.kd * rate + self.ki * self.integ)
         tau[0] += self.ff * pl.s_prop * pl.prop_torque(x[10], u)
-        tau_m = cphi * tau[1] + sphi * tau[2]
-        tau_n = -sphi * tau[1] + cphi * tau[2]
-        per_rad = pl.kf * np.maximum(u, self.u_min) ** 2  # fin force per rad, N
+        # Moments per rad of the virtual aileron, elevator and rudder at this speed.
+        per_rad = pl.kf * np.maximum(u, self.u_min) ** 2
         d_a = tau[0] / (4.0 * pl.rf * per_rad)
-        d_e = tau_m / (-2.0 * pl.xf * per_rad)
-        d_r = tau_n / (2.0 * pl.xf * per_rad)
+        d_e = (cphi * tau[1] + sphi * tau[2]) / (-2.0 * pl.xf * per_rad)
+        d_r = (cphi * tau[2] - sphi * tau[1]) / (2.0 * pl.xf * per_rad)
         cmd = d_a + pl.fin_sin * d_e + pl.fin_cos * d_r
-        saturated = np.any(np.abs(cmd) > pl.fin_max, axis=0)
-        active = (np.abs(err) < self.i_enable) & ~saturated
-        self.integ = np.clip(self.integ + np.where(active, err * self.dt, 0.0),
-                             -self.i_limit, self.i_limit)
-        return np.clip(cmd, -pl.fin_max, pl.fin_max)
+        limited = np.minimum(np.maximum(cmd, -pl.fin_max), pl.fin_max)
+        # Conditional integration: only small errors, and not while any fin saturates.
+        active = (np.abs(err) < self.i_enable) & np.all(limited == cmd, axis=0)
+        self.integ += active * (err * self.dt)
+        np.minimum(np.maximum(self.integ, -self.i_limit, out=self.integ), self.i_limit,
+                   out=self.integ)
+        return limited
 
 
-def _check_rate(scenario: ScenarioParams, rate_hz: float) -> tuple[int, int]:
+def _steps_per_period(name: str, rate_hz: Any, dt: float) -> int:
     """
-    Check the IMU rate against the step and duration.
+    Return the number of dynamics steps in one period of a rate.
+
+    :param name: parameter name for the error message.
+    :param rate_hz: rate, Hz.
+    :param dt: dynamics step, s.
+    :return: integer k with 1 / rate_hz = k * dt.
+    :raises ConfigError: naming the parameter when the rate is not 1 / (k * dt).
+    """
+    if isinstance(rate_hz, bool) or not isinstance(rate_hz, (int, float)) or not (
+            math.isfinite(rate_hz) and rate_hz > 0.0):
+        raise ConfigError(f'parameter {name!r}: expected a positive rate in Hz, '
+                          f'got {rate_hz!r}')
+    ratio = 1.0 / (rate_hz * dt)
+    per = int(round(ratio))
+    if per < 1 or abs(ratio - per) > 1e-9 * ratio:
+        raise ConfigError(f'parameter {name!r}: {rate_hz!r} Hz is not 1 / (k * dt) for an '
+                          f'integer k with scenario.dt = {dt!r} s')
+    return per
+
+
+def _sample_count(scenario: ScenarioParams, rate_hz: float) -> int:
+    """
+    Return the number of sample intervals K in the duration.
 
     :param scenario: scenario parameters.
-    :param rate_hz: IMU sample rate, Hz.
-    :return: (dynamics steps per sample, number of sample intervals K).
-    :raises ConfigError: naming rate_hz when it does not fit.
+    :param rate_hz: IMU sample rate, Hz (already checked).
+    :return: K = duration * rate_hz.
+    :raises ConfigError: naming rate_hz when the duration is not a whole number of samples.
     """
-    if not (isinstance(rate_hz, (int, float)) and math.isfinite(rate_hz) and rate_hz > 0.0):
-        raise ConfigError(f'parameter \'rate_hz\': expected a positive rate in Hz, '
-                          f'got {rate_hz!r}')
-    ratio = 1.0 / (rate_hz * scenario.dt)
-    per = int(round(ratio))
-    if per < 1 or abs(ratio - per) > 1e-9 * max(ratio, 1.0):
-        raise ConfigError(f'parameter \'rate_hz\': {rate_hz!r} Hz is not 1 / (k * dt) for an '
-                          f'integer k with scenario.dt = {scenario.dt!r} s')
     samples = scenario.duration * rate_hz
     count = int(round(samples))
     if count < 1 or abs(samples - count) > 1e-6:
-        raise ConfigError(f'parameter \'rate_hz\': scenario.duration = {scenario.duration!r} s '
+        raise ConfigError(f"parameter 'rate_hz': scenario.duration = {scenario.duration!r} s "
                           f'is not a whole number of samples at {rate_hz!r} Hz')
-    return per, count
+    return count
 
 
 def _initial_conditions(scenario: ScenarioParams, runs: int, rng: np.random.Generator | None,
@@ -728,7 +862,7 @@ def _initial_conditions(scenario: ScenarioParams, runs: int, rng: np.random.Gene
         values[:, 0] = np.maximum(values[:, 0], 0.0)
         values[:, 4] = np.maximum(values[:, 4], 0.0)
         values[:, 5] = np.maximum(values[:, 5], 0.0)
-    return {name: values[:, i] for i, name in enumerate(_DRAWS)}
+    return {name: values[:, i].copy() for i, name in enumerate(_DRAWS)}
 
 
 def simulate(vehicle: VehicleParams, scenario: ScenarioParams, autopilot: AutopilotParams, *,
@@ -738,10 +872,12 @@ def simulate(vehicle: VehicleParams, scenario: ScenarioParams, autopilot: Autopi
     Simulate R launches at once with fixed-step RK4 and sample them at the IMU rate.
 
     Inputs (motor command, fin deployment, cover drag, autopilot fin commands) are evaluated at
-    the start of each step and held over it; the autopilot runs at the dynamics rate on the
-    true state.  The quaternion is renormalised after every step; the position is integrated
-    with the trapezoidal rule.  ``v_dot`` and ``omega_dot`` are the model derivatives at each
-    sample (not finite differences), so ``f_frd`` is exact.
+    the start of each step and held over it; the autopilot updates at ``autopilot.rate_hz``
+    on the true state (ideal attitude, as paper Fig. 2) and its commands are held in between.
+    The quaternion is renormalised after every step; the position is integrated with the
+    trapezoidal rule.  ``v_dot`` and ``omega_dot`` are the model derivatives at each sample
+    (not finite differences), so ``f_frd`` is exact.  A zero cover-separation duration means
+    no cover event.
 
     :param vehicle: vehicle parameters.
     :param scenario: scenario parameters (duration, step, events, dispersions).
@@ -753,13 +889,16 @@ def simulate(vehicle: VehicleParams, scenario: ScenarioParams, autopilot: Autopi
     :param disperse: draw launch speed, tip-off rates, cover time and impulse and propeller
         torque scale per run from the scenario's sigmas (else all runs are nominal).
     :return: the sampled trajectory, leading axis = run.
-    :raises ConfigError: for an incompatible rate, a bad run count or a missing rng.
+    :raises ConfigError: for an incompatible rate_hz or autopilot.rate_hz, a bad run count or
+        a missing rng.
     """
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 1:
-        raise ConfigError(f'parameter \'runs\': expected an integer >= 1, got {runs!r}')
+        raise ConfigError(f"parameter 'runs': expected an integer >= 1, got {runs!r}")
     runs = int(runs)
-    per, count = _check_rate(scenario, rate_hz)
     dt = scenario.dt
+    per = _steps_per_period('rate_hz', rate_hz, dt)
+    count = _sample_count(scenario, rate_hz)
+    ap_per = _steps_per_period('autopilot.rate_hz', autopilot.rate_hz, dt)
     steps = per * count
     plant = _Plant(vehicle)
     init = _initial_conditions(scenario, runs, rng, disperse)
@@ -773,16 +912,15 @@ def simulate(vehicle: VehicleParams, scenario: ScenarioParams, autopilot: Autopi
     x[5] = init['tipoff_yaw_rate']
     x[6:10] = q0[:, None]
     theta_ref = tube[1] * DEG if autopilot.hold_tube_attitude else 0.0
-    ap = _Autopilot(vehicle, autopilot, plant, (theta_ref, tube[2] * DEG), dt, runs)
+    ap = _Autopilot(vehicle, autopilot, plant, (theta_ref, tube[2] * DEG), ap_per * dt, runs)
+    fin_cmd = np.zeros((4, runs))
 
     t_cover = init['cover_time']
     t_cover_end = t_cover + scenario.cover_separation_duration
     cover_len = max(scenario.cover_separation_duration, dt)
-    cover_rate_m = init['cover_impulse_pitch'] / cover_len
-    cover_rate_n = init['cover_impulse_yaw'] / cover_len
+    cover_moment = np.stack([init['cover_impulse_pitch'], init['cover_impulse_yaw']]) / cover_len
     torque_scale = init['prop_torque_scale']
-    zero_cmd = np.zeros((4, runs))
-    zero_r = np.zeros(runs)
+    zero_cover = (np.zeros(runs), np.zeros((2, runs)))
 
     n_s = count + 1
     xs_out = np.empty((n_s, _Plant.NX, runs))
@@ -796,16 +934,15 @@ def simulate(vehicle: VehicleParams, scenario: ScenarioParams, autopilot: Autopi
     eps = 1e-9 * dt
 
     def inputs(k: int) -> tuple:
+        nonlocal fin_cmd
         t = k * dt + eps
         n_cmd = plant.n_max if t >= scenario.motor_start_time else 0.0
         fin_on = t >= scenario.fin_deploy_time
         on = (t >= t_cover) & (t < t_cover_end)
-        if on.any():
-            cover = (plant.cover * on, cover_rate_m * on, cover_rate_n * on)
-        else:
-            cover = (zero_r, zero_r, zero_r)
-        cmd = ap.command(x) if t >= scenario.autopilot_enable_time else zero_cmd
-        return (n_cmd, fin_on) + cover + (torque_scale, cmd)
+        cover = (plant.cover * on, cover_moment * on) if on.any() else zero_cover
+        if k % ap_per == 0 and t >= scenario.autopilot_enable_time:
+            fin_cmd = ap.command(x)
+        return (n_cmd, fin_on) + cover + (torque_scale, fin_cmd)
 
     for k in range(steps + 1):
         inp = inputs(k)
@@ -847,5 +984,5 @@ def simulate(vehicle: VehicleParams, scenario: ScenarioParams, autopilot: Autopi
         v_dot_frd=np.ascontiguousarray(v_dot), omega_frd=np.ascontiguousarray(omega),
         omega_dot_frd=np.ascontiguousarray(derivs[..., 3:6]), f_frd=f_frd,
         p_ned=np.moveaxis(pos_out, -1, 0), rps=np.ascontiguousarray(states[..., 10]),
-        fins=np.ascontiguousarray(states[..., 11:15]), events=events,
+        fins=np.ascontiguousarray(states[..., 11:15]), events=events, launch=init,
         rate_hz=float(rate_hz), gravity=vehicle.gravity)

@@ -32,9 +32,10 @@ Topics (relative names, so a namespace or a remap moves them):
   end of the scenario.
 
 QoS: every publisher is RELIABLE (a reliable publisher serves both reliable and best-effort
-subscribers), KEEP_ALL when ``real_time_factor`` is 0 (as fast as possible: the node waits for
-every subscriber to acknowledge each block, so a subscriber that keeps up loses nothing), else
-KEEP_LAST with a depth of one second of samples.
+subscribers), KEEP_ALL when ``real_time_factor`` is 0 (as fast as possible: the writer keeps every sample
+until each reliable subscriber has acknowledged it, and the node waits for those
+acknowledgements before it reports the end, so a subscriber that keeps up loses nothing),
+else KEEP_LAST with a depth of one second of samples.
 """
 
 from __future__ import annotations
@@ -44,6 +45,12 @@ import math
 import sys
 import time
 
+from auv_attitude import convert
+from auv_attitude.core import frames, imu_model, vehicle
+from auv_attitude.core.dataset import LaunchConfig, make_launch_data
+from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.nodes.ros_params import declare_dataclass
+from geometry_msgs.msg import PoseStamped
 import numpy as np
 import rclpy
 from rclpy.duration import Duration
@@ -51,14 +58,6 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-from auv_attitude import convert
-from auv_attitude.core import frames, imu_model, vehicle
-from auv_attitude.core.dataset import LaunchConfig, make_launch_data
-from auv_attitude.core.params import ConfigError, from_mapping, param
-from auv_attitude.nodes.ros_params import declare_dataclass
-
-from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
@@ -198,8 +197,6 @@ class LaunchSim(Node):
             for k in range(self.next_index, end):
                 self._publish(k)
             self.next_index = end
-            for pub in (self.pub_raw, self.pub_true, self.pub_pose, self.pub_clock):
-                pub.wait_for_all_acked(Duration(seconds=10.0))
         else:
             sim_now_ns = (time.monotonic() - self.start_wall) * p.real_time_factor * 1e9
             while self.next_index < self.n_samples and self.t_ns[self.next_index] <= sim_now_ns:
@@ -211,7 +208,9 @@ class LaunchSim(Node):
     def _finish(self) -> None:
         self.done = True
         for pub in (self.pub_raw, self.pub_true, self.pub_pose, self.pub_clock):
-            pub.wait_for_all_acked(Duration(seconds=5.0))
+            if not pub.wait_for_all_acked(Duration(seconds=30.0)):
+                self.get_logger().warning(
+                    f'{pub.topic_name}: not every subscriber acknowledged every sample')
         msg = Header()
         convert.set_stamp(msg.stamp, int(self.t_ns[-1]))
         msg.frame_id = 'finished'

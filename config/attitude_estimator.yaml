@@ -1,0 +1,48 @@
+# Parameters of the attitude estimator (auv_attitude/core/estimators.py, EstimatorParams).
+# Flat names: load with auv_attitude.core.estimators.load_estimator_params(flat).
+# Frames: body FRD, world NED, Euler ZYX (the paper's roll, pitch nose-up, yaw).
+# Defaults here are identical to the dataclass defaults (test_estimators.py checks it).
+attitude_estimator:
+  ros__parameters:
+    method: weighted              # '', accel | gyro | complementary | weighted | improved
+    gravity: 9.80665              # m/s^2, norm-test reference; standard gravity
+    gyro_integration: quaternion  # '', quaternion (exact exp map) | euler (eq. 6, forward Euler)
+    rate_interpolation: trapezoid # '', trapezoid (mean of last two gyro samples) | hold
+    # Initial attitude.  launcher: the tube attitude at IMU power-on (launch_sim scenario
+    # tube_*_deg); accel_window: first stable accelerometer window (yaw from init_yaw_deg).
+    init_mode: launcher           # '', launcher | accel_window
+    init_roll_deg: 0.0            # deg, launcher roll; launch_sim scenario.tube_roll_deg
+    init_pitch_deg: 0.0           # deg, launcher pitch (nose up +); scenario.tube_pitch_deg
+    init_yaw_deg: 0.0             # deg, launcher yaw; scenario.tube_yaw_deg
+    init_window: 0.5              # s, accel_window: stable time before the first estimate
+    init_norm_threshold: 0.01     # '', accel_window: max |norm(f) - g| / g; design
+    init_rate_threshold: 0.05     # rad/s, accel_window: max norm(omega); design
+    # Complementary filter, eq. 7 (no gating).  Least-squares output-error fit:
+    #   auv_attitude.core.tuning.design_complementary_gains(
+    #       LaunchConfig.from_flat(load_parameter_file('config/launch_sim.yaml', 'launch_sim')),
+    #       runs_train=100, runs_val=500, seed=100, rate_hz=100.0)
+    #   (training seed 100, validation seed 101, window 0-20 s, zeta >= 0.5, other
+    #   parameters at these defaults)
+    #   -> Kp 0.009760 rad/s, Ki 2.862e-07 rad^2/s^2 (zeta 9.12, omega_n 5.3e-4 rad/s);
+    #   RMS roll/pitch train 0.299/0.431 deg, validation (500 runs) 0.281/0.428 deg.
+    #   With these launch accelerations the best ungated eq. 7 barely uses the accelerometer.
+    cf_kp: 0.009760173238033992 # rad/s, Kp of eq. 7; LS fit above
+    cf_ki: 2.861771520162061e-07 # rad^2/s^2, Ki of eq. 7; LS fit above
+    # Weighted fusion, eq. 8 (paper sec. 6): W_accel = sigmoid(norm test) * linear(rate test).
+    weighted_norm_threshold: 0.003  # '', |norm(f) - g| / g where the sigmoid is 1/2; paper 0.3 %
+    weighted_norm_width: 0.0005   # '', sigmoid width (1/slope); research notes 5.6
+    weighted_norm_tau: 0.0        # s, low-pass of the norm error (0 = raw, as the paper)
+    weighted_rate_threshold: 0.1  # rad/s, norm(omega) where the rate weight reaches 0; paper
+    maneuver_gyro_below: 0.1      # '', accel weight below which a sample is 'high maneuver'
+    maneuver_accel_above: 0.9     # '', accel weight above which a sample is 'stable'
+    # Improved: gated quaternion filter (Mahony-type), see estimators.py.  Gains chosen on
+    # launch Monte Carlo runs (seed 2, 200 runs), reported on seed 1 (500 runs).
+    improved_kp: 0.05             # rad/s, gravity-direction correction gain at full gate
+    improved_ki: 0.0              # 1/s^2, gyro-bias integral gain (0: measured no gain)
+    improved_bias_limit: 0.01     # rad/s, clip of the bias estimate; 5 x Table 1 gyro bias
+    improved_norm_threshold: 0.003  # '', low-passed norm error where the gate is 1/2; paper
+    improved_norm_width: 0.0005   # '', sigmoid width of the norm gate; research notes 5.6
+    improved_norm_tau: 0.2        # s, low-pass of the norm error; research notes 5.6
+    improved_rate_threshold: 0.1  # rad/s, norm(omega - bias) where the rate gate is 0; paper
+    improved_hold_time: 0.5       # s, gate held shut after a high-maneuver sample; design
+    improved_speed: 0.0           # m/s, nominal speed for omega x v compensation (0 = off)
