@@ -23,6 +23,7 @@ setup(
     entry_points={
         'console_scripts': [
             'launch_sim = auv_attitude.nodes.launch_sim:main',
+            'attitude_estimator = auv_attitude.nodes.attitude_estimator:main',
             'auv-attitude = auv_attitude.cli:main',
         ],
     },

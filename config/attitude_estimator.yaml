@@ -46,3 +46,16 @@ attitude_estimator:
     improved_rate_threshold: 0.1  # rad/s, norm(omega - bias) where the rate gate is 0; paper
     improved_hold_time: 0.5       # s, gate held shut after a high-maneuver sample; design
     improved_speed: 0.0           # m/s, nominal speed for omega x v compensation (0 = off)
+    # Node (auv_attitude/nodes/attitude_estimator.py, NodeParams)
+    node:
+      reliability: best_effort    # QoS of the imu/data_raw subscription: best_effort | reliable
+      depth: 5                    # messages, subscription depth (sensor-data QoS uses 5)
+      world_frame_id: odom        # frame_id of attitude/pose (ENU world, REP 105)
+      roll_pitch_stddev: 0.01     # rad, reported roll/pitch stddev in orientation_covariance
+      yaw_stddev: 1.0             # rad, reported yaw stddev (yaw is unobservable)
+      diagnostics_period: 1.0     # s, period of /diagnostics
+    # Input checks (auv_attitude/core/input_guard.py, GuardParams)
+    input:
+      max_gap: 0.5                # s, a longer stamp gap resets (re-initialise from the accel)
+      reset_jump: 1.0             # s, a larger backwards jump is a restart (launcher attitude)
+      min_accel_norm: 0.1         # m/s^2, smaller specific-force norms are a dead sensor

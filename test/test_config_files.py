@@ -23,8 +23,10 @@ defaults, the code defaults and what a node loads can never drift apart.
 import dataclasses
 from pathlib import Path
 
-from auv_attitude.core import imu_model, vehicle
+from auv_attitude.core import estimators, imu_model, vehicle
+from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
+from auv_attitude.nodes.attitude_estimator import NodeParams
 from auv_attitude.nodes.launch_sim import LaunchSimParams
 import pytest
 
@@ -33,6 +35,8 @@ CONFIG = Path(__file__).resolve().parents[1] / 'config'
 LAUNCH_SIM = [(LaunchSimParams, ''), (vehicle.VehicleParams, 'vehicle.'),
               (vehicle.ScenarioParams, 'scenario.'), (vehicle.AutopilotParams, 'autopilot.'),
               (imu_model.ImuSpec, 'imu.')]
+ESTIMATOR = [(estimators.EstimatorParams, ''), (NodeParams, 'node.'), (GuardParams, 'input.')]
+FILES = [('launch_sim', LAUNCH_SIM), ('attitude_estimator', ESTIMATOR)]
 
 
 def _expected(sections):
@@ -43,12 +47,13 @@ def _expected(sections):
     return out
 
 
-def test_launch_sim_yaml_matches_the_dataclasses():
-    flat = load_parameter_file(CONFIG / 'launch_sim.yaml', 'launch_sim')
-    expected = _expected(LAUNCH_SIM)
+@pytest.mark.parametrize('node, sections', FILES)
+def test_node_yaml_matches_the_dataclasses(node, sections):
+    flat = load_parameter_file(CONFIG / f'{node}.yaml', node)
+    expected = _expected(sections)
     assert sorted(set(flat) - set(expected)) == [], 'keys in the YAML the code does not know'
     missing = sorted(set(expected) - set(flat))
-    assert missing == [], 'parameters missing from config/launch_sim.yaml'
+    assert missing == [], f'parameters missing from config/{node}.yaml'
     for key, value in expected.items():
         got = flat[key]
         assert type(got) is type(value), f'{key}: YAML type {type(got).__name__} ' \
@@ -57,7 +62,7 @@ def test_launch_sim_yaml_matches_the_dataclasses():
 
 
 def test_every_parameter_documents_its_unit_and_description():
-    for cls, prefix in LAUNCH_SIM:
+    for cls, prefix in LAUNCH_SIM + ESTIMATOR:
         for f in dataclasses.fields(cls):
             assert 'unit' in f.metadata, prefix + f.name
             assert len(f.metadata['description']) > 10, prefix + f.name

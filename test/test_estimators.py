@@ -107,7 +107,8 @@ def test_every_field_documented_and_yaml_matches_defaults() -> None:
     """Check: every field documented and yaml matches defaults."""
     flat = load_parameter_file(CONFIG, 'attitude_estimator')
     fields = {f.name: f for f in dataclasses.fields(est.EstimatorParams)}
-    assert set(flat) == set(fields)
+    # Dotted names (node.*, input.*) belong to the ROS node; test_config_files checks them.
+    assert {k for k in flat if '.' not in k} == set(fields)
     defaults = est.EstimatorParams()
     for name, f in fields.items():
         assert f.metadata['unit'] is not None and f.metadata['description'], name

@@ -67,6 +67,8 @@ class InputGuard:
         self.params = params
         self.last_ns: int | None = None
         self.counts = dict.fromkeys(COUNTERS, 0)
+        #: Why the last RESET happened: 'restart' or 'gap'.
+        self.last_reset_reason: str | None = None
 
     def check(self, t_ns: int, f: np.ndarray, omega: np.ndarray) -> tuple[str, float | None]:
         """
@@ -107,6 +109,7 @@ class InputGuard:
     def _reset(self, reason: str, t_ns: int) -> tuple[str, None]:
         self.counts[reason] += 1
         self.counts['resets'] += 1
+        self.last_reset_reason = reason
         self.counts['accepted'] += 1
         self.last_ns = t_ns
         return RESET, None

@@ -32,8 +32,8 @@ Topics (relative names, so a namespace or a remap moves them):
   end of the scenario.
 
 QoS: every publisher is RELIABLE (a reliable publisher serves both reliable and best-effort
-subscribers), KEEP_ALL when ``real_time_factor`` is 0 (as fast as possible: the writer keeps every sample
-until each reliable subscriber has acknowledged it, and the node waits for those
+subscribers), KEEP_ALL when ``real_time_factor`` is 0 (as fast as possible: the writer keeps
+every sample until each reliable subscriber has acknowledged it, and the node waits for those
 acknowledgements before it reports the end, so a subscriber that keeps up loses nothing),
 else KEEP_LAST with a depth of one second of samples.
 """

@@ -60,19 +60,22 @@ def descriptor(name: str, meta: dict[str, Any], default: Any, *,
     return desc
 
 
-def declare_dataclass(node, cls: type, *, prefix: str, read_only: bool = True) -> dict[str, Any]:
+def declare_dataclass(node, cls: type, *, prefix: str,
+                      tunable: tuple[str, ...] = ()) -> dict[str, Any]:
     """
     Declare every field of ``cls`` as a parameter ``<prefix><field>`` and read them back.
 
     :param node: the rclpy node.
     :param cls: a configuration dataclass type.
     :param prefix: dotted prefix, e.g. ``'vehicle.'``.
-    :param read_only: declare the parameters read-only (structural).
+    :param tunable: field-name prefixes of the parameters that may change at run time; all
+        others are read-only (structural).
     :return: flat mapping of the declared names to their values.
     """
     values = {}
     for field in dataclasses.fields(cls):
         name = prefix + field.name
+        read_only = not field.name.startswith(tunable) if tunable else True
         default = list(field.default) if isinstance(field.default, tuple) else field.default
         value = node.declare_parameter(
             name, default, descriptor(name, dict(field.metadata), field.default,

@@ -1,0 +1,204 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+In-process tests of the ``attitude_estimator`` node.
+
+A recorded sample stream (one simulated launch) is published as sensor_msgs/Imu into the node
+on a private context; its outputs must equal the batch core's on the same samples, and bad
+input must be counted, never published as NaN.
+"""
+
+import dataclasses
+from pathlib import Path
+import time
+
+from auv_attitude import convert
+from auv_attitude.core import estimators, frames
+from auv_attitude.core.dataset import LaunchConfig, make_launch_data
+from auv_attitude.core.params import load_parameter_file
+from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu
+
+pytestmark = pytest.mark.ros
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+LOSSLESS = {'node.reliability': 'reliable', 'node.depth': 5000}
+
+
+@pytest.fixture(scope='module')
+def stream():
+    """Return 3 s of one simulated launch: stamps (ns), f and omega in FLU."""
+    flat = load_parameter_file(CONFIG / 'launch_sim.yaml', 'launch_sim')
+    config = LaunchConfig.from_flat(flat)
+    config = dataclasses.replace(config, scenario=dataclasses.replace(config.scenario,
+                                                                      duration=3.0))
+    data = make_launch_data(config, rate_hz=100.0, runs=1, seed=11)
+    t_ns = np.round(data.t * 1e9).astype(np.int64)
+    return t_ns, frames.frd_to_flu(data.f_meas[0]), frames.frd_to_flu(data.omega_meas[0])
+
+
+def feed(samples, overrides, *, after=None, settle=0.5):
+    """Publish samples into a fresh node; return the node and what came out."""
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    node = probe = None
+    out = {'imu/data': [], 'attitude/weights': [], '/diagnostics': []}
+    try:
+        node = AttitudeEstimator(
+            context=context,
+            cli_args=['--ros-args', '--params-file', str(CONFIG / 'attitude_estimator.yaml')],
+            parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+        probe = rclpy.create_node('probe', context=context)
+        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_ALL, depth=1000)
+        pub = probe.create_publisher(Imu, 'imu/data_raw', qos)
+        probe.create_subscription(Imu, 'imu/data', out['imu/data'].append, qos)
+        probe.create_subscription(Vector3Stamped, 'attitude/weights',
+                                  out['attitude/weights'].append, qos)
+        probe.create_subscription(DiagnosticArray, '/diagnostics', out['/diagnostics'].append,
+                                  10)
+        executor.add_node(node)
+        executor.add_node(probe)
+        deadline = time.monotonic() + 10.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        for t_ns, f, w in samples:
+            msg = Imu()
+            convert.fill_imu(msg, t_ns=int(t_ns), frame_id='imu_link', f_flu=f, omega_flu=w,
+                             accel_var=np.full(3, 1e-4), gyro_var=np.full(3, 1e-5))
+            pub.publish(msg)
+            executor.spin_once(timeout_sec=0.0)
+        if after is not None:
+            after(node, executor)
+        deadline = time.monotonic() + 20.0
+        quiet = time.monotonic()
+        count = -1
+        while time.monotonic() < deadline and time.monotonic() - quiet < settle:
+            executor.spin_once(timeout_sec=0.01)
+            if len(out['imu/data']) != count:
+                count, quiet = len(out['imu/data']), time.monotonic()
+        end = time.monotonic() + 1.2
+        while time.monotonic() < end and not out['/diagnostics']:
+            executor.spin_once(timeout_sec=0.05)
+        return node, out
+    finally:
+        executor.shutdown()
+        for n in (node, probe):
+            if n is not None:
+                n.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def _quats(msgs):
+    return np.array([[m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w]
+                     for m in msgs])
+
+
+@pytest.mark.parametrize('method', estimators.METHODS)
+def test_live_node_equals_the_batch_core(stream, method):
+    t_ns, f, w = stream
+    node, out = feed(zip(t_ns, f, w), {**LOSSLESS, 'method': method})
+    assert len(out['imu/data']) == t_ns.size
+    got = _quats(out['imu/data'])
+    params = node.params
+    batch = estimators.run(params, frames.flu_to_frd(f)[None], frames.flu_to_frd(w)[None],
+                           t_ns * 1e-9)
+    want = frames.q_ned_frd_to_enu_flu(batch.q_ned_frd[0])
+    np.testing.assert_allclose(got, want, atol=1e-9)
+    weights = np.array([[m.vector.x, m.vector.y, m.vector.z] for m in out['attitude/weights']])
+    np.testing.assert_allclose(weights[:, 0], batch.w_accel[0], atol=1e-12)
+    np.testing.assert_array_equal(weights[:, 2], batch.maneuver[0])
+    # REP 145: the input is passed through, orientation and its covariance are filled.
+    first = out['imu/data'][0]
+    assert first.header.frame_id == 'imu_link'
+    assert convert.stamp_to_ns(first.header.stamp) == t_ns[0]
+    assert first.orientation_covariance[0] == pytest.approx(1e-4)
+    assert first.linear_acceleration.z == pytest.approx(f[0, 2])
+
+
+def test_bad_input_is_counted_and_never_published_as_nan(stream):
+    t_ns, f, w = stream
+    samples = [(t_ns[k], f[k], w[k]) for k in range(50)]
+    nan_f = f[50].copy()
+    nan_f[1] = np.nan
+    samples += [
+        (t_ns[50], nan_f, w[50]),                    # non-finite: skipped
+        (t_ns[49], f[49], w[49]),                    # repeated stamp: skipped
+        (t_ns[40], f[40], w[40]),                    # 0.09 s backwards: skipped
+        (t_ns[51], np.zeros(3), w[51]),              # dead accelerometer: skipped
+        (t_ns[52], f[52], np.array([np.inf, 0, 0])),  # non-finite gyro: skipped
+    ]
+    samples += [(t_ns[k], f[k], w[k]) for k in range(53, 100)]
+    samples += [(t_ns[k] + 2_000_000_000, f[k], w[k]) for k in range(100, 120)]  # gap: reset
+    samples += [(t_ns[k], f[k], w[k]) for k in range(0, 30)]  # restarted stream: reset
+    node, out = feed(samples, LOSSLESS)
+    counts = node.guard.counts
+    assert counts['nonfinite'] == 2
+    assert counts['duplicate'] == 1
+    assert counts['backwards'] == 1
+    assert counts['zero_norm'] == 1
+    assert counts['gap'] == 1 and counts['restart'] == 1 and counts['resets'] == 2
+    assert len(out['imu/data']) == len(samples) - 5
+    q = _quats(out['imu/data'])
+    assert np.all(np.isfinite(q))
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-9)
+    # After the gap the node re-initialises from a stable accelerometer window, which the
+    # launch transient does not offer: orientation is reported as unknown meanwhile.
+    after_gap = out['imu/data'][97:117]
+    assert all(m.orientation_covariance[0] == -1.0 for m in after_gap)
+    # After the restart it starts again from the launcher attitude.
+    assert out['imu/data'][-30].orientation_covariance[0] > 0.0
+    diag = {kv.key: kv.value for kv in out['/diagnostics'][-1].status[0].values}
+    assert diag['nonfinite'] == '2' and diag['resets'] == '2'
+
+
+def test_gains_change_at_run_time_and_bad_values_are_refused(stream):
+    results = {}
+
+    def change(node, executor):
+        results['ok'] = node.set_parameters([Parameter('weighted_norm_threshold', value=0.01)])
+        results['range'] = node.set_parameters([Parameter('weighted_norm_threshold',
+                                                          value=5.0)])
+        results['ro'] = node.set_parameters([Parameter('method', value='gyro')])
+
+    t_ns, f, w = stream
+    node, _ = feed(zip(t_ns[:10], f[:10], w[:10]), LOSSLESS, after=change)
+    assert results['ok'][0].successful
+    assert node.params.weighted_norm_threshold == 0.01
+    assert not results['range'][0].successful
+    assert not results['ro'][0].successful
+    assert node.params.method == 'weighted'
+
+
+def test_wrong_parameters_are_refused_with_their_name():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        with pytest.raises(Exception, match='method'):
+            AttitudeEstimator(context=context,
+                              parameter_overrides=[Parameter('method', value='kalman')])
+        with pytest.raises(Exception, match='node.reliability'):
+            AttitudeEstimator(context=context,
+                              parameter_overrides=[Parameter('node.reliability', value='x')])
+    finally:
+        rclpy.try_shutdown(context=context)
