@@ -17,6 +17,8 @@ The ``auv-attitude`` command.
 
 ``auv-attitude run``        the main job: the simulated launch as a real ROS graph, with a summary
 ``auv-attitude plot``       PNGs of the paper's Figures 2-4 (truth, accelerometer, gyro)
+``auv-attitude montecarlo`` N launches, all five estimators, the paper's Table 2 and Figs. 5-10
+``auv-attitude bench``      time of the batched estimators and speed-up over a plain Python loop
 """
 
 from __future__ import annotations
@@ -97,6 +99,95 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def _estimator_params(path: Path | None):
+    from auv_attitude.core.estimators import load_estimator_params
+    from auv_attitude.runner import config_file
+    path = path or config_file('attitude_estimator.yaml')
+    return path, load_estimator_params(load_parameter_file(path, 'attitude_estimator'))
+
+
+def _with_duration(config, duration: float | None):
+    import dataclasses
+    if duration is None:
+        return config
+    return dataclasses.replace(config, scenario=dataclasses.replace(config.scenario,
+                                                                    duration=duration))
+
+
+def _progress(prefix: str):
+    start = time.monotonic()
+
+    def say(text: str) -> None:
+        print(f'[{prefix} {time.monotonic() - start:6.1f} s] {text}', file=sys.stderr, flush=True)
+    return say
+
+
+def cmd_montecarlo(args) -> int:
+    """Run N launches and all estimators; print Table 2; write json, plots, npz."""
+    from auv_attitude.core import montecarlo
+    targets = [p for p in (args.json, args.export) if p is not None]
+    if args.json is not None and args.export is not None and (
+            args.json.resolve() == args.export.resolve()):
+        print('auv-attitude montecarlo: --json and --export name the same file', file=sys.stderr)
+        return 2
+    existing = [p for p in targets if p.exists()]
+    if existing and not args.force:
+        print(f'auv-attitude montecarlo: {", ".join(map(str, existing))} already exists; '
+              'pass --force to overwrite', file=sys.stderr)
+        return 1
+    if args.runs < 1:
+        print('auv-attitude montecarlo: --runs must be >= 1', file=sys.stderr)
+        return 2
+    sim_path, config = _launch_config(args.config_sim)
+    est_path, params = _estimator_params(args.config_estimator)
+    config = _with_duration(config, args.duration)
+    say = _progress('montecarlo')
+    result = montecarlo.run_montecarlo(config, params, runs=args.runs, seed=args.seed,
+                                       rate_hz=args.rate_hz, disperse=args.disperse,
+                                       progress=say)
+    print(montecarlo.format_table(result), flush=True)
+    extra = {'config_files': {'launch_sim': str(sim_path), 'attitude_estimator': str(est_path)},
+             'duration_override_s': args.duration}
+    if args.budget:
+        budget_runs = args.budget_runs or args.runs
+        budget = montecarlo.error_budget(config, params, runs=budget_runs, seed=args.seed,
+                                         rate_hz=args.rate_hz, disperse=args.disperse,
+                                         progress=say)
+        print()
+        print(montecarlo.format_budget(budget), flush=True)
+        extra['error_budget'] = budget
+    if args.plots is not None:
+        from auv_attitude import plots
+        say(f'writing figures 5-10 to {args.plots} ...')
+        for path in plots.montecarlo_figures(result, args.plots):
+            say(f'wrote {path}')
+    if args.export is not None:
+        say(f'writing {args.export} ...')
+        montecarlo.export_npz(result, args.export)
+        say(f'wrote {args.export}')
+    if args.json is not None:
+        montecarlo.write_json(montecarlo.to_json_dict(result, extra=extra), args.json)
+        say(f'wrote {args.json}')
+    timings = ', '.join(f'{k} {v:.2f} s' for k, v in result.timings.items())
+    say(f'done: {timings}')
+    return 0
+
+
+def cmd_bench(args) -> int:
+    """Time the batched estimators and their speed-up over the plain Python loop."""
+    from auv_attitude.core import montecarlo
+    _, config = _launch_config(args.config_sim)
+    _, params = _estimator_params(args.config_estimator)
+    config = _with_duration(config, args.duration)
+    bench = montecarlo.benchmark(config, params, runs=args.runs, seed=args.seed,
+                                 rate_hz=args.rate_hz, ref_runs=args.ref_runs,
+                                 progress=_progress('bench'))
+    print(montecarlo.format_benchmark(bench), flush=True)
+    if args.json is not None:
+        montecarlo.write_json(bench, args.json)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of the command."""
     parser = argparse.ArgumentParser(prog='auv-attitude', description=__doc__,
@@ -121,6 +212,45 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument('--rate-hz', type=float, default=100.0)
     plot.add_argument('--config', type=Path, help='launch_sim parameter file')
     plot.set_defaults(func=cmd_plot)
+
+    mc = sub.add_parser('montecarlo', help="N launches, all estimators, the paper's Table 2",
+                        description='Run N simulated launches (sensor errors drawn per run) and '
+                                    'all five estimators on the same draws; print a table '
+                                    "shaped like the paper's Table 2 with its numbers beside "
+                                    'ours. Progress goes to stderr, the table to stdout.')
+    mc.add_argument('--runs', type=int, default=500, help='number of runs (default 500)')
+    mc.add_argument('--seed', type=int, default=1, help='seed of all draws (default 1)')
+    mc.add_argument('--rate-hz', type=float, default=100.0, help='IMU rate, Hz (default 100)')
+    mc.add_argument('--duration', type=float,
+                    help='simulated time, s (default: scenario.duration of the config, 20 s)')
+    mc.add_argument('--disperse', action='store_true',
+                    help='also draw launch dispersions per run (scenario.sigma_*)')
+    mc.add_argument('--json', type=Path, help='write the summary as JSON here')
+    mc.add_argument('--plots', type=Path, help="write the paper's Figures 5-10 as PNGs here")
+    mc.add_argument('--export', type=Path,
+                    help='write the runs as .npz (FLU/ENU IMU and truth, Euler deg) here')
+    mc.add_argument('--force', action='store_true',
+                    help='overwrite existing --json / --export files')
+    mc.add_argument('--budget', action='store_true',
+                    help='also measure the error budget (one IMU error term at a time)')
+    mc.add_argument('--budget-runs', type=int, help='runs per budget case (default --runs)')
+    mc.add_argument('--config-sim', type=Path,
+                    help='launch_sim parameter file (default: the shipped one)')
+    mc.add_argument('--config-estimator', type=Path,
+                    help='attitude_estimator parameter file (default: the shipped one)')
+    mc.set_defaults(func=cmd_montecarlo)
+
+    bench = sub.add_parser('bench', help='time the estimators; speed-up over a Python loop')
+    bench.add_argument('--runs', type=int, default=500, help='runs (default 500)')
+    bench.add_argument('--ref-runs', type=int, default=5,
+                       help='runs of the plain-loop reference, scaled per sample (default 5)')
+    bench.add_argument('--seed', type=int, default=0)
+    bench.add_argument('--rate-hz', type=float, default=100.0)
+    bench.add_argument('--duration', type=float, help='simulated time, s (default 20 s)')
+    bench.add_argument('--json', type=Path, help='also write the numbers as JSON here')
+    bench.add_argument('--config-sim', type=Path, help='launch_sim parameter file')
+    bench.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
+    bench.set_defaults(func=cmd_bench)
     return parser
 
 

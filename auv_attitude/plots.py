@@ -101,3 +101,194 @@ def figure_gyro(t, omega_true, omega_meas, path, max_runs=10) -> Path:
     """
     return _three_axes(t, np.degrees(omega_true), np.degrees(omega_meas), ['p', 'q', 'r'],
                        'deg/s', 'Fig. 4: error-modelled gyro (FRD)', path, max_runs)
+
+
+# --- Monte Carlo figures (paper Figs. 5-10) ---------------------------------------------------
+
+PHASE_EDGES = (4.0, 6.0)  # s, transient | blending | steady (auv_attitude.core.metrics.PHASES)
+EULER_LABELS = ('roll phi [deg]', 'pitch theta [deg]')
+
+
+def _same_truth(euler_true) -> bool:
+    e = np.asarray(euler_true)
+    return e.ndim == 2 or bool(np.all(e == e[:1]))
+
+
+def _mark_phases(ax) -> None:
+    for edge in PHASE_EDGES:
+        ax.axvline(edge, color='0.5', linestyle=':', linewidth=1.0)
+
+
+def _estimates_deg(euler_true, err_deg):
+    """Return estimates as truth + wrapped error, deg, so +-180 deg wraps never draw jumps."""
+    true = np.degrees(np.unwrap(np.asarray(euler_true)[..., :2], axis=-2))
+    return true, true + np.asarray(err_deg)[..., :2]
+
+
+def figure_attitude_runs(t, euler_true, err_deg, path, title, max_runs=10) -> Path:
+    """
+    Write roll and pitch of several runs of one estimator over the truth (paper Figs. 5-7, 9).
+
+    :param t: (S,) s.
+    :param euler_true: (R, S, 3) or (S, 3) true roll, pitch, yaw rad (paper convention).
+    :param err_deg: (R, S, 3) wrapped estimate-minus-truth errors deg (NaN: no estimate).
+    :param path: output PNG.
+    :param title: figure title.
+    :param max_runs: number of runs drawn.
+    :return: the path written.
+    """
+    truth = np.asarray(euler_true)
+    if truth.ndim == 2:
+        truth = np.broadcast_to(truth, np.shape(err_deg))
+    n = min(int(max_runs), truth.shape[0])
+    true, est = _estimates_deg(truth[:n], np.asarray(err_deg)[:n])
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
+    common = _same_truth(truth[:n])
+    for i, ax in enumerate(axes):
+        for r in range(n):
+            line, = ax.plot(t, est[r, :, i], linewidth=0.7, alpha=0.8)
+            if not common:
+                ax.plot(t, true[r, :, i], color=line.get_color(), linestyle='--', linewidth=0.8)
+        if common:
+            ax.plot(t, true[0, :, i], **TRUE_STYLE)
+        _mark_phases(ax)
+        ax.set_ylabel(EULER_LABELS[i])
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f'{title} ({n} runs; truth dashed)')
+    if common:
+        axes[0].legend(loc='upper right')
+    axes[-1].set_xlabel('time since IMU power-on [s]')
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def figure_weights(t, w_gyro, w_accel, path, max_runs=1) -> Path:
+    """
+    Write the fusion weights over time (paper Fig. 8): W_gyro and W_accel of eq. (8).
+
+    :param t: (S,) s.
+    :param w_gyro: (R, S) gyro weight, 0..1.
+    :param w_accel: (R, S) accelerometer weight, 0..1 (= 1 - w_gyro).
+    :param path: output PNG.
+    :param max_runs: number of single runs drawn thin behind the mean over all runs.
+    :return: the path written.
+    """
+    w_gyro = np.asarray(w_gyro, dtype=float)
+    w_accel = np.asarray(w_accel, dtype=float)
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    for ax, w, name, color in ((axes[0], w_gyro, 'W_gyro', 'tab:red'),
+                               (axes[1], w_accel, 'W_accel', 'tab:green')):
+        for r in range(min(int(max_runs), w.shape[0])):
+            ax.plot(t, w[r], color=color, linewidth=0.5, alpha=0.4,
+                    label='one run' if r == 0 else None)
+        ax.plot(t, np.mean(w, axis=0), color=color, linewidth=2.0,
+                label=f'mean of {w.shape[0]} runs')
+        _mark_phases(ax)
+        ax.set_ylabel(name)
+        ax.set_ylim(-0.05, 1.05)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='center right')
+    axes[0].set_title('Fig. 8: weight functions of the proposed (weighted) estimator')
+    axes[-1].set_xlabel('time since IMU power-on [s]  (dotted: 4 s and 6 s phase edges)')
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def figure_mean(t, euler_true, err_by_label, path) -> Path:
+    """
+    Write the mean over all runs of several estimators over the truth (paper Fig. 10).
+
+    :param t: (S,) s.
+    :param euler_true: (R, S, 3) or (S, 3) true roll, pitch, yaw rad.
+    :param err_by_label: {label: (R, S, 3) wrapped errors deg}, drawn in this order.
+    :param path: output PNG.
+    :return: the path written.
+    """
+    truth = np.asarray(euler_true)
+    if truth.ndim == 2:
+        truth = truth[None]
+    true = np.mean(np.degrees(np.unwrap(truth[..., :2], axis=-2)), axis=0)
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
+    runs = 0
+    for label, err in err_by_label.items():
+        err = np.asarray(err)
+        runs = err.shape[0]
+        mean_est = true + np.nanmean(err[..., :2], axis=0)
+        for i, ax in enumerate(axes):
+            ax.plot(t, mean_est[:, i], linewidth=1.3, label=label)
+    for i, ax in enumerate(axes):
+        ax.plot(t, true[:, i], **TRUE_STYLE)
+        _mark_phases(ax)
+        ax.set_ylabel(EULER_LABELS[i])
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f'Fig. 10: mean of {runs} Monte Carlo runs (truth dashed)')
+    axes[0].legend(loc='upper right')
+    axes[-1].set_xlabel('time since IMU power-on [s]')
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def figure_rms_over_time(t, err_by_label, path) -> Path:
+    """
+    Write the RMS over all runs of each estimator's error at every sample (companion of Fig. 10).
+
+    The mean of Fig. 10 hides zero-mean errors (a random gyro bias drifts either way); the
+    RMS across runs shows them growing with time.
+
+    :param t: (S,) s.
+    :param err_by_label: {label: (R, S, 3) wrapped errors deg}, drawn in this order.
+    :param path: output PNG.
+    :return: the path written.
+    """
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
+    runs = 0
+    for label, err in err_by_label.items():
+        err = np.asarray(err)
+        runs = err.shape[0]
+        with np.errstate(all='ignore'):
+            rms = np.sqrt(np.nanmean(np.square(err[..., :2]), axis=0))
+        for i, ax in enumerate(axes):
+            ax.plot(t, rms[:, i], linewidth=1.3, label=label)
+    for i, ax in enumerate(axes):
+        _mark_phases(ax)
+        ax.set_yscale('log')
+        ax.set_ylabel(f'RMS error {EULER_LABELS[i]}')
+        ax.grid(True, which='both', alpha=0.3)
+    axes[0].set_title(f'RMS across {runs} runs of the attitude error at each sample')
+    axes[0].legend(loc='best', fontsize='small')
+    axes[-1].set_xlabel('time since IMU power-on [s]')
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def montecarlo_figures(result, out) -> list[Path]:
+    """
+    Write the paper's Figures 5-10 (and the RMS-over-time companion of Fig. 10).
+
+    :param result: an :class:`auv_attitude.core.montecarlo.MonteCarloResult`.
+    :param out: output folder.
+    :return: the paths written (only the figures whose methods were run).
+    """
+    out = Path(out)
+    truth = result.data.euler
+    err = result.errors_deg
+    t = result.t
+    written = []
+    for fig, method, title, n in (
+            (5, 'accel', 'Fig. 5: attitude from the accelerometer', 10),
+            (6, 'gyro', 'Fig. 6: attitude from the gyro', 10),
+            (7, 'complementary', 'Fig. 7: complementary filter', 10),
+            (9, 'weighted', 'Fig. 9: proposed weighting function', 30)):
+        if method in err:
+            written.append(figure_attitude_runs(t, truth, err[method],
+                                                out / f'fig{fig}_{method}.png', title, n))
+    if 'weighted' in result.outputs:
+        o = result.outputs['weighted']
+        written.append(figure_weights(t, o.w_gyro, o.w_accel, out / 'fig8_weights.png'))
+    labels = {'gyro': 'gyro', 'accel': 'accelerometer', 'weighted': 'proposed (weighted)'}
+    means = {label: err[m] for m, label in labels.items() if m in err}
+    if means:
+        written.append(figure_mean(t, truth, means, out / 'fig10_mean.png'))
+    if err:
+        written.append(figure_rms_over_time(t, err, out / 'fig10b_rms_over_time.png'))
+    return sorted(written)

@@ -25,9 +25,15 @@ import pytest
 
 G0 = 9.80665
 SMALL_GRID = {'kp_grid': (0.03, 0.1, 0.3, 1.0, 3.0), 'zeta_grid': (0.5, 1.0, 2.0)}
+# Coarser still: one decade apart, enough to start the refinement on the right side.
+COARSE_GRID = {'kp_grid': (0.1, 1.0, 10.0), 'zeta_grid': (1.0, 2.0)}
+# The wobble is slow (0.2-0.3 rad/s) and the fitted bandwidths are below 5 rad/s, so 10 Hz
+# over 16 s resolves it; the cost of every filter run is proportional to the sample count.
+RATE_HZ = 10.0
+DURATION = 16.0
 
 
-def quasi_static(runs: int, seed: int, *, rate_hz: float = 25.0, duration: float = 24.0,
+def quasi_static(runs: int, seed: int, *, rate_hz: float = RATE_HZ, duration: float = DURATION,
                  accel_noise: float = 0.03, gyro_bias: float = 0.004
                  ) -> dict[str, np.ndarray]:
     """
@@ -107,14 +113,14 @@ def test_validation_on_held_out_runs(fitted: tuple[dict, dict]) -> None:
 
 
 def test_more_accel_noise_gives_lower_gain() -> None:
-    """Check: more accel noise gives lower gain."""
+    """Check: ten times the accel noise gives a clearly lower gain (same gyro, same motion)."""
     quiet = quasi_static(4, seed=5, accel_noise=0.01)
     noisy = quasi_static(4, seed=5, accel_noise=0.1)
     fq = tuning.fit_complementary_gains(quiet['f'], quiet['omega'], quiet['t'],
-                                        quiet['euler'], **SMALL_GRID)
+                                        quiet['euler'], **COARSE_GRID)
     fn = tuning.fit_complementary_gains(noisy['f'], noisy['omega'], noisy['t'],
-                                        noisy['euler'], **SMALL_GRID)
-    assert fn['kp'] < fq['kp']
+                                        noisy['euler'], **COARSE_GRID)
+    assert fn['kp'] < 0.5 * fq['kp']
 
 
 def test_window_restricts_the_objective() -> None:

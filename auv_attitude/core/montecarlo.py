@@ -376,7 +376,7 @@ def format_table(result: MonteCarloResult) -> str:
             f'{m} {n} of {result.runs * result.t.size}' for m, n in excluded.items()))
     else:
         lines.append('Every sample of every run has a valid estimate (none left out).')
-    return '\n'.join(lines)
+    return '\n'.join(line.rstrip() for line in lines)
 
 
 def error_budget(launch_config: dataset.LaunchConfig,
@@ -392,7 +392,8 @@ def error_budget(launch_config: dataset.LaunchConfig,
     trajectory), once per term with only that term of Table 1 on, and once with all of them.
     The same seed is used throughout, so the trajectory is common and the draws of a term are
     statistically those of the full run.  With independent terms the squared figures add
-    roughly (``rss_of_terms`` beside ``all``); large departures flag interactions.
+    roughly: ``rss_of_terms`` is ``sqrt(none^2 + sum(term^2 - none^2))``, to compare with
+    ``all``; a large departure flags an interaction between terms.
 
     :param launch_config: vehicle, scenario, autopilot and IMU (the full error spec).
     :param estimator_params: base parameters or {method: params}.
@@ -407,7 +408,7 @@ def error_budget(launch_config: dataset.LaunchConfig,
         'rss_of_terms': {method: {roll, pitch}}} with cases 'none', each term and 'all'.
     """
     spec = launch_config.imu
-    off = {name: 0.0 for name in ERROR_TERMS}
+    off = dict.fromkeys(ERROR_TERMS, 0.0)
     cases = [('none', dataclasses.replace(spec, **off))]
     for term in terms:
         cases.append((term, dataclasses.replace(spec, **{**off, term: getattr(spec, term)})))
@@ -427,8 +428,9 @@ def error_budget(launch_config: dataset.LaunchConfig,
                                 for k, a in enumerate(metrics.AXES)}
         _say(progress, f'error budget {i + 1}/{len(cases)} {name}: '
                        f'{time.perf_counter() - t0:.1f} s')
-    rss = {m: {a: math.sqrt(sum(rms_deg[term][m][a] ** 2 for term in ('none',) + tuple(terms)))
-               for a in metrics.AXES} for m in plist}
+    rss = {m: {a: math.sqrt(max(0.0, rms_deg['none'][m][a] ** 2 + sum(
+        rms_deg[term][m][a] ** 2 - rms_deg['none'][m][a] ** 2 for term in terms)))
+        for a in metrics.AXES} for m in plist}
     return {'runs': int(runs), 'seed': int(seed), 'rate_hz': float(rate_hz),
             'terms': list(terms), 'rms_deg': rms_deg, 'rss_of_terms': rss}
 
@@ -452,8 +454,8 @@ def format_budget(budget: Mapping[str, Any]) -> str:
 
     for name, values in rms_deg.items():
         lines.append(row(name, values))
-    lines.append(row('rss(none+terms)', budget['rss_of_terms']))
-    return '\n'.join(lines)
+    lines.append(row('sum of terms (rss)', budget['rss_of_terms']))
+    return '\n'.join(line.rstrip() for line in lines)
 
 
 def benchmark(launch_config: dataset.LaunchConfig,

@@ -1,0 +1,243 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Tests of the Monte Carlo: the metric, the JSON and NPZ outputs, determinism and the CLI."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+from auv_attitude import cli
+from auv_attitude.core import estimators as est
+from auv_attitude.core import frames, metrics, montecarlo
+from auv_attitude.core.dataset import LaunchConfig
+from auv_attitude.core.params import load_parameter_file
+from auv_attitude.runner import config_file
+import numpy as np
+import pytest
+
+RUNS = 8
+SEED = 5
+RATE_HZ = 100.0
+DURATION = 8.0  # s: long enough for all three phases (transient, blending, steady)
+G0 = 9.80665
+PNG_SIGNATURE = b'\x89PNG\r\n\x1a\n'
+
+
+def _config(duration: float) -> LaunchConfig:
+    cfg = LaunchConfig.from_flat(load_parameter_file(config_file('launch_sim.yaml'),
+                                                     'launch_sim'))
+    return dataclasses.replace(cfg, scenario=dataclasses.replace(cfg.scenario,
+                                                                 duration=duration))
+
+
+@pytest.fixture(scope='module')
+def config() -> LaunchConfig:
+    """Return the shipped launch configuration, shortened to DURATION."""
+    return _config(DURATION)
+
+
+@pytest.fixture(scope='module')
+def base() -> est.EstimatorParams:
+    """Return the shipped estimator parameters."""
+    return est.load_estimator_params(load_parameter_file(
+        config_file('attitude_estimator.yaml'), 'attitude_estimator'))
+
+
+@pytest.fixture(scope='module')
+def result(config: LaunchConfig, base: est.EstimatorParams) -> montecarlo.MonteCarloResult:
+    """Return one small Monte Carlo of all five methods."""
+    return montecarlo.run_montecarlo(config, base, runs=RUNS, seed=SEED, rate_hz=RATE_HZ)
+
+
+@pytest.fixture(scope='module')
+def exported(result: montecarlo.MonteCarloResult, tmp_path_factory) -> dict[str, np.ndarray]:
+    """Return the arrays read back from the exported .npz file."""
+    path = montecarlo.export_npz(result, tmp_path_factory.mktemp('npz') / 'mc.npz')
+    with np.load(path) as npz:
+        return {k: npz[k] for k in npz.files}
+
+
+def test_json_has_required_keys(result: montecarlo.MonteCarloResult) -> None:
+    """Check: the summary carries runs, seed, rate, duration and roll/pitch of five methods."""
+    doc = json.loads(json.dumps(montecarlo.to_json_dict(result)))
+    assert doc['runs'] == RUNS and doc['seed'] == SEED and doc['rate_hz'] == RATE_HZ
+    assert doc['duration_s'] == pytest.approx(DURATION)
+    assert set(doc['rms_deg']) == {'accel', 'gyro', 'complementary', 'weighted', 'improved'}
+    for m, v in doc['rms_deg'].items():
+        assert set(v) == {'roll', 'pitch'}
+        assert 0.0 < v['roll'] < 90.0 and 0.0 < v['pitch'] < 90.0
+        assert set(doc['tables'][m]['roll']['phases']) == set(metrics.PHASES)
+    assert doc['paper_rms_deg']['weighted'] == {'roll': 0.4411, 'pitch': 0.7421}
+
+
+def test_same_seed_is_bit_identical(result: montecarlo.MonteCarloResult,
+                                    config: LaunchConfig, base: est.EstimatorParams) -> None:
+    """Check: the same seed gives identical numbers; another seed does not."""
+    again = montecarlo.run_montecarlo(config, base, runs=RUNS, seed=SEED, rate_hz=RATE_HZ)
+    other = montecarlo.run_montecarlo(config, base, runs=RUNS, seed=SEED + 1, rate_hz=RATE_HZ)
+
+    def numbers(r: montecarlo.MonteCarloResult) -> str:
+        doc = montecarlo.to_json_dict(r)
+        del doc['timings_s']  # wall times are the only thing allowed to differ
+        return json.dumps(doc, sort_keys=True)
+
+    assert numbers(again) == numbers(result)
+    a, b = montecarlo.export_arrays(result), montecarlo.export_arrays(again)
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k].tobytes() == b[k].tobytes(), k
+    assert numbers(other) != numbers(result)
+    c = montecarlo.export_arrays(other)
+    assert not np.array_equal(c['accel'], a['accel'])
+    assert np.array_equal(c['euler_true_deg'], a['euler_true_deg'])  # launch is not dispersed
+
+
+def test_npz_shapes_and_frames(result: montecarlo.MonteCarloResult,
+                               exported: dict[str, np.ndarray]) -> None:
+    """Check: the export has the documented shapes and the ROS FLU/ENU frames."""
+    samples = result.t.size
+    assert exported['t'].shape == (samples,)
+    for name in ('accel', 'gyro', 'euler_true_deg') + tuple(
+            f'euler_{m}_deg' for m in est.METHODS):
+        assert exported[name].shape == (RUNS, samples, 3), name
+    assert exported['q_true'].shape == (RUNS, samples, 4)
+    # Steady, nearly level at the end: an FLU accelerometer reads about +g on z.
+    last = exported['accel'][:, -1]
+    assert np.all(np.abs(last[:, 2] - G0) < 0.1)
+    assert np.all(np.abs(last[:, :2]) < 0.5)
+    np.testing.assert_array_equal(exported['gyro'][..., 0], result.data.omega_meas[..., 0])
+    np.testing.assert_array_equal(exported['gyro'][..., 1:], -result.data.omega_meas[..., 1:])
+    np.testing.assert_allclose(np.linalg.norm(exported['q_true'], axis=-1), 1.0, atol=1e-12)
+    np.testing.assert_array_equal(exported['euler_true_deg'], np.degrees(result.data.euler))
+    # q_true is body FLU -> world ENU of the same attitude.
+    back = frames.quat_to_euler(frames.q_enu_flu_to_ned_frd(exported['q_true']))
+    err = frames.wrap_angle(back - result.data.euler)
+    assert np.max(np.abs(err)) < 1e-9
+
+
+def test_table_rms_equals_recomputation(result: montecarlo.MonteCarloResult,
+                                        exported: dict[str, np.ndarray]) -> None:
+    """Check: every RMS of the table follows from the exported arrays alone."""
+    t = exported['t']
+    for m in est.METHODS:
+        err = (exported[f'euler_{m}_deg'] - exported['euler_true_deg'] + 180.0) % 360.0 - 180.0
+        for i, axis in enumerate(metrics.AXES):
+            tab = result.tables[m][axis]
+            e = err[..., i]
+            assert tab['rms'] == pytest.approx(np.sqrt(np.nanmean(e ** 2)), rel=1e-9, abs=1e-12)
+            for name, (lo, hi) in metrics.PHASES.items():
+                sel = (t >= lo) & (t < hi)
+                assert tab['phases'][name] == pytest.approx(
+                    np.sqrt(np.nanmean(e[:, sel] ** 2)), rel=1e-9, abs=1e-12)
+            per_run = np.sqrt(np.nanmean(e ** 2, axis=1))
+            assert tab['run_rms_std'] == pytest.approx(np.std(per_run), rel=1e-9, abs=1e-12)
+    # The accelerometer is fooled by the launch accelerations: pitch far worse in the transient.
+    acc = result.tables['accel']['pitch']['phases']
+    assert acc['transient'] > 3.0 * acc['steady']
+
+
+def test_invalid_samples_are_excluded(result: montecarlo.MonteCarloResult,
+                                      base: est.EstimatorParams) -> None:
+    """Check: samples before an accel_window initialisation are NaN, counted, not scored."""
+    p = dataclasses.replace(base, init_mode='accel_window')
+    outputs, errs, tables, invalid, _ = montecarlo.run_estimators(result.data, {'weighted': p})
+    valid = outputs['weighted'].valid
+    assert 0 < invalid['weighted'] == np.count_nonzero(~valid) < valid.size
+    assert np.all(np.isnan(errs['weighted'][~valid]))
+    e = errs['weighted'][..., 0]
+    assert tables['weighted']['roll']['rms'] == pytest.approx(np.sqrt(np.mean(e[valid] ** 2)))
+
+
+def test_params_by_method(base: est.EstimatorParams) -> None:
+    """Check: a base set is specialised per method; a mapping must cover every method."""
+    got = montecarlo.params_by_method(base)
+    assert tuple(got) == est.METHODS and all(got[m].method == m for m in est.METHODS)
+    with pytest.raises(ValueError, match='improved'):
+        montecarlo.params_by_method({'gyro': base}, ('gyro', 'improved'))
+    with pytest.raises(ValueError, match='unknown'):
+        montecarlo.params_by_method(base, ('kalman',))
+
+
+def test_format_table(result: montecarlo.MonteCarloResult) -> None:
+    """Check: the text table is Table 2 shaped, with the paper's numbers and our own."""
+    text = montecarlo.format_table(result)
+    lines = text.splitlines()
+    roll = next(line for line in lines if line.startswith('Roll'))
+    pitch = next(line for line in lines if line.startswith('Pitch'))
+    for number in ('[1.8132]', '[1.5272]', '[0.4411]'):
+        assert number in roll
+    for number in ('[5.9502]', '[9.4456]', '[0.7421]'):
+        assert number in pitch
+    assert f'{result.tables["improved"]["pitch"]["rms"]:.4f}' in pitch
+    for m in est.METHODS:
+        assert m in lines[2]
+    assert 'transient' in text and 'p95' in text
+
+
+def test_error_budget_isolates_terms(base: est.EstimatorParams) -> None:
+    """Check: no sensor error leaves the gyro exact; 'all' equals the plain Monte Carlo."""
+    cfg = _config(1.5)
+    budget = montecarlo.error_budget(cfg, base, runs=3, seed=2, rate_hz=RATE_HZ,
+                                     methods=('gyro', 'accel'),
+                                     terms=('gyro_bias', 'accel_noise'))
+    assert list(budget['rms_deg']) == ['none', 'gyro_bias', 'accel_noise', 'all']
+    rms = budget['rms_deg']
+    assert rms['none']['gyro']['roll'] < 0.05
+    assert rms['gyro_bias']['gyro']['roll'] > rms['none']['gyro']['roll']
+    assert rms['accel_noise']['gyro'] == rms['none']['gyro']  # gyro blind to the accelerometer
+    plain = montecarlo.run_montecarlo(cfg, base, runs=3, seed=2, rate_hz=RATE_HZ,
+                                      methods=('gyro', 'accel'))
+    for m in ('gyro', 'accel'):
+        assert rms['all'][m]['pitch'] == pytest.approx(plain.tables[m]['pitch']['rms'])
+    assert 'gyro_bias' in montecarlo.format_budget(budget)
+
+
+def _is_png(path: Path) -> bool:
+    data = path.read_bytes()
+    return data[:8] == PNG_SIGNATURE and len(data) > 10_000
+
+
+def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """Check: the command writes json, figures and npz, and refuses to overwrite them."""
+    js, npz, plots = tmp_path / 'mc.json', tmp_path / 'mc.npz', tmp_path / 'plots'
+    argv = ['montecarlo', '--runs', '4', '--seed', '3', '--duration', '7',
+            '--json', str(js), '--export', str(npz), '--plots', str(plots)]
+    assert cli.main(argv) == 0
+    out = capsys.readouterr()
+    assert 'Table 2' in out.out and '[9.4456]' in out.out
+    assert 'simulating 4 launches' in out.err
+    doc = json.loads(js.read_text())
+    assert doc['runs'] == 4 and doc['seed'] == 3 and doc['duration_s'] == pytest.approx(7.0)
+    assert set(doc['rms_deg']) == set(est.METHODS)
+    assert Path(doc['config_files']['launch_sim']).name == 'launch_sim.yaml'
+    with np.load(npz) as data:
+        assert data['accel'].shape == (4, 701, 3)
+    names = sorted(p.name for p in plots.iterdir())
+    assert names == ['fig10_mean.png', 'fig10b_rms_over_time.png', 'fig5_accel.png',
+                     'fig6_gyro.png', 'fig7_complementary.png', 'fig8_weights.png',
+                     'fig9_weighted.png']
+    assert all(_is_png(plots / n) for n in names)
+
+    before = js.read_bytes(), npz.read_bytes()
+    assert cli.main(argv[:-2]) != 0
+    err = capsys.readouterr().err
+    assert 'already exists' in err and '--force' in err
+    assert (js.read_bytes(), npz.read_bytes()) == before  # untouched
+    assert cli.main(['montecarlo', '--runs', '2', '--seed', '4', '--duration', '2',
+                     '--json', str(js), '--force']) == 0
+    assert json.loads(js.read_text())['runs'] == 2
+    assert not list(tmp_path.glob('.*.tmp'))  # atomic writes leave no temporary file
