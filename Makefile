@@ -10,13 +10,16 @@ COLCON := $(VENV)/bin/colcon
 COLCON_DIRS := --build-base build --install-base install
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 
-.PHONY: venv run test build clean
+.PHONY: venv run test build montecarlo clean
 
 venv:
 	@bash tools/setup_env.sh
 
 run: venv
 	@$(PY) -m auv_attitude.cli run
+
+montecarlo: venv
+	@$(PY) -m auv_attitude.cli montecarlo --runs 500 --seed 1 --plots runs/mc500 --json runs/mc500.json --force
 
 build: venv
 	@$(COLCON) --log-base log build --base-paths . $(COLCON_DIRS) \
