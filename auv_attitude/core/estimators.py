@@ -79,7 +79,7 @@ import math
 from typing import Any, Mapping
 
 from auv_attitude.core import frames
-from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.core.params import ConfigError, from_mapping, param, validate
 import numpy as np
 
 METHODS = ('accel', 'gyro', 'complementary', 'weighted', 'improved')
@@ -104,31 +104,27 @@ _LS = 'least-squares fit, auv_attitude.core.tuning (see config/attitude_estimato
 _MC = 'tuned on Monte Carlo training runs (see config/attitude_estimator.yaml)'
 
 
-def _choice(name: str, value: str, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ConfigError(f'parameter {name!r}: {value!r} is not one of {", ".join(choices)}')
-
-
 @dataclasses.dataclass(frozen=True)
 class EstimatorParams:
     """Configuration of the attitude estimator (every field has a unit and a range)."""
 
     method: str = param(
-        'weighted', unit='', source='design',
+        'weighted', unit='', choices=METHODS, source='design',
         description='estimator: accel, gyro, complementary, weighted or improved')
     gravity: float = param(
         STANDARD_GRAVITY, unit='m/s^2', low=9.7, high=9.9, source='standard gravity',
         description='magnitude of gravity used by the norm tests')
     gyro_integration: str = param(
-        'quaternion', unit='', source='design',
+        'quaternion', unit='', choices=GYRO_INTEGRATIONS, source='design',
         description='gyro propagation of accel/gyro/complementary/weighted: quaternion '
                     '(exact exp map) or euler (forward Euler on eq. 6)')
     rate_interpolation: str = param(
-        'trapezoid', unit='', source='design (measured: see module docstring)',
+        'trapezoid', unit='', choices=RATE_INTERPOLATIONS,
+        source='design (measured: see module docstring)',
         description='rate over a sample interval: trapezoid (mean of the previous and the '
                     'current sample) or hold (current sample only)')
     init_mode: str = param(
-        'launcher', unit='', source='design',
+        'launcher', unit='', choices=INIT_MODES, source='design',
         description='initial attitude: launcher (init_*_deg at the first sample) or '
                     'accel_window (first stable accelerometer window)')
     init_roll_deg: float = param(
@@ -203,19 +199,7 @@ class EstimatorParams:
 
     def __post_init__(self) -> None:
         """Validate choices and ranges."""
-        _choice('method', self.method, METHODS)
-        _choice('gyro_integration', self.gyro_integration, GYRO_INTEGRATIONS)
-        _choice('init_mode', self.init_mode, INIT_MODES)
-        _choice('rate_interpolation', self.rate_interpolation, RATE_INTERPOLATIONS)
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                continue
-            low, high = f.metadata.get('low'), f.metadata.get('high')
-            if not math.isfinite(value) or (low is not None and value < low) or (
-                    high is not None and value > high):
-                raise ConfigError(f'parameter {f.name!r}: {value!r} is outside '
-                                  f'[{low}, {high}] {f.metadata.get("unit", "")}'.rstrip())
+        validate(self)
         if self.maneuver_gyro_below > self.maneuver_accel_above:
             raise ConfigError('parameter maneuver_gyro_below must not exceed '
                               'maneuver_accel_above')

@@ -37,7 +37,7 @@ import dataclasses
 import math
 from typing import Any, Mapping, NamedTuple
 
-from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.core.params import from_mapping, param, validate
 import numpy as np
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, the conventional value of 1 g
@@ -90,11 +90,12 @@ class ImuSpec:
         source=_TABLE1 + ' (random noise, read as per-sample 1-sigma)',
         description='gyro white noise per axis, read as noise_is says')
     spec_is: str = param(
-        'sigma', unit='', source='design choice; the paper does not say (DESIGN.md section 5)',
+        'sigma', unit='', choices=SPEC_IS_CHOICES,
+        source='design choice; the paper does not say (DESIGN.md section 5)',
         description="'sigma': bias, SF and misalignment figures are 1-sigma of a normal; "
                     "'max': they bound a uniform distribution in [-value, value]")
     noise_is: str = param(
-        'per_sample', unit='',
+        'per_sample', unit='', choices=NOISE_IS_CHOICES,
         source='design choice; the paper gives a plain 1 mg / 0.25 deg/s',
         description="'per_sample': noise figures are the 1-sigma of one sample at any rate; "
                     "'density': one-sided density, sigma_sample = density*sqrt(rate/2)")
@@ -119,42 +120,7 @@ class ImuSpec:
 
     def __post_init__(self) -> None:
         """Validate every field against its declared type, range, length and choices."""
-        for f in dataclasses.fields(self):
-            _validate_field(f.name, f, getattr(self, f.name))
-
-
-def _validate_field(name: str, field: dataclasses.Field, value: Any) -> None:
-    meta = field.metadata
-    if name == 'spec_is':
-        _check_choice(name, value, SPEC_IS_CHOICES)
-        return
-    if name == 'noise_is':
-        _check_choice(name, value, NOISE_IS_CHOICES)
-        return
-    if isinstance(field.default, bool):
-        if not isinstance(value, bool):
-            raise ConfigError(f'parameter {name!r}: expected true or false, got {value!r}')
-        return
-    values = value
-    if isinstance(field.default, tuple):
-        if not isinstance(value, (tuple, list)) or len(value) != meta['length']:
-            raise ConfigError(f'parameter {name!r}: expected {meta["length"]} numbers, '
-                              f'got {value!r}')
-    else:
-        values = (value,)
-    for v in values:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ConfigError(f'parameter {name!r}: expected a finite number, got {v!r}')
-        low, high = meta.get('low'), meta.get('high')
-        if low is not None and v < low or high is not None and v > high:
-            raise ConfigError(f'parameter {name!r}: {v!r} is outside [{low}, {high}] '
-                              f'{meta.get("unit", "")}'.rstrip())
-
-
-def _check_choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
-    if value not in choices:
-        raise ConfigError(f'parameter {name!r}: expected one of {", ".join(choices)}, '
-                          f'got {value!r}')
+        validate(self)
 
 
 def load_imu_spec(flat: Mapping[str, Any], *, prefix: str = 'imu.') -> ImuSpec:
@@ -167,9 +133,6 @@ def load_imu_spec(flat: Mapping[str, Any], *, prefix: str = 'imu.') -> ImuSpec:
     :return: the validated spec; missing names keep their defaults.
     :raises ConfigError: naming the offending parameter.
     """
-    for name, choices in (('spec_is', SPEC_IS_CHOICES), ('noise_is', NOISE_IS_CHOICES)):
-        if prefix + name in flat:
-            _check_choice(prefix + name, flat[prefix + name], choices)
     return from_mapping(ImuSpec, flat, prefix=prefix)
 
 

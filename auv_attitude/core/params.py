@@ -41,7 +41,8 @@ class ConfigError(ValueError):
 
 
 def param(default: Any, *, unit: str, description: str, low: float | None = None,
-          high: float | None = None, source: str = '', length: int | None = None) -> Any:
+          high: float | None = None, source: str = '', length: int | None = None,
+          choices: tuple[str, ...] | None = None) -> Any:
     """
     Declare a configuration field.
 
@@ -52,12 +53,13 @@ def param(default: Any, *, unit: str, description: str, low: float | None = None
     :param high: inclusive upper bound for numbers (each element of a tuple).
     :param source: where the number comes from.
     :param length: required length of a tuple value.
+    :param choices: allowed values of a string.
     :return: a dataclass field.
     """
     if isinstance(default, list):
         default = tuple(default)
     meta = {'unit': unit, 'description': description, 'low': low, 'high': high,
-            'source': source, 'length': length if length is not None else (
+            'source': source, 'choices': choices, 'length': length if length is not None else (
                 len(default) if isinstance(default, tuple) else None)}
     return dataclasses.field(default=default, metadata=meta)
 
@@ -94,6 +96,10 @@ def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
     if isinstance(default, str):
         if not isinstance(value, str):
             raise ConfigError(f'parameter {name!r}: expected a string, got {value!r}')
+        choices = meta.get('choices')
+        if choices and value not in choices:
+            raise ConfigError(f'parameter {name!r}: expected one of {", ".join(choices)}, '
+                              f'got {value!r}')
         return value
     if isinstance(default, tuple):
         if not isinstance(value, (list, tuple)):
@@ -104,6 +110,21 @@ def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
                               f'got {len(value)}')
         return tuple(number(v, float) for v in value)
     raise ConfigError(f'parameter {name!r}: unsupported type {type(default).__name__}')
+
+
+def validate(obj: Any, *, prefix: str = '') -> None:
+    """
+    Check every field of a configuration instance: type, finiteness, range, length, choices.
+
+    Call it from ``__post_init__`` so that a configuration built directly is checked by the
+    same rules as one read from a file.
+
+    :param obj: a dataclass instance whose fields were made with :func:`param`.
+    :param prefix: dotted prefix used to name a parameter in the error message.
+    :raises ConfigError: naming the first offending parameter.
+    """
+    for f in dataclasses.fields(obj):
+        _coerce(prefix + f.name, f, getattr(obj, f.name))
 
 
 def from_mapping(cls: type, values: Mapping[str, Any], *, prefix: str = '',

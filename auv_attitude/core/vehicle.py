@@ -52,7 +52,7 @@ import math
 from typing import Any, Mapping
 
 from auv_attitude.core import frames
-from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.core.params import ConfigError, from_mapping, param, validate
 import numpy as np
 
 DEG = math.pi / 180.0  # rad per degree
@@ -72,26 +72,6 @@ _FIN_SIN = np.round(np.sin(_FIN_GAMMA), 12)
 # Order of the Monte Carlo draws (columns of one standard-normal (R, 8) matrix).
 _DRAWS = ('launch_speed', 'tipoff_roll_rate', 'tipoff_pitch_rate', 'tipoff_yaw_rate',
           'cover_time', 'prop_torque_scale', 'cover_impulse_pitch', 'cover_impulse_yaw')
-
-
-def _validate(obj: Any, prefix: str) -> None:
-    """
-    Check every field of a configuration dataclass against its declared range.
-
-    :param obj: a dataclass instance whose fields were made with ``param``.
-    :param prefix: dotted prefix used to name a parameter in the error message.
-    :raises ConfigError: naming the first offending parameter.
-    """
-    for f in dataclasses.fields(obj):
-        value = getattr(obj, f.name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            continue
-        low, high = f.metadata.get('low'), f.metadata.get('high')
-        if not math.isfinite(value) or (low is not None and value < low) or (
-                high is not None and value > high):
-            unit = f.metadata.get('unit', '')
-            raise ConfigError(f'parameter {prefix + f.name!r}: {value!r} is outside '
-                              f'[{low}, {high}] {unit}'.rstrip())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -237,7 +217,7 @@ class VehicleParams:
 
     def __post_init__(self) -> None:
         """Validate ranges and the propeller handedness."""
-        _validate(self, 'vehicle.')
+        validate(self, prefix='vehicle.')
         if self.prop_handedness not in (-1, 1):
             raise ConfigError(f"parameter 'vehicle.prop_handedness': expected +1 or -1, "
                               f'got {self.prop_handedness!r}')
@@ -323,7 +303,7 @@ class ScenarioParams:
 
     def __post_init__(self) -> None:
         """Validate ranges."""
-        _validate(self, 'scenario.')
+        validate(self, prefix='scenario.')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -384,7 +364,7 @@ class AutopilotParams:
 
     def __post_init__(self) -> None:
         """Validate ranges."""
-        _validate(self, 'autopilot.')
+        validate(self, prefix='autopilot.')
 
 
 @dataclasses.dataclass(frozen=True)
