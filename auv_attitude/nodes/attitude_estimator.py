@@ -54,14 +54,12 @@ from auv_attitude import convert
 from auv_attitude.core import estimators, frames
 from auv_attitude.core.input_guard import GuardParams, InputGuard, RESET, SKIP
 from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.nodes.entry import run_node
 from auv_attitude.nodes.ros_params import declare_dataclass
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
@@ -243,22 +241,7 @@ class AttitudeEstimator(Node):
 
 def main(args=None) -> int:
     """Run the node until Ctrl-C or an external shutdown."""
-    rclpy.init(args=args)
-    node = None
-    rc = 0
-    try:
-        node = AttitudeEstimator()
-        rclpy.spin(node)
-    except (ConfigError, ParameterException) as err:
-        print(f'attitude_estimator: invalid parameter: {err}', file=sys.stderr)
-        rc = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return rc
+    return run_node('attitude_estimator', AttitudeEstimator, args=args)
 
 
 if __name__ == '__main__':

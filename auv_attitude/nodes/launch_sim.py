@@ -49,13 +49,12 @@ from auv_attitude import convert
 from auv_attitude.core import frames, imu_model, vehicle
 from auv_attitude.core.dataset import LaunchConfig, make_launch_data
 from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.nodes.entry import run_node
 from auv_attitude.nodes.ros_params import declare_dataclass
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 import rclpy
 from rclpy.duration import Duration
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -222,30 +221,18 @@ class LaunchSim(Node):
             f'(peak |roll| {self.summary["peak_abs_roll_deg"]:.1f} deg)')
 
 
+def _spin_until_done(node: LaunchSim) -> None:
+    while rclpy.ok() and not node.done:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    # Give late-joining transient-local subscribers a moment to fetch the end marker.
+    end = time.monotonic() + 0.5
+    while node.done and rclpy.ok() and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+
+
 def main(args=None) -> int:
     """Run the node until the scenario ends, Ctrl-C or an external shutdown."""
-    rclpy.init(args=args)
-    node = None
-    rc = 0
-    try:
-        node = LaunchSim()
-        while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
-        if node.done:
-            # Give late-joining transient-local subscribers a moment to fetch the end marker.
-            end = time.monotonic() + 0.5
-            while rclpy.ok() and time.monotonic() < end:
-                rclpy.spin_once(node, timeout_sec=0.05)
-    except (ConfigError, ParameterException) as err:
-        print(f'launch_sim: invalid parameter: {err}', file=sys.stderr)
-        rc = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return rc
+    return run_node('launch_sim', LaunchSim, spin=_spin_until_done, args=args)
 
 
 if __name__ == '__main__':
