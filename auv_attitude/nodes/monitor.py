@@ -136,6 +136,12 @@ def watch_launch(group, *, timeout: float) -> LaunchSummary | None:
             executor.spin_once(timeout_sec=0.05)
             if group.failed():
                 return None
+            exited = [p for p in group.procs.values() if p.poll() is not None]
+            if exited and not finished and time.monotonic() - start > 2.0:
+                # launch_sim ended without sending its end marker: the run is incomplete.
+                executor.spin_once(timeout_sec=0.5)
+                if not finished:
+                    return None
             total = sum(s.count for s in stats.values())
             if finished:
                 if total != last_total:
