@@ -54,7 +54,10 @@ def cmd_run(args) -> int:
     """Run launch_sim as a process, watch its topics, print what was published."""
     from auv_attitude.nodes.monitor import watch_launch
     from auv_attitude.runner import node_command, ProcessGroup
+    from auv_attitude.core.params import from_mapping
+    from auv_attitude.nodes.launch_sim import LaunchSimParams
     cfg_path, _ = _launch_config(args.config)  # validate before starting anything
+    from_mapping(LaunchSimParams, load_parameter_file(cfg_path, 'launch_sim'), strict=False)
     run_dir = _run_dir(args.runs_dir, args.name)
     argv = node_command('launch_sim') + [
         '--ros-args', '--params-file', str(cfg_path),
