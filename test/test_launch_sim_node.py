@@ -99,6 +99,7 @@ def test_every_sample_arrives_once_with_the_same_stamps(fast_run):
     assert s[0] == 0
     assert np.all(np.diff(s) == 10_000_000)
     assert convert.stamp_to_ns(rx['launch_sim/finished'][0].stamp) == s[-1]
+    assert convert.finished_samples(rx['launch_sim/finished'][0]) == sim.n_samples
 
 
 def test_frames_units_and_covariances(fast_run):

@@ -28,8 +28,10 @@ Topics (relative names, so a namespace or a remap moves them):
 * ``ground_truth/pose`` (geometry_msgs/PoseStamped): true attitude of the body (FLU) in the
   world (ENU) and position, same stamps as the IMU samples.
 * ``/clock`` (rosgraph_msgs/Clock): simulation time, for nodes with ``use_sim_time``.
-* ``launch_sim/finished`` (std_msgs/Header, transient local): the last stamp, sent once at the
-  end of the scenario.
+* ``launch_sim/finished`` (std_msgs/Header, transient local): sent once at the end of the
+  scenario; ``stamp`` is the last sample's stamp and ``frame_id`` reads ``samples=<N>``, the
+  number of messages published on each data topic, so a subscriber or recorder can tell
+  whether it lost any (:func:`auv_attitude.convert.finished_samples` reads it).
 
 QoS: every publisher is RELIABLE (a reliable publisher serves both reliable and best-effort
 subscribers), KEEP_ALL when ``real_time_factor`` is 0 (as fast as possible: the writer keeps
@@ -212,7 +214,7 @@ class LaunchSim(Node):
                     f'{pub.topic_name}: not every subscriber acknowledged every sample')
         msg = Header()
         convert.set_stamp(msg.stamp, int(self.t_ns[-1]))
-        msg.frame_id = 'finished'
+        msg.frame_id = convert.finished_frame_id(self.published)
         self.pub_finished.publish(msg)
         wall = time.monotonic() - self.start_wall
         self.get_logger().info(
