@@ -152,7 +152,7 @@ def test_bad_input_is_counted_and_never_published_as_nan(stream):
     samples += [(t_ns[k] + 2_000_000_000, f[k], w[k]) for k in range(100, 120)]  # gap: reset
     samples += [(t_ns[k], f[k], w[k]) for k in range(0, 30)]  # restarted stream: reset
     node, out = feed(samples, LOSSLESS)
-    counts = node.guard.counts
+    counts = node.stream.counts
     assert counts['nonfinite'] == 2
     assert counts['duplicate'] == 1
     assert counts['backwards'] == 1

@@ -51,9 +51,10 @@ import math
 import sys
 
 from auv_attitude import convert
-from auv_attitude.core import estimators, frames
-from auv_attitude.core.input_guard import GuardParams, InputGuard, RESET, SKIP
+from auv_attitude.core import estimators
+from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.nodes.entry import run_node
 from auv_attitude.nodes.ros_params import declare_dataclass
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -88,6 +89,46 @@ class NodeParams:
                                       description='Period of the /diagnostics messages')
 
 
+def estimate_messages(msg: Imu, res, node_params: NodeParams) -> dict:
+    """
+    Build the output messages of one estimate (the node and the offline replay share this).
+
+    :param msg: the input sensor_msgs/Imu; it becomes ``imu/data`` (modified in place).
+    :param res: the :class:`auv_attitude.core.stream.StreamResult` of the sample.
+    :param node_params: frames and reported standard deviations.
+    :return: {relative topic: message}; ``attitude/rpy`` and ``attitude/pose`` only when the
+        estimate is valid.
+    """
+    cov = np.zeros(9)
+    if res.valid:
+        cov[[0, 4, 8]] = [node_params.roll_pitch_stddev ** 2, node_params.roll_pitch_stddev ** 2,
+                          node_params.yaw_stddev ** 2]
+    else:
+        cov[0] = -1.0
+    convert.set_quaternion(msg.orientation, res.q_enu_flu)
+    msg.orientation_covariance = cov
+    weights = Vector3Stamped()
+    weights.header = msg.header
+    convert.set_vector3(weights.vector, (res.w_accel, res.w_gyro, res.maneuver))
+    out = {'imu/data': msg, 'attitude/weights': weights}
+    if res.valid:
+        rpy = Vector3Stamped()
+        rpy.header = msg.header
+        convert.set_vector3(rpy.vector, res.euler_enu)
+        pose = PoseStamped()
+        convert.fill_pose(pose, t_ns=convert.stamp_to_ns(msg.header.stamp),
+                          frame_id=node_params.world_frame_id, q_enu_flu=res.q_enu_flu,
+                          p_enu=(0.0, 0.0, 0.0))
+        out['attitude/rpy'] = rpy
+        out['attitude/pose'] = pose
+    return out
+
+
+#: Output topics and their types, in the order they are published.
+OUTPUT_TOPICS = (('imu/data', Imu), ('attitude/weights', Vector3Stamped),
+                 ('attitude/rpy', Vector3Stamped), ('attitude/pose', PoseStamped))
+
+
 class AttitudeEstimator(Node):
     """Run one launch-phase estimator on an IMU topic."""
 
@@ -96,19 +137,17 @@ class AttitudeEstimator(Node):
         flat = declare_dataclass(self, estimators.EstimatorParams, prefix='',
                                  tunable=TUNABLE_PREFIXES)
         self.est_flat = dict(flat)
-        self.params = estimators.load_estimator_params(flat)
+        params = estimators.load_estimator_params(flat)
         node_flat = declare_dataclass(self, NodeParams, prefix='node.')
         self.node_params = from_mapping(NodeParams, node_flat, prefix='node.')
         if self.node_params.reliability not in ('best_effort', 'reliable'):
             raise ConfigError("parameter 'node.reliability': expected best_effort or reliable, "
                               f'got {self.node_params.reliability!r}')
         guard_flat = declare_dataclass(self, GuardParams, prefix='input.')
-        self.guard = InputGuard(from_mapping(GuardParams, guard_flat, prefix='input.'))
-        self.active = self.params
-        self.state = estimators.init_state(self.active, 1)
-        self.first = True
+        guard = from_mapping(GuardParams, guard_flat, prefix='input.')
+        self.stream = StreamEstimator(params, guard)
         self.published = 0
-        self.last_output = None
+        self.last_result = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         np_ = self.node_params
@@ -119,18 +158,21 @@ class AttitudeEstimator(Node):
         self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, sub_qos)
         pub_qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                              history=HistoryPolicy.KEEP_LAST, depth=100)
-        self.pub_imu = self.create_publisher(Imu, 'imu/data', pub_qos)
-        self.pub_rpy = self.create_publisher(Vector3Stamped, 'attitude/rpy', pub_qos)
-        self.pub_weights = self.create_publisher(Vector3Stamped, 'attitude/weights', pub_qos)
-        self.pub_pose = self.create_publisher(PoseStamped, 'attitude/pose', pub_qos)
+        self.pubs = {name: self.create_publisher(cls, name, pub_qos)
+                     for name, cls in OUTPUT_TOPICS}
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(np_.diagnostics_period, self._publish_diagnostics)
-        p = self.params
+        p = params
         self.get_logger().info(
             f'attitude_estimator: method={p.method}, init_mode={p.init_mode}, '
             f'gyro_integration={p.gyro_integration}, launcher attitude '
             f'({p.init_roll_deg:g}, {p.init_pitch_deg:g}, {p.init_yaw_deg:g}) deg, '
-            f'input QoS {np_.reliability}/{np_.depth}, max_gap {self.guard.params.max_gap:g} s')
+            f'input QoS {np_.reliability}/{np_.depth}, max_gap {guard.max_gap:g} s')
+
+    @property
+    def params(self) -> estimators.EstimatorParams:
+        """Return the estimator parameters in use."""
+        return self.stream.params
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         """Validate new gains with the core's rules; keep the old values on refusal."""
@@ -143,8 +185,7 @@ class AttitudeEstimator(Node):
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
         self.est_flat = flat
-        self.params = new
-        self.active = dataclasses.replace(new, init_mode=self.active.init_mode)
+        self.stream.set_params(new)
         self.get_logger().info('estimator parameters updated: ' +
                                ', '.join(f'{p.name}={p.value}' for p in params))
         return SetParametersResult(successful=True)
@@ -153,85 +194,43 @@ class AttitudeEstimator(Node):
         try:
             t_ns, f_flu, w_flu = convert.imu_arrays(msg)
         except (AttributeError, TypeError, ValueError) as err:
-            self.guard.counts['nonfinite'] += 1
+            self.stream.count_unreadable()
             self.get_logger().warning(f'unreadable Imu message: {err}',
                                       throttle_duration_sec=5.0)
             return
-        action, dt = self.guard.check(t_ns, f_flu, w_flu)
-        if action == SKIP:
+        res = self.stream.process(t_ns, f_flu, w_flu)
+        if res is None:
             self.get_logger().warning(
-                f'skipped an IMU sample (stamp {t_ns / 1e9:.6f} s); counters {self._rejects()}',
-                throttle_duration_sec=5.0)
+                f'skipped an IMU sample (stamp {t_ns / 1e9:.6f} s); counters '
+                f'{self.stream.rejects()}', throttle_duration_sec=5.0)
             return
-        if action == RESET:
-            restart = self.guard.last_reset_reason == 'restart'
-            self.active = (self.params if restart
-                           else dataclasses.replace(self.params, init_mode='accel_window'))
-            self.state = estimators.init_state(self.active, 1)
+        if res.reset is not None:
             self.get_logger().warning(
                 f'estimator reset at stamp {t_ns / 1e9:.6f} s ('
-                f'{"stream restarted" if restart else "gap in the stamps"}); '
-                f'counters {self._rejects()}', throttle_duration_sec=1.0)
-        self.state, out = estimators.step(
-            self.active, self.state, frames.flu_to_frd(f_flu)[None],
-            frames.flu_to_frd(w_flu)[None], 0.0 if dt is None else dt)
-        self._publish(msg, out)
-
-    def _rejects(self) -> dict:
-        return {k: v for k, v in self.guard.counts.items() if k != 'accepted' and v}
-
-    def _publish(self, msg: Imu, out) -> None:
-        q = frames.q_ned_frd_to_enu_flu(out.q_ned_frd[0])
-        valid = bool(out.valid[0]) and bool(np.all(np.isfinite(q)))
-        if not np.all(np.isfinite(q)):
-            # Defence in depth: the core never produces this; if it did, start over.
-            self.guard.counts['resets'] += 1
-            self.state = estimators.init_state(self.active, 1)
-        np_ = self.node_params
-        msg.orientation_covariance = np.zeros(9)
-        if valid:
-            convert.set_quaternion(msg.orientation, q)
-            msg.orientation_covariance[[0, 4, 8]] = [np_.roll_pitch_stddev ** 2,
-                                                     np_.roll_pitch_stddev ** 2,
-                                                     np_.yaw_stddev ** 2]
-        else:
-            convert.set_quaternion(msg.orientation, (0.0, 0.0, 0.0, 1.0))
-            msg.orientation_covariance[0] = -1.0
-        self.pub_imu.publish(msg)
-        stamp_ns = convert.stamp_to_ns(msg.header.stamp)
-        weights = Vector3Stamped()
-        weights.header = msg.header
-        convert.set_vector3(weights.vector, (out.w_accel[0], out.w_gyro[0], out.maneuver[0]))
-        self.pub_weights.publish(weights)
-        if valid:
-            rpy = Vector3Stamped()
-            rpy.header = msg.header
-            convert.set_vector3(rpy.vector, frames.quat_to_euler(q))
-            self.pub_rpy.publish(rpy)
-            pose = PoseStamped()
-            convert.fill_pose(pose, t_ns=stamp_ns, frame_id=np_.world_frame_id, q_enu_flu=q,
-                              p_enu=(0.0, 0.0, 0.0))
-            self.pub_pose.publish(pose)
+                f'{"stream restarted" if res.reset == "restart" else "gap in the stamps"}); '
+                f'counters {self.stream.rejects()}', throttle_duration_sec=1.0)
+        for name, out in estimate_messages(msg, res, self.node_params).items():
+            self.pubs[name].publish(out)
         self.published += 1
-        self.last_output = out
+        self.last_result = res
 
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus()
         status.name = f'{self.get_name()}: attitude estimator'
         status.hardware_id = self.params.method
-        rejects = self._rejects()
-        if self.guard.counts['accepted'] == 0:
+        rejects = self.stream.rejects()
+        counts = self.stream.counts
+        if counts['accepted'] == 0:
             status.level, status.message = DiagnosticStatus.WARN, 'no IMU sample yet'
         elif rejects:
             status.level, status.message = DiagnosticStatus.WARN, 'input samples rejected'
         else:
             status.level, status.message = DiagnosticStatus.OK, 'ok'
-        values = {'method': self.params.method, 'published': self.published,
-                  **self.guard.counts}
-        if self.last_output is not None:
-            values.update({'valid': bool(self.last_output.valid[0]),
-                           'maneuver': int(self.last_output.maneuver[0]),
-                           'w_accel': f'{float(self.last_output.w_accel[0]):.4f}'})
+        values = {'method': self.params.method, 'published': self.published, **counts}
+        if self.last_result is not None:
+            values.update({'valid': self.last_result.valid,
+                           'maneuver': self.last_result.maneuver,
+                           'w_accel': f'{self.last_result.w_accel:.4f}'})
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()
