@@ -43,7 +43,6 @@ else KEEP_LAST with a depth of one second of samples.
 from __future__ import annotations
 
 import dataclasses
-import math
 import sys
 import time
 
@@ -52,16 +51,12 @@ from auv_attitude.core import frames, imu_model, vehicle
 from auv_attitude.core.dataset import LaunchConfig, make_launch_data
 from auv_attitude.core.params import ConfigError, from_mapping, param
 from auv_attitude.nodes.entry import run_node
+from auv_attitude.nodes.paced import PacedPublisher, spin_until_done
 from auv_attitude.nodes.ros_params import declare_dataclass
 from geometry_msgs.msg import PoseStamped
 import numpy as np
-import rclpy
-from rclpy.duration import Duration
-from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
-from std_msgs.msg import Header
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,7 +84,7 @@ class LaunchSimParams:
                             description='As-fast-as-possible mode: samples per acknowledged block')
 
 
-class LaunchSim(Node):
+class LaunchSim(PacedPublisher):
     """Publish one simulated launch, then stop."""
 
     def __init__(self, **kwargs):
@@ -113,24 +108,17 @@ class LaunchSim(Node):
             f'real_time_factor={p.real_time_factor:g}, seed={p.seed}, '
             f'sensor_errors={p.sensor_errors}, disperse={p.disperse}, frame_id={p.frame_id}')
 
-        fast = p.real_time_factor == 0.0
-        depth = max(10, int(math.ceil(p.rate_hz)))
-        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_ALL if fast else HistoryPolicy.KEEP_LAST,
-                         depth=depth)
+        qos = self.data_qos(p.rate_hz, p.real_time_factor)
         self.pub_raw = self.create_publisher(Imu, 'imu/data_raw', qos)
         self.pub_true = self.create_publisher(Imu, 'imu/data_true', qos)
         self.pub_pose = self.create_publisher(PoseStamped, 'ground_truth/pose', qos)
         self.pub_clock = self.create_publisher(Clock, '/clock', qos)
-        latched = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub_finished = self.create_publisher(Header, 'launch_sim/finished', latched)
-        self.next_index = 0
-        self.published = 0
-        self.done = False
-        self.start_wall = None
-        self.wait_start = time.monotonic()
-        self.timer = self.create_timer(0.002 if not fast else 0.0, self._tick)
+        self.start_pacing(t_ns=self.t_ns, real_time_factor=p.real_time_factor,
+                          wait_for_subscribers=p.wait_for_subscribers,
+                          wait_timeout=p.wait_timeout, block_size=p.block_size,
+                          wait_publisher=self.pub_raw,
+                          data_publishers=[self.pub_raw, self.pub_true, self.pub_pose,
+                                           self.pub_clock])
 
     def _prepare(self, data) -> None:
         """Convert the run to ROS frames once, before publishing starts."""
@@ -153,7 +141,7 @@ class LaunchSim(Node):
             'peak_abs_roll_deg': float(np.degrees(np.abs(data.euler[0, :, 0]).max())),
         }
 
-    def _publish(self, k: int) -> None:
+    def publish_sample(self, k: int) -> None:
         p = self.params
         t_ns = int(self.t_ns[k])
         raw = Imu()
@@ -172,69 +160,17 @@ class LaunchSim(Node):
         self.pub_raw.publish(raw)
         self.pub_true.publish(true)
         self.pub_pose.publish(pose)
-        self.published += 1
 
-    def _ready(self) -> bool:
-        p = self.params
-        if self.pub_raw.get_subscription_count() >= p.wait_for_subscribers:
-            return True
-        if time.monotonic() - self.wait_start > p.wait_timeout:
-            self.get_logger().warning(
-                f'only {self.pub_raw.get_subscription_count()} of {p.wait_for_subscribers} '
-                f'subscribers after {p.wait_timeout:g} s; starting anyway')
-            return True
-        return False
-
-    def _tick(self) -> None:
-        if self.done:
-            return
-        p = self.params
-        if self.start_wall is None:
-            if not self._ready():
-                return
-            self.start_wall = time.monotonic()
-        if p.real_time_factor == 0.0:
-            end = min(self.n_samples, self.next_index + p.block_size)
-            for k in range(self.next_index, end):
-                self._publish(k)
-            self.next_index = end
-        else:
-            sim_now_ns = (time.monotonic() - self.start_wall) * p.real_time_factor * 1e9
-            while self.next_index < self.n_samples and self.t_ns[self.next_index] <= sim_now_ns:
-                self._publish(self.next_index)
-                self.next_index += 1
-        if self.next_index >= self.n_samples:
-            self._finish()
-
-    def _finish(self) -> None:
-        self.done = True
-        for pub in (self.pub_raw, self.pub_true, self.pub_pose, self.pub_clock):
-            if not pub.wait_for_all_acked(Duration(seconds=30.0)):
-                self.get_logger().warning(
-                    f'{pub.topic_name}: not every subscriber acknowledged every sample')
-        msg = Header()
-        convert.set_stamp(msg.stamp, int(self.t_ns[-1]))
-        msg.frame_id = convert.finished_frame_id(self.published)
-        self.pub_finished.publish(msg)
-        wall = time.monotonic() - self.start_wall
-        self.get_logger().info(
-            f'launch_sim finished: {self.published} samples on each of imu/data_raw, '
-            f'imu/data_true, ground_truth/pose, /clock in {wall:.2f} s wall '
-            f'(peak |roll| {self.summary["peak_abs_roll_deg"]:.1f} deg)')
-
-
-def _spin_until_done(node: LaunchSim) -> None:
-    while rclpy.ok() and not node.done:
-        rclpy.spin_once(node, timeout_sec=0.1)
-    # Give late-joining transient-local subscribers a moment to fetch the end marker.
-    end = time.monotonic() + 0.5
-    while node.done and rclpy.ok() and time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.05)
+    def finished_text(self, wall_s: float) -> str:
+        """Return the INFO line logged at the end."""
+        return (f'launch_sim finished: {self.published} samples on each of imu/data_raw, '
+                f'imu/data_true, ground_truth/pose, /clock in {wall_s:.2f} s wall '
+                f'(peak |roll| {self.summary["peak_abs_roll_deg"]:.1f} deg)')
 
 
 def main(args=None) -> int:
     """Run the node until the scenario ends, Ctrl-C or an external shutdown."""
-    return run_node('launch_sim', LaunchSim, spin=_spin_until_done, args=args)
+    return run_node('launch_sim', LaunchSim, spin=spin_until_done, args=args)
 
 
 if __name__ == '__main__':
