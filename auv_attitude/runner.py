@@ -116,10 +116,16 @@ class ProcessGroup:
         except subprocess.TimeoutExpired:
             return None
 
-    def stop_all(self, grace: float = 5.0) -> None:
-        """Stop every process still running: SIGINT, then SIGTERM, then SIGKILL."""
+    def stop(self, *names: str, grace: float = 10.0) -> None:
+        """
+        Stop the named processes (all if none named): SIGINT, then SIGTERM, then SIGKILL.
+
+        :param names: processes to stop.
+        :param grace: seconds a process has after SIGINT to end by itself.
+        """
+        procs = [self.procs[n] for n in names] if names else list(self.procs.values())
         for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
-            alive = [p for p in self.procs.values() if p.poll() is None]
+            alive = [p for p in procs if p.poll() is None]
             if not alive:
                 break
             for p in alive:
@@ -130,6 +136,10 @@ class ProcessGroup:
             deadline = time.monotonic() + wait
             while time.monotonic() < deadline and any(p.poll() is None for p in alive):
                 time.sleep(0.05)
+
+    def stop_all(self, grace: float = 5.0) -> None:
+        """Stop every process still running and close the logs."""
+        self.stop(grace=grace)
         for log in self._logs.values():
             log.close()
 

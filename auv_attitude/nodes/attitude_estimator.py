@@ -40,8 +40,9 @@ window, since the attitude moved unobserved); every case is counted and warned a
 
 QoS: the subscription is sensor-data (best effort, depth 5) by default, as imu_tools does;
 ``node.reliability: reliable`` and a larger ``node.depth`` make it lossless behind a reliable
-publisher (replay, the pipeline).  Publishers are reliable with a depth of 100: they serve
-reliable and best-effort subscribers alike.
+publisher (replay, the pipeline).  Publishers are reliable (they serve reliable and
+best-effort subscribers alike) with a depth of ``max(100, node.depth)``, so a reliable
+subscriber that falls behind during a burst (a recorder) loses nothing the input kept.
 """
 
 from __future__ import annotations
@@ -157,7 +158,7 @@ class AttitudeEstimator(Node):
             history=HistoryPolicy.KEEP_LAST, depth=np_.depth)
         self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, sub_qos)
         pub_qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                             history=HistoryPolicy.KEEP_LAST, depth=100)
+                             history=HistoryPolicy.KEEP_LAST, depth=max(100, np_.depth))
         self.pubs = {name: self.create_publisher(cls, name, pub_qos)
                      for name, cls in OUTPUT_TOPICS}
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
