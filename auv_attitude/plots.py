@@ -292,3 +292,62 @@ def montecarlo_figures(result, out) -> list[Path]:
     if err:
         written.append(figure_rms_over_time(t, err, out / 'fig10b_rms_over_time.png'))
     return sorted(written)
+
+
+# --- Evaluation figures (attitude_evaluator, replay) ------------------------------------------
+
+
+def figure_estimate_vs_truth(t, euler_true_deg, err_deg, path, title) -> Path:
+    """
+    Write roll and pitch of one estimate stream over the truth.
+
+    The estimate is drawn as truth + wrapped error, so a +-180 deg wrap never draws a jump.
+
+    :param t: (M,) s since the time origin.
+    :param euler_true_deg: (M, 3) true roll phi, pitch theta, yaw psi, deg (paper convention).
+    :param err_deg: (M, 3) wrapped estimate-minus-truth errors, deg.
+    :param path: output PNG.
+    :param title: figure title.
+    :return: the path written.
+    """
+    true, est = _estimates_deg(np.radians(np.asarray(euler_true_deg, dtype=float)),
+                               np.asarray(err_deg, dtype=float))
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
+    for i, ax in enumerate(axes):
+        ax.plot(t, est[:, i], linewidth=1.0, color='tab:red', label='estimate')
+        ax.plot(t, true[:, i], **TRUE_STYLE)
+        _mark_phases(ax)
+        ax.set_ylabel(EULER_LABELS[i])
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f'{title}: estimate vs truth')
+    axes[0].legend(loc='upper right')
+    axes[-1].set_xlabel('time since the time origin [s]  (dotted: phase edges)')
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def figure_error_over_time(t, err_deg, tilt_deg, path, title) -> Path:
+    """
+    Write the roll, pitch and tilt errors of one estimate stream over time, phases marked.
+
+    :param t: (M,) s since the time origin.
+    :param err_deg: (M, 3) wrapped estimate-minus-truth roll, pitch, yaw errors, deg.
+    :param tilt_deg: (M,) tilt errors, deg.
+    :param path: output PNG.
+    :param title: figure title.
+    :return: the path written.
+    """
+    err = np.asarray(err_deg, dtype=float)
+    series = (err[:, 0], err[:, 1], np.asarray(tilt_deg, dtype=float))
+    labels = ('roll phi error [deg]', 'pitch theta error [deg]', 'tilt error [deg]')
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 8))
+    for ax, y, label in zip(axes, series, labels):
+        ax.plot(t, y, linewidth=1.0, color='tab:red')
+        ax.axhline(0.0, color='0.3', linewidth=0.6)
+        _mark_phases(ax)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f'{title}: error over time (dotted: phase edges)')
+    axes[-1].set_xlabel('time since the time origin [s]')
+    fig.tight_layout()
+    return _save(fig, path)

@@ -128,6 +128,8 @@ launch_sim:
     frame_id: imu_link          # frame_id of the IMU messages (REP 145 default)
     world_frame_id: odom        # ENU world frame of ground_truth/pose (REP 105)
     wait_for_subscribers: 0     # wait for this many imu/data_raw subscribers before starting
+    # wait_for: ['ground_truth/pose=2']  # more start conditions '<topic>=<n>' (default none;
+    #                                    # an empty list cannot be written in a ROS param file)
     wait_timeout: 30.0          # s, start anyway after this long
     block_size: 100             # samples per acknowledged block when real_time_factor = 0
     imu:

@@ -27,6 +27,7 @@ from auv_attitude.core import estimators, imu_model, vehicle
 from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
 from auv_attitude.nodes.attitude_estimator import NodeParams
+from auv_attitude.nodes.attitude_evaluator import EvaluatorParams
 from auv_attitude.nodes.launch_sim import LaunchSimParams
 import pytest
 
@@ -36,13 +37,17 @@ LAUNCH_SIM = [(LaunchSimParams, ''), (vehicle.VehicleParams, 'vehicle.'),
               (vehicle.ScenarioParams, 'scenario.'), (vehicle.AutopilotParams, 'autopilot.'),
               (imu_model.ImuSpec, 'imu.')]
 ESTIMATOR = [(estimators.EstimatorParams, ''), (NodeParams, 'node.'), (GuardParams, 'input.')]
-FILES = [('launch_sim', LAUNCH_SIM), ('attitude_estimator', ESTIMATOR)]
+EVALUATOR = [(EvaluatorParams, '')]
+FILES = [('launch_sim', LAUNCH_SIM), ('attitude_estimator', ESTIMATOR),
+         ('attitude_evaluator', EVALUATOR)]
 
 
 def _expected(sections):
     out = {}
     for cls, prefix in sections:
         for f in dataclasses.fields(cls):
+            if f.default == () and f.metadata.get('items') is str:
+                continue  # an empty list cannot be written in a ROS parameter file
             out[prefix + f.name] = list(f.default) if isinstance(f.default, tuple) else f.default
     return out
 
@@ -62,7 +67,7 @@ def test_node_yaml_matches_the_dataclasses(node, sections):
 
 
 def test_every_parameter_documents_its_unit_and_description():
-    for cls, prefix in LAUNCH_SIM + ESTIMATOR:
+    for cls, prefix in LAUNCH_SIM + ESTIMATOR + EVALUATOR:
         for f in dataclasses.fields(cls):
             assert 'unit' in f.metadata, prefix + f.name
             assert len(f.metadata['description']) > 10, prefix + f.name

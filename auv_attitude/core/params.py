@@ -42,25 +42,28 @@ class ConfigError(ValueError):
 
 def param(default: Any, *, unit: str, description: str, low: float | None = None,
           high: float | None = None, source: str = '', length: int | None = None,
-          choices: tuple[str, ...] | None = None) -> Any:
+          choices: tuple[str, ...] | None = None, items: type = float) -> Any:
     """
     Declare a configuration field.
 
-    :param default: default value (float, int, bool, str or tuple of floats).
+    :param default: default value (float, int, bool, str, or a tuple of floats or strings).
     :param unit: SI unit or datasheet unit of the value ('' when dimensionless).
     :param description: one sentence saying what the value is.
     :param low: inclusive lower bound for numbers (each element of a tuple).
     :param high: inclusive upper bound for numbers (each element of a tuple).
     :param source: where the number comes from.
     :param length: required length of a tuple value.
-    :param choices: allowed values of a string.
+    :param choices: allowed values of a string (or of each string of a tuple).
+    :param items: element type of a tuple: float (a fixed-length vector) or str (a list of
+        names of any length).
     :return: a dataclass field.
     """
     if isinstance(default, list):
         default = tuple(default)
+    if length is None and isinstance(default, tuple) and items is float:
+        length = len(default)
     meta = {'unit': unit, 'description': description, 'low': low, 'high': high,
-            'source': source, 'choices': choices, 'length': length if length is not None else (
-                len(default) if isinstance(default, tuple) else None)}
+            'source': source, 'choices': choices, 'length': length, 'items': items}
     return dataclasses.field(default=default, metadata=meta)
 
 
@@ -101,6 +104,16 @@ def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
             raise ConfigError(f'parameter {name!r}: expected one of {", ".join(choices)}, '
                               f'got {value!r}')
         return value
+    if isinstance(default, tuple) and meta.get('items') is str:
+        value = () if value is None else value
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise ConfigError(f'parameter {name!r}: expected a list of strings, got {value!r}')
+        choices = meta.get('choices')
+        bad = [v for v in value if choices and v not in choices]
+        if bad:
+            raise ConfigError(f'parameter {name!r}: {bad[0]!r} is not one of '
+                              f'{", ".join(choices)}')
+        return tuple(value)
     if isinstance(default, tuple):
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f'parameter {name!r}: expected a list of numbers, got {value!r}')

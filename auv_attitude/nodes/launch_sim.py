@@ -51,7 +51,7 @@ from auv_attitude.core import frames, imu_model, vehicle
 from auv_attitude.core.dataset import LaunchConfig, make_launch_data
 from auv_attitude.core.params import ConfigError, from_mapping, param
 from auv_attitude.nodes.entry import run_node
-from auv_attitude.nodes.paced import PacedPublisher, spin_until_done
+from auv_attitude.nodes.paced import PacedPublisher, parse_wait_for, spin_until_done
 from auv_attitude.nodes.ros_params import declare_dataclass
 from geometry_msgs.msg import PoseStamped
 import numpy as np
@@ -78,6 +78,10 @@ class LaunchSimParams:
     wait_for_subscribers: int = param(
         0, unit='', low=0, high=100,
         description='Wait until this many subscribers match imu/data_raw before starting')
+    wait_for: tuple = param(
+        (), unit='', items=str,
+        description="More start conditions, entries '<topic>=<n>': wait until that data "
+                    'topic has n subscribers too')
     wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
                                 description='Give up waiting for subscribers after this long')
     block_size: int = param(100, unit='samples', low=1, high=100000,
@@ -113,10 +117,14 @@ class LaunchSim(PacedPublisher):
         self.pub_true = self.create_publisher(Imu, 'imu/data_true', qos)
         self.pub_pose = self.create_publisher(PoseStamped, 'ground_truth/pose', qos)
         self.pub_clock = self.create_publisher(Clock, '/clock', qos)
+        wait = parse_wait_for(p.wait_for, {'imu/data_raw': self.pub_raw,
+                                           'imu/data_true': self.pub_true,
+                                           'ground_truth/pose': self.pub_pose,
+                                           '/clock': self.pub_clock})
+        wait[self.pub_raw] = max(wait.get(self.pub_raw, 0), p.wait_for_subscribers)
         self.start_pacing(t_ns=self.t_ns, real_time_factor=p.real_time_factor,
-                          wait_for_subscribers=p.wait_for_subscribers,
-                          wait_timeout=p.wait_timeout, block_size=p.block_size,
-                          wait_publisher=self.pub_raw,
+                          wait=wait, wait_timeout=p.wait_timeout,
+                          block_size=p.block_size,
                           data_publishers=[self.pub_raw, self.pub_true, self.pub_pose,
                                            self.pub_clock])
 

@@ -28,6 +28,7 @@ import math
 import time
 
 from auv_attitude import convert
+from auv_attitude.core.params import ConfigError
 import numpy as np
 import rclpy
 from rclpy.duration import Duration
@@ -60,27 +61,25 @@ class PacedPublisher(Node):
                           history=HistoryPolicy.KEEP_ALL if fast else HistoryPolicy.KEEP_LAST,
                           depth=max(10, int(math.ceil(rate_hz))))
 
-    def start_pacing(self, *, t_ns: np.ndarray, real_time_factor: float,
-                     wait_for_subscribers: int, wait_timeout: float, block_size: int,
-                     wait_publisher, data_publishers: list) -> None:
+    def start_pacing(self, *, t_ns: np.ndarray, real_time_factor: float, wait: dict,
+                     wait_timeout: float, block_size: int, data_publishers: list) -> None:
         """
         Start publishing from a timer.
 
         :param t_ns: (N,) stamps of the samples, ns, increasing.
         :param real_time_factor: simulated seconds per wall second (0: as fast as possible).
-        :param wait_for_subscribers: start when ``wait_publisher`` has this many subscribers.
+        :param wait: {publisher: n}: start when each publisher has matched at least n
+            subscriptions (so no subscriber misses the first samples).
         :param wait_timeout: start anyway after this many seconds (with a warning).
         :param block_size: samples per timer tick in the as-fast-as-possible mode.
-        :param wait_publisher: the publisher whose subscribers are counted.
         :param data_publishers: publishers whose acknowledgements are awaited at the end.
         """
         self.t_ns = np.asarray(t_ns, dtype=np.int64)
         self.n_samples = int(self.t_ns.size)
         self._rtf = real_time_factor
-        self._wait_n = wait_for_subscribers
+        self._wait = dict(wait)
         self._wait_timeout = wait_timeout
         self._block = block_size
-        self._wait_pub = wait_publisher
         self._data_pubs = data_publishers
         latched = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -101,12 +100,15 @@ class PacedPublisher(Node):
         return f'{self.get_name()} finished: {self.published} samples in {wall_s:.2f} s wall'
 
     def _ready(self) -> bool:
-        if self._wait_pub.get_subscription_count() >= self._wait_n:
+        short = {pub.topic_name: (pub.get_subscription_count(), n)
+                 for pub, n in self._wait.items() if pub.get_subscription_count() < n}
+        if not short:
             return True
         if time.monotonic() - self.wait_start > self._wait_timeout:
             self.get_logger().warning(
-                f'only {self._wait_pub.get_subscription_count()} of {self._wait_n} '
-                f'subscribers after {self._wait_timeout:g} s; starting anyway')
+                'subscribers after ' + f'{self._wait_timeout:g} s: ' + ', '.join(
+                    f'{t} {have} of {n}' for t, (have, n) in short.items())
+                + '; starting anyway')
             return True
         return False
 
@@ -140,6 +142,25 @@ class PacedPublisher(Node):
         msg.frame_id = convert.finished_frame_id(self.published)
         self.pub_finished.publish(msg)
         self.get_logger().info(self.finished_text(time.monotonic() - self.start_wall))
+
+
+def parse_wait_for(entries, publishers: dict) -> dict:
+    """
+    Read a ``wait_for`` parameter: entries ``'<topic>=<n>'`` naming the node's data topics.
+
+    :param entries: the parameter value (list of strings).
+    :param publishers: {relative topic name: publisher} of the node.
+    :return: {publisher: n}.
+    :raises ConfigError: on an unknown topic or a malformed entry.
+    """
+    out = {}
+    for entry in entries:
+        topic, sep, n = str(entry).partition('=')
+        if not sep or not n.strip().isdigit() or topic.strip() not in publishers:
+            raise ConfigError(f"parameter 'wait_for': {entry!r} is not <topic>=<count> with "
+                              f'a topic among {", ".join(publishers)}')
+        out[publishers[topic.strip()]] = int(n)
+    return out
 
 
 def spin_until_done(node: PacedPublisher) -> None:

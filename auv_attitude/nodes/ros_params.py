@@ -27,6 +27,7 @@ from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
+from rclpy.parameter import Parameter
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
@@ -48,8 +49,9 @@ def descriptor(name: str, meta: dict[str, Any], default: Any, *,
     text = f'{meta.get("description", "")} [{unit}]'
     if meta.get('source'):
         text += f' Source: {meta["source"]}.'
-    desc = ParameterDescriptor(name=name, type=_TYPES[type(default)], description=text,
-                               read_only=read_only)
+    kind = (ParameterType.PARAMETER_STRING_ARRAY if meta.get('items') is str
+            else _TYPES[type(default)])
+    desc = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only)
     low, high = meta.get('low'), meta.get('high')
     if low is not None and high is not None and not isinstance(default, (bool, str, tuple)):
         if isinstance(default, int):
@@ -77,8 +79,10 @@ def declare_dataclass(node, cls: type, *, prefix: str,
         name = prefix + field.name
         read_only = not field.name.startswith(tunable) if tunable else True
         default = list(field.default) if isinstance(field.default, tuple) else field.default
+        if default == [] and field.metadata.get('items') is str:
+            default = Parameter.Type.STRING_ARRAY  # typed, with no value
         value = node.declare_parameter(
             name, default, descriptor(name, dict(field.metadata), field.default,
                                       read_only=read_only)).value
-        values[name] = value
+        values[name] = () if value is None and default is Parameter.Type.STRING_ARRAY else value
     return values

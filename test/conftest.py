@@ -1,0 +1,26 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Shared test set-up: every test session talks on its own ROS domain.
+
+Node and pipeline tests publish real topics; two test sessions on one machine (or a test
+session next to a robot's graph) would otherwise hear each other.  An explicit
+``ROS_DOMAIN_ID`` in the environment is kept.
+"""
+
+import os
+import random
+
+os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(1, 100)))
