@@ -27,16 +27,21 @@ import argparse
 import datetime
 from pathlib import Path
 import sys
+import tempfile
 import time
 
+from auv_attitude.core.estimators import METHODS
 from auv_attitude.core.params import ConfigError, load_parameter_file
 
 DEFAULT_RUNS_DIR = Path('runs')
 
 
-def _run_dir(base: Path, name: str | None) -> Path:
-    stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
-    path = base / (name or f'run-{stamp}')
+def _stamp() -> str:
+    return datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+
+
+def _run_dir(base: Path, name: str | None, prefix: str = 'run') -> Path:
+    path = base / (name or f'{prefix}-{_stamp()}')
     if path.exists():
         raise SystemExit(f'auv-attitude: {path} exists; choose another --name')
     path.mkdir(parents=True)
@@ -50,33 +55,126 @@ def _launch_config(path: Path | None):
     return path, LaunchConfig.from_flat(load_parameter_file(path, 'launch_sim'))
 
 
+def _methods(text: str) -> tuple:
+    methods = tuple(m.strip() for m in text.split(',') if m.strip())
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or not methods or len(set(methods)) != len(methods):
+        raise ConfigError(f'--methods {text!r}: expected distinct names among '
+                          f'{", ".join(METHODS)}')
+    return methods
+
+
 def cmd_run(args) -> int:
-    """Run launch_sim as a process, watch its topics, print what was published."""
-    from auv_attitude.nodes.monitor import watch_launch
-    from auv_attitude.runner import node_command, ProcessGroup
+    """Run the whole graph on a simulated launch; print the Table-2-shaped RMS table."""
     from auv_attitude.core.params import from_mapping
     from auv_attitude.nodes.launch_sim import LaunchSimParams
-    cfg_path, _ = _launch_config(args.config)  # validate before starting anything
-    from_mapping(LaunchSimParams, load_parameter_file(cfg_path, 'launch_sim'), strict=False)
+    from auv_attitude.pipeline import run_pipeline, sim_source
+    from auv_attitude.core.dataset import LaunchConfig
+    from auv_attitude.runner import config_file
+    cfg_path = args.config or config_file('launch_sim.yaml')
+    flat = load_parameter_file(cfg_path, 'launch_sim')
+    extra = {} if args.duration is None else {'scenario.duration': args.duration}
+    flat.update(extra)
+    LaunchConfig.from_flat(flat)  # validate everything before starting anything
+    from_mapping(LaunchSimParams, flat, strict=False)
+    est_path, _ = _estimator_params(args.config_estimator)
+    methods = _methods(args.methods)
     run_dir = _run_dir(args.runs_dir, args.name)
-    argv = node_command('launch_sim') + [
-        '--ros-args', '--params-file', str(cfg_path),
-        '-p', f'real_time_factor:={args.real_time_factor}', '-p', f'seed:={args.seed}',
-        '-p', 'wait_for_subscribers:=1']
-    print(f'auv-attitude run: {run_dir} (launch_sim, seed {args.seed}, '
-          f'real_time_factor {args.real_time_factor})', flush=True)
-    with ProcessGroup(run_dir / 'logs') as group:
-        group.start('launch_sim', argv)
-        summary = watch_launch(group, timeout=args.timeout)
-        rc = group.wait('launch_sim', timeout=10.0)
-    if summary is None or rc != 0:
-        print(f'auv-attitude run: launch_sim failed (exit code {rc}); last lines of its log:\n'
-              + group.log_tail('launch_sim'), file=sys.stderr)
-        return 1
-    text = summary.render()
-    (run_dir / 'summary.txt').write_text(text + '\n')
-    print(text)
+    print(f'auv-attitude run: {run_dir} (launch_sim seed {args.seed}, real_time_factor '
+          f'{args.real_time_factor:g}; estimators {", ".join(methods)})', flush=True)
+    source = sim_source(config=cfg_path, seed=args.seed,
+                        real_time_factor=args.real_time_factor, extra=extra)
+    return run_pipeline(run_dir, source, methods=methods, estimator_config=est_path,
+                        storage=args.storage, plots=not args.no_plots, timeout=args.timeout)
+
+
+def cmd_replay(args) -> int:
+    """Replay a bag: offline through the estimator core, or live into the ROS graph."""
+    from auv_attitude import bags
+    try:
+        return _replay_live(args) if args.live else _replay_offline(args)
+    except bags.BagError as err:
+        print(f'auv-attitude replay: {err}', file=sys.stderr)
+        return 2
+
+
+def _replay_offline(args) -> int:
+    from auv_attitude.core.input_guard import GuardParams
+    from auv_attitude.core.params import from_mapping
+    from auv_attitude.nodes.attitude_estimator import NodeParams
+    from auv_attitude.replay import replay_offline
+    from auv_attitude.core.estimators import load_estimator_params
+    from auv_attitude.runner import config_file
+    path = args.config_estimator or config_file('attitude_estimator.yaml')
+    flat = load_parameter_file(path, 'attitude_estimator')
+    for item in args.param:
+        name, sep, value = item.partition('=')
+        if not sep:
+            raise ConfigError(f'-p {item!r}: expected name=value')
+        import yaml
+        flat[name.strip()] = yaml.safe_load(value)
+    if args.method:
+        flat['method'] = args.method
+    params = load_estimator_params(flat)
+    guard = from_mapping(GuardParams, flat, prefix='input.')
+    node_params = from_mapping(NodeParams, flat, prefix='node.')
+    out = args.out or args.runs_dir / f'replay-{_stamp()}'
+    if out.exists():
+        if not args.force:
+            print(f'auv-attitude replay: {out} exists; choose another --out or pass --force',
+                  file=sys.stderr)
+            return 2
+        import shutil
+        shutil.rmtree(out) if out.is_dir() else out.unlink()
+    result = replay_offline(args.bag, out, params=params, guard=guard, node_params=node_params,
+                            namespace=args.namespace or '', imu_topic=args.imu_topic,
+                            truth_topic=args.truth_topic, storage=args.storage,
+                            tolerance_s=args.tolerance, plots=not args.no_plots,
+                            allow_incomplete=args.allow_incomplete)
+    counts = {k: v for k, v in result['counts'].items() if v}
+    print(f'auv-attitude replay: {args.bag} -> {result["bag"]}: {result["estimates"]} '
+          f'estimates ({params.method}); input {counts}')
+    if result['evaluation'] is not None:
+        from auv_attitude import report
+        print(report.format_table([result['evaluation']]))
+        print(f'report: {out / "report"}')
+    else:
+        print('no ground truth in the bag: no report')
     return 0
+
+
+def _replay_live(args) -> int:
+    from auv_attitude.pipeline import bag_source, run_pipeline
+    from auv_attitude.replay import load_recording
+    from auv_attitude.runner import node_command, ProcessGroup
+    rec = load_recording(args.bag, imu_topic=args.imu_topic, truth_topic=args.truth_topic,
+                         allow_incomplete=args.allow_incomplete)  # check before any process
+    truth = rec.truth_topic or ''
+    if args.with_graph:
+        est_path, _ = _estimator_params(args.config_estimator)
+        methods = _methods(args.methods)
+        run_dir = (_run_dir(args.out.parent, args.out.name) if args.out is not None
+                   else _run_dir(args.runs_dir, None, prefix='replay-live'))
+        source = bag_source(bag=args.bag, real_time_factor=args.rate, imu_topic=args.imu_topic,
+                            truth_topic=truth, allow_incomplete=args.allow_incomplete)
+        print(f'auv-attitude replay --live: {args.bag} -> {run_dir}', flush=True)
+        return run_pipeline(run_dir, source, methods=methods, estimator_config=est_path,
+                            storage=args.storage, plots=not args.no_plots,
+                            timeout=args.timeout)
+    argv = node_command('bag_player') + [
+        '--ros-args', '-p', f'bag:={Path(args.bag).resolve()}',
+        '-p', f'real_time_factor:={args.rate}', '-p', f'imu_topic:={args.imu_topic}',
+        '-p', f'truth_topic:={truth}', '-p', f'allow_incomplete:={args.allow_incomplete}',
+        '-p', f'wait_for_subscribers:={args.wait_for_subscribers}',
+        '-r', f'imu/data_raw:={args.topic}']
+    log_dir = Path(tempfile.mkdtemp(prefix='auv-attitude-replay-'))
+    print(f'auv-attitude replay --live: {args.bag}: {len(rec.imu)} samples on {args.topic} '
+          f'at real_time_factor {args.rate:g} (log {log_dir}/bag_player.log)', flush=True)
+    with ProcessGroup(log_dir) as group:
+        group.start('bag_player', argv)
+        rc = group.wait('bag_player', timeout=args.timeout)
+    print(group.log_tail('bag_player', lines=3))
+    return 1 if rc is None else rc
 
 
 def cmd_plot(args) -> int:
@@ -197,16 +295,68 @@ def build_parser() -> argparse.ArgumentParser:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest='command', required=True)
 
-    run = sub.add_parser('run', help='the main job: run the simulated launch as ROS processes')
+    run = sub.add_parser('run', help='the main job: the whole graph on a simulated launch',
+                         description='Run launch_sim, one attitude_estimator per method, the '
+                                     'attitude_evaluator and the bag_recorder as ROS processes; '
+                                     "print the RMS table in the shape of the paper's Table 2; "
+                                     'leave the bag, the report and the logs in a run folder.')
     run.add_argument('--config', type=Path, help='launch_sim parameter file')
+    run.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
+    run.add_argument('--methods', default=','.join(METHODS),
+                     help='comma-separated estimators, one process each (default: all five)')
     run.add_argument('--seed', type=int, default=0, help='seed of the sensor-error draws')
+    run.add_argument('--duration', type=float, help='simulated time, s (default: the config)')
     run.add_argument('--real-time-factor', type=float, default=0.0,
                      help='0 = as fast as possible (default), 1 = real time')
+    run.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                     help='rosbag2 storage of the recording (default mcap)')
+    run.add_argument('--no-plots', action='store_true', help='no PNGs in the report')
     run.add_argument('--runs-dir', type=Path, default=DEFAULT_RUNS_DIR,
                      help='folder for run folders (default runs/)')
     run.add_argument('--name', help='name of the run folder (default run-<date>-<time>)')
-    run.add_argument('--timeout', type=float, default=300.0, help='give up after this many s')
+    run.add_argument('--timeout', type=float, default=600.0, help='give up after this many s')
     run.set_defaults(func=cmd_run)
+
+    rp = sub.add_parser('replay', help='replay a bag offline through the estimator, or live',
+                        description='Offline (default): run the estimator core over the bag '
+                                    'and write OUT/bag (input plus estimates) and OUT/report. '
+                                    "Live (--live): publish the bag's IMU stream and truth "
+                                    'with /clock for a running graph, or with --with-graph '
+                                    'start estimators, evaluator and recorder as `run` does.')
+    rp.add_argument('bag', type=Path, help='rosbag2 bag (directory, .mcap or .db3)')
+    rp.add_argument('--live', action='store_true', help='publish into the ROS graph')
+    rp.add_argument('--imu-topic', default='/imu/data_raw', help='IMU topic in the bag')
+    rp.add_argument('--truth-topic', default='/ground_truth/pose',
+                    help="ground truth in the bag ('' : none)")
+    rp.add_argument('--allow-incomplete', action='store_true',
+                    help='accept a bag marked incomplete (a killed recording)')
+    rp.add_argument('--out', type=Path, help='output folder (default runs/replay-<date>)')
+    rp.add_argument('--force', action='store_true', help='replace an existing --out')
+    rp.add_argument('--runs-dir', type=Path, default=DEFAULT_RUNS_DIR)
+    rp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    rp.add_argument('--no-plots', action='store_true', help='no PNGs in the report')
+    rp.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
+    off = rp.add_argument_group('offline')
+    off.add_argument('--method', help="estimator method (default: the config's)")
+    off.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
+                     help='override an estimator parameter (repeatable), e.g. '
+                          '-p weighted_accel_threshold=0.05')
+    off.add_argument('--namespace', help='publish the estimates under /NAMESPACE/ in the bag')
+    off.add_argument('--tolerance', type=float, default=0.0,
+                     help='stamp-matching tolerance of the evaluation, s (default exact)')
+    live = rp.add_argument_group('live')
+    live.add_argument('--rate', type=float, default=1.0,
+                      help='real-time factor: 1 = recorded pace (default), 0 = as fast as '
+                           'possible')
+    live.add_argument('--topic', default='imu/data_raw', help='publish the IMU stream here')
+    live.add_argument('--wait-for-subscribers', type=int, default=0,
+                      help='start when this many subscribers listen on --topic')
+    live.add_argument('--with-graph', action='store_true',
+                      help='also run estimators, evaluator and recorder (as `run`)')
+    live.add_argument('--methods', default=','.join(METHODS),
+                      help='with --with-graph: estimators to run')
+    rp.add_argument('--timeout', type=float, default=600.0, help='give up after this many s')
+    rp.set_defaults(func=cmd_replay)
 
     plot = sub.add_parser('plot', help="PNGs of the paper's Figures 2-4")
     plot.add_argument('--out', default='runs/plots', help='output folder')

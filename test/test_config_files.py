@@ -28,6 +28,7 @@ from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
 from auv_attitude.nodes.attitude_estimator import NodeParams
 from auv_attitude.nodes.attitude_evaluator import EvaluatorParams
+from auv_attitude.nodes.bag_recorder import RecorderParams
 from auv_attitude.nodes.launch_sim import LaunchSimParams
 import pytest
 
@@ -38,8 +39,9 @@ LAUNCH_SIM = [(LaunchSimParams, ''), (vehicle.VehicleParams, 'vehicle.'),
               (imu_model.ImuSpec, 'imu.')]
 ESTIMATOR = [(estimators.EstimatorParams, ''), (NodeParams, 'node.'), (GuardParams, 'input.')]
 EVALUATOR = [(EvaluatorParams, '')]
+RECORDER = [(RecorderParams, '')]
 FILES = [('launch_sim', LAUNCH_SIM), ('attitude_estimator', ESTIMATOR),
-         ('attitude_evaluator', EVALUATOR)]
+         ('attitude_evaluator', EVALUATOR), ('bag_recorder', RECORDER)]
 
 
 def _expected(sections):
@@ -67,7 +69,7 @@ def test_node_yaml_matches_the_dataclasses(node, sections):
 
 
 def test_every_parameter_documents_its_unit_and_description():
-    for cls, prefix in LAUNCH_SIM + ESTIMATOR + EVALUATOR:
+    for cls, prefix in LAUNCH_SIM + ESTIMATOR + EVALUATOR + RECORDER:
         for f in dataclasses.fields(cls):
             assert 'unit' in f.metadata, prefix + f.name
             assert len(f.metadata['description']) > 10, prefix + f.name

@@ -68,7 +68,8 @@ def test_ament_index_and_lib_layout(workspace):
         import os
         from ament_index_python.packages import get_package_prefix, get_package_share_directory
         prefix = get_package_prefix('auv_attitude')
-        for exe in ('launch_sim', 'attitude_estimator', 'auv-attitude'):
+        for exe in ('launch_sim', 'attitude_estimator', 'attitude_evaluator', 'bag_recorder',
+                    'bag_player', 'imu_relay', 'auv-attitude'):
             path = os.path.join(prefix, 'lib', 'auv_attitude', exe)
             assert os.path.isfile(path) and os.access(path, os.X_OK), path
         share = get_package_share_directory('auv_attitude')

@@ -1,0 +1,135 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``bag_player`` node: publish a recorded IMU stream into the ROS graph as if it were live.
+
+It reads the bag's IMU topic (``imu_topic``) and, when present, its ground truth
+(``truth_topic``), and publishes them on ``imu/data_raw`` and ``ground_truth/pose`` (relative
+names: remap or namespace them) paced by the IMU's header stamps (measurement time) at
+``real_time_factor`` (1: the recorded pace; 0: as fast as possible, lossless for reliable
+subscribers that keep up), with ``/clock`` following the stamps.  At the end it sends the same
+end marker as ``launch_sim`` (``launch_sim/finished``, ``samples=<N>`` with N the number of IMU
+messages), so an ``attitude_evaluator`` and a ``bag_recorder`` close the run as they do for a
+simulated launch.  The messages are published as recorded (the CDR bytes of the bag).
+
+A bag that is missing, corrupt or truncated, lacks the IMU topic or carries it with another type
+stops the node at start with exit code 2 and one message naming the problem.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+from auv_attitude import bags, convert
+from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.nodes.entry import run_node
+from auv_attitude.nodes.paced import PacedPublisher, parse_wait_for, spin_until_done
+from auv_attitude.nodes.ros_params import declare_dataclass
+from auv_attitude.replay import load_recording
+from geometry_msgs.msg import PoseStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
+
+
+@dataclasses.dataclass(frozen=True)
+class BagPlayerParams:
+    """Parameters of ``bag_player``."""
+
+    bag: str = param('', unit='', description='Path of the bag to play (directory or file)')
+    imu_topic: str = param('/imu/data_raw', unit='',
+                           description='sensor_msgs/Imu topic of the bag to publish')
+    truth_topic: str = param('/ground_truth/pose', unit='',
+                             description='geometry_msgs/PoseStamped truth to publish too '
+                                         '(empty or absent from the bag: none)')
+    real_time_factor: float = param(
+        1.0, unit='', low=0.0, high=1000.0,
+        description='Recorded seconds per wall second; 0 publishes as fast as possible')
+    publish_clock: bool = param(True, unit='', description='Publish /clock from the stamps')
+    allow_incomplete: bool = param(False, unit='',
+                                   description='Play a bag marked incomplete (a killed run)')
+    wait_for_subscribers: int = param(
+        0, unit='', low=0, high=100,
+        description='Wait until this many subscribers match imu/data_raw before starting')
+    wait_for: tuple = param(
+        (), unit='', items=str,
+        description="More start conditions, entries '<topic>=<n>': wait until that data "
+                    'topic has n subscribers too')
+    wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
+                                description='Give up waiting for subscribers after this long')
+    block_size: int = param(100, unit='samples', low=1, high=100000,
+                            description='As-fast-as-possible mode: samples per timer tick')
+
+
+class BagPlayer(PacedPublisher):
+    """Publish one bag's IMU stream, then stop."""
+
+    def __init__(self, **kwargs):
+        super().__init__('bag_player', **kwargs)
+        p = self.params = from_mapping(BagPlayerParams,
+                                       declare_dataclass(self, BagPlayerParams, prefix=''))
+        if not p.bag:
+            raise ConfigError("parameter 'bag': the path of the bag to play is required")
+        try:
+            rec = load_recording(p.bag, imu_topic=p.imu_topic,
+                                 truth_topic=p.truth_topic or None,
+                                 allow_incomplete=p.allow_incomplete)
+        except bags.BagError as err:
+            raise ConfigError(f"parameter 'bag': {err}") from err
+        self.imu = rec.imu
+        # Truth messages go out just before the first IMU sample not older than them.
+        self.truth_at = {}
+        k = 0
+        for stamp, _, raw in rec.truth:
+            while k < len(rec.imu) - 1 and rec.imu[k][0] < stamp:
+                k += 1
+            self.truth_at.setdefault(k, []).append(raw)
+        rate = ((len(rec.imu) - 1) * 1e9 / (rec.imu[-1][0] - rec.imu[0][0])
+                if len(rec.imu) > 1 and rec.imu[-1][0] > rec.imu[0][0] else 100.0)
+        qos = self.data_qos(rate, p.real_time_factor)
+        self.pub_imu = self.create_publisher(Imu, 'imu/data_raw', qos)
+        self.pub_truth = self.create_publisher(PoseStamped, 'ground_truth/pose', qos)
+        self.pub_clock = self.create_publisher(Clock, '/clock', qos)
+        self.get_logger().info(
+            f'bag_player: {rec.info.path}: {len(rec.imu)} samples of {p.imu_topic} '
+            f'({rate:.1f} Hz), truth {rec.truth_topic or "none"} ({len(rec.truth)}), '
+            f'real_time_factor={p.real_time_factor:g}, clock={p.publish_clock}')
+        wait = parse_wait_for(p.wait_for, {'imu/data_raw': self.pub_imu,
+                                           'ground_truth/pose': self.pub_truth,
+                                           '/clock': self.pub_clock})
+        wait[self.pub_imu] = max(wait.get(self.pub_imu, 0), p.wait_for_subscribers)
+        self.start_pacing(t_ns=[s for s, _, _ in rec.imu], real_time_factor=p.real_time_factor,
+                          wait=wait, wait_timeout=p.wait_timeout,
+                          block_size=p.block_size,
+                          data_publishers=[self.pub_imu, self.pub_truth, self.pub_clock])
+
+    def publish_sample(self, k: int) -> None:
+        """Publish IMU sample ``k``, the truth due before it, and the clock."""
+        if self.params.publish_clock:
+            clock = Clock()
+            convert.set_stamp(clock.clock, max(0, int(self.imu[k][0])))
+            self.pub_clock.publish(clock)
+        for raw in self.truth_at.get(k, ()):
+            self.pub_truth.publish(raw)
+        self.pub_imu.publish(self.imu[k][2])
+
+
+def main(args=None) -> int:
+    """Play the bag to its end, or until Ctrl-C or an external shutdown."""
+    return run_node('bag_player', BagPlayer, spin=spin_until_done, args=args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

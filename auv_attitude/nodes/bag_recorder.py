@@ -1,0 +1,486 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``bag_recorder`` node: record topics into a rosbag2 bag and say whether anything was lost.
+
+A thin node over :class:`auv_attitude.bags.BagWriter`: raw subscriptions (the CDR bytes as
+received, never deserialised) written with the receive time on the node's clock, as
+``ros2 bag record`` does (mcap by default, sqlite3 as an option).
+
+Topics (parameter ``topics``, names resolved in the node's namespace and remaps):
+
+* ``'/imu/data_raw:sensor_msgs/msg/Imu'`` (type given): subscribed when the node starts, so
+  nothing published after the start line is missed;
+* ``'/name'`` (no type): subscribed once the graph shows the topic with one type;
+* ``all_topics``: also every other topic the graph shows (polled every ``discovery_period``),
+  like ``ros2 bag record -a``; hidden topics and types that are not in the Jazzy typestore are
+  skipped with a warning.
+
+QoS: data topics are subscribed RELIABLE + KEEP_ALL (lossless behind the package's reliable
+publishers; a reliable subscription cannot match a best-effort publisher, which is reported as an
+incompatible-QoS loss).  Topics in ``latched_topics`` (default ``launch_sim/finished``) are
+subscribed TRANSIENT_LOCAL, so a marker published before the recorder joined still arrives.  A
+discovered topic gets what its publishers offer: reliable only if all offer reliable, transient
+local only if all offer it (as rosbag2 does).  The bag records, per topic, the publishers'
+offered reliability and durability, so ``ros2 bag play`` offers the same.  ``/diagnostics``
+(diagnostic_msgs/DiagnosticArray) carries the counts every ``diagnostics_period``.
+
+Counting: every topic's received count (= written count).  The end marker (``marker_topic``,
+default ``launch_sim/finished``, std_msgs/Header with ``frame_id`` ``samples=<N>``) is always
+listened to (recorded when it is one of the recorded topics); once it has come, each topic of
+``expected_from_marker`` must hold exactly N messages.  At close ``custom_data`` gets
+``auv_attitude.received`` (JSON topic -> count), ``auv_attitude.marker_samples`` (N or ''),
+``auv_attitude.missing`` (JSON topic -> messages missing, negative for extra ones),
+``auv_attitude.complete`` ('true' only if the marker came, no count differs, and no
+incompatible QoS, lost-message event or write error was seen) and ``auv_attitude.reason``
+('stopped before launch_sim/finished', 'missing 3 messages on /imu/data_raw', ...).  With
+``marker_topic: ''`` no marker is needed.
+
+Shutdown: Ctrl-C (SIGINT), SIGTERM and an external shutdown close the bag in ``destroy_node``,
+marked complete or not by the rule above, and print one line with the final path and counts;
+the exit code is 1 if the bag could not be closed.  After SIGKILL the ``<output>.partial``
+directory remains, with ``INCOMPLETE.txt``; what was flushed (every ``flush_period``) is
+readable with ``bags.read_raw(..., allow_incomplete=True)``.
+
+Parameters (:class:`RecorderParams`, all read-only, documented with their defaults in
+``config/bag_recorder.yaml``): ``output`` (required), ``overwrite``, ``storage``, ``topics``,
+``all_topics``, ``discovery_period``, ``marker_topic``, ``expected_from_marker``,
+``latched_topics``, ``diagnostics_period``, ``flush_period``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import json
+import sys
+
+from auv_attitude import bags, convert
+from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.nodes.entry import run_node
+from auv_attitude.nodes.ros_params import declare_dataclass
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from std_msgs.msg import Header
+
+MARKER_TYPE = 'std_msgs/msg/Header'
+
+
+@dataclasses.dataclass(frozen=True)
+class RecorderParams:
+    """Parameters of ``bag_recorder`` (topic names relative to the node's namespace)."""
+
+    output: str = param('', unit='',
+                        description='Bag directory to write (required; written as '
+                                    '<output>.partial until closed)')
+    overwrite: bool = param(False, unit='',
+                            description='Replace an existing bag at output (else refused)')
+    storage: str = param('mcap', unit='', choices=bags.STORAGES,
+                         description='rosbag2 storage: mcap (the Jazzy default) or sqlite3')
+    topics: tuple = param(('imu/data_raw:sensor_msgs/msg/Imu',
+                           'imu/data_true:sensor_msgs/msg/Imu',
+                           'ground_truth/pose:geometry_msgs/msg/PoseStamped',
+                           '/clock:rosgraph_msgs/msg/Clock',
+                           'launch_sim/finished:std_msgs/msg/Header'), unit='', items=str,
+                          description="Topics to record: 'name:pkg/msg/Type' (subscribed at "
+                                      "start) or 'name' (type discovered from the graph)")
+    all_topics: bool = param(False, unit='',
+                             description='Also record every topic discovered in the graph '
+                                         '(like ros2 bag record -a)')
+    discovery_period: float = param(0.5, unit='s', low=0.05, high=60.0,
+                                    description='Period of the graph polls for topics to '
+                                                'discover and publishers to check')
+    marker_topic: str = param('launch_sim/finished', unit='',
+                              description='End marker (std_msgs/Header, frame_id samples=N); '
+                                          'empty: no marker needed for a complete bag')
+    expected_from_marker: tuple = param(('imu/data_raw', 'imu/data_true', 'ground_truth/pose'),
+                                        unit='', items=str,
+                                        description='Topics that must hold the N messages the '
+                                                    'end marker announces')
+    latched_topics: tuple = param(('launch_sim/finished',), unit='', items=str,
+                                  description='Topics subscribed transient local (latched)')
+    diagnostics_period: float = param(1.0, unit='s', low=0.05, high=60.0,
+                                      description='Period of the /diagnostics messages')
+    flush_period: float = param(0.5, unit='s', low=0.01, high=60.0,
+                                description='Longest time written messages stay in memory; '
+                                            'what a SIGKILL can lose')
+
+
+def message_type(msgtype: str):
+    """
+    Import the rclpy message class of a type name.
+
+    :param msgtype: e.g. ``'sensor_msgs/msg/Imu'``.
+    :return: the class.
+    :raises ConfigError: when the name is malformed or the class cannot be imported.
+    """
+    parts = msgtype.split('/')
+    if len(parts) != 3 or parts[1] != 'msg' or not all(parts):
+        raise ConfigError(f'message type {msgtype!r}: expected package/msg/Name')
+    try:
+        return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
+    except (ImportError, AttributeError) as err:
+        raise ConfigError(f'message type {msgtype!r} cannot be imported: {err}') from err
+
+
+def _qos_words(profile) -> str:
+    rel = 'best_effort' if profile.reliability == ReliabilityPolicy.BEST_EFFORT else 'reliable'
+    dur = ('transient_local' if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+           else 'volatile')
+    return f'{rel}/{dur}'
+
+
+@dataclasses.dataclass
+class _Topic:
+    name: str
+    msgtype: str
+    qos: QoSProfile
+    sub: object = None
+    received: int = 0
+    in_bag: bool = False
+    record: bool = True
+
+
+class BagRecorder(Node):
+    """Record topics into a rosbag2 bag, counting against the end marker."""
+
+    def __init__(self, **kwargs):
+        super().__init__('bag_recorder', **kwargs)
+        self.writer = None
+        self.close_error = None
+        self.final_path = None
+        p = self.params = from_mapping(RecorderParams,
+                                       declare_dataclass(self, RecorderParams, prefix=''))
+        if not p.output:
+            raise ConfigError("parameter 'output': the bag path to write is required")
+        self.topics: dict[str, _Topic] = {}
+        self.pending: list[str] = []          # names waiting for their type
+        self.skipped: set[str] = set()        # discovered but not recordable (warned once)
+        self.problems: dict[str, str] = {}    # key -> sentence, each makes the bag incomplete
+        self.marker_samples = None
+        self.marker_seen = False
+        self.all_received_logged = False
+        self.latched = {self._resolve(t, 'latched_topics') for t in p.latched_topics}
+        self.marker = self._resolve(p.marker_topic, 'marker_topic') if p.marker_topic else ''
+        self.expected = tuple(dict.fromkeys(self._resolve(t, 'expected_from_marker')
+                                            for t in p.expected_from_marker))
+        given = []
+        for entry in p.topics:
+            name, _, msgtype = entry.partition(':')
+            name = self._resolve(name.strip(), 'topics')
+            msgtype = msgtype.strip()
+            if msgtype:
+                try:
+                    bags.type_hash(msgtype)
+                except bags.BagError as err:
+                    raise ConfigError(f"parameter 'topics', entry {entry!r}: {err}") from err
+                message_type(msgtype)
+                given.append((name, msgtype))
+            elif name not in self.pending:
+                self.pending.append(name)
+        if self.marker and self.marker not in {n for n, _ in given}:
+            self.pending = [n for n in self.pending if n != self.marker]
+            given.append((self.marker, MARKER_TYPE))
+            record_marker = self.marker in {self._resolve(e.partition(':')[0].strip(), 'topics')
+                                            for e in p.topics} or p.all_topics
+        else:
+            record_marker = True
+        listed = {n for n, _ in given} | set(self.pending)
+        unknown = [n for n in self.expected if n not in listed]
+        if self.marker and unknown and not p.all_topics:
+            raise ConfigError(f"parameter 'expected_from_marker': {', '.join(unknown)} "
+                              "not in 'topics', so never recorded (add them to topics, change "
+                              "expected_from_marker, or set marker_topic to '')")
+        self.lost: dict[str, int] = {}
+        for name, msgtype in given:
+            self._subscribe(name, msgtype, self._qos_for(name, None),
+                            record=record_marker if name == self.marker else True)
+        # Last, so that a refused configuration leaves no .partial directory behind.
+        try:
+            self.writer = bags.BagWriter(p.output, storage=p.storage, overwrite=p.overwrite,
+                                         flush_period=p.flush_period)
+        except bags.BagError as err:
+            raise ConfigError(f"parameter 'output': {err}") from err
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(p.diagnostics_period, self._publish_diagnostics)
+        self.create_timer(p.flush_period, self._flush)
+        self.create_timer(p.discovery_period, self._discover)
+        subs = ', '.join(f'{t.name} [{t.msgtype}, {_qos_words(t.qos)}]'
+                         + ('' if t.record else ' (counted, not recorded)')
+                         for t in self.topics.values())
+        self.get_logger().info(
+            f'bag_recorder: recording into {self.writer.partial} ({p.storage}); subscribed '
+            f'{subs or "nothing yet"}; waiting for {", ".join(self.pending) or "no other topic"}'
+            f'; all_topics={p.all_topics}; end marker {self.marker or "none"}, expected on '
+            f'{", ".join(self.expected) or "no topic"}')
+
+    # -- subscriptions
+
+    def _resolve(self, name: str, parameter: str) -> str:
+        """Return the fully qualified name of a topic (namespace, remaps)."""
+        try:
+            return self.resolve_topic_name(name)
+        except Exception as err:  # rclpy raises its own kinds for invalid names
+            raise ConfigError(f'parameter {parameter!r}: {name!r} is not a valid topic name '
+                              f'({err})') from err
+
+    def _qos_for(self, name: str, publishers) -> QoSProfile:
+        """Return the subscription QoS of a topic (see the module docstring)."""
+        reliable, durable = True, name in self.latched
+        if publishers:
+            reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+                           for i in publishers)
+            durable = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                          for i in publishers)
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_ALL, depth=1000,
+            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+            durability=(DurabilityPolicy.TRANSIENT_LOCAL if durable
+                        else DurabilityPolicy.VOLATILE))
+
+    def _subscribe(self, name: str, msgtype: str, qos: QoSProfile, *, record: bool) -> None:
+        topic = self.topics[name] = _Topic(name=name, msgtype=msgtype, qos=qos, record=record)
+        events = SubscriptionEventCallbacks(
+            incompatible_qos=lambda status, n=name: self._on_incompatible(n, status),
+            message_lost=lambda status, n=name: self._on_lost(n, status))
+        topic.sub = self.create_subscription(
+            message_type(msgtype), name, lambda raw, t=topic: self._on_message(t, raw), qos,
+            event_callbacks=events, raw=True)
+
+    def _on_incompatible(self, name: str, status) -> None:
+        self.problems[f'qos:{name}'] = (f'a publisher of {name} has a QoS incompatible with the '
+                                        'recorder (its messages are not recorded)')
+        self.get_logger().warning(
+            f'{name}: incompatible QoS with a publisher (policy {status.last_policy_kind}); '
+            'its messages are not recorded', throttle_duration_sec=5.0)
+
+    def _on_lost(self, name: str, status) -> None:
+        lost = self.lost[name] = self.lost.get(name, 0) + int(status.total_count_change)
+        self.problems[f'lost:{name}'] = f'{lost} messages on {name} lost by the middleware'
+        self.get_logger().warning(f'{name}: the middleware lost {lost} messages',
+                                  throttle_duration_sec=5.0)
+
+    def _on_message(self, topic: _Topic, raw: bytes) -> None:
+        t_ns = self.get_clock().now().nanoseconds
+        topic.received += 1
+        if topic.name == self.marker:
+            self._on_marker(raw)
+        if topic.record and self.writer is not None and not self.writer.closed:
+            try:
+                if not topic.in_bag:
+                    self._add_to_bag(topic)
+                self.writer.write(topic.name, t_ns, raw)
+            except bags.BagError as err:
+                self.problems['write'] = f'writing failed ({err})'
+                self.get_logger().error(str(err), throttle_duration_sec=5.0)
+        if self.marker_seen and not self.all_received_logged and self._missing() == {}:
+            self.all_received_logged = True
+            self.get_logger().info(
+                f'bag_recorder: end marker seen and all {self.marker_samples} messages '
+                f'received on {", ".join(self.expected) or "no expected topic"}')
+
+    def _add_to_bag(self, topic: _Topic) -> None:
+        pubs = self.get_publishers_info_by_topic(topic.name)
+        qos = ','.join(_qos_words(i.qos_profile) for i in pubs) if pubs else _qos_words(topic.qos)
+        self.writer.add_topic(topic.name, topic.msgtype, qos=qos)
+        topic.in_bag = True
+
+    def _on_marker(self, raw: bytes) -> None:
+        try:
+            n = convert.finished_samples(deserialize_message(raw, Header))
+        except Exception as err:  # rclpy raises bare errors on bad bytes
+            n = None
+            self.get_logger().warning(f'{self.marker}: unreadable end marker ({err})')
+        if n is None:
+            self.problems['marker'] = f'the end marker on {self.marker} has no sample count'
+            self.get_logger().warning(self.problems['marker'], throttle_duration_sec=5.0)
+            return
+        if self.marker_seen and n != self.marker_samples:
+            self.get_logger().warning(f'{self.marker}: a second end marker announces {n} '
+                                      f'samples (was {self.marker_samples}); using {n}')
+        self.problems.pop('marker', None)
+        self.marker_seen, self.marker_samples = True, n
+        self.get_logger().info(f'bag_recorder: end marker: {n} samples on each data topic')
+
+    def _discover(self) -> None:
+        """Subscribe to awaited and (all_topics) new topics; check the publishers' types."""
+        known = dict(self.get_topic_names_and_types())
+        names = list(self.pending)
+        if self.params.all_topics:
+            names += [n for n in known if n not in self.topics and n not in names]
+        for name in names:
+            types = known.get(name)
+            if not types or name in self.topics or name in self.skipped:
+                continue
+            why = None
+            if len(types) != 1:
+                why = f'it has several types ({", ".join(types)})'
+            elif any(part.startswith('_') for part in name.split('/')):
+                why = 'it is a hidden topic'
+            else:
+                try:
+                    bags.type_hash(types[0])
+                    message_type(types[0])
+                except (bags.BagError, ConfigError) as err:
+                    why = str(err)
+            if why is not None:
+                if name in self.pending:
+                    self.problems[f'type:{name}'] = f'{name} cannot be recorded: {why}'
+                self.skipped.add(name)
+                self.get_logger().warning(f'{name} is not recorded: {why}')
+                continue
+            pubs = self.get_publishers_info_by_topic(name)
+            if not pubs:
+                continue  # only subscribers so far: wait for a publisher's QoS
+            self._subscribe(name, types[0], self._qos_for(name, pubs), record=True)
+            if name in self.pending:
+                self.pending.remove(name)
+            self.get_logger().info(f'bag_recorder: recording {name} [{types[0]}, '
+                                   f'{_qos_words(self.topics[name].qos)}]')
+        for topic in self.topics.values():
+            expected_hash = bags.type_hash(topic.msgtype)
+            for info in self.get_publishers_info_by_topic(topic.name):
+                got = str(info.topic_type_hash)
+                if info.topic_type != topic.msgtype or (got.startswith('RIHS01_')
+                                                        and got != expected_hash):
+                    key = f'hash:{topic.name}'
+                    if key not in self.problems:
+                        self.problems[key] = (f'a publisher of {topic.name} uses another '
+                                              f'definition of {topic.msgtype} ({got})')
+                        self.get_logger().warning(self.problems[key])
+
+    # -- state
+
+    def _missing(self) -> dict[str, int]:
+        """Return expected topic -> messages missing (negative: extra), once the marker came."""
+        if not self.marker_seen:
+            return {}
+        out = {}
+        for name in self.expected:
+            got = self.topics[name].received if name in self.topics else 0
+            if got != self.marker_samples:
+                out[name] = self.marker_samples - got
+        return out
+
+    def status(self) -> tuple[bool, str]:
+        """
+        Return whether the recording is complete so far, and why not.
+
+        :return: (complete, reason); the reason is '' when complete.
+        """
+        reasons = []
+        if self.marker and not self.marker_seen:
+            reasons.append(f'stopped before {self.marker.lstrip("/")}')
+        for name, n in self._missing().items():
+            reasons.append(f'missing {n} messages on {name}' if n > 0
+                           else f'{-n} more messages than announced on {name}')
+        reasons += [self.problems[k] for k in sorted(self.problems)]
+        reasons += [f'{n} was never discovered' for n in self.pending]
+        return not reasons, '; '.join(reasons)
+
+    def counts(self) -> dict[str, int]:
+        """Return topic -> messages received (the marker included)."""
+        return {t.name: t.received for t in self.topics.values()}
+
+    def _flush(self) -> None:
+        if self.writer is not None and not self.writer.closed:
+            try:
+                self.writer.flush()
+            except bags.BagError as err:
+                self.problems['write'] = f'writing failed ({err})'
+                self.get_logger().error(str(err), throttle_duration_sec=5.0)
+
+    def _publish_diagnostics(self) -> None:
+        complete, reason = self.status()
+        status = DiagnosticStatus()
+        status.name = f'{self.get_name()}: bag recorder'
+        status.hardware_id = str(self.params.output)
+        if 'write' in self.problems:
+            status.level, status.message = DiagnosticStatus.ERROR, self.problems['write']
+        elif complete:
+            status.level, status.message = DiagnosticStatus.OK, 'complete'
+        elif self.marker_seen or any(not k.startswith('type:') for k in self.problems):
+            status.level, status.message = DiagnosticStatus.WARN, reason
+        else:
+            status.level, status.message = DiagnosticStatus.OK, 'recording'
+        values = {'bag': str(self.writer.partial if self.writer else ''),
+                  'marker_samples': '' if self.marker_samples is None else self.marker_samples,
+                  **self.counts()}
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [status]
+        self.pub_diag.publish(arr)
+
+    # -- close
+
+    def close_bag(self):
+        """
+        Close the bag, complete or marked incomplete, and print one summary line.
+
+        :return: the final bag path, or None when there was no bag or closing failed.
+        """
+        writer, self.writer = self.writer, None
+        if writer is None or writer.closed:
+            return self.final_path
+        complete, reason = self.status()
+        counts = self.counts()
+        try:
+            for topic in self.topics.values():
+                if topic.record and not topic.in_bag:
+                    writer.add_topic(topic.name, topic.msgtype, qos=_qos_words(topic.qos))
+                    topic.in_bag = True
+            writer.set_info('auv_attitude.recorder', 'bag_recorder')
+            writer.set_info('auv_attitude.received', json.dumps(counts, sort_keys=True))
+            writer.set_info('auv_attitude.marker_topic', self.marker)
+            writer.set_info('auv_attitude.marker_samples',
+                            '' if self.marker_samples is None else str(self.marker_samples))
+            writer.set_info('auv_attitude.missing', json.dumps(self._missing(), sort_keys=True))
+            self.final_path = writer.close(complete=complete, reason=reason)
+        except bags.BagError as err:
+            self.close_error = str(err)
+            print(f'bag_recorder: FAILED to close the bag: {err}', file=sys.stderr, flush=True)
+            return None
+        state = 'complete' if complete else f'INCOMPLETE ({reason})'
+        print(f'bag_recorder: closed {self.final_path} [{state}]: '
+              + ', '.join(f'{k} {v}' for k, v in sorted(counts.items())), flush=True)
+        return self.final_path
+
+    def destroy_node(self):
+        """Close the bag (in every shutdown path), then destroy the node."""
+        self.close_bag()
+        return super().destroy_node()
+
+
+def main(args=None) -> int:
+    """Record until Ctrl-C or an external shutdown; exit 1 if the bag could not be closed."""
+    nodes = []
+
+    def factory() -> BagRecorder:
+        node = BagRecorder()
+        nodes.append(node)
+        return node
+
+    rc = run_node('bag_recorder', factory, args=args)
+    if rc == 0 and nodes and nodes[0].close_error:
+        return 1
+    return rc
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,253 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The whole graph in one command: a source, one estimator per method, the evaluator, the recorder.
+
+Every node is a separate ROS process (:class:`auv_attitude.runner.ProcessGroup`), started in
+this order so nothing published is missed: ``bag_recorder`` (every topic of the run, types
+given, so it subscribes at once), ``attitude_evaluator`` (scores ``/<method>/imu/data`` against
+``/ground_truth/pose``, writes the report when the source's end marker has come and every stream
+has drained, then exits), one ``attitude_estimator`` per method in the namespace ``/<method>``
+(input remapped to ``/imu/data_raw``, reliable and deep so nothing is dropped); once each has
+logged its start line, the source (``launch_sim`` or ``bag_player``) waits for the estimators and
+the recorder to subscribe and publishes as fast as possible.
+
+When the evaluator has exited, the estimators get one diagnostics period to publish their final
+counters, then the recorder is stopped (it closes the bag, marked complete only if it received
+everything the source announced) and the rest are shut down.  The run folder holds
+``bag/`` (rosbag2, mcap by default), ``report/`` (report.json, report.md, PNGs), ``config/``
+(the parameter files the nodes got), ``logs/`` (one log per process) and ``summary.txt``.
+
+Any node exiting with an error, a time-out, or Ctrl-C stops every process (SIGINT, SIGTERM,
+SIGKILL in turn) and returns non-zero, naming the node and the last lines of its log.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+import sys
+import time
+
+from auv_attitude.core.estimators import METHODS
+from auv_attitude.runner import config_file, node_command, ProcessGroup
+import yaml
+
+SOURCE_TOPICS = (('/imu/data_raw', 'sensor_msgs/msg/Imu'),
+                 ('/imu/data_true', 'sensor_msgs/msg/Imu'),
+                 ('/ground_truth/pose', 'geometry_msgs/msg/PoseStamped'),
+                 ('/clock', 'rosgraph_msgs/msg/Clock'),
+                 ('/launch_sim/finished', 'std_msgs/msg/Header'))
+ESTIMATE_TOPICS = (('imu/data', 'sensor_msgs/msg/Imu'),
+                   ('attitude/weights', 'geometry_msgs/msg/Vector3Stamped'),
+                   ('attitude/rpy', 'geometry_msgs/msg/Vector3Stamped'),
+                   ('attitude/pose', 'geometry_msgs/msg/PoseStamped'))
+#: Seconds to wait for every node's start line before starting the source.
+START_TIMEOUT = 60.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Source:
+    """
+    What feeds the graph.
+
+    ``name``: process name (launch_sim or bag_player); ``argv``: its command without the
+    subscriber wait (added here); ``expected``: source topics the recorder checks against the
+    end marker's count.
+    """
+
+    name: str
+    argv: list
+    expected: tuple
+
+
+def sim_source(*, config: Path, seed: int, real_time_factor: float,
+               extra: dict | None = None) -> Source:
+    """
+    Return the simulated launch as a source.
+
+    :param config: launch_sim parameter file.
+    :param seed: seed of the sensor-error draws.
+    :param real_time_factor: 0 = as fast as possible.
+    :param extra: more ``name: value`` parameter overrides.
+    """
+    argv = node_command('launch_sim') + ['--ros-args', '--params-file', str(config),
+                                         '-p', f'seed:={seed}',
+                                         '-p', f'real_time_factor:={real_time_factor}']
+    for k, v in (extra or {}).items():
+        argv += ['-p', f'{k}:={v}']
+    return Source('launch_sim', argv, ('/imu/data_raw', '/imu/data_true', '/ground_truth/pose'))
+
+
+def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topic: str,
+               allow_incomplete: bool = False) -> Source:
+    """
+    Return a recorded bag, played by ``bag_player``, as a source.
+
+    :param bag: the bag.
+    :param real_time_factor: 0 = as fast as possible.
+    :param imu_topic: IMU topic in the bag.
+    :param truth_topic: ground-truth topic in the bag ('' : none).
+    :param allow_incomplete: play a bag marked incomplete.
+    """
+    argv = node_command('bag_player') + [
+        '--ros-args', '-p', f'bag:={Path(bag).resolve()}',
+        '-p', f'real_time_factor:={real_time_factor}', '-p', f'imu_topic:={imu_topic}',
+        '-p', f'truth_topic:={truth_topic}', '-p', f'allow_incomplete:={allow_incomplete}']
+    expected = ('/imu/data_raw',) + (('/ground_truth/pose',) if truth_topic else ())
+    return Source('bag_player', argv, expected)
+
+
+def _write_params(path: Path, params: dict) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': params}}, sort_keys=False))
+    return path
+
+
+def _wait_started(group: ProcessGroup, names: list, marker: dict, timeout: float) -> str | None:
+    """Wait until each process logged its start line; return the name of one that failed."""
+    deadline = time.monotonic() + timeout
+    pending = list(names)
+    while pending and time.monotonic() < deadline:
+        for name in list(pending):
+            if group.procs[name].poll() is not None:
+                return name
+            try:
+                text = (group.log_dir / f'{name}.log').read_text(errors='replace')
+            except OSError:
+                text = ''
+            if marker[name] in text:
+                pending.remove(name)
+        time.sleep(0.05)
+    return pending[0] if pending else None
+
+
+def _fail(group: ProcessGroup, name: str, why: str) -> int:
+    code = group.procs[name].poll()
+    print(f'auv-attitude: {name} {why}' + (f' (exit code {code})' if code is not None else '')
+          + f'; last lines of {group.log_dir / (name + ".log")}:\n' + group.log_tail(name),
+          file=sys.stderr)
+    return 1
+
+
+def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
+                 estimator_config: Path | None = None, storage: str = 'mcap',
+                 plots: bool = True, timeout: float = 600.0) -> int:
+    """
+    Run the graph to the end of the source; leave the bag, the report and the logs.
+
+    :param run_dir: the run folder (created by the caller, empty).
+    :param source: what feeds the graph.
+    :param methods: estimator methods, one process each.
+    :param estimator_config: attitude_estimator parameter file (default: the shipped one).
+    :param storage: 'mcap' or 'sqlite3'.
+    :param plots: PNGs in the report.
+    :param timeout: give up after this many seconds.
+    :return: 0 on success, 1 when a node failed or the time ran out, 3 when the run completed
+        but messages were lost.
+    """
+    from auv_attitude import report
+    run_dir = Path(run_dir)
+    estimator_config = estimator_config or config_file('attitude_estimator.yaml')
+    cfg = run_dir / 'config'
+    topics = [f'{t}:{ty}' for t, ty in SOURCE_TOPICS]
+    topics += [f'/{m}/{t}:{ty}' for m in methods for t, ty in ESTIMATE_TOPICS]
+    topics += ['/diagnostics:diagnostic_msgs/msg/DiagnosticArray']
+    topics += [f'/evaluation/{m}/rms:geometry_msgs/msg/Vector3Stamped' for m in methods]
+    rec_cfg = _write_params(cfg / 'bag_recorder.yaml', {
+        'output': str(run_dir / 'bag'), 'storage': storage, 'topics': topics,
+        'expected_from_marker': list(source.expected)})
+    eval_cfg = _write_params(cfg / 'attitude_evaluator.yaml', {
+        'estimate_topics': [f'/{m}/imu/data' for m in methods], 'names': list(methods),
+        'estimate_type': 'imu', 'truth_topic': '/ground_truth/pose',
+        'finished_topic': '/launch_sim/finished', 'report_dir': str(run_dir / 'report'),
+        'plots': plots, 'exit_after_report': True})
+    est_cfg = _write_params(cfg / 'attitude_estimator_pipeline.yaml', {
+        'node.reliability': 'reliable', 'node.depth': 100000})
+    marker = {'bag_recorder': 'bag_recorder:', 'attitude_evaluator': 'attitude_evaluator:'}
+    start = time.monotonic()
+    with ProcessGroup(run_dir / 'logs') as group:
+        try:
+            group.start('bag_recorder', node_command('bag_recorder') + [
+                '--ros-args', '--params-file', str(rec_cfg)])
+            group.start('attitude_evaluator', node_command('attitude_evaluator') + [
+                '--ros-args', '--params-file', str(eval_cfg)])
+            for m in methods:
+                name = f'estimator_{m}'
+                marker[name] = 'attitude_estimator: method='
+                group.start(name, node_command('attitude_estimator') + [
+                    '--ros-args', '-r', f'__ns:=/{m}', '-r', 'imu/data_raw:=/imu/data_raw',
+                    '--params-file', str(estimator_config), '--params-file', str(est_cfg),
+                    '-p', f'method:={m}'])
+            bad = _wait_started(group, list(marker), marker, START_TIMEOUT)
+            if bad is not None:
+                return _fail(group, bad, 'did not start')
+            time.sleep(1.0)  # discovery between the started nodes
+            # Every subscriber matched before the first sample: estimators and recorder on
+            # the IMU, evaluator and recorder on the truth, the recorder on the rest.
+            wait = [f'{t.lstrip("/") if t != "/clock" else t}={2 if "ground_truth" in t else 1}'
+                    for t in source.expected[1:] + ('/clock',)]
+            group.start(source.name, source.argv + [
+                '-p', f'wait_for_subscribers:={len(methods) + 1}',
+                '-p', 'wait_for:=[' + ', '.join(f"'{w}'" for w in wait) + ']'])
+            print(f'auv-attitude: {source.name}, {len(methods)} estimators '
+                  f'({", ".join(methods)}), evaluator and recorder running; logs in '
+                  f'{group.log_dir}', flush=True)
+            while group.procs['attitude_evaluator'].poll() is None:
+                failed = group.failed()
+                if failed:
+                    return _fail(group, failed[0][0], 'failed')
+                if time.monotonic() - start > timeout:
+                    return _fail(group, source.name, f'run timed out after {timeout:g} s')
+                time.sleep(0.05)
+            if group.procs['attitude_evaluator'].returncode != 0:
+                return _fail(group, 'attitude_evaluator', 'failed')
+            if group.wait(source.name, timeout=30.0) != 0:
+                return _fail(group, source.name, 'failed')
+            time.sleep(1.5)  # one diagnostics period: final counters into the bag
+            group.stop('bag_recorder')
+            if group.procs['bag_recorder'].returncode != 0:
+                return _fail(group, 'bag_recorder', 'failed while closing the bag')
+        except KeyboardInterrupt:
+            print('auv-attitude: interrupted; stopping every process', file=sys.stderr)
+            raise
+    return _summarise(run_dir, methods, source, report)
+
+
+def _summarise(run_dir: Path, methods, source: Source, report) -> int:
+    """Print the table and the recording counts; write summary.txt; return the exit code."""
+    from auv_attitude import bags
+    rep = report.load_report(run_dir / 'report' / 'report.json')
+    info = bags.bag_info(run_dir / 'bag', allow_incomplete=True)
+    lines = [report.format_table(rep), '']
+    lost = []
+    lines.append(f'bag {info.path} ({info.storage}): '
+                 f'{"complete" if info.complete else "INCOMPLETE"}; '
+                 f'{sum(t.count for t in info.topics.values())} messages on '
+                 f'{len(info.topics)} topics')
+    if not info.complete:
+        lost.append(f'bag marked incomplete: {info.custom.get("auv_attitude.reason", "")}')
+    for name, counts in rep.get('counts', {}).items():
+        if counts.get('unmatched') or counts.get('lost_estimates') or counts.get('late') \
+                or counts.get('lost_truth'):
+            lost.append(f'{name}: {counts}')
+    lines.append(f'report {run_dir / "report"}: ' + ', '.join(sorted(
+        p.name for p in (run_dir / 'report').iterdir())))
+    if lost:
+        lines += ['WARNING: this run lost or could not match messages:'] + lost
+    text = '\n'.join(lines)
+    (run_dir / 'summary.txt').write_text(text + '\n')
+    print(text)
+    return 3 if lost else 0

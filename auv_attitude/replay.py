@@ -1,0 +1,250 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Replay a recorded launch: load and check the bag, and the offline mode of ``auv-attitude replay``.
+
+Offline, the estimator runs in this process over the bag's IMU messages in bag order, through
+the same :class:`auv_attitude.core.stream.StreamEstimator` and the same message builder as the
+live ``attitude_estimator`` node, so both give the same estimates on the same bag.  The output
+folder gets a new bag (every input topic copied with its bag time, plus the estimates under
+``/<namespace>/imu/data``, ``attitude/weights``, ``attitude/rpy``, ``attitude/pose``, each
+with the bag time of its input sample; input topics of those names are replaced, not copied,
+and listed in the bag's custom data ``auv_attitude.replaced_topics``) and, when the bag holds
+ground truth, the evaluation report.  On any failure the partial output is removed: nothing
+is left that looks complete.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+import shutil
+
+from auv_attitude import bags, convert
+from auv_attitude.core import estimators
+from auv_attitude.core.input_guard import GuardParams
+from auv_attitude.core.stream import StreamEstimator
+from geometry_msgs.msg import PoseStamped
+import numpy as np
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import Imu
+
+IMU_TYPE = 'sensor_msgs/msg/Imu'
+POSE_TYPE = 'geometry_msgs/msg/PoseStamped'
+
+
+@dataclasses.dataclass
+class Recording:
+    """
+    The IMU stream (and the truth, if any) of a bag, in bag order.
+
+    ``imu`` and ``truth`` are lists of (header stamp ns, bag time ns, CDR bytes).
+    """
+
+    info: bags.BagInfo
+    imu_topic: str
+    truth_topic: str | None
+    imu: list
+    truth: list
+
+
+def _check_topic(info: bags.BagInfo, topic: str, msgtype: str, what: str) -> None:
+    if topic not in info.topics:
+        have = ', '.join(f'{t} ({i.msgtype})' for t, i in sorted(info.topics.items())) or 'none'
+        raise bags.BagError(f'{info.path}: no {what} topic {topic!r} in the bag; its topics: '
+                            f'{have}')
+    if info.topics[topic].msgtype != msgtype:
+        raise bags.BagError(f'{info.path}: topic {topic!r} has type '
+                            f'{info.topics[topic].msgtype}, expected {msgtype}')
+
+
+def load_recording(path, *, imu_topic: str = '/imu/data_raw',
+                   truth_topic: str | None = '/ground_truth/pose',
+                   allow_incomplete: bool = False) -> Recording:
+    """
+    Open a bag and read its IMU stream and ground truth, checking everything first.
+
+    :param path: bag directory (or its storage file).
+    :param imu_topic: sensor_msgs/Imu topic to replay.
+    :param truth_topic: geometry_msgs/PoseStamped ground truth; None or a topic missing from
+        the bag: no truth (the replay then has nothing to score against).
+    :param allow_incomplete: read a bag marked incomplete (or a killed recording).
+    :return: the recording.
+    :raises bags.BagError: naming the bag and the problem (missing topic, wrong type,
+        corrupt or truncated bag, unreadable message).
+    """
+    info = bags.bag_info(path, allow_incomplete=allow_incomplete)
+    _check_topic(info, imu_topic, IMU_TYPE, 'IMU')
+    if truth_topic and truth_topic in info.topics:
+        _check_topic(info, truth_topic, POSE_TYPE, 'ground-truth')
+    else:
+        truth_topic = None
+    rec = Recording(info=info, imu_topic=imu_topic, truth_topic=truth_topic, imu=[], truth=[])
+    wanted = [imu_topic] + ([truth_topic] if truth_topic else [])
+    for topic, _, t_bag, raw in bags.read_raw(info.path, wanted,
+                                              allow_incomplete=allow_incomplete):
+        cls, target = (Imu, rec.imu) if topic == imu_topic else (PoseStamped, rec.truth)
+        try:
+            msg = deserialize_message(raw, cls)
+        except Exception as err:  # rclpy raises a bare RuntimeError-like error
+            raise bags.BagError(f'{info.path}: message {len(target) + 1} of {topic!r} does '
+                                f'not deserialise as {cls.__name__}: {err}') from err
+        target.append((convert.stamp_to_ns(msg.header.stamp), int(t_bag), raw))
+    if not rec.imu:
+        raise bags.BagError(f'{info.path}: topic {imu_topic!r} has no messages')
+    return rec
+
+
+def truth_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the ground truth of a recording as arrays.
+
+    :param rec: the recording.
+    :return: (t_ns (M,), q_enu_flu (M, 4) xyzw); empty when the bag has no truth.
+    """
+    t, q = [], []
+    for _, _, raw in rec.truth:
+        t_ns, q_k = convert.pose_arrays(deserialize_message(raw, PoseStamped))
+        t.append(t_ns)
+        q.append(q_k)
+    return np.asarray(t, dtype=np.int64), np.asarray(q, dtype=float).reshape(-1, 4)
+
+
+def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardParams,
+               node_params) -> tuple[list, StreamEstimator]:
+    """
+    Run the estimator over the recording's IMU messages exactly as the live node does.
+
+    :param rec: the recording.
+    :param params: estimator parameters.
+    :param guard: input-check thresholds.
+    :param node_params: the node's :class:`~auv_attitude.nodes.attitude_estimator.NodeParams`.
+    :return: ([(bag time ns, {relative topic: message})] per accepted sample, the stream with
+        its counters).
+    """
+    from auv_attitude.nodes.attitude_estimator import estimate_messages
+    stream = StreamEstimator(params, guard)
+    outputs = []
+    for _, t_bag, raw in rec.imu:
+        msg = deserialize_message(raw, Imu)
+        t_ns, f_flu, w_flu = convert.imu_arrays(msg)
+        res = stream.process(t_ns, f_flu, w_flu)
+        if res is not None:
+            outputs.append((t_bag, estimate_messages(msg, res, node_params)))
+    return outputs, stream
+
+
+def estimates_arrays(outputs: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return the estimates of :func:`run_stream` as arrays.
+
+    :param outputs: the list returned by :func:`run_stream`.
+    :return: (t_ns (N,), q_enu_flu (N, 4), valid (N,) bool).
+    """
+    t, q, valid = [], [], []
+    for _, msgs in outputs:
+        m = msgs['imu/data']
+        o = m.orientation
+        t.append(convert.stamp_to_ns(m.header.stamp))
+        q.append((o.x, o.y, o.z, o.w))
+        valid.append(m.orientation_covariance[0] != -1.0)
+    return (np.asarray(t, dtype=np.int64), np.asarray(q, dtype=float).reshape(-1, 4),
+            np.asarray(valid, dtype=bool))
+
+
+def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
+                   guard: GuardParams, node_params, namespace: str = '',
+                   imu_topic: str = '/imu/data_raw', truth_topic: str = '/ground_truth/pose',
+                   storage: str = 'mcap', tolerance_s: float = 0.0, plots: bool = True,
+                   allow_incomplete: bool = False, meta: dict | None = None) -> dict:
+    """
+    Run one estimator over a bag; write ``out_dir/bag`` and, with truth, ``out_dir/report``.
+
+    :param bag: input bag.
+    :param out_dir: output folder; must not exist yet (the caller decides about overwriting).
+    :param params: estimator parameters.
+    :param guard: input-check thresholds.
+    :param node_params: frames and reported standard deviations of the outputs.
+    :param namespace: the estimates go under ``/<namespace>/...`` ('' : at the root).
+    :param imu_topic: IMU topic in the bag.
+    :param truth_topic: ground-truth topic in the bag (absent: no report).
+    :param storage: 'mcap' or 'sqlite3' for the new bag.
+    :param tolerance_s: stamp-matching tolerance of the evaluation, s.
+    :param plots: write the report's PNGs.
+    :param allow_incomplete: accept an input bag marked incomplete.
+    :param meta: extra fields for the report.
+    :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters,
+        'estimates': number of estimates, 'evaluation': Evaluation or None}.
+    :raises bags.BagError: on a bad input bag (nothing is left in out_dir).
+    """
+    from auv_attitude import report
+    from auv_attitude.core.evaluation import evaluate
+    rec = load_recording(bag, imu_topic=imu_topic, truth_topic=truth_topic,
+                         allow_incomplete=allow_incomplete)
+    outputs, stream = run_stream(rec, params, guard, node_params)
+    out_dir = Path(out_dir)
+    if out_dir.exists():
+        raise FileExistsError(f'{out_dir} exists')
+    out_dir.mkdir(parents=True)
+    prefix = '/' + namespace.strip('/') + '/' if namespace.strip('/') else '/'
+    try:
+        writer = bags.BagWriter(out_dir / 'bag', storage=storage)
+        with writer:
+            from auv_attitude.nodes.attitude_estimator import OUTPUT_TOPICS
+            produced = {prefix + name: _type_name(cls) for name, cls in OUTPUT_TOPICS}
+            replaced = sorted(t for t in rec.info.topics if t in produced)
+            for topic, ti in sorted(rec.info.topics.items()):
+                if topic not in produced:
+                    writer.add_topic(topic, ti.msgtype)
+            for topic, msgtype in produced.items():
+                writer.add_topic(topic, msgtype)
+            pending = iter(outputs)
+            nxt = next(pending, None)
+            for topic, _, t_bag, raw in bags.read_raw(rec.info.path, None,
+                                                      allow_incomplete=allow_incomplete):
+                if topic not in produced:
+                    writer.write(topic, t_bag, raw)
+                while nxt is not None and topic == imu_topic and nxt[0] <= t_bag:
+                    for name, msg in nxt[1].items():
+                        writer.write(prefix + name, nxt[0], serialize_message(msg))
+                    nxt = next(pending, None)
+            writer.set_info('auv_attitude.source_bag', str(rec.info.path))
+            writer.set_info('auv_attitude.method', params.method)
+            writer.set_info('auv_attitude.input_counts', str(dict(stream.counts)))
+            writer.set_info('auv_attitude.replaced_topics', ', '.join(replaced))
+        bag_path = out_dir / 'bag'
+        evaluation = report_paths = None
+        if rec.truth_topic is not None:
+            t_truth, q_truth = truth_arrays(rec)
+            t_est, q_est, valid = estimates_arrays(outputs)
+            evaluation = evaluate(namespace.strip('/') or params.method, t_est, q_est, valid,
+                                  t_truth, q_truth, tolerance_ns=int(round(tolerance_s * 1e9)),
+                                  expected=len(rec.imu))
+            report_paths = report.write_report(
+                out_dir / 'report', [evaluation], plots=plots,
+                meta={'source_bag': str(rec.info.path), 'mode': 'offline replay',
+                      'method': params.method, 'imu_topic': imu_topic,
+                      'truth_topic': rec.truth_topic, 'input_counts': dict(stream.counts),
+                      **(meta or {})})
+    except BaseException:
+        shutil.rmtree(out_dir, ignore_errors=True)
+        raise
+    return {'bag': bag_path, 'report': report_paths, 'counts': dict(stream.counts),
+            'estimates': len(outputs), 'evaluation': evaluation}
+
+
+def _type_name(cls) -> str:
+    """Return 'pkg/msg/Type' of an rclpy message class."""
+    return f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}'
