@@ -20,9 +20,11 @@ this order so nothing published is missed: ``bag_recorder`` (every topic of the 
 given, so it subscribes at once), ``attitude_evaluator`` (scores ``/<method>/imu/data`` against
 ``/ground_truth/pose``, writes the report when the source's end marker has come and every stream
 has drained, then exits), one ``attitude_estimator`` per method in the namespace ``/<method>``
-(input remapped to ``/imu/data_raw``, reliable and deep so nothing is dropped); once each has
+(input remapped to ``/imu/data_raw``, reliable and deep so nothing is dropped; each subscribes to
+its input only once the evaluator and the recorder are matched on its outputs); once each has
 logged its start line, the source (``launch_sim`` or ``bag_player``) waits for the estimators and
-the recorder to subscribe and publishes as fast as possible.
+the recorder on the IMU, the evaluator and the recorder on the truth, and publishes as fast as
+possible.
 
 When the evaluator has exited, the estimators get one diagnostics period to publish their final
 counters, then the recorder is stopped (it closes the bag, marked complete only if it received
@@ -175,7 +177,10 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
         'finished_topic': '/launch_sim/finished', 'report_dir': str(run_dir / 'report'),
         'plots': plots, 'exit_after_report': True})
     est_cfg = _write_params(cfg / 'attitude_estimator_pipeline.yaml', {
-        'node.reliability': 'reliable', 'node.depth': 100000})
+        'node.reliability': 'reliable', 'node.depth': 100000,
+        # evaluator + recorder on imu/data, the recorder on the rest
+        'node.wait_for': ['imu/data=2', 'attitude/weights=1', 'attitude/rpy=1',
+                          'attitude/pose=1']})
     marker = {'bag_recorder': 'bag_recorder:', 'attitude_evaluator': 'attitude_evaluator:'}
     start = time.monotonic()
     with ProcessGroup(run_dir / 'logs') as group:

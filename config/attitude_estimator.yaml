@@ -54,6 +54,9 @@ attitude_estimator:
       roll_pitch_stddev: 0.01     # rad, reported roll/pitch stddev in orientation_covariance
       yaw_stddev: 1.0             # rad, reported yaw stddev (yaw is unobservable)
       diagnostics_period: 1.0     # s, period of /diagnostics
+      # wait_for: ['imu/data=2']  # subscribe to the input once these outputs are matched
+      #                           # ('<topic>=<n>'; default none, empty lists cannot be written)
+      wait_timeout: 30.0          # s, subscribe anyway after waiting this long
     # Input checks (auv_attitude/core/input_guard.py, GuardParams)
     input:
       max_gap: 0.5                # s, a longer stamp gap resets (re-initialise from the accel)

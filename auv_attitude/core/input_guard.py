@@ -21,7 +21,8 @@ same way and count it the same way.  The rules (each counted under its own name)
 ==================  ==========================================================  =========
 case                condition                                                   action
 ==================  ==========================================================  =========
-``nonfinite``       any NaN or Inf in the specific force or the body rate         skip
+``nonfinite``       any NaN or Inf in the specific force or the body rate, or    skip
+                    a norm beyond the double range (a value above ~1e154)
 ``zero_norm``       specific-force norm below ``min_accel_norm`` (a dead sensor)   skip
 ``duplicate``       stamp equal to the previous accepted stamp                     skip
 ``backwards``       stamp earlier than the previous one by up to ``reset_jump``      skip
@@ -37,6 +38,7 @@ initialises.  Nothing is ever averaged, interpolated or invented.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from auv_attitude.core.params import param
 import numpy as np
@@ -84,7 +86,14 @@ class InputGuard:
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(omega))):
             self.counts['nonfinite'] += 1
             return SKIP, None
-        if float(np.linalg.norm(f)) < p.min_accel_norm:
+        with np.errstate(over='ignore'):
+            f_norm, w_norm = float(np.linalg.norm(f)), float(np.linalg.norm(omega))
+        if not (math.isfinite(f_norm) and math.isfinite(w_norm)):
+            # Finite values whose squared norm overflows: no sensor reads them, and the
+            # estimator's norm tests would turn them into NaN that poisons its state.
+            self.counts['nonfinite'] += 1
+            return SKIP, None
+        if f_norm < p.min_accel_norm:
             self.counts['zero_norm'] += 1
             return SKIP, None
         if self.last_ns is None:

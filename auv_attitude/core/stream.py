@@ -116,14 +116,17 @@ class StreamEstimator:
             0.0 if dt is None else dt)
         q = frames.q_ned_frd_to_enu_flu(out.q_ned_frd[0])
         valid = bool(out.valid[0])
-        if not np.all(np.isfinite(q)):
-            # Defence in depth: the core never produces this; if it did, start over.
+        w_accel, w_gyro = float(out.w_accel[0]), float(out.w_gyro[0])
+        maneuver = int(out.maneuver[0])
+        if not (np.all(np.isfinite(q)) and np.isfinite(w_accel) and np.isfinite(w_gyro)):
+            # Defence in depth: the core never produces this; if it did, start over and
+            # report no estimate (no NaN may reach a message).
             self.guard.counts['resets'] += 1
             self.state = estimators.init_state(self.active, 1)
-            valid = False
+            valid, w_accel, w_gyro = False, 0.0, 1.0
+            maneuver = estimators.MANEUVER_INIT
         if not valid:
             q = np.array([0.0, 0.0, 0.0, 1.0])
         self.produced += 1
         return StreamResult(q_enu_flu=q, euler_enu=frames.quat_to_euler(q), valid=valid,
-                            w_accel=float(out.w_accel[0]), w_gyro=float(out.w_gyro[0]),
-                            maneuver=int(out.maneuver[0]), reset=reset)
+                            w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset)

@@ -22,7 +22,8 @@ header stamps.  Publishes, with the input's stamp:
 * ``imu/data`` (sensor_msgs/Imu): the input message with ``orientation`` (body FLU in the
   world ENU, xyzw) and ``orientation_covariance`` filled (diagonal, rad^2, about the world
   axes; yaw has a large variance because nothing observes it).  While there is no estimate
-  (initialising from an accelerometer window) ``orientation_covariance[0] = -1``.
+  (initialising from an accelerometer window) ``orientation_covariance[0] = -1``.  An input
+  covariance that is not finite is passed on as unknown (``[0] = -1``), never as NaN.
 * ``attitude/rpy`` (geometry_msgs/Vector3Stamped): roll, pitch, yaw in rad, REP 103
   (roll about x forward, pitch about y left, yaw about z up from east).
 * ``attitude/weights`` (geometry_msgs/Vector3Stamped): x = W_accel, y = W_gyro
@@ -50,6 +51,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+import time
 
 from auv_attitude import convert
 from auv_attitude.core import estimators
@@ -57,6 +59,7 @@ from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError, from_mapping, param
 from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.nodes.entry import run_node
+from auv_attitude.nodes.paced import parse_wait_for
 from auv_attitude.nodes.ros_params import declare_dataclass
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
@@ -88,6 +91,12 @@ class NodeParams:
         description='Standard deviation reported for yaw (unobservable without a heading aid)')
     diagnostics_period: float = param(1.0, unit='s', low=0.05, high=60.0,
                                       description='Period of the /diagnostics messages')
+    wait_for: tuple = param(
+        (), unit='', items=str,
+        description='Subscribe to imu/data_raw only once these outputs are matched, entries '
+                    "'<topic>=<n>' (e.g. 'imu/data=2'), so no subscriber misses an estimate")
+    wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
+                                description='Subscribe anyway after waiting this long')
 
 
 def estimate_messages(msg: Imu, res, node_params: NodeParams) -> dict:
@@ -108,6 +117,11 @@ def estimate_messages(msg: Imu, res, node_params: NodeParams) -> dict:
         cov[0] = -1.0
     convert.set_quaternion(msg.orientation, res.q_enu_flu)
     msg.orientation_covariance = cov
+    for name in ('linear_acceleration_covariance', 'angular_velocity_covariance'):
+        if not np.all(np.isfinite(getattr(msg, name))):
+            unknown = np.zeros(9)
+            unknown[0] = -1.0  # REP 145: covariance unknown (the input's was not finite)
+            setattr(msg, name, unknown)
     weights = Vector3Stamped()
     weights.header = msg.header
     convert.set_vector3(weights.vector, (res.w_accel, res.w_gyro, res.maneuver))
@@ -117,12 +131,22 @@ def estimate_messages(msg: Imu, res, node_params: NodeParams) -> dict:
         rpy.header = msg.header
         convert.set_vector3(rpy.vector, res.euler_enu)
         pose = PoseStamped()
-        convert.fill_pose(pose, t_ns=convert.stamp_to_ns(msg.header.stamp),
-                          frame_id=node_params.world_frame_id, q_enu_flu=res.q_enu_flu,
-                          p_enu=(0.0, 0.0, 0.0))
+        # The input's stamp verbatim: re-normalised through ns, a stamp with nanosec >= 1e9
+        # near the end of the int32 seconds would not fit sec any more.
+        pose.header.stamp = msg.header.stamp
+        pose.header.frame_id = node_params.world_frame_id
+        convert.set_quaternion(pose.pose.orientation, res.q_enu_flu)
         out['attitude/rpy'] = rpy
         out['attitude/pose'] = pose
     return out
+
+
+def _name_refusal(params, result: SetParametersResult) -> SetParametersResult:
+    """Prefix a refusal that does not name its parameter (rclpy's type check) with the names."""
+    if not result.successful and not any(p.name in result.reason for p in params):
+        names = ', '.join(repr(p.name) for p in params)
+        result.reason = f'parameter {names}: {result.reason}'
+    return result
 
 
 #: Output topics and their types, in the order they are published.
@@ -156,11 +180,16 @@ class AttitudeEstimator(Node):
             reliability=(ReliabilityPolicy.RELIABLE if np_.reliability == 'reliable'
                          else ReliabilityPolicy.BEST_EFFORT),
             history=HistoryPolicy.KEEP_LAST, depth=np_.depth)
-        self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, sub_qos)
         pub_qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                              history=HistoryPolicy.KEEP_LAST, depth=max(100, np_.depth))
         self.pubs = {name: self.create_publisher(cls, name, pub_qos)
                      for name, cls in OUTPUT_TOPICS}
+        self.sub = None
+        self._sub_qos = sub_qos
+        self._wait = parse_wait_for(np_.wait_for, self.pubs)
+        self._wait_start = time.monotonic()
+        self._wait_timer = self.create_timer(0.02, self._subscribe_when_matched)
+        self._subscribe_when_matched()
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(np_.diagnostics_period, self._publish_diagnostics)
         p = params
@@ -170,10 +199,46 @@ class AttitudeEstimator(Node):
             f'({p.init_roll_deg:g}, {p.init_pitch_deg:g}, {p.init_yaw_deg:g}) deg, '
             f'input QoS {np_.reliability}/{np_.depth}, max_gap {guard.max_gap:g} s')
 
+    def _subscribe_when_matched(self) -> None:
+        """Create the input subscription once every output in ``node.wait_for`` is matched."""
+        if self.sub is not None:
+            return
+        short = {pub.topic_name: (pub.get_subscription_count(), n)
+                 for pub, n in self._wait.items() if pub.get_subscription_count() < n}
+        if short and time.monotonic() - self._wait_start < self.node_params.wait_timeout:
+            return
+        if short:
+            self.get_logger().warning('subscribing anyway; matched subscribers: ' + ', '.join(
+                f'{t} {have} of {n}' for t, (have, n) in short.items()))
+        self._wait_timer.cancel()
+        self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, self._sub_qos)
+
     @property
     def params(self) -> estimators.EstimatorParams:
         """Return the estimator parameters in use."""
         return self.stream.params
+
+    def set_parameters(self, parameter_list) -> list:
+        """
+        Set parameters one by one (rclpy), naming the parameter in every refusal.
+
+        :param parameter_list: the rclpy Parameters to set.
+        :return: one SetParametersResult per parameter.
+        """
+        results = super().set_parameters(parameter_list)
+        for p, result in zip(parameter_list, results):
+            _name_refusal([p], result)
+        return results
+
+    def set_parameters_atomically(self, parameter_list) -> SetParametersResult:
+        """
+        Set parameters all or none (rclpy; the parameter services), naming them on refusal.
+
+        :param parameter_list: the rclpy Parameters to set.
+        :return: the aggregate SetParametersResult.
+        """
+        return _name_refusal(parameter_list,
+                             super().set_parameters_atomically(parameter_list))
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         """Validate new gains with the core's rules; keep the old values on refusal."""
@@ -194,7 +259,7 @@ class AttitudeEstimator(Node):
     def _on_imu(self, msg: Imu) -> None:
         try:
             t_ns, f_flu, w_flu = convert.imu_arrays(msg)
-        except (AttributeError, TypeError, ValueError) as err:
+        except (AttributeError, TypeError, ValueError, OverflowError) as err:
             self.stream.count_unreadable()
             self.get_logger().warning(f'unreadable Imu message: {err}',
                                       throttle_duration_sec=5.0)

@@ -27,7 +27,6 @@ from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
-from rclpy.parameter import Parameter
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
@@ -51,7 +50,10 @@ def descriptor(name: str, meta: dict[str, Any], default: Any, *,
         text += f' Source: {meta["source"]}.'
     kind = (ParameterType.PARAMETER_STRING_ARRAY if meta.get('items') is str
             else _TYPES[type(default)])
-    desc = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only)
+    # A string list may default to [] (which rclpy types as a byte array): typed dynamically so
+    # an override of strings is accepted; the core's param() rules check the value.
+    desc = ParameterDescriptor(name=name, type=kind, description=text, read_only=read_only,
+                               dynamic_typing=meta.get('items') is str)
     low, high = meta.get('low'), meta.get('high')
     if low is not None and high is not None and not isinstance(default, (bool, str, tuple)):
         if isinstance(default, int):
@@ -79,10 +81,8 @@ def declare_dataclass(node, cls: type, *, prefix: str,
         name = prefix + field.name
         read_only = not field.name.startswith(tunable) if tunable else True
         default = list(field.default) if isinstance(field.default, tuple) else field.default
-        if default == [] and field.metadata.get('items') is str:
-            default = Parameter.Type.STRING_ARRAY  # typed, with no value
         value = node.declare_parameter(
             name, default, descriptor(name, dict(field.metadata), field.default,
                                       read_only=read_only)).value
-        values[name] = () if value is None and default is Parameter.Type.STRING_ARRAY else value
+        values[name] = value
     return values
