@@ -44,6 +44,7 @@ import sys
 import time
 
 from auv_attitude.core.estimators import METHODS
+from auv_attitude.core.evaluation import PROBLEM_COUNTS
 from auv_attitude.runner import config_file, node_command, ProcessGroup
 import yaml
 
@@ -245,9 +246,9 @@ def _summarise(run_dir: Path, methods, source: Source, report) -> int:
     if not info.complete:
         lost.append(f'bag marked incomplete: {info.custom.get("auv_attitude.reason", "")}')
     for name, counts in rep.get('counts', {}).items():
-        if counts.get('unmatched') or counts.get('lost_estimates') or counts.get('late') \
-                or counts.get('lost_truth'):
-            lost.append(f'{name}: {counts}')
+        if any(counts.get(k) for k in PROBLEM_COUNTS):
+            lost.append(f'{name}: ' + ', '.join(f'{counts[k]} {k}' for k in PROBLEM_COUNTS
+                                                if counts.get(k)))
     lines.append(f'report {run_dir / "report"}: ' + ', '.join(sorted(
         p.name for p in (run_dir / 'report').iterdir())))
     if lost:

@@ -77,6 +77,10 @@ def warnings_of(evaluations: Iterable[Evaluation]) -> list[str]:
     out = []
     for e in evaluations:
         found = e.problems
+        if e.gaps:
+            found = found + ['no estimate over ' + ', '.join(
+                f'{a:.3f}-{b:.3f} s' for a, b in e.gaps[:5]) + (' ...' if len(e.gaps) > 5
+                                                                else '')]
         if found:
             out.append(f'WARNING: {e.name}: {", ".join(found)} '
                        f'({e.counts["received"]} estimate messages received, '
@@ -217,7 +221,7 @@ def report_dict(evaluations: list[Evaluation], meta: Mapping[str, Any],
         'meta': dict(meta),
         'phases': {k: [lo, hi] for k, (lo, hi) in metrics.PHASES.items()},
         'evaluations': [{'name': e.name, 'counts': e.counts, 'table': e.table,
-                         'problems': e.problems, 'origin_ns': e.origin_ns}
+                         'problems': e.problems, 'origin_ns': e.origin_ns, 'gaps_s': e.gaps}
                         for e in evaluations],
         'tables': {e.name: e.table for e in evaluations},
         'counts': {e.name: e.counts for e in evaluations},

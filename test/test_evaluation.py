@@ -320,3 +320,17 @@ def test_format_table_shape(tmp_path):
     assert rows == [[n, axis] for n in ('weighted', 'mine') for axis in ('roll', 'pitch', 'tilt')]
     report.write_report(tmp_path, [a, b], meta={}, plots=False)
     assert report.format_table(report.load_report(tmp_path)) == text
+
+
+def test_uncovered_truth_samples_are_grouped_into_gaps():
+    """Check that truth stamps without any estimate become counted, located gaps."""
+    truth = np.arange(0, 100) * 10_000_000
+    est = np.concatenate([truth[:20], truth[35:80], truth[81:]])
+    uncovered, spans = evaluation.uncovered_spans(truth, est, tolerance_ns=0)
+    assert uncovered.sum() == 16
+    assert spans == [(200_000_000, 340_000_000), (800_000_000, 800_000_000)]
+    _, spans = evaluation.uncovered_spans(truth, est + 3_000_000, tolerance_ns=5_000_000)
+    assert len(spans) == 2
+    uncovered, spans = evaluation.uncovered_spans(truth, np.zeros(0, dtype=np.int64),
+                                                  tolerance_ns=0)
+    assert uncovered.all() and spans == [(0, 990_000_000)]

@@ -40,7 +40,39 @@ import numpy as np
 
 #: Count names whose non-zero value means the run did not score every sample.
 PROBLEM_COUNTS = ('unmatched', 'invalid', 'duplicates', 'late', 'truth_invalid', 'truth_late',
-                  'lost_truth', 'lost_estimates')
+                  'lost_truth', 'lost_estimates', 'truth_without_estimate')
+
+
+def uncovered_spans(truth_t_ns: np.ndarray, est_t_ns: np.ndarray, *,
+                    tolerance_ns: int) -> tuple[np.ndarray, list]:
+    """
+    Find the truth samples no estimate message covers, and group them into gaps.
+
+    :param truth_t_ns: (M,) sorted unique truth stamps, ns.
+    :param est_t_ns: (N,) sorted estimate stamps, ns (any message, with or without estimate).
+    :param tolerance_ns: an estimate within this distance covers a truth stamp.
+    :return: ((M,) bool uncovered, [(first_ns, last_ns)] runs of consecutive uncovered truth
+        samples).
+    """
+    truth = np.asarray(truth_t_ns, dtype=np.int64)
+    est = np.asarray(est_t_ns, dtype=np.int64)
+    if est.size == 0:
+        uncovered = np.ones(truth.size, dtype=bool)
+    else:
+        i = np.clip(np.searchsorted(est, truth), 1, est.size) - 1
+        j = np.clip(i + 1, 0, est.size - 1)
+        near = np.minimum(np.abs(truth - est[i]), np.abs(est[j] - truth))
+        uncovered = near > int(tolerance_ns)
+    spans = []
+    k = 0
+    while k < truth.size:
+        if uncovered[k]:
+            start = k
+            while k + 1 < truth.size and uncovered[k + 1]:
+                k += 1
+            spans.append((int(truth[start]), int(truth[k])))
+        k += 1
+    return uncovered, spans
 
 
 def quat_valid(q: np.ndarray) -> np.ndarray:
@@ -243,6 +275,7 @@ class Evaluation:
     table: dict
     counts: dict
     origin_ns: int = 0
+    gaps: list = dataclasses.field(default_factory=list)
 
     @property
     def problems(self) -> list[str]:
@@ -305,6 +338,7 @@ def evaluate(name: str, est_t_ns, q_est_enu_flu, est_valid, truth_t_ns, truth_q_
         euler_est = euler_true = err = np.zeros((0, 3))
         tilt = np.zeros(0)
 
+    uncovered, spans = uncovered_spans(t_truth, est_t, tolerance_ns=int(tolerance_ns))
     unique_truth = t_truth.size + truth_invalid
     unique_est = est_t.size
     counts = {
@@ -325,10 +359,14 @@ def evaluate(name: str, est_t_ns, q_est_enu_flu, est_valid, truth_t_ns, truth_q_
                        else max(0, int(expected) - unique_truth - int(truth_late))),
         'lost_estimates': (None if expected is None or not expected_estimates
                            else max(0, int(expected) - unique_est - int(late))),
+        'truth_without_estimate': (int(np.count_nonzero(uncovered)) if expected_estimates
+                                   else None),
     }
+    gaps = [((a - int(origin_ns)) / 1e9, (b - int(origin_ns)) / 1e9) for a, b in spans]
     return Evaluation(name=name, t=t, euler_est_deg=euler_est, euler_true_deg=euler_true,
                       err_deg=err, tilt_deg=tilt, table=score_table(t, err, tilt),
-                      counts=counts, origin_ns=int(origin_ns))
+                      counts=counts, origin_ns=int(origin_ns),
+                      gaps=gaps if expected_estimates else [])
 
 
 class RunningRms:
