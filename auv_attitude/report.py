@@ -67,14 +67,20 @@ def _phase_header() -> str:
         f'{k} [{lo:g}, {hi:g})' for k, (lo, hi) in metrics.PHASES.items())
 
 
-def warnings_of(evaluations: Iterable[Evaluation]) -> list[str]:
+def warnings_of(evaluations: Iterable[Evaluation],
+                meta: Mapping[str, Any] | None = None) -> list[str]:
     """
     Return one WARNING line per estimate stream that did not score every sample.
 
     :param evaluations: the scored streams.
+    :param meta: the run description; ``end_marker: False`` (the run was stopped before the
+        source's end) adds a line saying the scores cover only what arrived.
     :return: lines starting with ``WARNING:`` (empty when every stream is complete).
     """
     out = []
+    if meta is not None and meta.get('end_marker') is False:
+        out.append(f'WARNING: the run did not reach its end marker ({meta.get("reason", "")}): '
+                   'the scores cover only the messages that arrived before')
     for e in evaluations:
         found = e.problems
         if e.gaps:
@@ -163,7 +169,7 @@ def format_markdown(evaluations: list[Evaluation], meta: Mapping[str, Any]) -> s
         lines.append(f'| {e.name} | '
                      + ' | '.join(_count(e.counts.get(c)) for c in COUNT_COLUMNS) + ' |')
     lines += ['', '? = unknown (no end marker with the number of published messages).', '']
-    found = warnings_of(evaluations)
+    found = warnings_of(evaluations, meta)
     lines += [f'**{w}**' for w in found] if found else [
         'Every message was matched and scored: none unmatched, lost or late.']
     return '\n'.join(lines) + '\n'
@@ -225,7 +231,7 @@ def report_dict(evaluations: list[Evaluation], meta: Mapping[str, Any],
                         for e in evaluations],
         'tables': {e.name: e.table for e in evaluations},
         'counts': {e.name: e.counts for e in evaluations},
-        'warnings': warnings_of(evaluations),
+        'warnings': warnings_of(evaluations, meta),
         'files': {k: Path(p).name for k, p in (files or {}).items()},
     })
 

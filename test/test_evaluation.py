@@ -334,3 +334,15 @@ def test_uncovered_truth_samples_are_grouped_into_gaps():
     uncovered, spans = evaluation.uncovered_spans(truth, np.zeros(0, dtype=np.int64),
                                                   tolerance_ns=0)
     assert uncovered.all() and spans == [(0, 990_000_000)]
+
+
+def test_a_report_of_a_run_stopped_early_says_so():
+    """Check the WARNING of a run that never saw its end marker."""
+    from auv_attitude import report
+    t = np.arange(10) * 10_000_000
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (10, 1))
+    ev = evaluation.evaluate('w', t, q, np.ones(10, bool), t, q, tolerance_ns=0)
+    assert report.warnings_of([ev]) == []
+    (line,) = report.warnings_of([ev], {'end_marker': False, 'reason': 'shutdown'})
+    assert 'did not reach its end marker (shutdown)' in line
+    assert report.warnings_of([ev], {'end_marker': True}) == []

@@ -478,7 +478,7 @@ class AttitudeEvaluator(Node):
                 where = f'NOT WRITTEN: {err}'
                 log.error(f'evaluation report not written: {err}')
         log.info(f'evaluation report ({reason}): {where}\n{table}')
-        for line in report.warnings_of(evals):
+        for line in report.warnings_of(evals, self._meta(reason)):
             log.warning(line)
         return ok, where
 
