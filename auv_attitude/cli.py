@@ -68,6 +68,7 @@ def cmd_run(args) -> int:
     """Run the whole graph on a simulated launch; print the Table-2-shaped RMS table."""
     from auv_attitude.core.params import from_mapping
     from auv_attitude.nodes.launch_sim import LaunchSimParams
+    from auv_attitude.nodes.paced import PacingParams
     from auv_attitude.pipeline import run_pipeline, sim_source
     from auv_attitude.core.dataset import LaunchConfig
     from auv_attitude.runner import config_file
@@ -77,6 +78,7 @@ def cmd_run(args) -> int:
     flat.update(extra)
     LaunchConfig.from_flat(flat)  # validate everything before starting anything
     from_mapping(LaunchSimParams, flat, strict=False)
+    from_mapping(PacingParams, flat, strict=False)
     est_path, _ = _estimator_params(args.config_estimator)
     methods = _methods(args.methods)
     run_dir = _run_dir(args.runs_dir, args.name)

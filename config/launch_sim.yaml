@@ -119,7 +119,7 @@ launch_sim:
       hold_tube_attitude: true            # -; assumed: hold the tube pitch and yaw
       rate_hz: 200.0                      # Hz; assumed, typical digital autopilot loop
       min_schedule_speed: 2.0             # m/s; assumed
-    # Node (auv_attitude/nodes/launch_sim.py, LaunchSimParams)
+    # Node (auv_attitude/nodes/launch_sim.py LaunchSimParams; pacing: nodes/paced.py PacingParams)
     rate_hz: 100.0              # Hz, IMU sample rate (paper: 100 Hz); the dynamics step divides 1/rate
     real_time_factor: 1.0       # sim s per wall s; 0 = as fast as possible, lossless for subscribers
     seed: 0                     # seed of the sensor-error and dispersion draws

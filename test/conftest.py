@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Shared test set-up: every test session talks on its own ROS domain.
+Shared test set-up: every test session talks on its own ROS domain; a private rclpy context.
 
 Node and pipeline tests publish real topics; two test sessions on one machine (or a test
 session next to a robot's graph) would otherwise hear each other.  An explicit
@@ -23,4 +23,18 @@ session next to a robot's graph) would otherwise hear each other.  An explicit
 import os
 import random
 
+import pytest
+
 os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(1, 100)))
+
+
+@pytest.fixture(scope='module')
+def context():
+    """Yield a private rclpy context, shared by the tests of one module."""
+    import rclpy
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)

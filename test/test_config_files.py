@@ -30,11 +30,12 @@ from auv_attitude.nodes.attitude_estimator import NodeParams
 from auv_attitude.nodes.attitude_evaluator import EvaluatorParams
 from auv_attitude.nodes.bag_recorder import RecorderParams
 from auv_attitude.nodes.launch_sim import LaunchSimParams
+from auv_attitude.nodes.paced import PacingParams
 import pytest
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 
-LAUNCH_SIM = [(LaunchSimParams, ''), (vehicle.VehicleParams, 'vehicle.'),
+LAUNCH_SIM = [(LaunchSimParams, ''), (PacingParams, ''), (vehicle.VehicleParams, 'vehicle.'),
               (vehicle.ScenarioParams, 'scenario.'), (vehicle.AutopilotParams, 'autopilot.'),
               (imu_model.ImuSpec, 'imu.')]
 ESTIMATOR = [(estimators.EstimatorParams, ''), (NodeParams, 'node.'), (GuardParams, 'input.')]

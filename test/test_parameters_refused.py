@@ -39,7 +39,6 @@ from auv_attitude.nodes.attitude_estimator import TUNABLE_PREFIXES
 from auv_attitude.nodes.launch_sim import LaunchSim
 import numpy as np
 import pytest
-import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu
@@ -55,17 +54,6 @@ STRUCTURAL = sorted(
     [n for n in FIELDS if not n.startswith(TUNABLE_PREFIXES)]
     + ['node.' + f.name for f in dataclasses.fields(NodeParams)]
     + ['input.' + f.name for f in dataclasses.fields(GuardParams)])
-
-
-@pytest.fixture(scope='module')
-def context():
-    """Yield a private rclpy context for this module."""
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx)
-    try:
-        yield ctx
-    finally:
-        rclpy.try_shutdown(context=ctx)
 
 
 @pytest.fixture

@@ -54,7 +54,6 @@ from hypothesis import example, given, HealthCheck, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
-import rclpy
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu
@@ -314,17 +313,6 @@ def test_imu_arrays_fails_on_malformed_messages_only_with_caught_errors(msg):
 
 
 # --- The node ----------------------------------------------------------------------------------
-
-@pytest.fixture(scope='module')
-def context():
-    """Yield a private rclpy context for the node tests of this module."""
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx)
-    try:
-        yield ctx
-    finally:
-        rclpy.try_shutdown(context=ctx)
-
 
 def make_node(ctx, method: str, overrides: dict | None = None) -> tuple:
     """Build the node on the shipped config; capture what it publishes instead of sending it."""

@@ -51,7 +51,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
-import time
 
 from auv_attitude import convert
 from auv_attitude.core import estimators
@@ -59,7 +58,7 @@ from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError, from_mapping, param
 from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.nodes.entry import run_node
-from auv_attitude.nodes.paced import parse_wait_for
+from auv_attitude.nodes.paced import parse_wait_for, SubscriberWait
 from auv_attitude.nodes.ros_params import declare_dataclass
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
@@ -186,8 +185,7 @@ class AttitudeEstimator(Node):
                      for name, cls in OUTPUT_TOPICS}
         self.sub = None
         self._sub_qos = sub_qos
-        self._wait = parse_wait_for(np_.wait_for, self.pubs)
-        self._wait_start = time.monotonic()
+        self._wait = SubscriberWait(parse_wait_for(np_.wait_for, self.pubs), np_.wait_timeout)
         self._wait_timer = self.create_timer(0.02, self._subscribe_when_matched)
         self._subscribe_when_matched()
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -201,15 +199,8 @@ class AttitudeEstimator(Node):
 
     def _subscribe_when_matched(self) -> None:
         """Create the input subscription once every output in ``node.wait_for`` is matched."""
-        if self.sub is not None:
+        if self.sub is not None or not self._wait.ready(self.get_logger(), 'subscribing'):
             return
-        short = {pub.topic_name: (pub.get_subscription_count(), n)
-                 for pub, n in self._wait.items() if pub.get_subscription_count() < n}
-        if short and time.monotonic() - self._wait_start < self.node_params.wait_timeout:
-            return
-        if short:
-            self.get_logger().warning('subscribing anyway; matched subscribers: ' + ', '.join(
-                f'{t} {have} of {n}' for t, (have, n) in short.items()))
         self._wait_timer.cancel()
         self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, self._sub_qos)
 

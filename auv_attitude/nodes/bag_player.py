@@ -36,7 +36,7 @@ import sys
 from auv_attitude import bags, convert
 from auv_attitude.core.params import ConfigError, from_mapping, param
 from auv_attitude.nodes.entry import run_node
-from auv_attitude.nodes.paced import PacedPublisher, parse_wait_for, spin_until_done
+from auv_attitude.nodes.paced import PacedPublisher, PacingParams, spin_until_done
 from auv_attitude.nodes.ros_params import declare_dataclass
 from auv_attitude.replay import load_recording
 from geometry_msgs.msg import PoseStamped
@@ -54,23 +54,9 @@ class BagPlayerParams:
     truth_topic: str = param('/ground_truth/pose', unit='',
                              description='geometry_msgs/PoseStamped truth to publish too '
                                          '(empty or absent from the bag: none)')
-    real_time_factor: float = param(
-        1.0, unit='', low=0.0, high=1000.0,
-        description='Recorded seconds per wall second; 0 publishes as fast as possible')
     publish_clock: bool = param(True, unit='', description='Publish /clock from the stamps')
     allow_incomplete: bool = param(False, unit='',
                                    description='Play a bag marked incomplete (a killed run)')
-    wait_for_subscribers: int = param(
-        0, unit='', low=0, high=100,
-        description='Wait until this many subscribers match imu/data_raw before starting')
-    wait_for: tuple = param(
-        (), unit='', items=str,
-        description="More start conditions, entries '<topic>=<n>': wait until that data "
-                    'topic has n subscribers too')
-    wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
-                                description='Give up waiting for subscribers after this long')
-    block_size: int = param(100, unit='samples', low=1, high=100000,
-                            description='As-fast-as-possible mode: samples per timer tick')
 
 
 class BagPlayer(PacedPublisher):
@@ -78,8 +64,10 @@ class BagPlayer(PacedPublisher):
 
     def __init__(self, **kwargs):
         super().__init__('bag_player', **kwargs)
-        p = self.params = from_mapping(BagPlayerParams,
-                                       declare_dataclass(self, BagPlayerParams, prefix=''))
+        flat = declare_dataclass(self, BagPlayerParams, prefix='')
+        flat.update(declare_dataclass(self, PacingParams, prefix=''))
+        p = self.params = from_mapping(BagPlayerParams, flat, strict=False)
+        self.pacing = from_mapping(PacingParams, flat, strict=False)
         if not p.bag:
             raise ConfigError("parameter 'bag': the path of the bag to play is required")
         try:
@@ -98,22 +86,18 @@ class BagPlayer(PacedPublisher):
             self.truth_at.setdefault(k, []).append(raw)
         rate = ((len(rec.imu) - 1) * 1e9 / (rec.imu[-1][0] - rec.imu[0][0])
                 if len(rec.imu) > 1 and rec.imu[-1][0] > rec.imu[0][0] else 100.0)
-        qos = self.data_qos(rate, p.real_time_factor)
+        qos = self.data_qos(rate, self.pacing.real_time_factor)
         self.pub_imu = self.create_publisher(Imu, 'imu/data_raw', qos)
         self.pub_truth = self.create_publisher(PoseStamped, 'ground_truth/pose', qos)
         self.pub_clock = self.create_publisher(Clock, '/clock', qos)
         self.get_logger().info(
             f'bag_player: {rec.info.path}: {len(rec.imu)} samples of {p.imu_topic} '
             f'({rate:.1f} Hz), truth {rec.truth_topic or "none"} ({len(rec.truth)}), '
-            f'real_time_factor={p.real_time_factor:g}, clock={p.publish_clock}')
-        wait = parse_wait_for(p.wait_for, {'imu/data_raw': self.pub_imu,
-                                           'ground_truth/pose': self.pub_truth,
-                                           '/clock': self.pub_clock})
-        wait[self.pub_imu] = max(wait.get(self.pub_imu, 0), p.wait_for_subscribers)
-        self.start_pacing(t_ns=[s for s, _, _ in rec.imu], real_time_factor=p.real_time_factor,
-                          wait=wait, wait_timeout=p.wait_timeout,
-                          block_size=p.block_size,
-                          data_publishers=[self.pub_imu, self.pub_truth, self.pub_clock])
+            f'real_time_factor={self.pacing.real_time_factor:g}, clock={p.publish_clock}')
+        pubs = {'imu/data_raw': self.pub_imu,
+                'ground_truth/pose': self.pub_truth,
+                '/clock': self.pub_clock}
+        self.start_pacing(t_ns=[s for s, _, _ in rec.imu], pacing=self.pacing, publishers=pubs)
 
     def publish_sample(self, k: int) -> None:
         """Publish IMU sample ``k``, the truth due before it, and the clock."""

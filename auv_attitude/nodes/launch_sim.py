@@ -51,7 +51,7 @@ from auv_attitude.core import frames, imu_model, vehicle
 from auv_attitude.core.dataset import LaunchConfig, make_launch_data
 from auv_attitude.core.params import ConfigError, from_mapping, param
 from auv_attitude.nodes.entry import run_node
-from auv_attitude.nodes.paced import PacedPublisher, parse_wait_for, spin_until_done
+from auv_attitude.nodes.paced import PacedPublisher, PacingParams, spin_until_done
 from auv_attitude.nodes.ros_params import declare_dataclass
 from geometry_msgs.msg import PoseStamped
 import numpy as np
@@ -65,27 +65,12 @@ class LaunchSimParams:
 
     rate_hz: float = param(100.0, unit='Hz', low=1.0, high=2000.0,
                            description='IMU sample rate; the dynamics step must divide 1/rate_hz')
-    real_time_factor: float = param(
-        1.0, unit='', low=0.0, high=1000.0,
-        description='Simulated seconds per wall second; 0 publishes as fast as possible '
-                    'without losing messages to subscribers that keep up')
     seed: int = param(0, unit='', low=0, high=2**31 - 1,
                       description='Seed of the sensor-error and dispersion draws')
     sensor_errors: bool = param(True, unit='', description='Apply the IMU error model')
     disperse: bool = param(False, unit='', description='Draw the launch dispersions')
     frame_id: str = param('imu_link', unit='', description='frame_id of the IMU messages')
     world_frame_id: str = param('odom', unit='', description='ENU world frame of the truth')
-    wait_for_subscribers: int = param(
-        0, unit='', low=0, high=100,
-        description='Wait until this many subscribers match imu/data_raw before starting')
-    wait_for: tuple = param(
-        (), unit='', items=str,
-        description="More start conditions, entries '<topic>=<n>': wait until that data "
-                    'topic has n subscribers too')
-    wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
-                                description='Give up waiting for subscribers after this long')
-    block_size: int = param(100, unit='samples', low=1, high=100000,
-                            description='As-fast-as-possible mode: samples per acknowledged block')
 
 
 class LaunchSim(PacedPublisher):
@@ -99,7 +84,9 @@ class LaunchSim(PacedPublisher):
                             (vehicle.AutopilotParams, 'autopilot.'),
                             (imu_model.ImuSpec, 'imu.')):
             flat.update(declare_dataclass(self, cls, prefix=prefix))
+        flat.update(declare_dataclass(self, PacingParams, prefix=''))
         self.params = from_mapping(LaunchSimParams, flat, strict=False)
+        self.pacing = from_mapping(PacingParams, flat, strict=False)
         self.config = LaunchConfig.from_flat(flat)
         p = self.params
         t0 = time.monotonic()
@@ -109,24 +96,19 @@ class LaunchSim(PacedPublisher):
         self.get_logger().info(
             f'launch_sim: {self.n_samples} samples at {p.rate_hz:g} Hz '
             f'({self.t_ns[-1] / 1e9:.2f} s, computed in {time.monotonic() - t0:.1f} s), '
-            f'real_time_factor={p.real_time_factor:g}, seed={p.seed}, '
+            f'real_time_factor={self.pacing.real_time_factor:g}, seed={p.seed}, '
             f'sensor_errors={p.sensor_errors}, disperse={p.disperse}, frame_id={p.frame_id}')
 
-        qos = self.data_qos(p.rate_hz, p.real_time_factor)
+        qos = self.data_qos(p.rate_hz, self.pacing.real_time_factor)
         self.pub_raw = self.create_publisher(Imu, 'imu/data_raw', qos)
         self.pub_true = self.create_publisher(Imu, 'imu/data_true', qos)
         self.pub_pose = self.create_publisher(PoseStamped, 'ground_truth/pose', qos)
         self.pub_clock = self.create_publisher(Clock, '/clock', qos)
-        wait = parse_wait_for(p.wait_for, {'imu/data_raw': self.pub_raw,
-                                           'imu/data_true': self.pub_true,
-                                           'ground_truth/pose': self.pub_pose,
-                                           '/clock': self.pub_clock})
-        wait[self.pub_raw] = max(wait.get(self.pub_raw, 0), p.wait_for_subscribers)
-        self.start_pacing(t_ns=self.t_ns, real_time_factor=p.real_time_factor,
-                          wait=wait, wait_timeout=p.wait_timeout,
-                          block_size=p.block_size,
-                          data_publishers=[self.pub_raw, self.pub_true, self.pub_pose,
-                                           self.pub_clock])
+        pubs = {'imu/data_raw': self.pub_raw,
+                'imu/data_true': self.pub_true,
+                'ground_truth/pose': self.pub_pose,
+                '/clock': self.pub_clock}
+        self.start_pacing(t_ns=self.t_ns, pacing=self.pacing, publishers=pubs)
 
     def _prepare(self, data) -> None:
         """Convert the run to ROS frames once, before publishing starts."""

@@ -24,11 +24,12 @@ reliable subscriber to acknowledge everything and send the end marker ``launch_s
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
 from auv_attitude import convert
-from auv_attitude.core.params import ConfigError
+from auv_attitude.core.params import ConfigError, param
 import numpy as np
 import rclpy
 from rclpy.duration import Duration
@@ -37,12 +38,66 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_msgs.msg import Header
 
 
+@dataclasses.dataclass(frozen=True)
+class PacingParams:
+    """Pacing and start-condition parameters shared by ``launch_sim`` and ``bag_player``."""
+
+    real_time_factor: float = param(
+        1.0, unit='', low=0.0, high=1000.0,
+        description='Stamp seconds per wall second; 0 publishes as fast as possible '
+                    'without losing messages to subscribers that keep up')
+    wait_for_subscribers: int = param(
+        0, unit='', low=0, high=100,
+        description='Wait until this many subscribers match imu/data_raw before starting')
+    wait_for: tuple = param(
+        (), unit='', items=str,
+        description="More start conditions, entries '<topic>=<n>': wait until that data "
+                    'topic has n subscribers too')
+    wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
+                                description='Give up waiting for subscribers after this long')
+    block_size: int = param(100, unit='samples', low=1, high=100000,
+                            description='As-fast-as-possible mode: samples per timer tick')
+
+
+class SubscriberWait:
+    """Wait until publishers have matched enough subscriptions, or a time-out passes."""
+
+    def __init__(self, wait: dict, timeout: float):
+        """
+        Start waiting now.
+
+        :param wait: {publisher: minimum matched subscriptions}.
+        :param timeout: after this many seconds :meth:`ready` gives up waiting (with a warning).
+        """
+        self.wait = dict(wait)
+        self.timeout = timeout
+        self.start = time.monotonic()
+
+    def ready(self, logger, what: str) -> bool:
+        """
+        Return whether to go on: every publisher is matched, or the time is up.
+
+        :param logger: node logger, for the warning on a time-out.
+        :param what: what happens anyway on a time-out, for the warning.
+        """
+        short = {pub.topic_name: (pub.get_subscription_count(), n)
+                 for pub, n in self.wait.items() if pub.get_subscription_count() < n}
+        if not short:
+            return True
+        if time.monotonic() - self.start < self.timeout:
+            return False
+        logger.warning(f'after {self.timeout:g} s, matched subscribers: ' + ', '.join(
+            f'{t} {have} of {n}' for t, (have, n) in short.items()) + f'; {what} anyway')
+        return True
+
+
 class PacedPublisher(Node):
     """
-    Base class: subclasses fill ``t_ns`` and implement ``publish_sample``.
+    Base class: subclasses implement ``publish_sample``.
 
-    Subclasses call :meth:`start_pacing` at the end of their ``__init__`` once their
-    publishers exist (create them with :meth:`data_qos`).
+    Subclasses declare :class:`PacingParams` with their own parameters and call
+    :meth:`start_pacing` at the end of their ``__init__`` once their publishers exist (create
+    them with :meth:`data_qos`).
     """
 
     def data_qos(self, rate_hz: float, real_time_factor: float) -> QoSProfile:
@@ -61,26 +116,25 @@ class PacedPublisher(Node):
                           history=HistoryPolicy.KEEP_ALL if fast else HistoryPolicy.KEEP_LAST,
                           depth=max(10, int(math.ceil(rate_hz))))
 
-    def start_pacing(self, *, t_ns: np.ndarray, real_time_factor: float, wait: dict,
-                     wait_timeout: float, block_size: int, data_publishers: list) -> None:
+    def start_pacing(self, *, t_ns: np.ndarray, pacing: PacingParams,
+                     publishers: dict) -> None:
         """
         Start publishing from a timer.
 
         :param t_ns: (N,) stamps of the samples, ns, increasing.
-        :param real_time_factor: simulated seconds per wall second (0: as fast as possible).
-        :param wait: {publisher: n}: start when each publisher has matched at least n
-            subscriptions (so no subscriber misses the first samples).
-        :param wait_timeout: start anyway after this many seconds (with a warning).
-        :param block_size: samples per timer tick in the as-fast-as-possible mode.
-        :param data_publishers: publishers whose acknowledgements are awaited at the end.
+        :param pacing: rate and start conditions (``wait_for_subscribers`` counts the
+            subscribers of ``imu/data_raw``).
+        :param publishers: {relative topic: publisher} of the data topics; their
+            acknowledgements are awaited at the end.
         """
         self.t_ns = np.asarray(t_ns, dtype=np.int64)
         self.n_samples = int(self.t_ns.size)
-        self._rtf = real_time_factor
-        self._wait = dict(wait)
-        self._wait_timeout = wait_timeout
-        self._block = block_size
-        self._data_pubs = data_publishers
+        self.pacing = pacing
+        wait = parse_wait_for(pacing.wait_for, publishers)
+        raw = publishers['imu/data_raw']
+        wait[raw] = max(wait.get(raw, 0), pacing.wait_for_subscribers)
+        self._wait = SubscriberWait(wait, pacing.wait_timeout)
+        self._data_pubs = list(publishers.values())
         latched = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.pub_finished = self.create_publisher(Header, 'launch_sim/finished', latched)
@@ -88,8 +142,8 @@ class PacedPublisher(Node):
         self.published = 0
         self.done = False
         self.start_wall = None
-        self.wait_start = time.monotonic()
-        self.timer = self.create_timer(0.0 if real_time_factor == 0.0 else 0.002, self._tick)
+        rtf = pacing.real_time_factor
+        self.timer = self.create_timer(0.0 if rtf == 0.0 else 0.002, self._tick)
 
     def publish_sample(self, k: int) -> None:
         """Publish sample ``k`` on every data topic (implemented by subclasses)."""
@@ -99,30 +153,19 @@ class PacedPublisher(Node):
         """Return the INFO line logged at the end (subclasses may add to it)."""
         return f'{self.get_name()} finished: {self.published} samples in {wall_s:.2f} s wall'
 
-    def _ready(self) -> bool:
-        short = {pub.topic_name: (pub.get_subscription_count(), n)
-                 for pub, n in self._wait.items() if pub.get_subscription_count() < n}
-        if not short:
-            return True
-        if time.monotonic() - self.wait_start > self._wait_timeout:
-            self.get_logger().warning(
-                'subscribers after ' + f'{self._wait_timeout:g} s: ' + ', '.join(
-                    f'{t} {have} of {n}' for t, (have, n) in short.items())
-                + '; starting anyway')
-            return True
-        return False
-
     def _tick(self) -> None:
         if self.done:
             return
+        p = self.pacing
         if self.start_wall is None:
-            if not self._ready():
+            if not self._wait.ready(self.get_logger(), 'starting'):
                 return
             self.start_wall = time.monotonic()
-        if self._rtf == 0.0:
-            end = min(self.n_samples, self.next_index + self._block)
+        if p.real_time_factor == 0.0:
+            end = min(self.n_samples, self.next_index + p.block_size)
         else:
-            sim_ns = self.t_ns[0] + (time.monotonic() - self.start_wall) * self._rtf * 1e9
+            sim_ns = (self.t_ns[0]
+                      + (time.monotonic() - self.start_wall) * p.real_time_factor * 1e9)
             end = int(np.searchsorted(self.t_ns, sim_ns, side='right'))
         for k in range(self.next_index, end):
             self.publish_sample(k)
