@@ -333,24 +333,17 @@ def test_batch_equals_single_runs_bit_for_bit(method: str, integration: str,
         assert np.array_equal(out.euler[0], batch.euler[2, k])
 
 
-@pytest.mark.parametrize('method', ['accel', 'gyro', 'complementary', 'weighted'])
+@pytest.mark.parametrize('method', est.METHODS)
 @pytest.mark.parametrize('integration', est.GYRO_INTEGRATIONS)
 @pytest.mark.parametrize('interp', est.RATE_INTERPOLATIONS)
 def test_reference_loop_matches_batch(method: str, integration: str, interp: str,
                                       launch: dict) -> None:
-    """Check: reference loop matches batch."""
+    """Check: the per-sample float loop (the live hot path) matches the batch."""
     p = params(method=method, gyro_integration=integration, rate_interpolation=interp)
     f, omega, t = launch['f'][:2], launch['omega'][:2], launch['t']
     ref = est.run_reference(p, f, omega, t)
     batch = est.run(p, f, omega, t).euler
     np.testing.assert_allclose(frames.wrap_angle(ref - batch), 0.0, atol=1e-9)
-
-
-def test_reference_refuses_unsupported() -> None:
-    """Check: reference refuses unsupported."""
-    with pytest.raises(ConfigError):
-        est.run_reference(params(method='improved'), np.zeros((1, 2, 3)),
-                          np.zeros((1, 2, 3)), np.arange(2.0))
 
 
 def test_trapezoid_rate_reduces_integration_error(launch: dict) -> None:

@@ -226,15 +226,14 @@ def test_stream_survives_hostile_input(method, options, t0, samples):
 
 def test_stream_defence_reports_no_estimate_if_the_core_ever_returned_nan(monkeypatch):
     """Check that a NaN from the core becomes a counted reset and a finite no-estimate."""
-    real_step = estimators.step
+    real_step = stream_mod.scalar_step.step_one
 
     def poisoned(*args, **kwargs):
         state, out = real_step(*args, **kwargs)
-        nan = np.full(1, np.nan)
-        return state, dataclasses.replace(out, q_ned_frd=np.full((1, 4), np.nan), w_accel=nan,
-                                          w_gyro=nan)
+        nan = float('nan')
+        return state, dataclasses.replace(out, q_ned_frd=(nan,) * 4, w_accel=nan, w_gyro=nan)
 
-    monkeypatch.setattr(stream_mod.estimators, 'step', poisoned)
+    monkeypatch.setattr(stream_mod.scalar_step, 'step_one', poisoned)
     s = StreamEstimator(estimators.EstimatorParams(), GUARD)
     res = s.process(0, np.array([0.0, 0.0, G]), np.zeros(3))
     check_result(res)

@@ -625,51 +625,14 @@ def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np
 
 # --- Plain scalar reference (speed benchmark and cross-check) --------------------------------
 
-def _s_quat_mul(a: tuple, b: tuple) -> tuple:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz)
-
-
-def _s_integrate(q: tuple, w: tuple, dt: float) -> tuple:
-    rx, ry, rz = w[0] * dt, w[1] * dt, w[2] * dt
-    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
-    half = 0.5 * angle
-    s = math.sin(half) / angle if angle > 1e-12 else 0.5 - angle * angle / 48.0
-    out = _s_quat_mul(q, (rx * s, ry * s, rz * s, math.cos(half)))
-    n = math.sqrt(sum(c * c for c in out))
-    return tuple(c / n for c in out)
-
-
-def _s_quat_to_euler(q: tuple) -> list:
-    x, y, z, w = q
-    return [math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
-            math.asin(min(1.0, max(-1.0, 2.0 * (w * y - z * x)))),
-            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))]
-
-
-def _s_euler_to_quat(e: list) -> tuple:
-    cr, sr = math.cos(0.5 * e[0]), math.sin(0.5 * e[0])
-    cp, sp = math.cos(0.5 * e[1]), math.sin(0.5 * e[1])
-    cy, sy = math.cos(0.5 * e[2]), math.sin(0.5 * e[2])
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
-
-
-def _s_wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def run_reference(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray,
                   t: np.ndarray) -> np.ndarray:
     """
-    Run one estimator with plain per-sample scalar Python (the speed baseline of :func:`run`).
+    Run one estimator sample by sample on plain floats: the per-sample loop of a live node.
 
-    Supports ``accel``, ``gyro``, ``complementary`` and ``weighted`` in ``launcher`` mode with
-    ``weighted_norm_tau = 0`` and finite input; it must agree with :func:`run` to rounding.
+    Each run goes through :func:`auv_attitude.core.scalar_step.step_one` (the hot path of the
+    live node and of the offline replay), one sample at a time; this is the speed baseline of
+    the batched :func:`run` and agrees with it to rounding for every method and option.
 
     :param params: estimator parameters.
     :param f_frd: (R, S, 3) specific force m/s^2, FRD body.
@@ -677,64 +640,16 @@ def run_reference(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndar
     :param t: (S,) sample times s.
     :return: (R, S, 3) roll, pitch, yaw rad.
     """
-    if params.method == 'improved' or params.init_mode != 'launcher' or (
-            params.weighted_norm_tau != 0.0):
-        raise ConfigError('run_reference supports accel, gyro, complementary and weighted '
-                          'in launcher mode without the norm low-pass')
+    from auv_attitude.core import scalar_step
     f_all = np.asarray(f_frd, dtype=float).tolist()
     w_all = np.asarray(omega_frd, dtype=float).tolist()
-    t = np.asarray(t, dtype=float).tolist()
-    g = params.gravity
-    quat = params.gyro_integration == 'quaternion'
-    trapezoid = params.rate_interpolation == 'trapezoid'
+    dts = _sample_dt(t, len(f_all)).tolist()
     out = []
     for f_run, w_run in zip(f_all, w_all):
-        e = [math.radians(params.init_roll_deg), math.radians(params.init_pitch_deg),
-             math.radians(params.init_yaw_deg)]
-        q = _s_euler_to_quat(e)
-        xi = [0.0, 0.0]
+        state = scalar_step.init_scalar(params)
         rows = []
-        last = None
-        for k, ((fx, fy, fz), (p, qr, r)) in enumerate(zip(f_run, w_run)):
-            dt = t[k] - t[k - 1] if k else 0.0
-            if trapezoid and last is not None:
-                wi = (0.5 * (last[0] + p), 0.5 * (last[1] + qr), 0.5 * (last[2] + r))
-            else:
-                wi = (p, qr, r)
-            last = (p, qr, r)
-            if quat:
-                q = _s_integrate(q, wi, dt)
-                ep = _s_quat_to_euler(q)
-            else:
-                sp, cp = math.sin(e[0]), math.cos(e[0])
-                st, ct = math.sin(e[1]), math.cos(e[1])
-                if abs(ct) < _COS_MIN:
-                    ct = math.copysign(_COS_MIN, ct)
-                a = wi[1] * sp + wi[2] * cp
-                ep = [_s_wrap(e[0] + dt * (wi[0] + a * st / ct)),
-                      min(_PITCH_MAX, max(-_PITCH_MAX, e[1] + dt * (wi[1] * cp - wi[2] * sp))),
-                      _s_wrap(e[2] + dt * (a / ct))]
-            if params.method != 'gyro':
-                fn = math.sqrt(fx * fx + fy * fy + fz * fz)
-                tilt = (math.atan2(-fy, -fz), math.atan2(fx, math.sqrt(fy * fy + fz * fz)))
-                if params.method == 'accel':
-                    rp = list(tilt)
-                elif params.method == 'complementary':
-                    rp = []
-                    for i in range(2):
-                        err = _s_wrap(tilt[i] - e[i])
-                        xi[i] += params.cf_ki * err * dt
-                        rp.append(ep[i] + dt * (params.cf_kp * err + xi[i]))
-                else:
-                    z = (abs(fn - g) / g - params.weighted_norm_threshold) / (
-                        params.weighted_norm_width)
-                    s = 1.0 / (1.0 + math.exp(min(_SIG_CLIP, max(-_SIG_CLIP, z))))
-                    rate = math.sqrt(p * p + qr * qr + r * r)
-                    wa = s * min(1.0, max(0.0, 1.0 - rate / params.weighted_rate_threshold))
-                    rp = [ep[i] + wa * _s_wrap(tilt[i] - ep[i]) for i in range(2)]
-                ep = [_s_wrap(rp[0]), min(_PITCH_MAX, max(-_PITCH_MAX, rp[1])), ep[2]]
-                q = _s_euler_to_quat(ep)
-            e = ep
-            rows.append(list(e))
+        for f, w, dt in zip(f_run, w_run, dts):
+            state, res = scalar_step.step_one(params, state, tuple(f), tuple(w), dt)
+            rows.append(res.euler)
         out.append(rows)
-    return np.array(out)
+    return np.array(out, dtype=float).reshape(len(f_all), len(dts), 3)

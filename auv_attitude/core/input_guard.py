@@ -83,11 +83,16 @@ class InputGuard:
             track), SKIP (dt None) or RESET (dt None: the sample starts a new track).
         """
         p = self.params
-        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(omega))):
+        # Plain floats: this runs once per live sample, where numpy's call overhead on
+        # 3-element arrays costs more than the arithmetic.  A float product that overflows
+        # is inf, as numpy's.
+        fx, fy, fz = float(f[0]), float(f[1]), float(f[2])
+        wx, wy, wz = float(omega[0]), float(omega[1]), float(omega[2])
+        if not all(map(math.isfinite, (fx, fy, fz, wx, wy, wz))):
             self.counts['nonfinite'] += 1
             return SKIP, None
-        with np.errstate(over='ignore'):
-            f_norm, w_norm = float(np.linalg.norm(f)), float(np.linalg.norm(omega))
+        f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+        w_norm = math.sqrt(wx * wx + wy * wy + wz * wz)
         if not (math.isfinite(f_norm) and math.isfinite(w_norm)):
             # Finite values whose squared norm overflows: no sensor reads them, and the
             # estimator's norm tests would turn them into NaN that poisons its state.

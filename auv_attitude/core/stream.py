@@ -28,8 +28,9 @@ accelerometer window, because the attitude moved while nobody watched.
 from __future__ import annotations
 
 import dataclasses
+import math
 
-from auv_attitude.core import estimators, frames
+from auv_attitude.core import estimators, scalar_step
 from auv_attitude.core.input_guard import GuardParams, InputGuard, RESET, SKIP
 import numpy as np
 
@@ -67,8 +68,17 @@ class StreamEstimator:
         self.params = params
         self.active = params
         self.guard = InputGuard(guard)
-        self.state = estimators.init_state(params, 1)
+        self._state = scalar_step.init_scalar(params)
         self.produced = 0
+
+    @property
+    def state(self) -> estimators.State:
+        """Return the filter state as an R = 1 :class:`estimators.State` (kept in floats)."""
+        return self._state.to_state()
+
+    @state.setter
+    def state(self, state: estimators.State) -> None:
+        self._state = scalar_step.Scalar.from_state(state)
 
     @property
     def counts(self) -> dict:
@@ -109,24 +119,25 @@ class StreamEstimator:
             reset = self.guard.last_reset_reason
             self.active = (self.params if reset == 'restart'
                            else dataclasses.replace(self.params, init_mode='accel_window'))
-            self.state = estimators.init_state(self.active, 1)
-        self.state, out = estimators.step(
-            self.active, self.state, frames.flu_to_frd(np.asarray(f_flu, dtype=float))[None],
-            frames.flu_to_frd(np.asarray(omega_flu, dtype=float))[None],
+            self._state = scalar_step.init_scalar(self.active)
+        # estimators.step for one run, in floats (the same arithmetic, ~12x faster at R = 1);
+        # FLU -> FRD is (x, -y, -z).
+        self._state, out = scalar_step.step_one(
+            self.active, self._state, (float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2])),
+            (float(omega_flu[0]), -float(omega_flu[1]), -float(omega_flu[2])),
             0.0 if dt is None else dt)
-        q = frames.q_ned_frd_to_enu_flu(out.q_ned_frd[0])
-        valid = bool(out.valid[0])
-        w_accel, w_gyro = float(out.w_accel[0]), float(out.w_gyro[0])
-        maneuver = int(out.maneuver[0])
-        if not (np.all(np.isfinite(q)) and np.isfinite(w_accel) and np.isfinite(w_gyro)):
+        q = scalar_step.q_ned_frd_to_enu_flu(out.q_ned_frd)
+        valid, w_accel, w_gyro, maneuver = out.valid, out.w_accel, out.w_gyro, out.maneuver
+        if not all(map(math.isfinite, q + (w_accel, w_gyro))):
             # Defence in depth: the core never produces this; if it did, start over and
             # report no estimate (no NaN may reach a message).
             self.guard.counts['resets'] += 1
-            self.state = estimators.init_state(self.active, 1)
+            self._state = scalar_step.init_scalar(self.active)
             valid, w_accel, w_gyro = False, 0.0, 1.0
             maneuver = estimators.MANEUVER_INIT
         if not valid:
-            q = np.array([0.0, 0.0, 0.0, 1.0])
+            q = (0.0, 0.0, 0.0, 1.0)
         self.produced += 1
-        return StreamResult(q_enu_flu=q, euler_enu=frames.quat_to_euler(q), valid=valid,
+        return StreamResult(q_enu_flu=np.array(q),
+                            euler_enu=np.array(scalar_step.quat_to_euler(q)), valid=valid,
                             w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset)
