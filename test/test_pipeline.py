@@ -92,15 +92,15 @@ def test_pipeline_bag_is_complete_and_holds_every_topic(pipeline_run):
     run_dir, result = pipeline_run
     assert result.returncode == 0, result.stderr
     info = bags.bag_info(run_dir / 'bag')
-    assert info.complete and info.storage == 'mcap'
+    assert info.complete and info.storage == 'mcap', (info.custom, result.stdout[-2000:])
     counts = {t: i.count for t, i in info.topics.items()}
     for topic in ('/imu/data_raw', '/imu/data_true', '/ground_truth/pose', '/clock',
                   '/gyro/imu/data', '/gyro/attitude/weights', '/weighted/imu/data',
                   '/weighted/attitude/weights'):
         assert counts[topic] == 301, (topic, counts)
-    assert counts['/launch_sim/finished'] == 1
-    assert 0 < counts['/weighted/attitude/pose'] <= 301
-    assert counts['/diagnostics'] > 0
+    assert counts['/launch_sim/finished'] == 1, counts
+    assert 0 < counts['/weighted/attitude/pose'] <= 301, counts
+    assert counts['/diagnostics'] > 0, counts
     assert info.topics['/weighted/imu/data'].msgtype == 'sensor_msgs/msg/Imu'
 
 
