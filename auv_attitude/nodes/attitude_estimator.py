@@ -76,7 +76,7 @@ TUNABLE_PREFIXES = ('cf_', 'weighted_', 'improved_', 'maneuver_')
 class NodeParams:
     """Parameters of the node itself (prefix ``node.``)."""
 
-    reliability: str = param('best_effort', unit='',
+    reliability: str = param('best_effort', unit='', choices=('best_effort', 'reliable'),
                              description='QoS reliability of the imu/data_raw subscription: '
                                          'best_effort (sensor data) or reliable')
     depth: int = param(5, unit='messages', low=1, high=100000,
@@ -164,9 +164,6 @@ class AttitudeEstimator(Node):
         params = estimators.load_estimator_params(flat)
         node_flat = declare_dataclass(self, NodeParams, prefix='node.')
         self.node_params = from_mapping(NodeParams, node_flat, prefix='node.')
-        if self.node_params.reliability not in ('best_effort', 'reliable'):
-            raise ConfigError("parameter 'node.reliability': expected best_effort or reliable, "
-                              f'got {self.node_params.reliability!r}')
         guard_flat = declare_dataclass(self, GuardParams, prefix='input.')
         guard = from_mapping(GuardParams, guard_flat, prefix='input.')
         self.stream = StreamEstimator(params, guard)
