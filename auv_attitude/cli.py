@@ -101,6 +101,7 @@ def cmd_replay(args) -> int:
 
 
 def _replay_offline(args) -> int:
+    import yaml
     from auv_attitude.core.input_guard import GuardParams
     from auv_attitude.core.params import from_mapping
     from auv_attitude.nodes.attitude_estimator import NodeParams
@@ -113,7 +114,6 @@ def _replay_offline(args) -> int:
         name, sep, value = item.partition('=')
         if not sep:
             raise ConfigError(f'-p {item!r}: expected name=value')
-        import yaml
         flat[name.strip()] = yaml.safe_load(value)
     if args.method:
         flat['method'] = args.method
@@ -121,18 +121,15 @@ def _replay_offline(args) -> int:
     guard = from_mapping(GuardParams, flat, prefix='input.')
     node_params = from_mapping(NodeParams, flat, prefix='node.')
     out = args.out or args.runs_dir / f'replay-{_stamp()}'
-    if out.exists():
-        if not args.force:
-            print(f'auv-attitude replay: {out} exists; choose another --out or pass --force',
-                  file=sys.stderr)
-            return 2
-        import shutil
-        shutil.rmtree(out) if out.is_dir() else out.unlink()
+    if out.exists() and not args.force:
+        print(f'auv-attitude replay: {out} exists; choose another --out or pass --force',
+              file=sys.stderr)
+        return 2
     result = replay_offline(args.bag, out, params=params, guard=guard, node_params=node_params,
                             namespace=args.namespace or '', imu_topic=args.imu_topic,
                             truth_topic=args.truth_topic, storage=args.storage,
                             tolerance_s=args.tolerance, plots=not args.no_plots,
-                            allow_incomplete=args.allow_incomplete)
+                            allow_incomplete=args.allow_incomplete, replace=args.force)
     counts = {k: v for k, v in result['counts'].items() if v}
     print(f'auv-attitude replay: {args.bag} -> {result["bag"]}: {result["estimates"]} '
           f'estimates ({params.method}); input {counts}')

@@ -168,12 +168,13 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                    guard: GuardParams, node_params, namespace: str = '',
                    imu_topic: str = '/imu/data_raw', truth_topic: str = '/ground_truth/pose',
                    storage: str = 'mcap', tolerance_s: float = 0.0, plots: bool = True,
-                   allow_incomplete: bool = False, meta: dict | None = None) -> dict:
+                   allow_incomplete: bool = False, meta: dict | None = None,
+                   replace: bool = False) -> dict:
     """
     Run one estimator over a bag; write ``out_dir/bag`` and, with truth, ``out_dir/report``.
 
     :param bag: input bag.
-    :param out_dir: output folder; must not exist yet (the caller decides about overwriting).
+    :param out_dir: output folder; it must not exist unless ``replace``.
     :param params: estimator parameters.
     :param guard: input-check thresholds.
     :param node_params: frames and reported standard deviations of the outputs.
@@ -185,6 +186,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     :param plots: write the report's PNGs.
     :param allow_incomplete: accept an input bag marked incomplete.
     :param meta: extra fields for the report.
+    :param replace: remove an existing ``out_dir``, but only once the input bag has been read
+        and run (a bad bag leaves the old output as it was).
     :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters,
         'estimates': number of estimates, 'evaluation': Evaluation or None}.
     :raises bags.BagError: on a bad input bag (nothing is left in out_dir).
@@ -195,6 +198,10 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                          allow_incomplete=allow_incomplete)
     outputs, stream = run_stream(rec, params, guard, node_params)
     out_dir = Path(out_dir)
+    if out_dir.is_dir() and replace:
+        shutil.rmtree(out_dir)
+    elif out_dir.exists() and replace:
+        out_dir.unlink()
     if out_dir.exists():
         raise FileExistsError(f'{out_dir} exists')
     out_dir.mkdir(parents=True)

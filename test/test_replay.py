@@ -106,13 +106,15 @@ def test_offline_replay_takes_parameters_and_refuses_bad_ones(tmp_path):
 
 
 def test_replay_never_overwrites_unless_asked(tmp_path):
-    """Check that an existing output folder is refused, and replaced with --force."""
+    """Check that an existing output is refused, kept on a bad bag, and replaced with --force."""
     out = tmp_path / 'o'
     out.mkdir()
     (out / 'keep.txt').write_text('mine')
     result = cli('replay', EXAMPLE, '--method', 'gyro', '--out', out, '--no-plots')
     assert result.returncode == 2 and 'exists' in result.stderr
     assert (out / 'keep.txt').read_text() == 'mine'
+    result = cli('replay', tmp_path / 'no-such-bag', '--out', out, '--force')
+    assert result.returncode == 2 and (out / 'keep.txt').read_text() == 'mine'
     result = cli('replay', EXAMPLE, '--method', 'gyro', '--out', out, '--no-plots', '--force')
     assert result.returncode == 0, result.stderr
     assert not (out / 'keep.txt').exists() and (out / 'bag').is_dir()
