@@ -67,13 +67,15 @@ class Source:
     What feeds the graph.
 
     ``name``: process name (launch_sim or bag_player); ``argv``: its command without the
-    subscriber wait (added here); ``expected``: source topics the recorder checks against the
-    end marker's count.
+    IMU subscriber wait (added here); ``expected``: source topics the recorder checks against
+    the end marker's count; ``wait_for``: the source's other start conditions (its relative
+    topic names: the evaluator and the recorder on the truth, the recorder on the rest).
     """
 
     name: str
     argv: list
     expected: tuple
+    wait_for: tuple
 
 
 def sim_source(*, config: Path, seed: int, real_time_factor: float,
@@ -91,7 +93,8 @@ def sim_source(*, config: Path, seed: int, real_time_factor: float,
                                          '-p', f'real_time_factor:={real_time_factor}']
     for k, v in (extra or {}).items():
         argv += ['-p', f'{k}:={v}']
-    return Source('launch_sim', argv, ('/imu/data_raw', '/imu/data_true', '/ground_truth/pose'))
+    return Source('launch_sim', argv, ('/imu/data_raw', '/imu/data_true', '/ground_truth/pose'),
+                  ('imu/data_true=1', 'ground_truth/pose=2', '/clock=1'))
 
 
 def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topic: str,
@@ -110,7 +113,8 @@ def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topi
         '-p', f'real_time_factor:={real_time_factor}', '-p', f'imu_topic:={imu_topic}',
         '-p', f'truth_topic:={truth_topic}', '-p', f'allow_incomplete:={allow_incomplete}']
     expected = ('/imu/data_raw',) + (('/ground_truth/pose',) if truth_topic else ())
-    return Source('bag_player', argv, expected)
+    wait_for = (('ground_truth/pose=2',) if truth_topic else ()) + ('/clock=1',)
+    return Source('bag_player', argv, expected, wait_for)
 
 
 def _write_params(path: Path, params: dict) -> Path:
@@ -202,12 +206,10 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
                 return _fail(group, bad, 'did not start')
             time.sleep(1.0)  # discovery between the started nodes
             # Every subscriber matched before the first sample: estimators and recorder on
-            # the IMU, evaluator and recorder on the truth, the recorder on the rest.
-            wait = [f'{t.lstrip("/") if t != "/clock" else t}={2 if "ground_truth" in t else 1}'
-                    for t in source.expected[1:] + ('/clock',)]
+            # the IMU, and source.wait_for on the other topics.
             group.start(source.name, source.argv + [
                 '-p', f'wait_for_subscribers:={len(methods) + 1}',
-                '-p', 'wait_for:=[' + ', '.join(f"'{w}'" for w in wait) + ']'])
+                '-p', 'wait_for:=[' + ', '.join(f"'{w}'" for w in source.wait_for) + ']'])
             print(f'auv-attitude: {source.name}, {len(methods)} estimators '
                   f'({", ".join(methods)}), evaluator and recorder running; logs in '
                   f'{group.log_dir}', flush=True)
