@@ -26,9 +26,15 @@ their own so other ROS processes on the machine cannot cross the streams:
   ``imu/data``, it is also the send time the receiver subtracts to get the latency;
 * the **node under test**: ``attitude_estimator`` (shipped ``config/attitude_estimator.yaml``,
   ``node.reliability:=reliable``, ``node.depth:=1000``, ``method`` selectable) or
-  ``imu_relay`` (:mod:`auv_attitude.nodes.imu_relay`, the same QoS), the rclpy ceiling;
+  ``imu_relay`` (:mod:`auv_attitude.nodes.imu_relay`, the same QoS): ``relay`` is the plain
+  relay (``node.max_batch:=1``, one message per callback), the rclpy ceiling the ratios are
+  taken against; ``relay_batched`` (``--batched-relay``) is the relay with the estimator's
+  batched taking (:mod:`auv_attitude.nodes.imu_input`), the ceiling of that design;
 * a **receiver** (``python -m auv_attitude.bench_nodes receiver``) that records the stamp and
-  the arrival wall time of every ``imu/data`` message.
+  the arrival wall time of every ``imu/data`` message.  The estimator builds and publishes
+  only the outputs that have a subscriber; with ``--listen-all`` the receiver also subscribes
+  (raw, counting only) to ``attitude/weights``, ``attitude/rpy`` and ``attitude/pose``, so the
+  estimator pays for all four outputs.
 
 Before the measured stream the publisher sends warm-up messages (``frame_id`` ``bench_warmup``)
 until the receiver has seen one come through the node (it answers on ``bench/ready``), so
@@ -75,6 +81,11 @@ import numpy as np
 
 G = 9.80665
 RELAY = 'relay'
+RELAY_BATCHED = 'relay_batched'
+#: The relays: node name -> extra ROS arguments.
+RELAYS = {RELAY: ['-p', 'node.max_batch:=1'], RELAY_BATCHED: []}
+#: The estimator outputs besides imu/data that ``--listen-all`` subscribes to.
+OTHER_OUTPUTS = ('attitude/weights', 'attitude/rpy', 'attitude/pose')
 METHODS = ('accel', 'gyro', 'complementary', 'weighted', 'improved')
 FRAME = 'imu_link'
 WARMUP_FRAME = 'bench_warmup'
@@ -339,22 +350,25 @@ def run_publisher(*, rate_hz: float, samples: int, out: Path, namespace: str = '
 
 
 def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 1.0,
-                 timeout: float = 3600.0) -> int:
+                 timeout: float = 3600.0, listen_all: bool = False) -> int:
     """
     Record every ``imu/data`` message of the stream (the receiver process of a case).
 
     Answers the first warm-up message on ``bench/ready``; ends when the ``bench/done`` marker
     has come and either ``expect`` stream messages arrived or nothing came for ``quiet``
     seconds (or after ``timeout``).  Writes ``out`` (npz): ``stamps`` and ``recv`` (int64 ns,
-    arrival order), ``warmup`` (count), ``done_samples`` (-1 without a marker), ``timed_out``.
+    arrival order), ``warmup`` (count), ``done_samples`` (-1 without a marker), ``timed_out``,
+    ``other_counts`` (messages per topic of :data:`OTHER_OUTPUTS`, warm-up included).
 
     :param out: npz file to write.
     :param expect: number of stream messages the publisher will send.
     :param namespace: ROS namespace of the case.
     :param quiet: seconds without a message after the marker that end the recording.
     :param timeout: seconds after which the recording ends regardless.
+    :param listen_all: also subscribe to :data:`OTHER_OUTPUTS` (raw, counting only).
     :return: exit code.
     """
+    from geometry_msgs.msg import PoseStamped, Vector3Stamped
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -389,6 +403,15 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
     node.create_subscription(Imu, 'imu/data', on_imu, QoSProfile(
         reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10000))
     node.create_subscription(Header, 'bench/done', done.append, _marker_qos())
+    other_counts = [0] * len(OTHER_OUTPUTS)
+    if listen_all:
+        for i, (topic, cls) in enumerate(zip(OTHER_OUTPUTS, (Vector3Stamped, Vector3Stamped,
+                                                             PoseStamped))):
+            def count(_, i=i):
+                other_counts[i] += 1
+            node.create_subscription(cls, topic, count, QoSProfile(
+                reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                depth=10000), raw=True)
     timed_out = True
     try:
         end = time.monotonic() + timeout
@@ -407,7 +430,8 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
     tmp = Path(out).with_name(Path(out).name + '.tmp.npz')
     np.savez(tmp, stamps=np.frombuffer(stamps, dtype=np.int64),
              recv=np.frombuffer(recv, dtype=np.int64), warmup=warmup[0],
-             done_samples=-1 if done_samples is None else done_samples, timed_out=timed_out)
+             done_samples=-1 if done_samples is None else done_samples, timed_out=timed_out,
+             other_counts=np.asarray(other_counts, dtype=np.int64))
     os.replace(tmp, out)
     return 0
 
@@ -423,7 +447,8 @@ class CaseResult:
 
     Latencies in ms from the publish to the arrival at the receiver; ``cpu_us_per_msg`` is the
     node process's CPU time over the stream (first send to last arrival) per message it handled;
-    ``cpu_util`` the same CPU time over that wall time (1.0 = one core).
+    ``cpu_util`` the same CPU time over that wall time (1.0 = one core); ``other_received``
+    the messages that came on :data:`OTHER_OUTPUTS` (with ``listen_all``).
     """
 
     node: str
@@ -452,6 +477,7 @@ class CaseResult:
     slope_kb_per_100k: float = float('nan')
     pub_cpu_util: float = float('nan')
     rx_cpu_util: float = float('nan')
+    other_received: int = 0
     loadavg: str = ''
     sustained: bool = False
     error: str | None = None
@@ -463,7 +489,7 @@ def node_argv(node: str, *, namespace: str, depth: int = NODE_DEPTH,
     """
     Return the command of the node under test.
 
-    :param node: ``'relay'``, an estimator method (``'weighted'`` ...), or
+    :param node: ``'relay'``, ``'relay_batched'``, an estimator method (``'weighted'`` ...), or
         ``'<method>+<variant>'``: the method run by the command of that variant.
     :param namespace: ROS namespace of the case.
     :param depth: subscription depth (``node.depth``), messages.
@@ -473,11 +499,13 @@ def node_argv(node: str, *, namespace: str, depth: int = NODE_DEPTH,
     """
     qos = ['-p', 'node.reliability:=reliable', '-p', f'node.depth:={int(depth)}',
            '-r', f'__ns:={namespace}']
-    if node == RELAY:
-        return [sys.executable, '-m', 'auv_attitude.nodes.imu_relay', '--ros-args'] + qos
+    if node in RELAYS:
+        return ([sys.executable, '-m', 'auv_attitude.nodes.imu_relay', '--ros-args'] + qos
+                + RELAYS[node])
     method, _, variant = node.partition('+')
     if method not in METHODS:
-        raise ValueError(f'unknown node {node!r}: relay or one of {", ".join(METHODS)}')
+        raise ValueError(f'unknown node {node!r}: {", ".join(RELAYS)} or one of '
+                         f'{", ".join(METHODS)}')
     if variant:
         if variant not in (variants or {}):
             raise ValueError(f'unknown variant {variant!r} of node {node!r}')
@@ -502,7 +530,7 @@ def _loadavg() -> str:
 
 def run_case(node: str, rate_hz: float, samples: int, *, log_dir: Path,
              max_lag_ms: float = 50.0, seed: int = 0, timeout: float | None = None,
-             keep_samples: bool = False,
+             keep_samples: bool = False, listen_all: bool = False,
              variants: dict[str, list[str]] | None = None) -> CaseResult:
     """
     Run one case: publisher -> node -> receiver, with the node's CPU and memory sampled.
@@ -515,6 +543,7 @@ def run_case(node: str, rate_hz: float, samples: int, *, log_dir: Path,
     :param seed: seed of the signal noise.
     :param timeout: wall-time limit of the case, s (default: 60 s + 3 x the stream).
     :param keep_samples: also attach the CPU/RSS samples (``result.trace``, at most 2000).
+    :param listen_all: the receiver also subscribes to :data:`OTHER_OUTPUTS`.
     :param variants: see :func:`node_argv`.
     :return: the result; ``error`` set when a process failed or the case timed out.
     """
@@ -532,8 +561,9 @@ def run_case(node: str, rate_hz: float, samples: int, *, log_dir: Path,
     load_before = _loadavg()
     with ProcessGroup(log_dir) as group:
         proc = group.start('node', node_argv(node, namespace=namespace, variants=variants))
-        group.start('receiver', _self_command('receiver', '--expect', str(samples),
-                                              '--out', str(rx_out), '--namespace', namespace))
+        group.start('receiver', _self_command(
+            'receiver', '--expect', str(samples), '--out', str(rx_out), '--namespace', namespace,
+            *(['--listen-all'] if listen_all else [])))
         group.start('publisher', _self_command(
             'publisher', '--rate', repr(float(rate_hz)), '--samples', str(samples),
             '--out', str(pub_out), '--namespace', namespace, '--seed', str(seed)))
@@ -571,6 +601,7 @@ def run_case(node: str, rate_hz: float, samples: int, *, log_dir: Path,
     pub = json.loads(pub_out.read_text())
     with np.load(rx_out) as rx:
         stamps, recv = rx['stamps'], rx['recv']
+        result.other_received = int(rx['other_counts'].sum())
     stats = stream_stats(pub['sent'], stamps, recv)
     for key, value in stats.items():
         if hasattr(result, key):
@@ -618,7 +649,8 @@ def _cpu_of(*pids: int) -> tuple[float, ...]:
 
 
 def run_sweep(rates, seconds: float, methods, *, log_dir: Path, max_lag_ms: float = 50.0,
-              repeats: int = 1, progress=None,
+              repeats: int = 1, progress=None, batched_relay: bool = False,
+              listen_all: bool = False,
               variants: dict[str, list[str]] | None = None) -> list[CaseResult]:
     """
     Run the relay and each estimator method at every rate, alternately (one run, side by side).
@@ -634,11 +666,13 @@ def run_sweep(rates, seconds: float, methods, *, log_dir: Path, max_lag_ms: floa
     :param max_lag_ms: see :func:`run_case`.
     :param repeats: cases per node and rate.
     :param progress: optional callable taking one line of text.
+    :param batched_relay: also run ``relay_batched``.
+    :param listen_all: see :func:`run_case`.
     :param variants: see :func:`node_argv`.
     :return: one result per case, in the order run.
     """
     results = []
-    nodes = [RELAY]
+    nodes = [RELAY] + ([RELAY_BATCHED] if batched_relay else [])
     for m in methods:
         nodes += [m] + [f'{m}+{v}' for v in (variants or {})]
     for i, rate in enumerate(rates):
@@ -647,6 +681,7 @@ def run_sweep(rates, seconds: float, methods, *, log_dir: Path, max_lag_ms: floa
             for node in order:
                 samples = max(2, int(round(rate * seconds)))
                 res = run_case(node, rate, samples, max_lag_ms=max_lag_ms, variants=variants,
+                               listen_all=listen_all,
                                log_dir=Path(log_dir) / f'{node}_{int(rate)}Hz_{rep}')
                 res.repeat = rep
                 results.append(res)
@@ -681,9 +716,10 @@ def summarize(cases: list[CaseResult]) -> dict:
 
     :param cases: results of :func:`run_sweep`.
     :return: dict with, per node, the highest sustained rate (Hz; with repeats, a rate that
-        most of its repeats sustained); per estimator method the ratio of its rate to the
-        relay's, and per rate the added median and p99 latency (ms) and the CPU-per-message
-        ratio (the median over repeats of the paired differences and ratios).
+        most of its repeats sustained); per other node the ratio of its rate to the plain
+        relay's (and to ``relay_batched``'s when it ran), and per rate the added median and
+        p99 latency (ms) and the CPU-per-message ratio (the median over repeats of the paired
+        differences and ratios).
     """
     nodes = list(dict.fromkeys(c.node for c in cases))
     best = {n: _best_rate(cases, n) for n in nodes}
@@ -711,6 +747,8 @@ def summarize(cases: list[CaseResult]) -> dict:
         out['methods'][node] = {
             'rate_ratio': (best[node] / best[RELAY]) if best.get(RELAY) else float('nan'),
             'per_rate': per_rate}
+        if best.get(RELAY_BATCHED) and node != RELAY_BATCHED:
+            out['methods'][node]['rate_ratio_batched_relay'] = best[node] / best[RELAY_BATCHED]
     return out
 
 
@@ -741,7 +779,9 @@ def format_table(cases: list[CaseResult], summary: dict | None = None) -> str:
     lines.append('')
     lines.append('highest sustained rate: ' + ', '.join(f'{n} {r:g} Hz' for n, r in best.items()))
     for node, m in summary['methods'].items():
-        lines.append(f'{node} / relay: rate ratio {m["rate_ratio"]:.2f}')
+        lines.append(f'{node} / relay: rate ratio {m["rate_ratio"]:.2f}' + (
+            f'; / relay_batched: {m["rate_ratio_batched_relay"]:.2f}'
+            if 'rate_ratio_batched_relay' in m else ''))
         for rate, v in m['per_rate'].items():
             lines.append(f'  {rate:>6} Hz: added latency p50 {v["added_p50_ms"]:+.3f} ms, '
                          f'p99 {v["added_p99_ms"]:+.3f} ms; CPU per message x'
@@ -804,7 +844,14 @@ def _bench_parser() -> argparse.ArgumentParser:
                    help='tail latency above which a node did not keep up, ms')
     p.add_argument('--variant', action='append', default=[], metavar='NAME=COMMAND',
                    help='also run each method with this command instead of the shipped '
-                        'attitude_estimator (a candidate build, for before/after in one run)')
+                        'attitude_estimator (a candidate build, for before/after in one run). '
+                        'For another checkout use "env -C DIR PYTHONPATH=DIR python -m ...": '
+                        'python -m puts the current directory first on sys.path')
+    p.add_argument('--batched-relay', action='store_true',
+                   help='also run relay_batched, the relay with batched taking (node.max_batch)')
+    p.add_argument('--listen-all', action='store_true',
+                   help='the receiver also subscribes to attitude/weights, rpy and pose, so the '
+                        'estimator builds and publishes all four outputs')
     p.add_argument('--log-dir', type=Path, help='keep the process logs here (default: temp)')
     p.add_argument('--json', type=Path, help='also write every figure as JSON here')
     return p
@@ -822,8 +869,10 @@ def _role(argv: list[str]) -> int:
         return run_publisher(rate_hz=a.rate, samples=a.samples, out=a.out,
                              namespace=a.namespace, seed=a.seed)
     p.add_argument('--expect', type=int, required=True)
+    p.add_argument('--listen-all', action='store_true')
     a = p.parse_args(argv[1:])
-    return run_receiver(out=a.out, expect=a.expect, namespace=a.namespace)
+    return run_receiver(out=a.out, expect=a.expect, namespace=a.namespace,
+                        listen_all=a.listen_all)
 
 
 def _machine() -> dict:
@@ -872,6 +921,7 @@ def main(argv: list[str] | None = None) -> int:
         start = time.monotonic()
         cases = run_sweep(args.rates, args.seconds, args.methods, log_dir=log_dir / 'sweep',
                           max_lag_ms=args.max_lag_ms, repeats=args.repeats, progress=say,
+                          batched_relay=args.batched_relay, listen_all=args.listen_all,
                           variants=variants)
         summary = summarize(cases)
         if cases:
@@ -887,7 +937,7 @@ def main(argv: list[str] | None = None) -> int:
                     f'(~{args.long / rate / 60:.1f} min)')
                 res = run_case(node, rate, args.long, max_lag_ms=args.max_lag_ms,
                                log_dir=log_dir / f'long_{node}', keep_samples=True,
-                               variants=variants)
+                               listen_all=args.listen_all, variants=variants)
                 long.append(res)
                 say(_case_line(res))
             print('\nlong stream (CPU per message, resident memory)\n' + format_long(long),
@@ -898,7 +948,9 @@ def main(argv: list[str] | None = None) -> int:
                 'config': {'rates': args.rates, 'seconds': args.seconds,
                            'methods': args.methods, 'repeats': args.repeats,
                            'max_lag_ms': args.max_lag_ms, 'node_depth': NODE_DEPTH,
-                           'long': args.long, 'variants': variants},
+                           'long': args.long, 'variants': variants,
+                           'batched_relay': args.batched_relay,
+                           'listen_all': args.listen_all},
                 'cases': [dataclasses.asdict(c) for c in cases], 'summary': summary,
                 'long': [dataclasses.asdict(c) for c in long]})
             say(f'bench_nodes: wrote {args.json}')

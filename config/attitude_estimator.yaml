@@ -57,6 +57,7 @@ attitude_estimator:
       # wait_for: ['imu/data=2']  # subscribe to the input once these outputs are matched
       #                           # ('<topic>=<n>'; default none, empty lists cannot be written)
       wait_timeout: 30.0          # s, subscribe anyway after waiting this long
+      max_batch: 100              # messages, most queued inputs handled per executor wake-up
     # Input checks (auv_attitude/core/input_guard.py, GuardParams)
     input:
       max_gap: 0.5                # s, a longer stamp gap resets (re-initialise from the accel)

@@ -20,6 +20,7 @@ on a private context; its outputs must equal the batch core's on the same sample
 input must be counted, never published as NaN.
 """
 
+import contextlib
 import dataclasses
 from pathlib import Path
 import time
@@ -56,19 +57,34 @@ def stream():
     return t_ns, frames.frd_to_flu(data.f_meas[0]), frames.frd_to_flu(data.omega_meas[0])
 
 
-def feed(samples, overrides, *, after=None, settle=0.5):
-    """Publish samples into a fresh node; return the node and what came out."""
+@contextlib.contextmanager
+def graph(overrides):
+    """Yield (node, probe node, executor) on a private context; tear everything down after."""
     context = rclpy.context.Context()
     rclpy.init(context=context)
     executor = SingleThreadedExecutor(context=context)
     node = probe = None
-    out = {'imu/data': [], 'attitude/weights': [], '/diagnostics': []}
     try:
         node = AttitudeEstimator(
             context=context,
             cli_args=['--ros-args', '--params-file', str(CONFIG / 'attitude_estimator.yaml')],
             parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
         probe = rclpy.create_node('probe', context=context)
+        executor.add_node(node)
+        executor.add_node(probe)
+        yield node, probe, executor
+    finally:
+        executor.shutdown()
+        for n in (node, probe):
+            if n is not None:
+                n.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def feed(samples, overrides, *, after=None, settle=0.5):
+    """Publish samples into a fresh node; return the node and what came out."""
+    out = {'imu/data': [], 'attitude/weights': [], '/diagnostics': []}
+    with graph(overrides) as (node, probe, executor):
         qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_ALL, depth=1000)
         pub = probe.create_publisher(Imu, 'imu/data_raw', qos)
@@ -77,8 +93,6 @@ def feed(samples, overrides, *, after=None, settle=0.5):
                                   out['attitude/weights'].append, qos)
         probe.create_subscription(DiagnosticArray, '/diagnostics', out['/diagnostics'].append,
                                   10)
-        executor.add_node(node)
-        executor.add_node(probe)
         deadline = time.monotonic() + 10.0
         while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
@@ -101,12 +115,6 @@ def feed(samples, overrides, *, after=None, settle=0.5):
         while time.monotonic() < end and not out['/diagnostics']:
             executor.spin_once(timeout_sec=0.05)
         return node, out
-    finally:
-        executor.shutdown()
-        for n in (node, probe):
-            if n is not None:
-                n.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 def _quats(msgs):
@@ -202,3 +210,52 @@ def test_wrong_parameters_are_refused_with_their_name():
                               parameter_overrides=[Parameter('node.reliability', value='x')])
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_a_backlog_is_taken_in_batches_and_only_listened_outputs_are_built(stream):
+    """Check node.max_batch per wake-up, order kept, and outputs built only for subscribers."""
+    t_ns, f, w = stream
+    with graph({**LOSSLESS, 'node.max_batch': 10}) as (node, probe, executor):
+        built = dict.fromkeys(node.pubs, 0)
+        for name, pub in node.pubs.items():
+            def counting(m, name=name, publish=pub.publish):
+                built[name] += 1
+                publish(m)
+            pub.publish = counting
+        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_ALL, depth=1000)
+        pub = probe.create_publisher(Imu, 'imu/data_raw', qos)
+        got, rpy = [], []
+        probe.create_subscription(Imu, 'imu/data', got.append, qos)
+
+        def spin_until(cond, timeout=10.0):
+            deadline = time.monotonic() + timeout
+            while not cond() and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.01)
+            assert cond()
+
+        def send(ks):
+            for k in ks:
+                msg = Imu()
+                convert.fill_imu(msg, t_ns=int(t_ns[k]), frame_id='imu_link', f_flu=f[k],
+                                 omega_flu=w[k], accel_var=np.full(3, 1e-4),
+                                 gyro_var=np.full(3, 1e-5))
+                pub.publish(msg)
+
+        spin_until(lambda: pub.get_subscription_count() == 1
+                   and node.pubs['imu/data'].get_subscription_count() == 1)
+        send(range(25))  # queued while nothing spins
+        time.sleep(1.0)
+        spin_until(lambda: node.published > 0)
+        assert node.published == 10  # one wake-up took the first message and 9 more
+        spin_until(lambda: len(got) == 25)
+        assert [convert.stamp_to_ns(m.header.stamp) for m in got] == list(t_ns[:25])
+        assert built == {'imu/data': 25, 'attitude/weights': 0, 'attitude/rpy': 0,
+                         'attitude/pose': 0}
+        probe.create_subscription(Vector3Stamped, 'attitude/rpy', rpy.append, qos)
+        spin_until(lambda: node.pubs['attitude/rpy'].get_subscription_count() == 1)
+        send(range(25, 30))
+        spin_until(lambda: len(got) == 30 and len(rpy) == 5)
+        assert built == {'imu/data': 30, 'attitude/weights': 0, 'attitude/rpy': 5,
+                         'attitude/pose': 0}
+        assert [convert.stamp_to_ns(m.header.stamp) for m in rpy] == list(t_ns[25:30])

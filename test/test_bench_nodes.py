@@ -105,13 +105,20 @@ def test_summary_takes_the_majority_of_repeats_and_pairs_each_repeat_with_its_re
     cases += [case('relay', 2000.0, r, r < 2, 300.0) for r in range(3)]      # 2 of 3
     cases += [case('weighted', 1000.0, r, r > 0, 400.0 * (r + 1)) for r in range(3)]
     cases += [case('weighted', 2000.0, r, r == 0, 900.0) for r in range(3)]  # 1 of 3
+    cases += [case('relay_batched', rate, r, True, 300.0) for rate in (1000.0, 4000.0)
+              for r in range(3)]
     summary = bench_nodes.summarize(cases)
-    assert summary['highest_sustained_hz'] == {'relay': 2000.0, 'weighted': 1000.0}
+    assert summary['highest_sustained_hz'] == {'relay': 2000.0, 'weighted': 1000.0,
+                                               'relay_batched': 4000.0}
     weighted = summary['methods']['weighted']
     assert weighted['rate_ratio'] == pytest.approx(0.5)
+    assert weighted['rate_ratio_batched_relay'] == pytest.approx(0.25)
+    assert summary['methods']['relay_batched']['rate_ratio'] == pytest.approx(2.0)
+    assert 'rate_ratio_batched_relay' not in summary['methods']['relay_batched']
     assert weighted['per_rate']['1000']['cpu_ratio'] == pytest.approx(2.0)  # median of 1, 2, 3
     assert weighted['per_rate']['2000']['both_sustained'] == 1
-    assert 'weighted / relay: rate ratio 0.50' in bench_nodes.format_table(cases, summary)
+    assert ('weighted / relay: rate ratio 0.50; / relay_batched: 0.25'
+            in bench_nodes.format_table(cases, summary))
 
 
 def test_node_commands_use_the_same_qos_for_relay_and_estimator():
@@ -122,6 +129,9 @@ def test_node_commands_use_the_same_qos_for_relay_and_estimator():
     for argv in (relay, est):
         assert all(q in argv for q in qos), argv
     assert 'auv_attitude.nodes.imu_relay' in relay
+    assert 'node.max_batch:=1' in relay  # the plain relay: one message per callback
+    batched = bench_nodes.node_argv('relay_batched', namespace='/b')
+    assert all(q in batched for q in qos) and not any('max_batch' in a for a in batched)
     assert 'method:=improved' in est
     assert est[est.index('--params-file') + 1].endswith('attitude_estimator.yaml')
     variant = bench_nodes.node_argv('gyro+cand', namespace='/b', variants={'cand': ['x', 'y']})
@@ -175,17 +185,18 @@ def test_relay_republishes_the_message_unchanged():
 @pytest.mark.ros
 @pytest.mark.pipeline
 def test_driver_runs_end_to_end_at_a_low_rate(tmp_path):
-    """Check a 1 s sweep at 100 Hz: both nodes lose nothing, every figure is filled in."""
+    """Check a 1 s sweep at 100 Hz: every node loses nothing, every figure is filled in."""
     out = tmp_path / 'bench.json'
     proc = subprocess.run(
         [sys.executable, '-m', 'auv_attitude.bench_nodes', '--rates', '100', '--seconds', '1',
-         '--methods', 'weighted', '--json', str(out), '--log-dir', str(tmp_path / 'logs')],
+         '--methods', 'weighted', '--batched-relay', '--listen-all', '--json', str(out),
+         '--log-dir', str(tmp_path / 'logs')],
         cwd=ROOT, capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert 'highest sustained rate' in proc.stdout
     data = json.loads(out.read_text())
     cases = data['cases']
-    assert [c['node'] for c in cases] == ['relay', 'weighted']
+    assert [c['node'] for c in cases] == ['relay', 'relay_batched', 'weighted']
     for c in cases:
         assert c['error'] is None
         assert c['sent'] == c['samples'] == 100
@@ -194,8 +205,11 @@ def test_driver_runs_end_to_end_at_a_low_rate(tmp_path):
         assert 0.0 < c['latency_p50_ms'] <= c['latency_p99_ms'] <= c['latency_max_ms']
         assert c['cpu_us_per_msg'] > 0.0 and c['rss_end_mb'] > 10.0
         assert isinstance(c['sustained'], bool)  # also needs the pace: timing, not asserted
+    # --listen-all: the estimator published its three other outputs too (warm-up included);
+    # the relays have none.
+    assert [c['other_received'] >= 300 for c in cases] == [False, False, True]
     summary = data['summary']
-    assert set(summary['highest_sustained_hz']) == {'relay', 'weighted'}
+    assert set(summary['highest_sustained_hz']) == {'relay', 'relay_batched', 'weighted'}
     assert set(summary['highest_sustained_hz'].values()) <= {0.0, 100.0}
     assert set(summary['methods']['weighted']['per_rate']) == {'100'}
     for role in ('node', 'publisher', 'receiver'):

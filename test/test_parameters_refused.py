@@ -174,6 +174,7 @@ def test_structural_parameter_is_read_only(node, name):
 def test_a_valid_change_takes_effect_on_the_next_sample(node):
     """Check a raised weighted_rate_threshold lets the accelerometer in at 0.15 rad/s."""
     weights = []
+    node.listened = lambda: frozenset(node.pubs)  # as if every output had a subscriber
     node.pubs['attitude/weights'].publish = weights.append
     for pub in ('imu/data', 'attitude/rpy', 'attitude/pose'):
         node.pubs[pub].publish = lambda m: None

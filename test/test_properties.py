@@ -320,6 +320,7 @@ def make_node(ctx, method: str, overrides: dict | None = None) -> tuple:
         parameter_overrides=[Parameter(k, value=v)
                              for k, v in {'method': method, **(overrides or {})}.items()])
     sent = []
+    node.listened = lambda: frozenset(node.pubs)  # as if every output had a subscriber
     for name, pub in node.pubs.items():
         pub.publish = functools.partial(lambda topic, m: sent.append((topic, m)), name)
     node.pub_diag.publish = functools.partial(lambda topic, m: sent.append((topic, m)),

@@ -39,11 +39,15 @@ launcher attitude again) and on a long gap (re-initialised from a stable acceler
 window, since the attitude moved unobserved); every case is counted and warned about
 (throttled).
 
-QoS: the subscription is sensor-data (best effort, depth 5) by default, as imu_tools does;
-``node.reliability: reliable`` and a larger ``node.depth`` make it lossless behind a reliable
-publisher (replay, the pipeline).  Publishers are reliable (they serve reliable and
-best-effort subscribers alike) with a depth of ``max(100, node.depth)``, so a reliable
-subscriber that falls behind during a burst (a recorder) loses nothing the input kept.
+Only the outputs that have a subscriber are built and published (checked once per batch), so
+a vehicle that listens to ``imu/data`` alone does not pay for the other three.
+
+QoS and batches (:mod:`auv_attitude.nodes.imu_input`): the subscription is sensor-data (best
+effort, depth 5) by default, as imu_tools does; ``node.reliability: reliable`` and a larger
+``node.depth`` make it lossless behind a reliable publisher (replay, the pipeline).
+Publishers are reliable with a depth of ``max(100, node.depth)``.  Each callback also
+handles what else is already queued, up to ``node.max_batch`` messages, so a node that falls
+behind catches up instead of paying one executor wake-up per message.
 """
 
 from __future__ import annotations
@@ -58,6 +62,7 @@ from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError, from_mapping, param
 from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.nodes.entry import run_node
+from auv_attitude.nodes.imu_input import handle_queued, input_qos, InputParams, output_qos
 from auv_attitude.nodes.paced import parse_wait_for, SubscriberWait
 from auv_attitude.nodes.ros_params import declare_dataclass
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -65,7 +70,6 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 
 #: Estimator parameters that may change while the node runs (gains, thresholds).
@@ -73,14 +77,9 @@ TUNABLE_PREFIXES = ('cf_', 'weighted_', 'improved_', 'maneuver_')
 
 
 @dataclasses.dataclass(frozen=True)
-class NodeParams:
-    """Parameters of the node itself (prefix ``node.``)."""
+class NodeParams(InputParams):
+    """Parameters of the node itself (prefix ``node.``), after the input's (QoS, batches)."""
 
-    reliability: str = param('best_effort', unit='', choices=('best_effort', 'reliable'),
-                             description='QoS reliability of the imu/data_raw subscription: '
-                                         'best_effort (sensor data) or reliable')
-    depth: int = param(5, unit='messages', low=1, high=100000,
-                       description='QoS depth of the imu/data_raw subscription')
     world_frame_id: str = param('odom', unit='', description='frame_id of attitude/pose (ENU)')
     roll_pitch_stddev: float = param(
         0.01, unit='rad', low=0.0, high=math.pi,
@@ -98,15 +97,16 @@ class NodeParams:
                                 description='Subscribe anyway after waiting this long')
 
 
-def estimate_messages(msg: Imu, res, node_params: NodeParams) -> dict:
+def estimate_messages(msg: Imu, res, node_params: NodeParams, topics=None) -> dict:
     """
     Build the output messages of one estimate (the node and the offline replay share this).
 
     :param msg: the input sensor_msgs/Imu; it becomes ``imu/data`` (modified in place).
     :param res: the :class:`auv_attitude.core.stream.StreamResult` of the sample.
     :param node_params: frames and reported standard deviations.
-    :return: {relative topic: message}; ``attitude/rpy`` and ``attitude/pose`` only when the
-        estimate is valid.
+    :param topics: the relative topics to build (a container of names), or None for all.
+    :return: {relative topic: message}, of the requested topics; ``attitude/rpy`` and
+        ``attitude/pose`` only when the estimate is valid.
     """
     cov = np.zeros(9)
     if res.valid:
@@ -121,22 +121,24 @@ def estimate_messages(msg: Imu, res, node_params: NodeParams) -> dict:
             unknown = np.zeros(9)
             unknown[0] = -1.0  # REP 145: covariance unknown (the input's was not finite)
             setattr(msg, name, unknown)
-    weights = Vector3Stamped()
-    weights.header = msg.header
-    convert.set_vector3(weights.vector, (res.w_accel, res.w_gyro, res.maneuver))
-    out = {'imu/data': msg, 'attitude/weights': weights}
-    if res.valid:
-        rpy = Vector3Stamped()
+    out = {'imu/data': msg}
+    if topics is None or 'attitude/weights' in topics:
+        weights = out['attitude/weights'] = Vector3Stamped()
+        weights.header = msg.header
+        convert.set_vector3(weights.vector, (res.w_accel, res.w_gyro, res.maneuver))
+    if res.valid and (topics is None or 'attitude/rpy' in topics):
+        rpy = out['attitude/rpy'] = Vector3Stamped()
         rpy.header = msg.header
         convert.set_vector3(rpy.vector, res.euler_enu)
-        pose = PoseStamped()
+    if res.valid and (topics is None or 'attitude/pose' in topics):
+        pose = out['attitude/pose'] = PoseStamped()
         # The input's stamp verbatim: re-normalised through ns, a stamp with nanosec >= 1e9
         # near the end of the int32 seconds would not fit sec any more.
         pose.header.stamp = msg.header.stamp
         pose.header.frame_id = node_params.world_frame_id
         convert.set_quaternion(pose.pose.orientation, res.q_enu_flu)
-        out['attitude/rpy'] = rpy
-        out['attitude/pose'] = pose
+    if topics is not None and 'imu/data' not in topics:
+        del out['imu/data']
     return out
 
 
@@ -172,16 +174,9 @@ class AttitudeEstimator(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         np_ = self.node_params
-        sub_qos = QoSProfile(
-            reliability=(ReliabilityPolicy.RELIABLE if np_.reliability == 'reliable'
-                         else ReliabilityPolicy.BEST_EFFORT),
-            history=HistoryPolicy.KEEP_LAST, depth=np_.depth)
-        pub_qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                             history=HistoryPolicy.KEEP_LAST, depth=max(100, np_.depth))
-        self.pubs = {name: self.create_publisher(cls, name, pub_qos)
+        self.pubs = {name: self.create_publisher(cls, name, output_qos(np_))
                      for name, cls in OUTPUT_TOPICS}
         self.sub = None
-        self._sub_qos = sub_qos
         self._wait = SubscriberWait(parse_wait_for(np_.wait_for, self.pubs), np_.wait_timeout)
         self._wait_timer = self.create_timer(0.02, self._subscribe_when_matched)
         self._subscribe_when_matched()
@@ -199,7 +194,8 @@ class AttitudeEstimator(Node):
         if self.sub is not None or not self._wait.ready(self.get_logger(), 'subscribing'):
             return
         self._wait_timer.cancel()
-        self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, self._sub_qos)
+        self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu,
+                                            input_qos(self.node_params))
 
     @property
     def params(self) -> estimators.EstimatorParams:
@@ -244,7 +240,18 @@ class AttitudeEstimator(Node):
                                ', '.join(f'{p.name}={p.value}' for p in params))
         return SetParametersResult(successful=True)
 
+    def listened(self) -> frozenset:
+        """Return the output topics that have a subscriber now (only those are built)."""
+        return frozenset(name for name, pub in self.pubs.items()
+                         if pub.get_subscription_count() > 0)
+
     def _on_imu(self, msg: Imu) -> None:
+        """Handle the message the executor took and what else is queued (node.max_batch)."""
+        topics = self.listened()  # once per batch
+        handle_queued(self.sub, Imu, msg, lambda m: self._handle(m, topics),
+                      self.node_params.max_batch)
+
+    def _handle(self, msg: Imu, topics: frozenset) -> None:
         try:
             t_ns, f_flu, w_flu = convert.imu_arrays(msg)
         except (AttributeError, TypeError, ValueError, OverflowError) as err:
@@ -263,7 +270,7 @@ class AttitudeEstimator(Node):
                 f'estimator reset at stamp {t_ns / 1e9:.6f} s ('
                 f'{"stream restarted" if res.reset == "restart" else "gap in the stamps"}); '
                 f'counters {self.stream.rejects()}', throttle_duration_sec=1.0)
-        for name, out in estimate_messages(msg, res, self.node_params).items():
+        for name, out in estimate_messages(msg, res, self.node_params, topics).items():
             self.pubs[name].publish(out)
         self.published += 1
         self.last_result = res

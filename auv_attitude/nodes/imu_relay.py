@@ -21,40 +21,27 @@ Subscribes ``imu/data_raw`` (sensor_msgs/Imu) and republishes every message, unc
 benchmark separates what rclpy and the middleware cost on this machine from what the
 estimator adds.
 
-QoS: the same choices as ``attitude_estimator`` so the comparison is fair.  The subscription
-is sensor-data (best effort, depth 5) by default; ``node.reliability: reliable`` and a larger
+QoS and batches: the same as ``attitude_estimator``'s, from the same code
+(:mod:`auv_attitude.nodes.imu_input`), so the comparison is fair.  The subscription is
+sensor-data (best effort, depth 5) by default; ``node.reliability: reliable`` and a larger
 ``node.depth`` make it lossless behind a reliable publisher.  The publisher is reliable with a
 depth of ``max(100, node.depth)``.
 
-Parameters (read-only): ``node.reliability`` (best_effort | reliable) and ``node.depth``
-(messages), with the same meaning and defaults as the estimator's.
+Parameters (read-only): ``node.reliability`` (best_effort | reliable), ``node.depth``
+(messages) and ``node.max_batch`` (messages per wake-up; ``1`` makes it the plain
+one-callback-per-message relay), with the same meaning and defaults as the estimator's.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 
-from auv_attitude.core.params import from_mapping, param
+from auv_attitude.core.params import from_mapping
 from auv_attitude.nodes.entry import run_node
+from auv_attitude.nodes.imu_input import handle_queued, input_qos, InputParams, output_qos
 from auv_attitude.nodes.ros_params import declare_dataclass
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
-
-#: Smallest depth of the imu/data publisher (as attitude_estimator's publishers).
-MIN_PUBLISHER_DEPTH = 100
-
-
-@dataclasses.dataclass(frozen=True)
-class RelayParams:
-    """Parameters of the relay (prefix ``node.``), mirroring attitude_estimator's QoS ones."""
-
-    reliability: str = param('best_effort', unit='', choices=('best_effort', 'reliable'),
-                             description='QoS reliability of the imu/data_raw subscription: '
-                                         'best_effort (sensor data) or reliable')
-    depth: int = param(5, unit='messages', low=1, high=100000,
-                       description='QoS depth of the imu/data_raw subscription')
 
 
 class ImuRelay(Node):
@@ -62,24 +49,17 @@ class ImuRelay(Node):
 
     def __init__(self, **kwargs):
         super().__init__('imu_relay', **kwargs)
-        flat = declare_dataclass(self, RelayParams, prefix='node.')
-        self.node_params = from_mapping(RelayParams, flat, prefix='node.')
-        np_ = self.node_params
-        sub_qos = QoSProfile(
-            reliability=(ReliabilityPolicy.RELIABLE if np_.reliability == 'reliable'
-                         else ReliabilityPolicy.BEST_EFFORT),
-            history=HistoryPolicy.KEEP_LAST, depth=np_.depth)
-        pub_depth = max(MIN_PUBLISHER_DEPTH, np_.depth)
-        self.pub = self.create_publisher(
-            Imu, 'imu/data', QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                                        history=HistoryPolicy.KEEP_LAST, depth=pub_depth))
-        self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, sub_qos)
+        flat = declare_dataclass(self, InputParams, prefix='node.')
+        self.node_params = np_ = from_mapping(InputParams, flat, prefix='node.')
+        out_qos = output_qos(np_)
+        self.pub = self.create_publisher(Imu, 'imu/data', out_qos)
+        self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, input_qos(np_))
         self.get_logger().info(
             f'imu_relay: imu/data_raw -> imu/data, input QoS {np_.reliability}/{np_.depth}, '
-            f'output reliable/{pub_depth}')
+            f'output reliable/{out_qos.depth}, up to {np_.max_batch} messages per wake-up')
 
     def _on_imu(self, msg: Imu) -> None:
-        self.pub.publish(msg)
+        handle_queued(self.sub, Imu, msg, self.pub.publish, self.node_params.max_batch)
 
 
 def main(args=None) -> int:
