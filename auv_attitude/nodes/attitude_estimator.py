@@ -187,8 +187,8 @@ class AttitudeEstimator(Node):
             f'attitude_estimator: method={p.method}, init_mode={p.init_mode}, '
             f'gyro_integration={p.gyro_integration}, launcher attitude '
             f'({p.init_roll_deg:g}, {p.init_pitch_deg:g}, {p.init_yaw_deg:g}) deg, '
-            f'input QoS {np_.reliability}/{np_.depth}, up to {np_.max_batch} messages per '
-            f'wake-up, max_gap {guard.max_gap:g} s')
+            f'input QoS {np_.reliability}/{np_.depth}, node.max_batch {np_.max_batch}, '
+            f'max_gap {guard.max_gap:g} s')
 
     def _subscribe_when_matched(self) -> None:
         """Create the input subscription once every output in ``node.wait_for`` is matched."""

@@ -56,7 +56,7 @@ class ImuRelay(Node):
         self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu, input_qos(np_))
         self.get_logger().info(
             f'imu_relay: imu/data_raw -> imu/data, input QoS {np_.reliability}/{np_.depth}, '
-            f'output reliable/{out_qos.depth}, up to {np_.max_batch} messages per wake-up')
+            f'output reliable/{out_qos.depth}, node.max_batch {np_.max_batch}')
 
     def _on_imu(self, msg: Imu) -> None:
         handle_queued(self.sub, Imu, msg, self.pub.publish, self.node_params.max_batch)
