@@ -70,6 +70,7 @@ import math
 import os
 from pathlib import Path
 import shlex
+import struct
 import subprocess
 import sys
 import tempfile
@@ -349,10 +350,26 @@ def run_publisher(*, rate_hz: float, samples: int, out: Path, namespace: str = '
     return rc
 
 
+def cdr_header(raw: bytes) -> tuple[int, bytes]:
+    """
+    Read the std_msgs/Header at the start of a serialised message, without deserialising it.
+
+    :param raw: the CDR bytes of a message whose first field is a Header (sensor_msgs/Imu).
+    :return: (stamp in ns, frame_id as bytes).
+    """
+    order = '<' if raw[1] == 1 else '>'  # encapsulation 00 01: little-endian CDR, 00 00: big
+    sec, nanosec, size = struct.unpack_from(order + 'iII', raw, 4)
+    return sec * 1_000_000_000 + nanosec, raw[16:16 + size - 1]  # size counts the final NUL
+
+
 def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 1.0,
                  timeout: float = 3600.0, listen_all: bool = False) -> int:
     """
     Record every ``imu/data`` message of the stream (the receiver process of a case).
+
+    The subscription is raw, read by :func:`cdr_header`, and takes a backlog in batches (as
+    the nodes do), so the harness takes as little of the machine as it can from the node
+    under test.
 
     Answers the first warm-up message on ``bench/ready``; ends when the ``bench/done`` marker
     has come and either ``expect`` stream messages arrived or nothing came for ``quiet``
@@ -368,6 +385,7 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
     :param listen_all: also subscribe to :data:`OTHER_OUTPUTS` (raw, counting only).
     :return: exit code.
     """
+    from auv_attitude.nodes.imu_input import handle_queued
     from geometry_msgs.msg import PoseStamped, Vector3Stamped
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -388,20 +406,26 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
     clock = time.time_ns
     add_stamp, add_recv = stamps.append, recv.append
 
-    def on_imu(msg):
+    warmup_frame = WARMUP_FRAME.encode()
+
+    def on_raw(raw):
         now = clock()
-        if msg.header.frame_id == WARMUP_FRAME:
+        stamp, frame = cdr_header(raw)
+        if frame == warmup_frame:
             if warmup[0] == 0:
                 ready_pub.publish(Header(frame_id='ready'))
             warmup[0] += 1
             return
-        st = msg.header.stamp
-        add_stamp(st.sec * 1_000_000_000 + st.nanosec)
+        add_stamp(stamp)
         add_recv(now)
         last_rx[0] = time.monotonic()
 
-    node.create_subscription(Imu, 'imu/data', on_imu, QoSProfile(
-        reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10000))
+    def on_imu(raw):
+        handle_queued(sub, Imu, raw, on_raw, 1000)
+
+    sub = node.create_subscription(Imu, 'imu/data', on_imu, QoSProfile(
+        reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10000),
+        raw=True)
     node.create_subscription(Header, 'bench/done', done.append, _marker_qos())
     other_counts = [0] * len(OTHER_OUTPUTS)
     if listen_all:

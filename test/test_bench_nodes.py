@@ -35,6 +35,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -138,6 +139,17 @@ def test_node_commands_use_the_same_qos_for_relay_and_estimator():
     assert variant[:2] == ['x', 'y'] and 'method:=gyro' in variant
     with pytest.raises(ValueError):
         bench_nodes.node_argv('kalman', namespace='/b')
+
+
+@pytest.mark.parametrize('frame', ['imu_link', 'bench_warmup', ''])
+def test_the_receiver_reads_the_header_from_the_serialised_message(frame):
+    """Check cdr_header against rclpy's serialisation of an Imu (stamp and frame_id)."""
+    msg = Imu()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1_797_181_710, 999_999_999
+    msg.header.frame_id = frame
+    msg.linear_acceleration.z = 9.8
+    assert bench_nodes.cdr_header(serialize_message(msg)) == (
+        1_797_181_710 * 1_000_000_000 + 999_999_999, frame.encode())
 
 
 @pytest.mark.ros

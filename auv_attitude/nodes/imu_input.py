@@ -75,10 +75,10 @@ def output_qos(p: InputParams) -> QoSProfile:
 
 
 def take_queued(sub, msg_type):
-    """Take one more queued message of ``sub``, or None when its queue is empty."""
+    """Take one more queued message of ``sub`` (bytes if it is raw), or None when it is empty."""
     try:
         with sub.handle:
-            taken = sub.handle.take_message(msg_type, False)
+            taken = sub.handle.take_message(msg_type, sub.raw)
     except InvalidHandle:  # the node is being destroyed
         return None
     return None if taken is None else taken[0]
