@@ -246,8 +246,8 @@ def test_a_backlog_is_taken_in_batches_and_only_listened_outputs_are_built(strea
                    and node.pubs['imu/data'].get_subscription_count() == 1)
         send(range(25))  # queued while nothing spins
         time.sleep(1.0)
-        spin_until(lambda: node.published > 0)
-        assert node.published == 10  # one wake-up took the first message and 9 more
+        spin_until(lambda: node.estimated > 0)
+        assert node.estimated == 10  # one wake-up took the first message and 9 more
         spin_until(lambda: len(got) == 25)
         assert [convert.stamp_to_ns(m.header.stamp) for m in got] == list(t_ns[:25])
         assert built == {'imu/data': 25, 'attitude/weights': 0, 'attitude/rpy': 0,

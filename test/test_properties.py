@@ -452,7 +452,7 @@ def test_node_callback_survives_hostile_messages(context, method, spec):
         values = diagnostics_values(sent)
         assert {k: int(values[k]) for k in COUNTERS} == expected
         assert sum(int(values[k]) for k in ('accepted',) + SKIPS) == len(msgs)
-        assert int(values['published']) == int(values['accepted']) == sum(map(bool, fed))
+        assert int(values['estimated']) == int(values['accepted']) == sum(map(bool, fed))
         assert int(values['resets']) == int(values['restart']) + int(values['gap'])
         assert not any('nan' in v.lower() or 'inf' in v.lower() for v in values.values())
     finally:
@@ -479,7 +479,7 @@ def test_node_counts_unreadable_messages_and_keeps_running(context):
         node._publish_diagnostics()
         values = diagnostics_values(sent)
         assert values['nonfinite'] == str(len(bad))
-        assert values['accepted'] == '1' and values['published'] == '1'
+        assert values['accepted'] == '1' and values['estimated'] == '1'
         assert sum(1 for topic, _ in sent if topic == 'imu/data') == 1
     finally:
         node.destroy_node()

@@ -169,7 +169,7 @@ class AttitudeEstimator(Node):
         guard_flat = declare_dataclass(self, GuardParams, prefix='input.')
         guard = from_mapping(GuardParams, guard_flat, prefix='input.')
         self.stream = StreamEstimator(params, guard)
-        self.published = 0
+        self.estimated = 0  # estimates made (published to the outputs that have subscribers)
         self.last_result = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -273,7 +273,7 @@ class AttitudeEstimator(Node):
                 f'counters {self.stream.rejects()}', throttle_duration_sec=1.0)
         for name, out in estimate_messages(msg, res, self.node_params, topics).items():
             self.pubs[name].publish(out)
-        self.published += 1
+        self.estimated += 1
         self.last_result = res
 
     def _publish_diagnostics(self) -> None:
@@ -288,7 +288,7 @@ class AttitudeEstimator(Node):
             status.level, status.message = DiagnosticStatus.WARN, 'input samples rejected'
         else:
             status.level, status.message = DiagnosticStatus.OK, 'ok'
-        values = {'method': self.params.method, 'published': self.published, **counts}
+        values = {'method': self.params.method, 'estimated': self.estimated, **counts}
         if self.last_result is not None:
             values.update({'valid': self.last_result.valid,
                            'maneuver': self.last_result.maneuver,
