@@ -93,7 +93,8 @@ def sim_source(*, config: Path, seed: int, real_time_factor: float,
                                          '-p', f'real_time_factor:={real_time_factor}']
     for k, v in (extra or {}).items():
         argv += ['-p', f'{k}:={v}']
-    return Source('launch_sim', argv, ('/imu/data_raw', '/imu/data_true', '/ground_truth/pose'),
+    return Source('launch_sim', argv,
+                  ('/imu/data_raw', '/imu/data_true', '/ground_truth/pose', '/clock'),
                   ('imu/data_true=1', 'ground_truth/pose=2', '/clock=1'))
 
 
@@ -112,7 +113,7 @@ def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topi
         '--ros-args', '-p', f'bag:={Path(bag).resolve()}',
         '-p', f'real_time_factor:={real_time_factor}', '-p', f'imu_topic:={imu_topic}',
         '-p', f'truth_topic:={truth_topic}', '-p', f'allow_incomplete:={allow_incomplete}']
-    expected = ('/imu/data_raw',) + (('/ground_truth/pose',) if truth_topic else ())
+    expected = ('/imu/data_raw', '/clock') + (('/ground_truth/pose',) if truth_topic else ())
     wait_for = (('ground_truth/pose=2',) if truth_topic else ()) + ('/clock=1',)
     return Source('bag_player', argv, expected, wait_for)
 

@@ -180,3 +180,37 @@ def test_out_of_range_parameter_is_refused_with_its_name():
                       parameter_overrides=[Parameter('rate_hz', value=-1.0)])
     finally:
         rclpy.try_shutdown(context=context)
+
+
+class _FullWriter:
+    """A publisher whose KEEP_ALL history is full for the first ``full`` publishes."""
+
+    topic_name = '/imu/data_raw'
+
+    def __init__(self, full: int, error: str = 'Failed to publish: cannot publish data'):
+        self.full, self.error, self.sent = full, error, []
+
+    def publish(self, msg):
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        if self.full > 0:
+            self.full -= 1
+            raise _rclpy.RCLError(self.error)
+        self.sent.append(msg)
+
+
+def test_a_full_writer_history_is_waited_for_counted_and_bounded(monkeypatch):
+    """Check PacedPublisher.send: back-pressure retried and counted; other errors propagate."""
+    from types import SimpleNamespace
+    from auv_attitude.nodes import paced
+    node = SimpleNamespace(stalls=0)
+    writer = _FullWriter(full=3)
+    paced.PacedPublisher.send(node, writer, 'sample')
+    assert writer.sent == ['sample'] and node.stalls == 1  # one wait, sent once
+    paced.PacedPublisher.send(node, writer, 'next')
+    assert writer.sent == ['sample', 'next'] and node.stalls == 1
+    with pytest.raises(Exception, match='context is invalid'):
+        paced.PacedPublisher.send(node, _FullWriter(1, 'publisher context is invalid'), 'x')
+    monkeypatch.setattr(paced, 'STALL_TIMEOUT_S', 0.05)
+    with pytest.raises(RuntimeError, match='/imu/data_raw: a reliable subscriber took nothing'):
+        paced.PacedPublisher.send(node, _FullWriter(full=10 ** 6), 'stuck')
+    assert node.stalls == 2

@@ -104,10 +104,10 @@ class BagPlayer(PacedPublisher):
         if self.params.publish_clock:
             clock = Clock()
             convert.set_stamp(clock.clock, max(0, int(self.imu[k][0])))
-            self.pub_clock.publish(clock)
+            self.send(self.pub_clock, clock)
         for raw in self.truth_at.get(k, ()):
-            self.pub_truth.publish(raw)
-        self.pub_imu.publish(self.imu[k][2])
+            self.send(self.pub_truth, raw)
+        self.send(self.pub_imu, self.imu[k][2])
 
 
 def main(args=None) -> int:

@@ -146,10 +146,10 @@ class LaunchSim(PacedPublisher):
                           q_enu_flu=self.q_enu_flu[k], p_enu=self.p_enu[k])
         clock = Clock()
         convert.set_stamp(clock.clock, t_ns)
-        self.pub_clock.publish(clock)
-        self.pub_raw.publish(raw)
-        self.pub_true.publish(true)
-        self.pub_pose.publish(pose)
+        self.send(self.pub_clock, clock)
+        self.send(self.pub_raw, raw)
+        self.send(self.pub_true, true)
+        self.send(self.pub_pose, pose)
 
     def finished_text(self, wall_s: float) -> str:
         """Return the INFO line logged at the end."""

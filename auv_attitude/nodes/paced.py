@@ -33,9 +33,13 @@ from auv_attitude.core.params import ConfigError, param
 import numpy as np
 import rclpy
 from rclpy.duration import Duration
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
+
+#: As fast as possible: longest wait for a reliable subscriber to make room, s (then fail).
+STALL_TIMEOUT_S = 30.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -140,14 +144,48 @@ class PacedPublisher(Node):
         self.pub_finished = self.create_publisher(Header, 'launch_sim/finished', latched)
         self.next_index = 0
         self.published = 0
+        self.stalls = 0
         self.done = False
         self.start_wall = None
         rtf = pacing.real_time_factor
         self.timer = self.create_timer(0.0 if rtf == 0.0 else 0.002, self._tick)
 
     def publish_sample(self, k: int) -> None:
-        """Publish sample ``k`` on every data topic (implemented by subclasses)."""
+        """Publish sample ``k`` on every data topic with :meth:`send` (by subclasses)."""
         raise NotImplementedError
+
+    def send(self, pub, msg) -> None:
+        """
+        Publish one message; while a reliable subscriber is too far behind, wait and retry.
+
+        A KEEP_ALL writer (the as-fast-as-possible mode) holds only so many samples that a
+        reliable subscriber has not acknowledged (Fast DDS: 400 per instance by default).  Past
+        that, ``publish`` does not block: it fails after 100 ms with "cannot publish data".
+        That is back-pressure, not an error: the message is sent again every 5 ms until there
+        is room, for up to :data:`STALL_TIMEOUT_S`.  Each such wait is counted
+        (``self.stalls``) and reported at the end.
+
+        :param pub: one of the node's publishers.
+        :param msg: the message (or its CDR bytes).
+        :raises RuntimeError: naming the topic when no room came within the time-out.
+        """
+        deadline = None
+        while True:
+            try:
+                pub.publish(msg)
+                return
+            except _rclpy.RCLError as err:
+                if 'cannot publish data' not in str(err):
+                    raise
+                now = time.monotonic()
+                if deadline is None:
+                    deadline = now + STALL_TIMEOUT_S
+                    self.stalls += 1
+                elif now > deadline:
+                    raise RuntimeError(
+                        f'{pub.topic_name}: a reliable subscriber took nothing for '
+                        f'{STALL_TIMEOUT_S:g} s ({err})') from err
+                time.sleep(0.005)
 
     def finished_text(self, wall_s: float) -> str:
         """Return the INFO line logged at the end (subclasses may add to it)."""
@@ -184,7 +222,9 @@ class PacedPublisher(Node):
         convert.set_stamp(msg.stamp, int(self.t_ns[-1]) if self.n_samples else 0)
         msg.frame_id = convert.finished_frame_id(self.published)
         self.pub_finished.publish(msg)
-        self.get_logger().info(self.finished_text(time.monotonic() - self.start_wall))
+        self.get_logger().info(self.finished_text(time.monotonic() - self.start_wall) + (
+            f'; {self.stalls} publishes waited for a reliable subscriber to catch up'
+            if self.stalls else ''))
 
 
 def parse_wait_for(entries, publishers: dict) -> dict:
