@@ -292,3 +292,35 @@ def test_incompatible_publisher_marks_the_bag_incomplete_and_hashes_match_rclpy(
     assert [deserialize_message(raw, Header).frame_id
             for _, _, _, raw in bags.read_raw(path, ['/x'], allow_incomplete=True)] == \
         [f'm{k}' for k in range(5)]
+
+
+def test_messages_still_queued_at_the_stop_are_recorded(tmp_path):
+    """Check close_bag takes what the middleware still holds: a recorder behind loses nothing."""
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    rec = probe = None
+    try:
+        out = tmp_path / 'bag'
+        rec = make_recorder(context, output=str(out), topics=['/t:std_msgs/msg/Header'],
+                            marker_topic='', expected_from_marker=[])
+        probe = rclpy.create_node('probe', context=context)
+        pub = probe.create_publisher(Header, '/t', QoSProfile(
+            depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        executor.add_node(rec)
+        assert spin_until(executor, lambda: pub.get_subscription_count() == 1, 10.0)
+        for i in range(300):  # published while the recorder does not spin
+            pub.publish(Header(frame_id=str(i)))
+        time.sleep(1.0)
+        assert rec.topics['/t'].received == 0
+        rec.close_bag()
+        assert rec.topics['/t'].received == 300
+        got = [deserialize_message(raw, Header).frame_id
+               for topic, _, _, raw in bags.read_raw(out, ['/t'])]
+        assert got == [str(i) for i in range(300)]
+    finally:
+        executor.shutdown()
+        for n in (rec, probe):
+            if n is not None:
+                n.destroy_node()
+        rclpy.try_shutdown(context=context)

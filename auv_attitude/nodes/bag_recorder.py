@@ -66,10 +66,12 @@ import dataclasses
 import importlib
 import json
 import sys
+import time
 
 from auv_attitude import bags, convert
 from auv_attitude.core.params import ConfigError, from_mapping, param
 from auv_attitude.nodes.entry import run_node
+from auv_attitude.nodes.imu_input import take_queued
 from auv_attitude.nodes.ros_params import declare_dataclass
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -154,6 +156,11 @@ class _Topic:
     received: int = 0
     in_bag: bool = False
     record: bool = True
+
+
+#: Longest time spent recording the still-queued messages at a stop, s (within the runner's
+#: 10 s SIGINT grace).
+DRAIN_LIMIT_S = 6.0
 
 
 class BagRecorder(Node):
@@ -429,15 +436,41 @@ class BagRecorder(Node):
 
     # -- close
 
+    def drain(self, limit_s: float = DRAIN_LIMIT_S) -> int:
+        """
+        Record what is still queued on every subscription (at a stop request, before closing).
+
+        A recorder that fell behind its publishers (a long as-fast-as-possible run) has
+        messages in its middleware queues that the publishers already count as delivered;
+        they are taken and written here, so the bag holds them.  Taking still works after
+        the context has been shut down by Ctrl-C.
+
+        :param limit_s: stop after this long (what is left is then counted as missing).
+        :return: the number of messages taken.
+        """
+        taken = 0
+        deadline = time.monotonic() + limit_s
+        more = True
+        while more and time.monotonic() < deadline:
+            more = False
+            for topic in list(self.topics.values()):
+                raw = None if topic.sub is None else take_queued(topic.sub, topic.sub.msg_type)
+                if raw is not None:
+                    self._on_message(topic, raw)
+                    taken += 1
+                    more = True
+        return taken
+
     def close_bag(self):
         """
         Close the bag, complete or marked incomplete, and print one summary line.
 
         :return: the final bag path, or None when there was no bag or closing failed.
         """
-        writer, self.writer = self.writer, None
-        if writer is None or writer.closed:
+        if self.writer is None or self.writer.closed:
             return self.final_path
+        drained = self.drain()
+        writer, self.writer = self.writer, None
         complete, reason = self.status()
         counts = self.counts()
         try:
@@ -458,7 +491,8 @@ class BagRecorder(Node):
             return None
         state = 'complete' if complete else f'INCOMPLETE ({reason})'
         print(f'bag_recorder: closed {self.final_path} [{state}]: '
-              + ', '.join(f'{k} {v}' for k, v in sorted(counts.items())), flush=True)
+              + ', '.join(f'{k} {v}' for k, v in sorted(counts.items()))
+              + f'; {drained} of them were still queued at the stop', flush=True)
         return self.final_path
 
     def destroy_node(self):
