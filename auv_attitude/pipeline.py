@@ -235,6 +235,29 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
     return _summarise(run_dir, methods, source, report)
 
 
+def unrecorded_estimates(bag_counts: dict, report_counts: dict) -> list[str]:
+    """
+    Check an estimator's outputs in the bag against what the evaluator received of them.
+
+    The recorder checks the source's topics against the end marker; it cannot know how many
+    estimates to expect.  Each estimate is one ``/<stream>/imu/data`` and one
+    ``/<stream>/attitude/weights`` message, and the evaluator counts the estimates it received.
+
+    :param bag_counts: {topic: messages in the bag}.
+    :param report_counts: the report's ``counts`` ({stream name: counts with ``received``}).
+    :return: one line per topic holding fewer estimates than the evaluator received.
+    """
+    out = []
+    for name, counts in report_counts.items():
+        received = int(counts.get('received', 0))
+        for topic in (f'/{name}/imu/data', f'/{name}/attitude/weights'):
+            recorded = bag_counts.get(topic, 0)
+            if recorded < received:
+                out.append(f'bag: {received - recorded} of the {received} estimates the '
+                           f'evaluator received are missing on {topic}')
+    return out
+
+
 def _summarise(run_dir: Path, methods, source: Source, report) -> int:
     """Print the table and the recording counts; write summary.txt; return the exit code."""
     from auv_attitude import bags
@@ -248,6 +271,8 @@ def _summarise(run_dir: Path, methods, source: Source, report) -> int:
                  f'{len(info.topics)} topics')
     if not info.complete:
         lost.append(f'bag marked incomplete: {info.custom.get("auv_attitude.reason", "")}')
+    lost += unrecorded_estimates({t: i.count for t, i in info.topics.items()},
+                                 rep.get('counts', {}))
     for name, counts in rep.get('counts', {}).items():
         if any(counts.get(k) for k in PROBLEM_COUNTS):
             lost.append(f'{name}: ' + ', '.join(f'{counts[k]} {k}' for k in PROBLEM_COUNTS

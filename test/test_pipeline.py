@@ -104,6 +104,22 @@ def test_pipeline_bag_is_complete_and_holds_every_topic(pipeline_run):
     assert info.topics['/weighted/imu/data'].msgtype == 'sensor_msgs/msg/Imu'
 
 
+def test_estimates_missing_from_the_bag_are_reported():
+    """Check the pipeline's check of the estimator outputs against the evaluator's count."""
+    from auv_attitude.pipeline import unrecorded_estimates
+    report = {'weighted': {'received': 301}, 'gyro': {'received': 301}}
+    bag = {'/weighted/imu/data': 301, '/weighted/attitude/weights': 301,
+           '/gyro/imu/data': 301, '/gyro/attitude/weights': 301}
+    assert unrecorded_estimates(bag, report) == []
+    bag['/weighted/imu/data'] = 47
+    del bag['/gyro/attitude/weights']
+    assert unrecorded_estimates(bag, report) == [
+        'bag: 254 of the 301 estimates the evaluator received are missing on '
+        '/weighted/imu/data',
+        'bag: 301 of the 301 estimates the evaluator received are missing on '
+        '/gyro/attitude/weights']
+
+
 def test_pipeline_estimates_equal_an_offline_replay_of_its_bag(pipeline_run, tmp_path):
     """Check that the live estimator and the offline replay give identical estimates."""
     from auv_attitude.replay import load_recording
