@@ -20,7 +20,6 @@ on a private context; its outputs must equal the batch core's on the same sample
 input must be counted, never published as NaN.
 """
 
-import contextlib
 import dataclasses
 from pathlib import Path
 import time
@@ -35,9 +34,9 @@ from geometry_msgs.msg import Vector3Stamped
 import numpy as np
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from ros_graph import private_graph
 from sensor_msgs.msg import Imu
 
 pytestmark = pytest.mark.ros
@@ -57,28 +56,12 @@ def stream():
     return t_ns, frames.frd_to_flu(data.f_meas[0]), frames.frd_to_flu(data.omega_meas[0])
 
 
-@contextlib.contextmanager
 def graph(overrides):
-    """Yield (node, probe node, executor) on a private context; tear everything down after."""
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    node = probe = None
-    try:
-        node = AttitudeEstimator(
-            context=context,
-            cli_args=['--ros-args', '--params-file', str(CONFIG / 'attitude_estimator.yaml')],
-            parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
-        probe = rclpy.create_node('probe', context=context)
-        executor.add_node(node)
-        executor.add_node(probe)
-        yield node, probe, executor
-    finally:
-        executor.shutdown()
-        for n in (node, probe):
-            if n is not None:
-                n.destroy_node()
-        rclpy.try_shutdown(context=context)
+    """Return :func:`ros_graph.private_graph` with the estimator on the shipped config."""
+    return private_graph(lambda context: AttitudeEstimator(
+        context=context,
+        cli_args=['--ros-args', '--params-file', str(CONFIG / 'attitude_estimator.yaml')],
+        parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()]))
 
 
 def feed(samples, overrides, *, after=None, settle=0.5):

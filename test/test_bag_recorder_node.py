@@ -37,10 +37,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
+from ros_graph import private_graph
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
@@ -245,20 +245,13 @@ def test_bad_configurations_are_refused_naming_the_parameter(tmp_path):
 
 def test_incompatible_publisher_marks_the_bag_incomplete_and_hashes_match_rclpy(tmp_path):
     """Check a best-effort publisher is reported, and bag type hashes equal rclpy's."""
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    rec = probe = None
-    try:
-        rec = make_recorder(context, output=str(tmp_path / 'bag'), marker_topic='',
-                            topics=['/x:std_msgs/msg/Header', '/y:sensor_msgs/msg/Imu'],
-                            expected_from_marker=['/x'])
-        probe = rclpy.create_node('probe', context=context)
+    with private_graph(lambda context: make_recorder(
+            context, output=str(tmp_path / 'bag'), marker_topic='',
+            topics=['/x:std_msgs/msg/Header', '/y:sensor_msgs/msg/Imu'],
+            expected_from_marker=['/x'])) as (rec, probe, executor):
         pub_x = probe.create_publisher(Header, '/x', QoSProfile(depth=10))
         probe.create_publisher(Imu, '/y', QoSProfile(
             depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
-        executor.add_node(rec)
-        executor.add_node(probe)
         sub_x = rec.topics['/x'].sub
         assert spin_until(executor, lambda: pub_x.get_subscription_count() == 1 and
                           sub_x.get_publisher_count() == 1, 10.0)
@@ -280,12 +273,6 @@ def test_incompatible_publisher_marks_the_bag_incomplete_and_hashes_match_rclpy(
             infos = probe.get_publishers_info_by_topic(topic)
             assert [str(i.topic_type_hash) for i in infos] == [bags.type_hash(name)], name
         path = rec.close_bag()
-    finally:
-        executor.shutdown()
-        for node in (rec, probe):
-            if node is not None:
-                node.destroy_node()
-        rclpy.try_shutdown(context=context)
     info = bags.bag_info(path, allow_incomplete=True)
     assert not info.complete and 'incompatible' in info.custom['auv_attitude.reason']
     assert info.topics['/x'].count == 5 and info.topics['/y'].count == 0
@@ -296,18 +283,12 @@ def test_incompatible_publisher_marks_the_bag_incomplete_and_hashes_match_rclpy(
 
 def test_messages_still_queued_at_the_stop_are_recorded(tmp_path):
     """Check close_bag takes what the middleware still holds: a recorder behind loses nothing."""
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    executor = SingleThreadedExecutor(context=context)
-    rec = probe = None
-    try:
-        out = tmp_path / 'bag'
-        rec = make_recorder(context, output=str(out), topics=['/t:std_msgs/msg/Header'],
-                            marker_topic='', expected_from_marker=[])
-        probe = rclpy.create_node('probe', context=context)
+    out = tmp_path / 'bag'
+    with private_graph(lambda context: make_recorder(
+            context, output=str(out), topics=['/t:std_msgs/msg/Header'], marker_topic='',
+            expected_from_marker=[])) as (rec, probe, executor):
         pub = probe.create_publisher(Header, '/t', QoSProfile(
             depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-        executor.add_node(rec)
         assert spin_until(executor, lambda: pub.get_subscription_count() == 1, 10.0)
         for i in range(300):  # published while the recorder does not spin
             pub.publish(Header(frame_id=str(i)))
@@ -318,9 +299,3 @@ def test_messages_still_queued_at_the_stop_are_recorded(tmp_path):
         got = [deserialize_message(raw, Header).frame_id
                for topic, _, _, raw in bags.read_raw(out, ['/t'])]
         assert got == [str(i) for i in range(300)]
-    finally:
-        executor.shutdown()
-        for n in (rec, probe):
-            if n is not None:
-                n.destroy_node()
-        rclpy.try_shutdown(context=context)
