@@ -121,24 +121,23 @@ def estimate_messages(msg: Imu, res, node_params: NodeParams, topics=None) -> di
             unknown = np.zeros(9)
             unknown[0] = -1.0  # REP 145: covariance unknown (the input's was not finite)
             setattr(msg, name, unknown)
-    out = {'imu/data': msg}
-    if topics is None or 'attitude/weights' in topics:
+    wanted = OUTPUT_NAMES if topics is None else topics
+    out = {'imu/data': msg} if 'imu/data' in wanted else {}
+    if 'attitude/weights' in wanted:
         weights = out['attitude/weights'] = Vector3Stamped()
         weights.header = msg.header
         convert.set_vector3(weights.vector, (res.w_accel, res.w_gyro, res.maneuver))
-    if res.valid and (topics is None or 'attitude/rpy' in topics):
+    if res.valid and 'attitude/rpy' in wanted:
         rpy = out['attitude/rpy'] = Vector3Stamped()
         rpy.header = msg.header
         convert.set_vector3(rpy.vector, res.euler_enu)
-    if res.valid and (topics is None or 'attitude/pose' in topics):
+    if res.valid and 'attitude/pose' in wanted:
         pose = out['attitude/pose'] = PoseStamped()
         # The input's stamp verbatim: re-normalised through ns, a stamp with nanosec >= 1e9
         # near the end of the int32 seconds would not fit sec any more.
         pose.header.stamp = msg.header.stamp
         pose.header.frame_id = node_params.world_frame_id
         convert.set_quaternion(pose.pose.orientation, res.q_enu_flu)
-    if topics is not None and 'imu/data' not in topics:
-        del out['imu/data']
     return out
 
 
@@ -153,6 +152,7 @@ def _name_refusal(params, result: SetParametersResult) -> SetParametersResult:
 #: Output topics and their types, in the order they are published.
 OUTPUT_TOPICS = (('imu/data', Imu), ('attitude/weights', Vector3Stamped),
                  ('attitude/rpy', Vector3Stamped), ('attitude/pose', PoseStamped))
+OUTPUT_NAMES = frozenset(name for name, _ in OUTPUT_TOPICS)
 
 
 class AttitudeEstimator(Node):
