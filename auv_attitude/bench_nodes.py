@@ -421,7 +421,7 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
         last_rx[0] = time.monotonic()
 
     def on_imu(raw):
-        handle_queued(sub, Imu, raw, on_raw, 1000)
+        handle_queued(sub, raw, on_raw, 1000)
 
     sub = node.create_subscription(Imu, 'imu/data', on_imu, QoSProfile(
         reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10000),

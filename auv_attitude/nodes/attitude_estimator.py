@@ -249,7 +249,7 @@ class AttitudeEstimator(Node):
     def _on_imu(self, msg: Imu) -> None:
         """Handle the message the executor took and what else is queued (node.max_batch)."""
         topics = self.listened()  # once per batch
-        handle_queued(self.sub, Imu, msg, lambda m: self._handle(m, topics),
+        handle_queued(self.sub, msg, lambda m: self._handle(m, topics),
                       self.node_params.max_batch)
 
     def _handle(self, msg: Imu, topics: frozenset) -> None:

@@ -454,7 +454,7 @@ class BagRecorder(Node):
         while more and time.monotonic() < deadline:
             more = False
             for topic in list(self.topics.values()):
-                raw = None if topic.sub is None else take_queued(topic.sub, topic.sub.msg_type)
+                raw = None if topic.sub is None else take_queued(topic.sub)
                 if raw is not None:
                     self._on_message(topic, raw)
                     taken += 1

@@ -15,6 +15,9 @@
 """
 How the nodes take ``imu/data_raw``: the input QoS, the output QoS, and batched taking.
 
+:func:`take_queued` and :func:`handle_queued` work on any subscription (the recorder and the
+benchmark's receiver use them too).
+
 ``attitude_estimator`` and the benchmark's ``imu_relay`` share these so that the relay stays
 a fair ceiling: the same subscription, the same publishers, the same way of catching up.
 
@@ -74,22 +77,21 @@ def output_qos(p: InputParams) -> QoSProfile:
                       depth=max(MIN_PUBLISHER_DEPTH, p.depth))
 
 
-def take_queued(sub, msg_type):
+def take_queued(sub):
     """Take one more queued message of ``sub`` (bytes if it is raw), or None when it is empty."""
     try:
         with sub.handle:
-            taken = sub.handle.take_message(msg_type, sub.raw)
+            taken = sub.handle.take_message(sub.msg_type, sub.raw)
     except InvalidHandle:  # the node is being destroyed
         return None
     return None if taken is None else taken[0]
 
 
-def handle_queued(sub, msg_type, first, handle: Callable, max_batch: int) -> int:
+def handle_queued(sub, first, handle: Callable, max_batch: int) -> int:
     """
     Handle ``first`` (the message the executor took), then up to ``max_batch - 1`` more.
 
     :param sub: the rclpy Subscription ``first`` came from.
-    :param msg_type: its message type.
     :param first: the message given to the callback.
     :param handle: called with each message, in arrival order.
     :param max_batch: most messages handled in this call.
@@ -98,7 +100,7 @@ def handle_queued(sub, msg_type, first, handle: Callable, max_batch: int) -> int
     handle(first)
     count = 1
     while count < max_batch:
-        msg = take_queued(sub, msg_type)
+        msg = take_queued(sub)
         if msg is None:
             break
         handle(msg)

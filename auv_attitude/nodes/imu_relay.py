@@ -59,7 +59,7 @@ class ImuRelay(Node):
             f'output reliable/{out_qos.depth}, node.max_batch {np_.max_batch}')
 
     def _on_imu(self, msg: Imu) -> None:
-        handle_queued(self.sub, Imu, msg, self.pub.publish, self.node_params.max_batch)
+        handle_queued(self.sub, msg, self.pub.publish, self.node_params.max_batch)
 
 
 def main(args=None) -> int:
