@@ -159,8 +159,10 @@ class PacedPublisher(Node):
         Publish one message; while a reliable subscriber is too far behind, wait and retry.
 
         A KEEP_ALL writer (the as-fast-as-possible mode) holds only so many samples that a
-        reliable subscriber has not acknowledged (Fast DDS: 400 per instance by default).  Past
-        that, ``publish`` does not block: it fails after 100 ms with "cannot publish data".
+        reliable subscriber has not acknowledged (Fast DDS documents a default resource limit
+        of 400 samples per instance; rmw_fastrtps may set its own).  Past that, ``publish``
+        does not block for good: it fails after the writer's blocking time (100 ms by default)
+        with "cannot publish data".
         That is back-pressure, not an error: the message is sent again every 5 ms until there
         is room, for up to :data:`STALL_TIMEOUT_S`.  Each such wait is counted
         (``self.stalls``) and reported at the end.
