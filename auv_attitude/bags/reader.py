@@ -1,0 +1,269 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Check and read rosbag2 bags with rosbags' ``Reader``: :func:`bag_info` and :func:`read_raw`.
+
+A finished bag is checked field by field (``metadata.yaml`` against what rosbag2 needs, and
+against the storage file, which is read whole); a killed recording (``<name>.partial``
+without ``metadata.yaml``) is read by :mod:`auv_attitude.bags.recovery`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+import struct
+from typing import Iterable, Iterator
+
+from auv_attitude.bags.common import (BagError, BagInfo, check_type, EXTENSIONS, first_line,
+                                      INCOMPLETE_FILE, KEY_COMPLETE, KEY_REASON,
+                                      PARTIAL_SUFFIX, STORAGES, TopicInfo, TYPESTORE)
+from auv_attitude.bags.recovery import recover
+from rosbags.rosbag2 import Reader
+import yaml
+
+#: (topic, msgtype, bag time ns, CDR bytes), what :func:`read_raw` yields.
+RawMessage = tuple[str, str, int, bytes]
+
+
+def _locate(path) -> Path:
+    """Return the bag directory for a bag directory or its storage file."""
+    p = Path(path)
+    if not p.exists():
+        partial = p.with_name(p.name + PARTIAL_SUFFIX)
+        if partial.is_dir():
+            raise BagError(f'bag {p} does not exist, but {partial} does: that recording was '
+                           'killed before it was closed (or is still running); read what was '
+                           f"written with read_raw('{partial}', allow_incomplete=True)")
+        raise BagError(f'bag {p} does not exist')
+    if p.is_file():
+        if p.stat().st_size == 0:
+            raise BagError(f'bag {p} is an empty file (0 bytes): nothing was recorded in it')
+        if p.suffix not in EXTENSIONS.values():
+            raise BagError(f'bag {p} is not a rosbag2 bag: expected a bag directory or its '
+                           '.mcap / .db3 file')
+        return p.parent
+    return p
+
+
+def _read_metadata(directory: Path) -> dict:
+    meta_path = directory / 'metadata.yaml'
+    if not meta_path.is_file():
+        note = directory / INCOMPLETE_FILE
+        hint = f' ({INCOMPLETE_FILE} says: {first_line(note)})' if note.is_file() else ''
+        raise BagError(f'bag {directory}: metadata.yaml is missing, so this is not a finished '
+                       f'rosbag2 bag{hint}')
+    if meta_path.stat().st_size == 0:
+        raise BagError(f'bag {directory}: metadata.yaml is an empty file (0 bytes)')
+    try:
+        tree = yaml.safe_load(meta_path.read_text(encoding='utf-8'))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
+        raise BagError(f'bag {directory}: metadata.yaml cannot be parsed: '
+                       f'{str(err).splitlines()[0]}') from err
+    info = tree.get('rosbag2_bagfile_information') if isinstance(tree, dict) else None
+    if not isinstance(info, dict):
+        raise BagError(f'bag {directory}: metadata.yaml is not rosbag2 metadata (no '
+                       'rosbag2_bagfile_information mapping)')
+    return info
+
+
+def _check_metadata(directory: Path, meta: dict) -> tuple[str, list[Path], dict[str, tuple]]:
+    """Check the fields rosbag2 needs; return storage, files and {topic: (type, count)}."""
+    def bad(what: str) -> BagError:
+        return BagError(f'bag {directory}: metadata.yaml is not valid rosbag2 metadata: {what}')
+
+    version = meta.get('version')
+    if isinstance(version, bool) or not isinstance(version, int) or not 1 <= version <= 9:
+        raise bad(f'version {version!r} (expected 1 to 9)')
+    storage = meta.get('storage_identifier')
+    if storage not in STORAGES:
+        raise BagError(f'bag {directory}: unknown storage {storage!r} in metadata.yaml; '
+                       f'expected one of {", ".join(STORAGES)}')
+    rel = meta.get('relative_file_paths')
+    if not isinstance(rel, list) or not rel or not all(isinstance(x, str) for x in rel):
+        raise bad('relative_file_paths must list the storage files')
+    files = [directory / Path(x).name for x in rel]
+    for f in files:
+        if not f.is_file():
+            raise BagError(f'bag {directory}: storage file {f.name} named in metadata.yaml is '
+                           'missing')
+        if f.stat().st_size == 0:
+            raise BagError(f'bag {directory}: storage file {f.name} is empty (0 bytes)')
+        if storage == 'sqlite3':
+            _check_sqlite_size(directory, f)
+    if meta.get('compression_mode') not in (None, '', 'none', 'NONE'):
+        raise BagError(f'bag {directory}: compression mode {meta.get("compression_mode")!r} '
+                       'is not supported (record without --compression-mode)')
+    topics_meta = meta.get('topics_with_message_count')
+    if not isinstance(topics_meta, list):
+        raise bad('topics_with_message_count must be a list')
+    topics = {}
+    for entry in topics_meta:
+        try:
+            tm = entry['topic_metadata']
+            name, msgtype, fmt = tm['name'], tm['type'], tm['serialization_format']
+            count = entry['message_count']
+        except (KeyError, TypeError) as err:
+            raise bad(f'a topic entry lacks {err}') from err
+        if not isinstance(name, str) or not isinstance(msgtype, str) or \
+                isinstance(count, bool) or not isinstance(count, int):
+            raise bad(f'topic entry {entry!r} has wrong field types')
+        if fmt != 'cdr':
+            raise BagError(f'bag {directory}: topic {name} is serialised as {fmt!r}, not cdr')
+        check_type(msgtype, f'bag {directory}, topic {name}: ')
+        digest = tm.get('type_description_hash') or ''
+        if digest and digest != TYPESTORE.hash_rihs01(msgtype):
+            raise BagError(f'bag {directory}: topic {name} has a {msgtype} definition that '
+                           f"differs from ROS 2 Jazzy's (type hash {digest} != "
+                           f'{TYPESTORE.hash_rihs01(msgtype)})')
+        topics[name] = (msgtype, count)
+    custom = meta.get('custom_data') or {}
+    if not isinstance(custom, dict):
+        raise bad('custom_data must be a mapping')
+    return storage, files, topics
+
+
+def _check_sqlite_size(directory: Path, path: Path) -> None:
+    """Refuse a database file shorter than its header says (sqlite reads it silently)."""
+    with open(path, 'rb') as fh:
+        head = fh.read(100)
+    if len(head) < 100 or not head.startswith(b'SQLite format 3\x00'):
+        raise BagError(f'bag {directory}: {path.name} is not an sqlite3 database (truncated or '
+                       'corrupt header)')
+    (page_size,) = struct.unpack_from('>H', head, 16)
+    page_size = 65536 if page_size == 1 else page_size
+    change, pages, valid_for = struct.unpack_from('>I', head, 24) + \
+        struct.unpack_from('>I', head, 28) + struct.unpack_from('>I', head, 92)
+    size = path.stat().st_size
+    if size % page_size or (change == valid_for and size < pages * page_size):
+        raise BagError(f'bag {directory}: the sqlite3 file {path.name} is truncated ({size} '
+                       f'bytes, expected {pages * page_size})')
+
+
+def _open_complete(directory: Path, allow_incomplete: bool) -> BagInfo:
+    meta = _read_metadata(directory)
+    storage, files, topics = _check_metadata(directory, meta)
+    custom = {str(k): str(v) for k, v in (meta.get('custom_data') or {}).items()}
+    # The storage file on its own: its types must be those of metadata.yaml.
+    counts = dict.fromkeys(topics, 0)
+    start, end = None, None
+    try:
+        for f in files:
+            with Reader(f) as reader:
+                for conn in reader.connections:
+                    if conn.topic in topics and topics[conn.topic][0] != conn.msgtype:
+                        raise BagError(f'bag {directory}: metadata.yaml says {conn.topic} is '
+                                       f'{topics[conn.topic][0]} but {f.name} stores '
+                                       f'{conn.msgtype}')
+        with Reader(directory) as reader:
+            for conn, t, _ in reader.messages():
+                counts[conn.topic] = counts.get(conn.topic, 0) + 1
+                start = t if start is None else min(start, t)
+                end = t if end is None else max(end, t)
+    except BagError:
+        raise
+    except Exception as err:  # ReaderError, apsw errors, struct/OS errors
+        raise BagError(f'bag {directory}: the {storage} file is truncated or corrupt '
+                       f'({type(err).__name__}: {err})') from err
+    for name, (msgtype, expected) in topics.items():
+        if counts.get(name, 0) != expected:
+            raise BagError(f'bag {directory}: metadata.yaml says {expected} messages on {name} '
+                           f'but the {storage} file holds {counts.get(name, 0)}: the bag is '
+                           'corrupt or its metadata was edited')
+    flag = custom.get(KEY_COMPLETE, 'true')
+    complete = flag == 'true'
+    if not complete and not allow_incomplete:
+        raise BagError(f'bag {directory} is marked incomplete by its recorder: '
+                       f'{custom.get(KEY_REASON) or "no reason given"}; pass '
+                       'allow_incomplete=True to read it anyway')
+    info = BagInfo(path=directory, storage=storage,
+                   topics={n: TopicInfo(msgtype=m, count=counts[n])
+                           for n, (m, _) in topics.items()},
+                   start_ns=start or 0, end_ns=end or 0, custom=custom, complete=complete)
+    return info
+
+
+def _open(path, allow_incomplete: bool) -> tuple[BagInfo, list[RawMessage] | None]:
+    """Return a checked bag's description, and the messages of a killed recording."""
+    directory = _locate(path)
+    if directory.name.endswith(PARTIAL_SUFFIX) and not (directory / 'metadata.yaml').is_file():
+        if not allow_incomplete:
+            raise BagError(f'bag {directory} is incomplete: its directory ends in '
+                           f'{PARTIAL_SUFFIX!r}, so the recording was killed (or is still '
+                           f"running) before it was closed; read_raw('{directory}', "
+                           'allow_incomplete=True) reads what was written')
+        recovered = recover(directory)
+        return recovered.info, recovered.messages
+    if directory.name.endswith(PARTIAL_SUFFIX) and not allow_incomplete:
+        raise BagError(f'bag {directory} is incomplete: its writer finished but was killed '
+                       'before renaming it; rename it without the suffix, or pass '
+                       'allow_incomplete=True')
+    return _open_complete(directory, allow_incomplete), None
+
+
+def bag_info(path, *, allow_incomplete: bool = False) -> BagInfo:
+    """
+    Check a bag and describe it.
+
+    :param path: the bag directory, or its .mcap / .db3 file.
+    :param allow_incomplete: accept a bag marked incomplete and a killed ``.partial`` one.
+    :return: the bag's topics (type, counts read from the storage), times, custom data and
+        completeness.
+    :raises BagError: a clear sentence naming the bag and the problem (see the module doc).
+    """
+    info, _ = _open(path, allow_incomplete)
+    return info
+
+
+def read_raw(path, topics: Iterable[str] | None = None, *,
+             allow_incomplete: bool = False) -> Iterator[RawMessage]:
+    """
+    Read the serialised messages of a bag in bag-time order.
+
+    The bag is checked (:func:`bag_info`) before this returns; errors while iterating (a
+    storage file damaged meanwhile) raise :class:`BagError` too.
+
+    :param path: the bag directory, or its .mcap / .db3 file.
+    :param topics: topic names to read (a missing leading / is added); None reads all.
+    :param allow_incomplete: read a bag marked incomplete, or a killed ``.partial`` one
+        (every message flushed before the kill; a partly written last record is dropped).
+    :return: iterator of ``(topic, msgtype, t_ns, raw)``, raw being CDR bytes.
+    :raises BagError: as :func:`bag_info`, or a requested topic the bag does not have.
+    """
+    info, messages = _open(path, allow_incomplete)
+    wanted = None
+    if topics is not None:
+        wanted = {t if t.startswith('/') else '/' + t for t in topics}
+        missing = sorted(wanted - set(info.topics))
+        if missing:
+            raise BagError(f'bag {info.path} has no topic {", ".join(missing)}; it has '
+                           f'{", ".join(sorted(info.topics)) or "none"}')
+    if messages is not None:
+        return (m for m in messages if wanted is None or m[0] in wanted)
+    return _iter_complete(info, wanted)
+
+
+def _iter_complete(info: BagInfo, wanted: set[str] | None) -> Iterator[RawMessage]:
+    try:
+        with Reader(info.path) as reader:
+            conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
+            if not conns:
+                return
+            for conn, t, data in reader.messages(connections=conns):
+                yield conn.topic, conn.msgtype, t, bytes(data)
+    except BagError:
+        raise
+    except Exception as err:  # ReaderError, apsw errors, struct/OS errors
+        raise BagError(f'bag {info.path}: reading the {info.storage} file failed; it is '
+                       f'truncated or corrupt ({type(err).__name__}: {err})') from err
