@@ -37,7 +37,7 @@ from typing import Any, Iterable, Mapping
 from auv_attitude import plots as plotting
 from auv_attitude.core import metrics
 from auv_attitude.core.evaluation import Evaluation
-from auv_attitude.core.montecarlo import PAPER_TABLE2
+from auv_attitude.core.paper import PAPER_TABLE2
 import numpy as np
 
 REPORT_JSON = 'report.json'

@@ -12,15 +12,17 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of the Monte Carlo: the metric, the JSON and NPZ outputs, determinism and the CLI."""
+"""Tests of the Monte Carlo and its report: metric, JSON and NPZ outputs, determinism, CLI."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
 from pathlib import Path
+import subprocess
+import sys
 
-from auv_attitude import cli
+from auv_attitude import cli, montecarlo_report
 from auv_attitude.core import estimators as est
 from auv_attitude.core import frames, metrics, montecarlo
 from auv_attitude.core.dataset import LaunchConfig
@@ -66,14 +68,14 @@ def result(config: LaunchConfig, base: est.EstimatorParams) -> montecarlo.MonteC
 @pytest.fixture(scope='module')
 def exported(result: montecarlo.MonteCarloResult, tmp_path_factory) -> dict[str, np.ndarray]:
     """Return the arrays read back from the exported .npz file."""
-    path = montecarlo.export_npz(result, tmp_path_factory.mktemp('npz') / 'mc.npz')
+    path = montecarlo_report.export_npz(result, tmp_path_factory.mktemp('npz') / 'mc.npz')
     with np.load(path) as npz:
         return {k: npz[k] for k in npz.files}
 
 
 def test_json_has_required_keys(result: montecarlo.MonteCarloResult) -> None:
     """Check: the summary carries runs, seed, rate, duration and roll/pitch of five methods."""
-    doc = json.loads(json.dumps(montecarlo.to_json_dict(result)))
+    doc = json.loads(json.dumps(montecarlo_report.to_json_dict(result)))
     assert doc['runs'] == RUNS and doc['seed'] == SEED and doc['rate_hz'] == RATE_HZ
     assert doc['duration_s'] == pytest.approx(DURATION)
     assert set(doc['rms_deg']) == {'accel', 'gyro', 'complementary', 'weighted', 'improved'}
@@ -91,17 +93,17 @@ def test_same_seed_is_bit_identical(result: montecarlo.MonteCarloResult,
     other = montecarlo.run_montecarlo(config, base, runs=RUNS, seed=SEED + 1, rate_hz=RATE_HZ)
 
     def numbers(r: montecarlo.MonteCarloResult) -> str:
-        doc = montecarlo.to_json_dict(r)
+        doc = montecarlo_report.to_json_dict(r)
         del doc['timings_s']  # wall times are the only thing allowed to differ
         return json.dumps(doc, sort_keys=True)
 
     assert numbers(again) == numbers(result)
-    a, b = montecarlo.export_arrays(result), montecarlo.export_arrays(again)
+    a, b = montecarlo_report.export_arrays(result), montecarlo_report.export_arrays(again)
     assert a.keys() == b.keys()
     for k in a:
         assert a[k].tobytes() == b[k].tobytes(), k
     assert numbers(other) != numbers(result)
-    c = montecarlo.export_arrays(other)
+    c = montecarlo_report.export_arrays(other)
     assert not np.array_equal(c['accel'], a['accel'])
     assert np.array_equal(c['euler_true_deg'], a['euler_true_deg'])  # launch is not dispersed
 
@@ -174,7 +176,7 @@ def test_params_by_method(base: est.EstimatorParams) -> None:
 
 def test_format_table(result: montecarlo.MonteCarloResult) -> None:
     """Check: the text table is Table 2 shaped, with the paper's numbers and our own."""
-    text = montecarlo.format_table(result)
+    text = montecarlo_report.format_table(result)
     lines = text.splitlines()
     roll = next(line for line in lines if line.startswith('Roll'))
     pitch = next(line for line in lines if line.startswith('Pitch'))
@@ -203,7 +205,7 @@ def test_error_budget_isolates_terms(base: est.EstimatorParams) -> None:
                                       methods=('gyro', 'accel'))
     for m in ('gyro', 'accel'):
         assert rms['all'][m]['pitch'] == pytest.approx(plain.tables[m]['pitch']['rms'])
-    assert 'gyro_bias' in montecarlo.format_budget(budget)
+    assert 'gyro_bias' in montecarlo_report.format_budget(budget)
 
 
 def _is_png(path: Path) -> bool:
@@ -241,3 +243,18 @@ def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
                      '--json', str(js), '--force']) == 0
     assert json.loads(js.read_text())['runs'] == 2
     assert not list(tmp_path.glob('.*.tmp'))  # atomic writes leave no temporary file
+
+
+def test_core_montecarlo_imports_no_report_module() -> None:
+    """Check: the numerics import neither report module, and both reports share one Table 2."""
+    code = ('import sys; import auv_attitude.core.montecarlo; '
+            'print(sorted(m for m in sys.modules if m.startswith("auv_attitude") '
+            'and not m.startswith("auv_attitude.core")))')
+    out = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True,
+                         text=True).stdout
+    assert out.strip() == "['auv_attitude']"
+    from auv_attitude import report
+    from auv_attitude.core import paper
+    assert report.PAPER_TABLE2 is paper.PAPER_TABLE2 is montecarlo_report.PAPER_TABLE2
+    assert montecarlo_report.to_json_dict.__module__ == 'auv_attitude.montecarlo_report'
+    assert not hasattr(montecarlo, 'format_table') and not hasattr(montecarlo, 'PAPER_TABLE2')

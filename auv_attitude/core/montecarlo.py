@@ -24,33 +24,23 @@ in degrees (paper convention: roll phi, pitch theta), plus the same per phase an
 Samples where an estimator reports ``valid = False`` (initialising) carry no estimate: their
 errors are NaN, they are left out of every RMS and their number is reported.
 
-The paper's Table 2 is reproduced in :data:`PAPER_TABLE2` for comparison only; nothing here is
-tuned to it (DESIGN.md section 5).  :func:`error_budget` re-runs the Monte Carlo with one IMU
-error term at a time, which says which term produces how much of each figure.
+Nothing here is tuned to the paper's Table 2 (:data:`auv_attitude.core.paper.PAPER_TABLE2`,
+for comparison only).  :func:`error_budget` re-runs the Monte Carlo with one IMU error term at a
+time, which says which term produces how much of each figure; :func:`benchmark` times the
+batched estimators.  Everything here computes and returns data: the text tables, the JSON
+summary and the .npz export are made from it by :mod:`auv_attitude.montecarlo_report`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
-import os
-from pathlib import Path
 import time
 from typing import Any, Callable, Mapping, Sequence
 import warnings
 
-from auv_attitude.core import dataset, estimators, frames, metrics
+from auv_attitude.core import dataset, estimators, metrics
 import numpy as np
-
-#: The paper's Table 2, RMS attitude error in deg over 500 runs, 0-20 s.
-PAPER_TABLE2 = {
-    'gyro': {'roll': 1.8132, 'pitch': 5.9502},
-    'accel': {'roll': 1.5272, 'pitch': 9.4456},
-    'weighted': {'roll': 0.4411, 'pitch': 0.7421},
-}
-#: Column names of the paper's Table 2 for the methods it has.
-PAPER_NAMES = {'gyro': 'Gyroscope', 'accel': 'Accelerometer', 'weighted': 'Proposed scheme'}
 
 #: IMU error terms of Table 1, in the order of the error budget.
 ERROR_TERMS = ('accel_bias', 'accel_scale_factor', 'accel_misalignment', 'accel_noise',
@@ -208,177 +198,6 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                             rate_hz=float(rate_hz), disperse=bool(disperse))
 
 
-def to_json_dict(result: MonteCarloResult, *,
-                 extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """
-    Return the JSON summary of a Monte Carlo.
-
-    Keys: runs, seed, rate_hz, duration_s, samples, disperse, methods, rms_deg ({method:
-    {roll, pitch}}), paper_rms_deg, tables (the full per-phase and per-run statistics of
-    :func:`metrics.rms_table`), invalid_samples, timings_s, estimator_params, and ``extra``.
-
-    :param result: the Monte Carlo.
-    :param extra: more keys (e.g. the configuration files used).
-    :return: a JSON-serialisable dict.
-    """
-    out = {
-        'runs': result.runs,
-        'seed': result.seed,
-        'rate_hz': result.rate_hz,
-        'duration_s': result.duration_s,
-        'samples': int(result.t.size),
-        'disperse': result.disperse,
-        'methods': list(result.methods),
-        'metric': 'sqrt(mean over all runs and samples of the squared wrapped error), deg; '
-                  'paper convention roll phi, pitch theta; phases ' + ', '.join(
-                      f'{k} [{lo:g}, {hi:g}) s' for k, (lo, hi) in metrics.PHASES.items()),
-        'rms_deg': {m: {a: tab[a]['rms'] for a in metrics.AXES}
-                    for m, tab in result.tables.items()},
-        'paper_rms_deg': PAPER_TABLE2,
-        'tables': result.tables,
-        'invalid_samples': result.invalid_samples,
-        'timings_s': result.timings,
-        'estimator_params': {m: dataclasses.asdict(p) for m, p in result.params.items()},
-    }
-    if extra:
-        out.update(extra)
-    return out
-
-
-def _atomic(path: Path, write: Callable[[Any], None], mode: str) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f'.{path.name}.{os.getpid()}.tmp')
-    try:
-        with open(tmp, mode) as fh:
-            write(fh)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
-
-
-def write_json(obj: Mapping[str, Any], path: str | Path) -> Path:
-    """
-    Write a JSON file atomically (temporary file, then rename); NaN is written as null.
-
-    :param obj: JSON-serialisable mapping.
-    :param path: output file.
-    :return: the path written.
-    """
-    text = json.dumps(_nan_to_none(obj), indent=2, allow_nan=False) + '\n'
-    return _atomic(Path(path), lambda fh: fh.write(text), 'w')
-
-
-def _nan_to_none(x: Any) -> Any:
-    if isinstance(x, Mapping):
-        return {k: _nan_to_none(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_nan_to_none(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def export_arrays(result: MonteCarloResult) -> dict[str, np.ndarray]:
-    """
-    Return the arrays of :func:`export_npz`.
-
-    :param result: the Monte Carlo.
-    :return: {name: array}, see :func:`export_npz`.
-    """
-    d = result.data
-    out = {
-        't': np.asarray(result.t, dtype=float),
-        'accel': frames.frd_to_flu(d.f_meas),
-        'gyro': frames.frd_to_flu(d.omega_meas),
-        'q_true': frames.q_ned_frd_to_enu_flu(d.q_ned_frd),
-        'euler_true_deg': np.degrees(d.euler),
-    }
-    for m, err in result.errors_deg.items():
-        est = np.degrees(result.outputs[m].euler)
-        out[f'euler_{m}_deg'] = np.where(np.isnan(err), np.nan, est)
-    return out
-
-
-def export_npz(result: MonteCarloResult, path: str | Path) -> Path:
-    """
-    Write the runs as an .npz (atomically: temporary file, then rename).
-
-    Arrays: ``t`` (S,) s; ``accel`` (N, S, 3) specific force m/s^2 and ``gyro`` (N, S, 3) body
-    rate rad/s, both ROS FLU body frame (a level vehicle at rest reads +g on z); ``q_true``
-    (N, S, 4) xyzw body FLU to world ENU; ``euler_true_deg`` and ``euler_<method>_deg``
-    (N, S, 3) roll, pitch, yaw deg in the paper's convention (NED/FRD, ZYX), NaN where an
-    estimate is not valid.
-
-    :param result: the Monte Carlo.
-    :param path: output file (.npz).
-    :return: the path written.
-    """
-    arrays = export_arrays(result)
-    return _atomic(Path(path), lambda fh: np.savez(fh, **arrays), 'wb')
-
-
-def _fmt(x: float, width: int = 8) -> str:
-    return f'{x:{width}.4f}' if math.isfinite(x) else f'{"-":>{width}}'
-
-
-def format_table(result: MonteCarloResult) -> str:
-    """
-    Return the paper-shaped Table 2 with the paper's numbers, per-phase RMS and spread.
-
-    :param result: the Monte Carlo.
-    :return: multi-line text.
-    """
-    methods = result.methods
-    w = 16
-    lines = [
-        f'Table 2: RMS attitude error (deg), {result.runs} runs x {result.t.size} samples, '
-        f'{result.t[0]:g}-{result.t[-1]:g} s at {result.rate_hz:g} Hz, seed {result.seed}, '
-        f'dispersions {"on" if result.disperse else "off"}',
-        '  ours [paper Table 2]; paper: gyro = Gyroscope, accel = Accelerometer, '
-        'weighted = Proposed scheme',
-        f'{"":8}' + ''.join(f'{m:>{w}}' for m in methods),
-    ]
-    for axis in metrics.AXES:
-        cells = []
-        for m in methods:
-            ours = _fmt(result.tables[m][axis]['rms'], 7)
-            paper = PAPER_TABLE2.get(m, {}).get(axis)
-            cells.append(f'{ours} [{paper:.4f}]' if paper is not None else f'{ours}{"":9}')
-        lines.append(f'{axis.capitalize():8}' + ''.join(f'{c:>{w}}' for c in cells))
-    lines.append('')
-    names = list(metrics.PHASES)
-    lines.append('RMS per phase (deg): ' + ', '.join(
-        f'{k} [{lo:g}, {hi:g}) s' for k, (lo, hi) in metrics.PHASES.items()))
-    lines.append(f'{"method":15}{"axis":7}' + ''.join(f'{n:>11}' for n in names)
-                 + f'{"all":>11}')
-    for m in methods:
-        for axis in metrics.AXES:
-            tab = result.tables[m][axis]
-            lines.append(f'{m:15}{axis:7}' + ''.join(f'{_fmt(tab["phases"][n], 11)}'
-                                                     for n in names)
-                         + _fmt(tab['rms'], 11))
-    lines.append('')
-    lines.append('Spread across runs of the per-run RMS (deg) and the largest |error|:')
-    lines.append(f'{"method":15}{"axis":7}{"mean":>9}{"std":>9}{"p95":>9}{"max|e|":>10}')
-    for m in methods:
-        for axis in metrics.AXES:
-            tab = result.tables[m][axis]
-            lines.append(f'{m:15}{axis:7}{_fmt(tab["run_rms_mean"], 9)}'
-                         f'{_fmt(tab["run_rms_std"], 9)}{_fmt(tab["run_rms_p95"], 9)}'
-                         f'{_fmt(tab["max_abs"], 10)}')
-    excluded = {m: n for m, n in result.invalid_samples.items() if n}
-    lines.append('')
-    if excluded:
-        lines.append('Samples without a valid estimate (left out of the RMS): ' + ', '.join(
-            f'{m} {n} of {result.runs * result.t.size}' for m, n in excluded.items()))
-    else:
-        lines.append('Every sample of every run has a valid estimate (none left out).')
-    return '\n'.join(line.rstrip() for line in lines)
-
-
 def error_budget(launch_config: dataset.LaunchConfig,
                  estimator_params: estimators.EstimatorParams
                  | Mapping[str, estimators.EstimatorParams], *,
@@ -433,29 +252,6 @@ def error_budget(launch_config: dataset.LaunchConfig,
         for a in metrics.AXES} for m in plist}
     return {'runs': int(runs), 'seed': int(seed), 'rate_hz': float(rate_hz),
             'terms': list(terms), 'rms_deg': rms_deg, 'rss_of_terms': rss}
-
-
-def format_budget(budget: Mapping[str, Any]) -> str:
-    """
-    Return the error budget as text: one row per case, roll/pitch per method.
-
-    :param budget: the dict of :func:`error_budget`.
-    :return: multi-line text.
-    """
-    rms_deg = budget['rms_deg']
-    methods = list(next(iter(rms_deg.values())))
-    lines = [f'Error budget: RMS roll/pitch (deg) with one IMU error term of Table 1 at a time '
-             f'({budget["runs"]} runs, seed {budget["seed"]})',
-             f'{"case":20}' + ''.join(f'{m:>17}' for m in methods)]
-
-    def row(name: str, values: Mapping[str, Mapping[str, float]]) -> str:
-        return f'{name:20}' + ''.join(
-            f'{values[m]["roll"]:8.4f}/{values[m]["pitch"]:<8.4f}' for m in methods)
-
-    for name, values in rms_deg.items():
-        lines.append(row(name, values))
-    lines.append(row('sum of terms (rss)', budget['rss_of_terms']))
-    return '\n'.join(line.rstrip() for line in lines)
 
 
 def benchmark(launch_config: dataset.LaunchConfig,
@@ -520,33 +316,3 @@ def benchmark(launch_config: dataset.LaunchConfig,
             'rate_hz': float(rate_hz), 'ref_runs': ref_runs, 'data_s': data_s,
             'estimators_s': sum(e['run_s'] for e in res.values()),
             'total_s': time.perf_counter() - t_start, 'methods': res}
-
-
-def format_benchmark(bench: Mapping[str, Any]) -> str:
-    """
-    Return the benchmark as text.
-
-    :param bench: the dict of :func:`benchmark`.
-    :return: multi-line text.
-    """
-    n, s = bench['runs'], bench['samples']
-    lines = [
-        f'Benchmark: {n} runs x {bench["duration_s"]:g} s x {bench["rate_hz"]:g} Hz '
-        f'({s} samples per run, {n * s:,} samples per estimator)',
-        f'  launch data (vehicle + IMU model): {bench["data_s"]:.2f} s',
-        f'  all {len(bench["methods"])} estimators, batched run(): '
-        f'{bench["estimators_s"]:.2f} s; total wall time {bench["total_s"]:.2f} s',
-        f'  reference = estimators.run_reference (plain per-sample Python loop), timed on '
-        f'{bench["ref_runs"]} run(s) and scaled per sample to {n} runs',
-        f'{"method":15}{"run [s]":>9}{"samples/s":>13}{"ref [s]":>9}{"ref scaled [s]":>16}'
-        f'{"ref samples/s":>15}{"speed-up":>10}{"max|diff| deg":>15}',
-    ]
-    for m, e in bench['methods'].items():
-        if e['ref_s'] is None:
-            ref = f'{"-":>9}{"-":>16}{"-":>15}{"-":>10}{"(unsupported)":>15}'
-        else:
-            ref = (f'{e["ref_s"]:9.2f}{e["ref_s_scaled"]:16.1f}{e["ref_samples_per_s"]:15,.0f}'
-                   f'{e["speedup"]:9.1f}x{e["ref_max_abs_diff_deg"]:15.2e}')
-        lines.append(f'{m:15}{e["run_s"]:9.2f}{e["samples_per_s"]:13,.0f}' + ref)
-    lines.append('  one measurement on a shared 2-core machine: compare ratios, not digits')
-    return '\n'.join(lines)
