@@ -30,7 +30,7 @@ attitude_estimator:
     cf_ki: 2.861771520162061e-07 # rad^2/s^2, Ki of eq. 7; LS fit above
     # Weighted fusion, eq. 8 (paper sec. 6): W_accel = sigmoid(norm test) * linear(rate test).
     weighted_norm_threshold: 0.003  # '', |norm(f) - g| / g where the sigmoid is 1/2; paper 0.3 %
-    weighted_norm_width: 0.0005   # '', sigmoid width (1/slope); research notes 5.6
+    weighted_norm_width: 0.0005   # '', sigmoid width (1/slope); design, the paper gives none
     weighted_norm_tau: 0.0        # s, low-pass of the norm error (0 = raw, as the paper)
     weighted_rate_threshold: 0.1  # rad/s, norm(omega) where the rate weight reaches 0; paper
     maneuver_gyro_below: 0.1      # '', accel weight below which a sample is 'high maneuver'
@@ -41,8 +41,8 @@ attitude_estimator:
     improved_ki: 0.0              # 1/s^2, gyro-bias integral gain (0: measured no gain)
     improved_bias_limit: 0.01     # rad/s, clip of the bias estimate; 5 x Table 1 gyro bias
     improved_norm_threshold: 0.003  # '', low-passed norm error where the gate is 1/2; paper
-    improved_norm_width: 0.0005   # '', sigmoid width of the norm gate; research notes 5.6
-    improved_norm_tau: 0.2        # s, low-pass of the norm error; research notes 5.6
+    improved_norm_width: 0.0005   # '', sigmoid width of the norm gate; design, as weighted
+    improved_norm_tau: 0.2        # s, low-pass of the norm error; design (the paper: none)
     improved_rate_threshold: 0.1  # rad/s, norm(omega - bias) where the rate gate is 0; paper
     improved_hold_time: 0.5       # s, gate held shut after a high-maneuver sample; design
     improved_speed: 0.0           # m/s, nominal speed for omega x v compensation (0 = off)

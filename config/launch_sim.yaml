@@ -6,116 +6,116 @@ launch_sim:
     vehicle:
       # Vehicle: 2.5 m x 0.25 m decoy with the Fossen REMUS 100 structure.
       # auv_attitude/core/vehicle.py VehicleParams; SI units, Fossen signs.
-      length: 2.5                      # m; research §2.2 scenario sizing
-      diameter: 0.25                   # m; research §2.2 scenario sizing
-      # mass: research §2.2 [ASSUMED] near-neutral, rho*0.8*pi*D^2*L/4
+      length: 2.5                      # m; assumed: scenario sizing
+      diameter: 0.25                   # m; assumed: scenario sizing
+      # mass: assumed near-neutral, rho*0.8*pi*D^2*L/4
       mass: 100.0                      # kg; source above
-      buoyancy_ratio: 1.0              # -; research §2.2 [ASSUMED] W = B (neutral)
-      z_g: 0.01                        # m; research §2.2 [ASSUMED] REMUS 0.02
-      ixx: 0.78                        # kg m^2; research §2.2 [ASSUMED] solid cylinder 0.5*m*r^2
-      iyy: 42.0                        # kg m^2; research §2.2 [ASSUMED] 0.8*m*(3r^2+L^2)/12
-      izz: 42.0                        # kg m^2; research §2.2 [ASSUMED] 0.8*m*(3r^2+L^2)/12
-      x_udot: -2.1                     # kg; research §2.2 Lamb k1 = 0.0207 at L/D = 10
-      y_vdot: -96.0                    # kg; research §2.2 Lamb k2 = 0.960
-      m_qdot: -28.0                    # kg m^2; research §2.2 Lamb k' = 0.8835
-      k_pdot: -0.23                    # kg m^2; research §2.2 Fossen r44 = 0.3 * Ixx
-      # munk_moment_scale: Fossen remus100 (research §1.2-1.3) zeroes the Munk moment
+      buoyancy_ratio: 1.0              # -; assumed W = B (neutral)
+      z_g: 0.01                        # m; assumed REMUS 0.02
+      ixx: 0.78                        # kg m^2; assumed solid cylinder 0.5*m*r^2
+      iyy: 42.0                        # kg m^2; assumed 0.8*m*(3r^2+L^2)/12
+      izz: 42.0                        # kg m^2; assumed 0.8*m*(3r^2+L^2)/12
+      x_udot: -2.1                     # kg; Lamb's k-factors (prolate spheroid) k1 = 0.0207 at L/D = 10
+      y_vdot: -96.0                    # kg; Lamb's k-factors (prolate spheroid) k2 = 0.960
+      m_qdot: -28.0                    # kg m^2; Lamb's k-factors (prolate spheroid) k' = 0.8835
+      k_pdot: -0.23                    # kg m^2; Fossen remus100 (MSS toolbox) r44 = 0.3 * Ixx
+      # munk_moment_scale: Fossen remus100 (MSS toolbox) zeroes the Munk moment
       munk_moment_scale: 0.0           # -; source above
-      axial_drag_coefficient: 0.2      # -; research §2.2 Prestero cdu = 0.2 (range 0.1-0.42)
-      # hull_lift_slope: Fossen remus100 (research §1.2-1.3) CL_alpha = pi*AR/(1+sqrt(1+(AR/2)^2)),
+      axial_drag_coefficient: 0.2      # -; Prestero REMUS (MIT thesis 2001) cdu = 0.2 (range 0.1-0.42)
+      # hull_lift_slope: Fossen remus100 (MSS toolbox) CL_alpha = pi*AR/(1+sqrt(1+(AR/2)^2)),
       # AR = D^2/S
       hull_lift_slope: 0.224           # 1/rad; source above
-      # crossflow_drag_coefficient: Fossen remus100 (research §1.2-1.3) Hoerner 2-D cylinder
+      # crossflow_drag_coefficient: Fossen remus100 (MSS toolbox) Hoerner 2-D cylinder
       crossflow_drag_coefficient: 1.1  # -; source above
-      crossflow_strips: 20             # -; Fossen remus100 (research §1.2-1.3)
-      # roll_linear_damping: research §2.2 [ASSUMED] bare hull, low so the unfinned roll passes 100
+      crossflow_strips: 20             # -; Fossen remus100 (MSS toolbox)
+      # roll_linear_damping: assumed bare hull, low so the unfinned roll passes 100
       # deg (paper Fig. 2); Fossen zeta = 0.3 would give -1.9
       roll_linear_damping: -0.5        # N m s; source above
-      roll_quadratic_damping: -0.3     # N m s^2; research §2.2 [ASSUMED] Prestero REMUS -0.13
-      fin_area: 0.008                  # m^2; research §2.2 [ASSUMED]
-      fin_lift_slope: 3.0              # 1/rad; research §2.2 after Prestero 3.12
-      fin_radius: 0.17                 # m; research §2.2 [ASSUMED]
-      fin_x: -1.15                     # m; research §2.2 [ASSUMED]
-      fin_max_angle_deg: 15.0          # deg; Fossen remus100 (research §1.2-1.3)
-      fin_max_rate_deg: 100.0          # deg/s; research §2.2 [ASSUMED]
-      fin_time_constant: 0.1           # s; Fossen remus100 (research §1.2-1.3)
+      roll_quadratic_damping: -0.3     # N m s^2; assumed Prestero REMUS -0.13
+      fin_area: 0.008                  # m^2; assumed
+      fin_lift_slope: 3.0              # 1/rad; after Prestero REMUS (MIT thesis 2001) 3.12
+      fin_radius: 0.17                 # m; assumed
+      fin_x: -1.15                     # m; assumed
+      fin_max_angle_deg: 15.0          # deg; Fossen remus100 (MSS toolbox)
+      fin_max_rate_deg: 100.0          # deg/s; assumed
+      fin_time_constant: 0.1           # s; Fossen remus100 (MSS toolbox)
       fin_stall_angle_deg: 20.0        # deg; assumed, typical low-AR fin
-      prop_diameter: 0.18              # m; research §2.2 [ASSUMED] REMUS 0.14 scaled
-      # prop_kt0: Fossen remus100 (research §1.2-1.3) Wageningen B3-0.718, P/D = 1
+      prop_diameter: 0.18              # m; assumed REMUS 0.14 scaled
+      # prop_kt0: Fossen remus100 (MSS toolbox) Wageningen B3-0.718, P/D = 1
       prop_kt0: 0.4566                 # -; source above
-      # prop_kq0: Fossen remus100 (research §1.2-1.3) Wageningen B3-0.718, P/D = 1
+      # prop_kq0: Fossen remus100 (MSS toolbox) Wageningen B3-0.718, P/D = 1
       prop_kq0: 0.07                   # -; source above
-      prop_kt_jmax: 0.1798             # -; Fossen remus100 (research §1.2-1.3)
-      prop_kq_jmax: 0.0312             # -; Fossen remus100 (research §1.2-1.3)
-      prop_jmax: 0.6632                # -; Fossen remus100 (research §1.2-1.3)
-      prop_kt_min: -0.05               # -; assumed: bounded windmilling drag (research §2.1)
-      prop_kq_min: -0.01               # -; assumed: bounded windmilling torque (research §2.1)
-      prop_wake_fraction: 0.056        # -; Fossen remus100 (research §1.2-1.3) V_a = 0.944 U
-      prop_thrust_deduction: 0.1       # -; Fossen remus100 (research §1.2-1.3)
-      prop_max_rps: 70.0               # rev/s; research §2.2 [ASSUMED] 4200 rpm, about 10 kW
-      prop_time_constant: 0.5          # s; research §2.2 [ASSUMED] REMUS 1.0 s, torpedo 0.1 s
-      prop_rotor_inertia: 0.004        # kg m^2; research §2.2 [ASSUMED]
+      prop_kt_jmax: 0.1798             # -; Fossen remus100 (MSS toolbox)
+      prop_kq_jmax: 0.0312             # -; Fossen remus100 (MSS toolbox)
+      prop_jmax: 0.6632                # -; Fossen remus100 (MSS toolbox)
+      prop_kt_min: -0.05               # -; assumed: bounded windmilling drag
+      prop_kq_min: -0.01               # -; assumed: bounded windmilling torque
+      prop_wake_fraction: 0.056        # -; Fossen remus100 (MSS toolbox) V_a = 0.944 U
+      prop_thrust_deduction: 0.1       # -; Fossen remus100 (MSS toolbox)
+      prop_max_rps: 70.0               # rev/s; assumed 4200 rpm, about 10 kW
+      prop_time_constant: 0.5          # s; assumed REMUS 1.0 s, torpedo 0.1 s
+      prop_rotor_inertia: 0.004        # kg m^2; assumed
       # prop_handedness: assumed; -1 spins about -x so the hull rolls positive and f_y reads about
       # -g, as paper Fig. 3
       prop_handedness: -1              # -; source above
-      # cover_drag_coefficient: research §2.2 [ASSUMED] disk/cup-like drogue; sets the paper Fig. 3
+      # cover_drag_coefficient: assumed disk/cup-like drogue; sets the paper Fig. 3
       # dip near 1 s
       cover_drag_coefficient: 1.2      # -; source above
-      cover_area: 0.0491               # m^2; research §2.2 [ASSUMED] the frontal area pi*D^2/4
+      cover_area: 0.0491               # m^2; assumed the frontal area pi*D^2/4
       water_density: 1025.0            # kg/m^3; sea water
       gravity: 9.80665                 # m/s^2; standard gravity (same g as the IMU model)
     scenario:
       # Launch scenario; t = 0 is tube exit = IMU power-on.
       # auv_attitude/core/vehicle.py ScenarioParams; sigma_* act with disperse.
-      launch_speed: 10.0               # m/s; research §2.2 [ASSUMED] u0 = 10 m/s (tune over 6-15)
+      launch_speed: 10.0               # m/s; assumed u0 = 10 m/s (tune over 6-15)
       launch_depth: 20.0               # m; assumed
       tube_roll_deg: 0.0               # deg; assumed
       tube_pitch_deg: 0.0              # deg; assumed, horizontal tube
       tube_yaw_deg: 0.0                # deg; assumed
-      tipoff_roll_rate_dps: 0.0        # deg/s; research §2.2 [ASSUMED] p0 = 0
-      # tipoff_pitch_rate_dps: research §2.2 [ASSUMED] 1-sigma 3 deg/s; a nominal tip-off gives the
+      tipoff_roll_rate_dps: 0.0        # deg/s; assumed p0 = 0
+      # tipoff_pitch_rate_dps: assumed 1-sigma 3 deg/s; a nominal tip-off gives the
       # pitch wobble
       tipoff_pitch_rate_dps: 3.0       # deg/s; source above
-      # tipoff_yaw_rate_dps: research §2.2 [ASSUMED] 1-sigma 3 deg/s; a nominal tip-off gives the
+      # tipoff_yaw_rate_dps: assumed 1-sigma 3 deg/s; a nominal tip-off gives the
       # yaw wobble
       tipoff_yaw_rate_dps: -3.0        # deg/s; source above
-      motor_start_time: 0.3            # s; research §2.2 [ASSUMED]
-      cover_separation_time: 1.0       # s; research §2.2 [ASSUMED] paper: about 1 s
-      cover_separation_duration: 0.08  # s; research §2.2 [ASSUMED]
-      cover_impulse_pitch: 1.0         # N m s; research §2.2 [ASSUMED] 1-3 N m s
-      cover_impulse_yaw: -1.0          # N m s; research §2.2 [ASSUMED] 1-3 N m s
-      # fin_deploy_time: research §2.2 [ASSUMED] at cover separation; no fin damping before it (the
+      motor_start_time: 0.3            # s; assumed
+      cover_separation_time: 1.0       # s; assumed paper: about 1 s
+      cover_separation_duration: 0.08  # s; assumed
+      cover_impulse_pitch: 1.0         # N m s; assumed 1-3 N m s
+      cover_impulse_yaw: -1.0          # N m s; assumed 1-3 N m s
+      # fin_deploy_time: assumed at cover separation; no fin damping before it (the
       # roll transient)
       fin_deploy_time: 1.0             # s; source above
-      # autopilot_enable_time: research §2.2 [ASSUMED] late roll control gives the >100 deg roll of
+      # autopilot_enable_time: assumed late roll control gives the >100 deg roll of
       # paper Fig. 2
       autopilot_enable_time: 2.0       # s; source above
       duration: 20.0                   # s; paper: 20 s after launch
-      dt: 0.001                        # s; research §2.1: RK4 at 1 ms
+      dt: 0.001                        # s; design: RK4 at 1 ms
       sigma_launch_speed: 0.5          # m/s; assumed
-      sigma_tipoff_rate_dps: 3.0       # deg/s; research §2.2 [ASSUMED] N(0, 3 deg/s)
-      sigma_cover_time: 0.05           # s; research §2.2 [ASSUMED] t_sep 1.0 +- 0.05 s
+      sigma_tipoff_rate_dps: 3.0       # deg/s; assumed N(0, 3 deg/s)
+      sigma_cover_time: 0.05           # s; assumed t_sep 1.0 +- 0.05 s
       sigma_prop_torque_scale: 0.1     # -; assumed
-      sigma_cover_impulse: 1.0         # N m s; research §2.2 [ASSUMED] N(0, (1-3 N m s)^2)
+      sigma_cover_impulse: 1.0         # N m s; assumed N(0, (1-3 N m s)^2)
     autopilot:
       # Roll/pitch/yaw autopilot: MSS pole placement Kp = M w^2, Kd = 2 zeta w M,
       # Ki = Kp w / integral_ratio. auv_attitude/core/vehicle.py AutopilotParams.
       # roll_omega: assumed: brings roll back within about 3 s of enable
       roll_omega: 6.0                     # rad/s; source above
-      roll_zeta: 0.9                      # -; research §2.2 roll AP
-      # pitch_omega: assumed: above the 0.8-1.5 of research §2.2 because the fin damping over-damps
+      roll_zeta: 0.9                      # -; assumed: roll autopilot
+      # pitch_omega: assumed: above 0.8-1.5 rad/s because the fin damping over-damps
       # the loop; settles by 4-5 s
       pitch_omega: 4.0                    # rad/s; source above
       pitch_zeta: 0.8                     # -; MSS SIMremus100
       yaw_omega: 4.0                      # rad/s; assumed, as pitch
       yaw_zeta: 0.8                       # -; MSS SIMremus100
       integral_ratio: 10.0                # -; MSS SIMremus100
-      roll_integral_enable_deg: 15.0      # deg; research §2.2 roll AP
+      roll_integral_enable_deg: 15.0      # deg; assumed: roll autopilot
       # pitch_yaw_integral_enable_deg: assumed: no steady pitch/yaw load at neutral buoyancy; keeps
       # the transient out of the integrators
       pitch_yaw_integral_enable_deg: 1.0  # deg; source above
       integral_limit: 0.2                 # rad s; assumed
-      torque_feedforward_gain: 1.0        # -; research §2.2
+      torque_feedforward_gain: 1.0        # -; assumed
       hold_tube_attitude: true            # -; assumed: hold the tube pitch and yaw
       rate_hz: 200.0                      # Hz; assumed, typical digital autopilot loop
       min_schedule_speed: 2.0             # m/s; assumed
@@ -145,7 +145,7 @@ launch_sim:
       gyro_noise: 0.25            # deg/s per sample (deg/s/sqrt(Hz) if density), paper Table 1
       spec_is: sigma              # 'sigma' (1-sigma normal) or 'max' (uniform +-value); design
       noise_is: per_sample        # 'per_sample' or 'density' (sigma=density*sqrt(rate/2)); design
-      r_imu: [0.0, 0.0, 0.05]     # m, IMU from body origin, FRD; assumed (research notes sec. 3)
+      r_imu: [0.0, 0.0, 0.05]     # m, IMU from body origin, FRD; assumed (docs/IMU_MODEL.md section 5)
       g: 9.80665                  # m/s^2, value of 1 g for mg/g conversions; standard gravity
       clip_to_range: true         # bool, saturate at full scale; typical MEMS IMU
       gyro_range: 2000.0          # deg/s, +-full scale per axis; typical MEMS IMU

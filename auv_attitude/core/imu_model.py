@@ -91,7 +91,7 @@ class ImuSpec:
         description='gyro white noise per axis, read as noise_is says')
     spec_is: str = param(
         'sigma', unit='', choices=SPEC_IS_CHOICES,
-        source='design choice; the paper does not say (DESIGN.md section 5)',
+        source='design choice; the paper does not say (docs/IMU_MODEL.md section 3)',
         description="'sigma': bias, SF and misalignment figures are 1-sigma of a normal; "
                     "'max': they bound a uniform distribution in [-value, value]")
     noise_is: str = param(
@@ -101,7 +101,7 @@ class ImuSpec:
                     "'density': one-sided density, sigma_sample = density*sqrt(rate/2)")
     r_imu: tuple = param(
         (0.0, 0.0, 0.05), unit='m', low=-5.0, high=5.0, length=3,
-        source='assumed: research notes section 3 (5 cm); paper: IMU near the CG',
+        source='assumed (5 cm, docs/IMU_MODEL.md section 5); paper: IMU near the CG',
         description='IMU position from the body origin, FRD body axes (x fwd, y stbd, z down)')
     g: float = param(
         STANDARD_GRAVITY, unit='m/s^2', low=9.7, high=9.9, source='standard gravity',

@@ -21,7 +21,7 @@ training runs and samples.  This is nonlinear in the gains, so it is solved with
 ``scipy.optimize.least_squares`` from the best point of a coarse log grid.  The tempting
 linear "equation-error" regression (substituting the true angle into the recursion) is
 degenerate for this problem (its left side is gyro error, its regressors accelerometer error)
-and is deliberately not offered; see research notes sec. 5.4.
+and is deliberately not offered.
 
 The search runs over ``(log Kp, log zeta)`` with ``Ki = (Kp / (2 zeta))^2``, so that the
 damping constraint ``zeta >= zeta_min`` (default 0.5) is a simple bound.  ``omega_n = sqrt(Ki)``.

@@ -15,7 +15,8 @@
 """
 6-DOF launch-phase dynamics of a tube-launched decoy AUV, with events and autopilot.
 
-The model follows Fossen's REMUS 100 / torpedo structure (research notes sections 1-2)::
+The model follows Fossen's REMUS 100 / torpedo structure (Fossen, *Handbook of Marine Craft
+Hydrodynamics and Motion Control*, and ``remus100.m`` of his MSS toolbox)::
 
     M nu_dot + C_RB(nu) nu + C_A(nu) nu + D(nu) nu + g(q) = tau_prop + tau_fins + tau_cover
 
@@ -58,9 +59,10 @@ import numpy as np
 DEG = math.pi / 180.0  # rad per degree
 TWO_PI = 2.0 * math.pi
 
-_R22 = 'research §2.2'
-_ASSUMED = 'research §2.2 [ASSUMED]'
-_REMUS = 'Fossen remus100 (research §1.2-1.3)'
+_ASSUMED = 'assumed'
+_REMUS = 'Fossen remus100 (MSS toolbox)'
+_LAMB = "Lamb's k-factors (prolate spheroid)"
+_PRESTERO = 'Prestero REMUS (MIT thesis 2001)'
 
 # Fin roll positions: fin i sits at angle gamma_i = i * 90 deg about +x, measured from the top
 # (-z); its radial unit vector is (0, sin g, -cos g) and its lift normal (0, cos g, sin g), so
@@ -79,15 +81,15 @@ class VehicleParams:
     """
     Hull, mass, hydrodynamic, fin and propeller parameters of the decoy (SI units).
 
-    Defaults: the 2.5 m x 0.25 m decoy of research §2.2, with Fossen's REMUS 100 structure and
+    Defaults: an assumed 2.5 m x 0.25 m decoy, with Fossen's REMUS 100 structure and
     propeller coefficients.  Hydrodynamic coefficients use Fossen's sign convention (damping
     and added-mass derivatives are negative).
     """
 
-    length: float = param(2.5, unit='m', low=0.5, high=10.0, source=_R22 + ' scenario sizing',
+    length: float = param(2.5, unit='m', low=0.5, high=10.0, source=_ASSUMED + ': scenario sizing',
                           description='hull length L')
     diameter: float = param(0.25, unit='m', low=0.05, high=1.0,
-                            source=_R22 + ' scenario sizing', description='hull diameter D')
+                            source=_ASSUMED + ': scenario sizing', description='hull diameter D')
     mass: float = param(100.0, unit='kg', low=1.0, high=5000.0,
                         source=_ASSUMED + ' near-neutral, rho*0.8*pi*D^2*L/4',
                         description='vehicle mass m')
@@ -107,22 +109,22 @@ class VehicleParams:
                        source=_ASSUMED + ' 0.8*m*(3r^2+L^2)/12',
                        description='yaw inertia about the CG')
     x_udot: float = param(-2.1, unit='kg', low=-1e4, high=0.0,
-                          source=_R22 + ' Lamb k1 = 0.0207 at L/D = 10',
+                          source=_LAMB + ' k1 = 0.0207 at L/D = 10',
                           description='surge added mass X_udot')
     y_vdot: float = param(-96.0, unit='kg', low=-1e5, high=0.0,
-                          source=_R22 + ' Lamb k2 = 0.960',
+                          source=_LAMB + ' k2 = 0.960',
                           description='sway and heave added mass Y_vdot = Z_wdot')
     m_qdot: float = param(-28.0, unit='kg m^2', low=-1e5, high=0.0,
-                          source=_R22 + " Lamb k' = 0.8835",
+                          source=_LAMB + " k' = 0.8835",
                           description='pitch and yaw added inertia M_qdot = N_rdot')
     k_pdot: float = param(-0.23, unit='kg m^2', low=-1e3, high=0.0,
-                          source=_R22 + ' Fossen r44 = 0.3 * Ixx',
+                          source=_REMUS + ' r44 = 0.3 * Ixx',
                           description='roll added inertia K_pdot')
     munk_moment_scale: float = param(0.0, unit='', low=0.0, high=1.0,
                                      source=_REMUS + ' zeroes the Munk moment',
                                      description='fraction of the added-mass Munk moment kept')
     axial_drag_coefficient: float = param(0.2, unit='', low=0.0, high=2.0,
-                                          source=_R22 + ' Prestero cdu = 0.2 (range 0.1-0.42)',
+                                          source=_PRESTERO + ' cdu = 0.2 (range 0.1-0.42)',
                                           description='axial drag coefficient on the frontal '
                                                       'area pi*D^2/4')
     hull_lift_slope: float = param(0.224, unit='1/rad', low=0.0, high=5.0,
@@ -146,7 +148,7 @@ class VehicleParams:
     fin_area: float = param(0.008, unit='m^2', low=0.0, high=1.0, source=_ASSUMED,
                             description='planform area of one fin')
     fin_lift_slope: float = param(3.0, unit='1/rad', low=0.0, high=10.0,
-                                  source=_R22 + ' after Prestero 3.12',
+                                  source='after ' + _PRESTERO + ' 3.12',
                                   description='fin lift-curve slope CL_alpha')
     fin_radius: float = param(0.17, unit='m', low=0.0, high=1.0, source=_ASSUMED,
                               description='radial distance of the fin centre of pressure')
@@ -178,10 +180,10 @@ class VehicleParams:
     prop_jmax: float = param(0.6632, unit='', low=0.01, high=3.0, source=_REMUS,
                              description='advance ratio of the second linearisation point')
     prop_kt_min: float = param(-0.05, unit='', low=-1.0, high=0.0,
-                               source='assumed: bounded windmilling drag (research §2.1)',
+                               source='assumed: bounded windmilling drag',
                                description='lower clamp of K_T (windmilling at high J)')
     prop_kq_min: float = param(-0.01, unit='', low=-1.0, high=0.0,
-                               source='assumed: bounded windmilling torque (research §2.1)',
+                               source='assumed: bounded windmilling torque',
                                description='lower clamp of K_Q (windmilling at high J)')
     prop_wake_fraction: float = param(0.056, unit='', low=0.0, high=0.9,
                                       source=_REMUS + ' V_a = 0.944 U',
@@ -281,7 +283,7 @@ class ScenarioParams:
                             source='paper: 20 s after launch',
                             description='simulated time from tube exit')
     dt: float = param(0.001, unit='s', low=1e-5, high=0.05,
-                      source='research §2.1: RK4 at 1 ms',
+                      source='design: RK4 at 1 ms',
                       description='fixed RK4 step of the dynamics')
     sigma_launch_speed: float = param(0.5, unit='m/s', low=0.0, high=10.0, source='assumed',
                                       description='1-sigma dispersion of the launch speed')
@@ -320,10 +322,10 @@ class AutopilotParams:
     roll_omega: float = param(6.0, unit='rad/s', low=0.1, high=50.0,
                               source='assumed: brings roll back within about 3 s of enable',
                               description='roll loop natural frequency w')
-    roll_zeta: float = param(0.9, unit='', low=0.1, high=3.0, source=_R22 + ' roll AP',
+    roll_zeta: float = param(0.9, unit='', low=0.1, high=3.0, source=_ASSUMED + ': roll autopilot',
                              description='roll loop damping ratio')
     pitch_omega: float = param(4.0, unit='rad/s', low=0.05, high=20.0,
-                               source='assumed: above the 0.8-1.5 of research §2.2 because the '
+                               source='assumed: above 0.8-1.5 rad/s because the '
                                       'fin damping over-damps the loop; settles by 4-5 s',
                                description='pitch loop natural frequency w')
     pitch_zeta: float = param(0.8, unit='', low=0.1, high=3.0, source='MSS SIMremus100',
@@ -336,7 +338,7 @@ class AutopilotParams:
     integral_ratio: float = param(10.0, unit='', low=1.0, high=1000.0, source='MSS SIMremus100',
                                   description='Ki = Kp * w / integral_ratio')
     roll_integral_enable_deg: float = param(15.0, unit='deg', low=0.0, high=180.0,
-                                            source=_R22 + ' roll AP',
+                                            source=_ASSUMED + ': roll autopilot',
                                             description='integrate roll only while its error '
                                                         'is smaller (anti-windup)')
     pitch_yaw_integral_enable_deg: float = param(1.0, unit='deg', low=0.0, high=180.0,
@@ -347,7 +349,7 @@ class AutopilotParams:
                                                              'while their error is smaller')
     integral_limit: float = param(0.2, unit='rad s', low=0.0, high=10.0, source='assumed',
                                   description='clamp of each integrator state (anti-windup)')
-    torque_feedforward_gain: float = param(1.0, unit='', low=0.0, high=2.0, source=_R22,
+    torque_feedforward_gain: float = param(1.0, unit='', low=0.0, high=2.0, source=_ASSUMED,
                                            description='gain of the model-based propeller '
                                                        'reaction-torque feed-forward')
     hold_tube_attitude: bool = param(True, unit='',
