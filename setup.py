@@ -27,7 +27,6 @@ setup(
             'attitude_evaluator = auv_attitude.nodes.attitude_evaluator:main',
             'bag_recorder = auv_attitude.nodes.bag_recorder:main',
             'bag_player = auv_attitude.nodes.bag_player:main',
-            'imu_relay = auv_attitude.nodes.imu_relay:main',
             'auv-attitude = auv_attitude.cli:main',
         ],
     },

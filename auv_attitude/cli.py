@@ -32,6 +32,7 @@ import time
 
 from auv_attitude.core.estimators import METHODS
 from auv_attitude.core.params import ConfigError, load_parameter_file
+from auv_attitude.ros import graph
 
 DEFAULT_RUNS_DIR = Path('runs')
 
@@ -67,9 +68,8 @@ def _methods(text: str) -> tuple:
 def cmd_run(args) -> int:
     """Run the whole graph on a simulated launch; print the Table-2-shaped RMS table."""
     from auv_attitude.core.params import from_mapping
-    from auv_attitude.nodes.launch_sim import LaunchSimParams
-    from auv_attitude.nodes.paced import PacingParams
     from auv_attitude.pipeline import run_pipeline, sim_source
+    from auv_attitude.ros.node_params import LaunchSimParams, PacingParams
     from auv_attitude.core.dataset import LaunchConfig
     from auv_attitude.runner import config_file
     cfg_path = args.config or config_file('launch_sim.yaml')
@@ -104,8 +104,8 @@ def _replay_offline(args) -> int:
     import yaml
     from auv_attitude.core.input_guard import GuardParams
     from auv_attitude.core.params import from_mapping
-    from auv_attitude.nodes.attitude_estimator import NodeParams
     from auv_attitude.replay import replay_offline
+    from auv_attitude.ros.node_params import EstimatorNodeParams
     from auv_attitude.core.estimators import load_estimator_params
     from auv_attitude.runner import config_file
     path = args.config_estimator or config_file('attitude_estimator.yaml')
@@ -119,7 +119,7 @@ def _replay_offline(args) -> int:
         flat['method'] = args.method
     params = load_estimator_params(flat)
     guard = from_mapping(GuardParams, flat, prefix='input.')
-    node_params = from_mapping(NodeParams, flat, prefix='node.')
+    node_params = from_mapping(EstimatorNodeParams, flat, prefix='node.')
     out = args.out or args.runs_dir / f'replay-{_stamp()}'
     if out.exists() and not args.force:
         print(f'auv-attitude replay: {out} exists; choose another --out or pass --force',
@@ -144,28 +144,23 @@ def _replay_offline(args) -> int:
 
 def _replay_live(args) -> int:
     from auv_attitude.pipeline import bag_source, run_pipeline
-    from auv_attitude.replay import load_recording
-    from auv_attitude.runner import node_command, ProcessGroup
+    from auv_attitude.ros.recording import load_recording
+    from auv_attitude.runner import ProcessGroup
     rec = load_recording(args.bag, imu_topic=args.imu_topic, truth_topic=args.truth_topic,
                          allow_incomplete=args.allow_incomplete)  # check before any process
-    truth = rec.truth_topic or ''
+    source = bag_source(bag=args.bag, real_time_factor=args.rate, imu_topic=args.imu_topic,
+                        truth_topic=rec.truth_topic or '', allow_incomplete=args.allow_incomplete)
     if args.with_graph:
         est_path, _ = _estimator_params(args.config_estimator)
         methods = _methods(args.methods)
         run_dir = (_run_dir(args.out.parent, args.out.name) if args.out is not None
                    else _run_dir(args.runs_dir, None, prefix='replay-live'))
-        source = bag_source(bag=args.bag, real_time_factor=args.rate, imu_topic=args.imu_topic,
-                            truth_topic=truth, allow_incomplete=args.allow_incomplete)
         print(f'auv-attitude replay --live: {args.bag} -> {run_dir}', flush=True)
         return run_pipeline(run_dir, source, methods=methods, estimator_config=est_path,
                             storage=args.storage, plots=not args.no_plots,
                             timeout=args.timeout)
-    argv = node_command('bag_player') + [
-        '--ros-args', '-p', f'bag:={Path(args.bag).resolve()}',
-        '-p', f'real_time_factor:={args.rate}', '-p', f'imu_topic:={args.imu_topic}',
-        '-p', f'truth_topic:={truth}', '-p', f'allow_incomplete:={args.allow_incomplete}',
-        '-p', f'wait_for_subscribers:={args.wait_for_subscribers}',
-        '-r', f'imu/data_raw:={args.topic}']
+    argv = source.argv + ['-p', f'wait_for_subscribers:={args.wait_for_subscribers}',
+                          '-r', f'{graph.IMU_RAW.name}:={args.topic}']
     log_dir = Path(tempfile.mkdtemp(prefix='auv-attitude-replay-'))
     print(f'auv-attitude replay --live: {args.bag}: {len(rec.imu)} samples on {args.topic} '
           f'at real_time_factor {args.rate:g} (log {log_dir}/bag_player.log)', flush=True)
@@ -324,8 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     'start estimators, evaluator and recorder as `run` does.')
     rp.add_argument('bag', type=Path, help='rosbag2 bag (directory, .mcap or .db3)')
     rp.add_argument('--live', action='store_true', help='publish into the ROS graph')
-    rp.add_argument('--imu-topic', default='/imu/data_raw', help='IMU topic in the bag')
-    rp.add_argument('--truth-topic', default='/ground_truth/pose',
+    rp.add_argument('--imu-topic', default=graph.IMU_RAW.absolute(), help='IMU topic in the bag')
+    rp.add_argument('--truth-topic', default=graph.TRUTH_POSE.absolute(),
                     help="ground truth in the bag ('' : none)")
     rp.add_argument('--allow-incomplete', action='store_true',
                     help='accept a bag marked incomplete (a killed recording)')
@@ -339,7 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
     off.add_argument('--method', help="estimator method (default: the config's)")
     off.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
                      help='override an estimator parameter (repeatable), e.g. '
-                          '-p weighted_accel_threshold=0.05')
+                          '-p weighted_norm_threshold=0.05')
     off.add_argument('--namespace', help='publish the estimates under /NAMESPACE/ in the bag')
     off.add_argument('--tolerance', type=float, default=0.0,
                      help='stamp-matching tolerance of the evaluation, s (default exact)')
@@ -347,7 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     live.add_argument('--rate', type=float, default=1.0,
                       help='real-time factor: 1 = recorded pace (default), 0 = as fast as '
                            'possible')
-    live.add_argument('--topic', default='imu/data_raw', help='publish the IMU stream here')
+    live.add_argument('--topic', default=graph.IMU_RAW.name, help='publish the IMU stream here')
     live.add_argument('--wait-for-subscribers', type=int, default=0,
                       help='start when this many subscribers listen on --topic')
     live.add_argument('--with-graph', action='store_true',

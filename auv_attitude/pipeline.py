@@ -21,13 +21,17 @@ given, so it subscribes at once), ``attitude_evaluator`` (scores ``/<method>/imu
 ``/ground_truth/pose``, writes the report when the source's end marker has come and every stream
 has drained, then exits), one ``attitude_estimator`` per method in the namespace ``/<method>``
 (input remapped to ``/imu/data_raw``, reliable and deep so nothing is dropped; each subscribes to
-its input only once the evaluator and the recorder are matched on its outputs); once each has
-logged its start line, the source (``launch_sim`` or ``bag_player``) waits for the estimators and
-the recorder on the IMU, the evaluator and the recorder on the truth, and publishes as fast as
-possible.
+its input only once the evaluator and the recorder are matched on its outputs).  Start-up is
+decided by the graph, seen by a probe node (:class:`auv_attitude.ros.probe.GraphProbe`): once
+it shows every subscription of the recorder and the evaluator and every estimator's outputs and
+input subscription, the source (``launch_sim`` or ``bag_player``) starts; it waits for the
+estimators and the recorder on the IMU, the evaluator and the recorder on the truth, and
+publishes as fast as possible.  An endpoint that never appears ends the run with one line
+naming the node and the topic.
 
-When the evaluator has exited, the estimators get one diagnostics period to publish their final
-counters, then the recorder is stopped (it closes the bag, marked complete only if it received
+When the evaluator has exited, the run waits until the probe has seen each estimator's
+diagnostics once more (their final counters, which the recorder receives too), then the
+recorder is stopped (it closes the bag, marked complete only if it received
 everything the source announced) and the rest are shut down.  The run folder holds
 ``bag/`` (rosbag2, mcap by default), ``report/`` (report.json, report.md, PNGs), ``config/``
 (the parameter files the nodes got), ``logs/`` (one log per process) and ``summary.txt``.
@@ -45,20 +49,18 @@ import time
 
 from auv_attitude.core.estimators import METHODS
 from auv_attitude.core.evaluation import PROBLEM_COUNTS
+from auv_attitude.ros import graph
+from auv_attitude.ros.probe import Endpoint, GraphProbe
 from auv_attitude.runner import config_file, node_command, ProcessGroup
 import yaml
 
-SOURCE_TOPICS = (('/imu/data_raw', 'sensor_msgs/msg/Imu'),
-                 ('/imu/data_true', 'sensor_msgs/msg/Imu'),
-                 ('/ground_truth/pose', 'geometry_msgs/msg/PoseStamped'),
-                 ('/clock', 'rosgraph_msgs/msg/Clock'),
-                 ('/launch_sim/finished', 'std_msgs/msg/Header'))
-ESTIMATE_TOPICS = (('imu/data', 'sensor_msgs/msg/Imu'),
-                   ('attitude/weights', 'geometry_msgs/msg/Vector3Stamped'),
-                   ('attitude/rpy', 'geometry_msgs/msg/Vector3Stamped'),
-                   ('attitude/pose', 'geometry_msgs/msg/PoseStamped'))
-#: Seconds to wait for every node's start line before starting the source.
+#: Seconds to wait for every node's endpoints in the graph before starting the source.
 START_TIMEOUT = 60.0
+#: Seconds to wait, after the evaluator's end, for each estimator's final diagnostics.
+FINAL_DIAGNOSTICS_TIMEOUT = 10.0
+#: Node names of the processes (their fully qualified names in the graph).
+RECORDER_NODE = '/bag_recorder'
+EVALUATOR_NODE = '/attitude_evaluator'
 
 
 @dataclasses.dataclass(frozen=True)
@@ -93,9 +95,9 @@ def sim_source(*, config: Path, seed: int, real_time_factor: float,
                                          '-p', f'real_time_factor:={real_time_factor}']
     for k, v in (extra or {}).items():
         argv += ['-p', f'{k}:={v}']
-    return Source('launch_sim', argv,
-                  ('/imu/data_raw', '/imu/data_true', '/ground_truth/pose', '/clock'),
-                  ('imu/data_true=1', 'ground_truth/pose=2', '/clock=1'))
+    return Source('launch_sim', argv, tuple(t.absolute() for t in graph.SIM_DATA),
+                  (f'{graph.IMU_TRUE.name}=1', f'{graph.TRUTH_POSE.name}=2',
+                   f'{graph.CLOCK.name}=1'))
 
 
 def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topic: str,
@@ -113,8 +115,10 @@ def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topi
         '--ros-args', '-p', f'bag:={Path(bag).resolve()}',
         '-p', f'real_time_factor:={real_time_factor}', '-p', f'imu_topic:={imu_topic}',
         '-p', f'truth_topic:={truth_topic}', '-p', f'allow_incomplete:={allow_incomplete}']
-    expected = ('/imu/data_raw', '/clock') + (('/ground_truth/pose',) if truth_topic else ())
-    wait_for = (('ground_truth/pose=2',) if truth_topic else ()) + ('/clock=1',)
+    expected = (graph.IMU_RAW.absolute(), graph.CLOCK.absolute()) + (
+        (graph.TRUTH_POSE.absolute(),) if truth_topic else ())
+    wait_for = ((f'{graph.TRUTH_POSE.name}=2',) if truth_topic else ()) + (
+        f'{graph.CLOCK.name}=1',)
     return Source('bag_player', argv, expected, wait_for)
 
 
@@ -124,22 +128,73 @@ def _write_params(path: Path, params: dict) -> Path:
     return path
 
 
-def _wait_started(group: ProcessGroup, names: list, marker: dict, timeout: float) -> str | None:
-    """Wait until each process logged its start line; return the name of one that failed."""
+def _estimator_node(method: str) -> str:
+    """Return the fully qualified name of the estimator node of ``method``."""
+    return f'/{method}/attitude_estimator'
+
+
+def _expected_endpoints(methods, recorded: list[str], evaluated: list[str]) -> dict:
+    """
+    Return what the graph must show before the source starts, per process.
+
+    :param methods: the estimator methods.
+    :param recorded: the fully qualified topics the recorder subscribes to at start.
+    :param evaluated: the fully qualified topics the evaluator subscribes to.
+    :return: {process name: [Endpoint]}.
+    """
+    out = {'bag_recorder': [Endpoint(RECORDER_NODE, t, 'subscription') for t in recorded],
+           'attitude_evaluator': [Endpoint(EVALUATOR_NODE, t, 'subscription')
+                                  for t in evaluated]}
+    for m in methods:
+        node = _estimator_node(m)
+        # The estimator subscribes to its input only once its outputs are matched
+        # (node.wait_for), so its input subscription appears last.
+        out[f'estimator_{m}'] = [Endpoint(node, t.absolute(m), 'publisher')
+                                 for t in graph.ESTIMATOR_OUTPUTS] + [
+            Endpoint(node, graph.ESTIMATOR_INPUT.absolute(), 'subscription')]
+    return out
+
+
+def _wait_in_graph(group: ProcessGroup, probe: GraphProbe, expected: dict,
+                   timeout: float) -> tuple[str, str] | None:
+    """
+    Wait until the graph shows every expected endpoint, or a process exits, or time runs out.
+
+    :return: None when all are there, else (process name, why) of one that failed.
+    """
     deadline = time.monotonic() + timeout
-    pending = list(names)
-    while pending and time.monotonic() < deadline:
-        for name in list(pending):
+    while True:
+        for name in expected:
             if group.procs[name].poll() is not None:
-                return name
-            try:
-                text = (group.log_dir / f'{name}.log').read_text(errors='replace')
-            except OSError:
-                text = ''
-            if marker[name] in text:
-                pending.remove(name)
-        time.sleep(0.05)
-    return pending[0] if pending else None
+                return name, 'did not start'
+        missing = {name: probe.missing(endpoints) for name, endpoints in expected.items()}
+        missing = {name: m for name, m in missing.items() if m}
+        if not missing:
+            return None
+        if time.monotonic() > deadline:
+            name, endpoints = next(iter(missing.items()))
+            more = sum(len(m) for m in missing.values()) - 1
+            return name, (f'did not start: after {timeout:g} s the graph shows no '
+                          f'{endpoints[0]}' + (f' (and {more} more endpoints missing)'
+                                               if more else ''))
+        probe.spin(0.05)
+
+
+def _wait_final_diagnostics(probe: GraphProbe, methods, since: float,
+                            timeout: float) -> str | None:
+    """
+    Wait until each estimator's diagnostics arrived after ``since`` (its final counters).
+
+    :return: None, or the name of an estimator whose diagnostics never came.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        late = [m for m in methods if probe.status_seen.get(_estimator_node(m), 0.0) <= since]
+        if not late:
+            return None
+        if time.monotonic() > deadline:
+            return late[0]
+        probe.spin(0.05)
 
 
 def _fail(group: ProcessGroup, name: str, why: str) -> int:
@@ -170,42 +225,44 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
     run_dir = Path(run_dir)
     estimator_config = estimator_config or config_file('attitude_estimator.yaml')
     cfg = run_dir / 'config'
-    topics = [f'{t}:{ty}' for t, ty in SOURCE_TOPICS]
-    topics += [f'/{m}/{t}:{ty}' for m in methods for t, ty in ESTIMATE_TOPICS]
-    topics += ['/diagnostics:diagnostic_msgs/msg/DiagnosticArray']
-    topics += [f'/evaluation/{m}/rms:geometry_msgs/msg/Vector3Stamped' for m in methods]
+    recorded = list(graph.SIM_DATA) + [graph.END_MARKER]
+    recorded = [(t, '') for t in recorded] + [(t, m) for m in methods
+                                              for t in graph.ESTIMATOR_OUTPUTS]
+    recorded += [(graph.DIAGNOSTICS, '')] + [(graph.evaluation_rms(m), '') for m in methods]
+    topics = [t.entry(ns) for t, ns in recorded]
+    evaluated = [graph.ESTIMATE_IMU.absolute(m) for m in methods]
     rec_cfg = _write_params(cfg / 'bag_recorder.yaml', {
         'output': str(run_dir / 'bag'), 'storage': storage, 'topics': topics,
         'expected_from_marker': list(source.expected)})
     eval_cfg = _write_params(cfg / 'attitude_evaluator.yaml', {
-        'estimate_topics': [f'/{m}/imu/data' for m in methods], 'names': list(methods),
-        'estimate_type': 'imu', 'truth_topic': '/ground_truth/pose',
-        'finished_topic': '/launch_sim/finished', 'report_dir': str(run_dir / 'report'),
+        'estimate_topics': evaluated, 'names': list(methods),
+        'estimate_type': 'imu', 'truth_topic': graph.TRUTH_POSE.absolute(),
+        'finished_topic': graph.END_MARKER.absolute(), 'report_dir': str(run_dir / 'report'),
         'plots': plots, 'exit_after_report': True})
     est_cfg = _write_params(cfg / 'attitude_estimator_pipeline.yaml', {
         'node.reliability': 'reliable', 'node.depth': 100000,
         # evaluator + recorder on imu/data, the recorder on the rest
-        'node.wait_for': ['imu/data=2', 'attitude/weights=1', 'attitude/rpy=1',
-                          'attitude/pose=1']})
-    marker = {'bag_recorder': 'bag_recorder:', 'attitude_evaluator': 'attitude_evaluator:'}
+        'node.wait_for': [f'{t.name}={2 if t == graph.ESTIMATE_IMU else 1}'
+                          for t in graph.ESTIMATOR_OUTPUTS]})
+    expected = _expected_endpoints(
+        methods, [t.absolute(ns) for t, ns in recorded],
+        evaluated + [graph.TRUTH_POSE.absolute(), graph.END_MARKER.absolute()])
     start = time.monotonic()
-    with ProcessGroup(run_dir / 'logs') as group:
+    with ProcessGroup(run_dir / 'logs') as group, GraphProbe() as probe:
         try:
             group.start('bag_recorder', node_command('bag_recorder') + [
                 '--ros-args', '--params-file', str(rec_cfg)])
             group.start('attitude_evaluator', node_command('attitude_evaluator') + [
                 '--ros-args', '--params-file', str(eval_cfg)])
             for m in methods:
-                name = f'estimator_{m}'
-                marker[name] = 'attitude_estimator: method='
-                group.start(name, node_command('attitude_estimator') + [
-                    '--ros-args', '-r', f'__ns:=/{m}', '-r', 'imu/data_raw:=/imu/data_raw',
+                group.start(f'estimator_{m}', node_command('attitude_estimator') + [
+                    '--ros-args', '-r', f'__ns:=/{m}',
+                    '-r', f'{graph.ESTIMATOR_INPUT.name}:={graph.ESTIMATOR_INPUT.absolute()}',
                     '--params-file', str(estimator_config), '--params-file', str(est_cfg),
                     '-p', f'method:={m}'])
-            bad = _wait_started(group, list(marker), marker, START_TIMEOUT)
+            bad = _wait_in_graph(group, probe, expected, START_TIMEOUT)
             if bad is not None:
-                return _fail(group, bad, 'did not start')
-            time.sleep(1.0)  # discovery between the started nodes
+                return _fail(group, *bad)
             # Every subscriber matched before the first sample: estimators and recorder on
             # the IMU, and source.wait_for on the other topics.
             group.start(source.name, source.argv + [
@@ -220,12 +277,17 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
                     return _fail(group, failed[0][0], 'failed')
                 if time.monotonic() - start > timeout:
                     return _fail(group, source.name, f'run timed out after {timeout:g} s')
-                time.sleep(0.05)
+                probe.spin(0.05)
+            ended = time.monotonic()
             if group.procs['attitude_evaluator'].returncode != 0:
                 return _fail(group, 'attitude_evaluator', 'failed')
             if group.wait(source.name, timeout=30.0) != 0:
                 return _fail(group, source.name, 'failed')
-            time.sleep(1.5)  # one diagnostics period: final counters into the bag
+            silent = _wait_final_diagnostics(probe, methods, ended, FINAL_DIAGNOSTICS_TIMEOUT)
+            if silent is not None:
+                return _fail(group, f'estimator_{silent}',
+                             f'published no diagnostics (final counters) within '
+                             f'{FINAL_DIAGNOSTICS_TIMEOUT:g} s after the evaluator ended')
             group.stop('bag_recorder')
             if group.procs['bag_recorder'].returncode != 0:
                 return _fail(group, 'bag_recorder', 'failed while closing the bag')
@@ -250,7 +312,8 @@ def unrecorded_estimates(bag_counts: dict, report_counts: dict) -> list[str]:
     out = []
     for name, counts in report_counts.items():
         received = int(counts.get('received', 0))
-        for topic in (f'/{name}/imu/data', f'/{name}/attitude/weights'):
+        for topic in (graph.ESTIMATE_IMU.absolute(name),
+                      graph.ESTIMATE_WEIGHTS.absolute(name)):
             recorded = bag_counts.get(topic, 0)
             if recorded < received:
                 out.append(f'bag: {received - recorded} of the {received} estimates the '

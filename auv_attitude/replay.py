@@ -13,128 +13,50 @@
 # limitations under the License.
 
 """
-Replay a recorded launch: load and check the bag, and the offline mode of ``auv-attitude replay``.
+The offline mode of ``auv-attitude replay``: one estimator over a recorded launch, in process.
 
-Offline, the estimator runs in this process over the bag's IMU messages in bag order, through
-the same :class:`auv_attitude.core.stream.StreamEstimator` and the same message builder as the
-live ``attitude_estimator`` node, so both give the same estimates on the same bag.  The output
-folder gets a new bag (every input topic copied with its bag time, plus the estimates under
-``/<namespace>/imu/data``, ``attitude/weights``, ``attitude/rpy``, ``attitude/pose``, each
-with the bag time of its input sample; input topics of those names are replaced, not copied,
-and listed in the bag's custom data ``auv_attitude.replaced_topics``) and, when the bag holds
-ground truth, the evaluation report.  On any failure the partial output is removed: nothing
-is left that looks complete.
+The bag is read and checked by :mod:`auv_attitude.ros.recording`.  The estimator runs in this
+process over the bag's IMU messages in bag order, through the same
+:class:`auv_attitude.core.stream.StreamEstimator` and the same message builder
+(:mod:`auv_attitude.ros.estimates`) as the live ``attitude_estimator`` node, so both give the same
+estimates on the same bag.  The output folder gets a new bag (every input topic copied with its bag
+time, plus the estimates under ``/<namespace>/imu/data``, ``attitude/weights``, ``attitude/rpy``,
+``attitude/pose``, each with the bag time of its input sample; input topics of those names are
+replaced, not copied, and listed in the bag's custom data ``auv_attitude.replaced_topics``) and,
+when the bag holds ground truth, the evaluation report.  On any failure the partial output is
+removed: nothing is left that looks complete.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 import shutil
 
-from auv_attitude import bags, convert
+from auv_attitude import bags
 from auv_attitude.core import estimators
 from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.stream import StreamEstimator
-from geometry_msgs.msg import PoseStamped
+from auv_attitude.ros import convert, graph
+from auv_attitude.ros.estimates import estimate_messages
+from auv_attitude.ros.node_params import EstimatorNodeParams
+from auv_attitude.ros.recording import load_recording, Recording, truth_arrays
 import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu
 
-IMU_TYPE = 'sensor_msgs/msg/Imu'
-POSE_TYPE = 'geometry_msgs/msg/PoseStamped'
-
-
-@dataclasses.dataclass
-class Recording:
-    """
-    The IMU stream (and the truth, if any) of a bag, in bag order.
-
-    ``imu`` and ``truth`` are lists of (header stamp ns, bag time ns, CDR bytes).
-    """
-
-    info: bags.BagInfo
-    imu_topic: str
-    truth_topic: str | None
-    imu: list
-    truth: list
-
-
-def _check_topic(info: bags.BagInfo, topic: str, msgtype: str, what: str) -> None:
-    if topic not in info.topics:
-        have = ', '.join(f'{t} ({i.msgtype})' for t, i in sorted(info.topics.items())) or 'none'
-        raise bags.BagError(f'{info.path}: no {what} topic {topic!r} in the bag; its topics: '
-                            f'{have}')
-    if info.topics[topic].msgtype != msgtype:
-        raise bags.BagError(f'{info.path}: topic {topic!r} has type '
-                            f'{info.topics[topic].msgtype}, expected {msgtype}')
-
-
-def load_recording(path, *, imu_topic: str = '/imu/data_raw',
-                   truth_topic: str | None = '/ground_truth/pose',
-                   allow_incomplete: bool = False) -> Recording:
-    """
-    Open a bag and read its IMU stream and ground truth, checking everything first.
-
-    :param path: bag directory (or its storage file).
-    :param imu_topic: sensor_msgs/Imu topic to replay.
-    :param truth_topic: geometry_msgs/PoseStamped ground truth; None or a topic missing from
-        the bag: no truth (the replay then has nothing to score against).
-    :param allow_incomplete: read a bag marked incomplete (or a killed recording).
-    :return: the recording.
-    :raises bags.BagError: naming the bag and the problem (missing topic, wrong type,
-        corrupt or truncated bag, unreadable message).
-    """
-    info = bags.bag_info(path, allow_incomplete=allow_incomplete)
-    _check_topic(info, imu_topic, IMU_TYPE, 'IMU')
-    if truth_topic and truth_topic in info.topics:
-        _check_topic(info, truth_topic, POSE_TYPE, 'ground-truth')
-    else:
-        truth_topic = None
-    rec = Recording(info=info, imu_topic=imu_topic, truth_topic=truth_topic, imu=[], truth=[])
-    wanted = [imu_topic] + ([truth_topic] if truth_topic else [])
-    for topic, _, t_bag, raw in bags.read_raw(info.path, wanted,
-                                              allow_incomplete=allow_incomplete):
-        cls, target = (Imu, rec.imu) if topic == imu_topic else (PoseStamped, rec.truth)
-        try:
-            msg = deserialize_message(raw, cls)
-        except Exception as err:  # rclpy raises a bare RuntimeError-like error
-            raise bags.BagError(f'{info.path}: message {len(target) + 1} of {topic!r} does '
-                                f'not deserialise as {cls.__name__}: {err}') from err
-        target.append((convert.stamp_to_ns(msg.header.stamp), int(t_bag), raw))
-    if not rec.imu:
-        raise bags.BagError(f'{info.path}: topic {imu_topic!r} has no messages')
-    return rec
-
-
-def truth_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
-    """
-    Return the ground truth of a recording as arrays.
-
-    :param rec: the recording.
-    :return: (t_ns (M,), q_enu_flu (M, 4) xyzw); empty when the bag has no truth.
-    """
-    t, q = [], []
-    for _, _, raw in rec.truth:
-        t_ns, q_k = convert.pose_arrays(deserialize_message(raw, PoseStamped))
-        t.append(t_ns)
-        q.append(q_k)
-    return np.asarray(t, dtype=np.int64), np.asarray(q, dtype=float).reshape(-1, 4)
-
 
 def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardParams,
-               node_params) -> tuple[list, StreamEstimator]:
+               node_params: EstimatorNodeParams) -> tuple[list, StreamEstimator]:
     """
     Run the estimator over the recording's IMU messages exactly as the live node does.
 
     :param rec: the recording.
     :param params: estimator parameters.
     :param guard: input-check thresholds.
-    :param node_params: the node's :class:`~auv_attitude.nodes.attitude_estimator.NodeParams`.
+    :param node_params: the estimator node's parameters (frames, reported deviations).
     :return: ([(bag time ns, {relative topic: message})] per accepted sample, the stream with
         its counters).
     """
-    from auv_attitude.nodes.attitude_estimator import estimate_messages
     stream = StreamEstimator(params, guard)
     outputs = []
     for _, t_bag, raw in rec.imu:
@@ -155,7 +77,7 @@ def estimates_arrays(outputs: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     """
     t, q, valid = [], [], []
     for _, msgs in outputs:
-        m = msgs['imu/data']
+        m = msgs[graph.ESTIMATE_IMU.name]
         o = m.orientation
         t.append(convert.stamp_to_ns(m.header.stamp))
         q.append((o.x, o.y, o.z, o.w))
@@ -165,8 +87,9 @@ def estimates_arrays(outputs: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
-                   guard: GuardParams, node_params, namespace: str = '',
-                   imu_topic: str = '/imu/data_raw', truth_topic: str = '/ground_truth/pose',
+                   guard: GuardParams, node_params: EstimatorNodeParams, namespace: str = '',
+                   imu_topic: str = graph.IMU_RAW.absolute(),
+                   truth_topic: str = graph.TRUTH_POSE.absolute(),
                    storage: str = 'mcap', tolerance_s: float = 0.0, plots: bool = True,
                    allow_incomplete: bool = False, meta: dict | None = None,
                    replace: bool = False) -> dict:
@@ -205,12 +128,11 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     if out_dir.exists():
         raise FileExistsError(f'{out_dir} exists')
     out_dir.mkdir(parents=True)
-    prefix = '/' + namespace.strip('/') + '/' if namespace.strip('/') else '/'
     try:
         writer = bags.BagWriter(out_dir / 'bag', storage=storage)
         with writer:
-            from auv_attitude.nodes.attitude_estimator import OUTPUT_TOPICS
-            produced = {prefix + name: _type_name(cls) for name, cls in OUTPUT_TOPICS}
+            where = {t.name: t.absolute(namespace) for t in graph.ESTIMATOR_OUTPUTS}
+            produced = {t.absolute(namespace): t.msgtype for t in graph.ESTIMATOR_OUTPUTS}
             replaced = sorted(t for t in rec.info.topics if t in produced)
             for topic, ti in sorted(rec.info.topics.items()):
                 if topic not in produced:
@@ -225,7 +147,7 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                     writer.write(topic, t_bag, raw)
                 while nxt is not None and topic == imu_topic and nxt[0] <= t_bag:
                     for name, msg in nxt[1].items():
-                        writer.write(prefix + name, nxt[0], serialize_message(msg))
+                        writer.write(where[name], nxt[0], serialize_message(msg))
                     nxt = next(pending, None)
             writer.set_info('auv_attitude.source_bag', str(rec.info.path))
             writer.set_info('auv_attitude.method', params.method)
@@ -250,8 +172,3 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
         raise
     return {'bag': bag_path, 'report': report_paths, 'counts': dict(stream.counts),
             'estimates': len(outputs), 'evaluation': evaluation}
-
-
-def _type_name(cls) -> str:
-    """Return 'pkg/msg/Type' of an rclpy message class."""
-    return f'{cls.__module__.split(".")[0]}/msg/{cls.__name__}'

@@ -24,11 +24,11 @@ import dataclasses
 from pathlib import Path
 import time
 
-from auv_attitude import convert
 from auv_attitude.core import estimators, frames
 from auv_attitude.core.dataset import LaunchConfig, make_launch_data
 from auv_attitude.core.params import load_parameter_file
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
+from auv_attitude.ros import convert
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 import numpy as np

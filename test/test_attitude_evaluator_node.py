@@ -28,10 +28,11 @@ import sys
 import time
 import uuid
 
-from auv_attitude import convert, report
+from auv_attitude import report
 from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError
 from auv_attitude.nodes.attitude_evaluator import AttitudeEvaluator, stream_name
+from auv_attitude.ros import convert, graph
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 import numpy as np
@@ -153,7 +154,7 @@ class Graph:
         """Publish the simulator's end marker."""
         msg = Header()
         convert.set_stamp(msg.stamp, int(last_ns))
-        msg.frame_id = convert.finished_frame_id(samples)
+        msg.frame_id = graph.finished_frame_id(samples)
         self.pub_end.publish(msg)
 
     def call_write_report(self):

@@ -29,9 +29,10 @@ from pathlib import Path
 import signal
 import time
 
-from auv_attitude import bags, convert
+from auv_attitude import bags
 from auv_attitude.core.params import ConfigError
 from auv_attitude.nodes.bag_recorder import BagRecorder
+from auv_attitude.ros import convert
 from auv_attitude.runner import config_file, node_command, ProcessGroup
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped

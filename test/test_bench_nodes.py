@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Smoke tests of the node benchmark (:mod:`auv_attitude.bench_nodes`) and the bare relay.
+Smoke tests of the node benchmark (:mod:`auv_attitude.bench.bench_nodes`) and its bare relay.
 
 The bookkeeping (loss, duplicates, latency, memory slope) is checked on synthetic numbers;
 the driver runs once end to end at a low rate for about a second per node.  Nothing here
@@ -27,8 +27,9 @@ import subprocess
 import sys
 import time
 
-from auv_attitude import bench_nodes, convert
-from auv_attitude.nodes.imu_relay import ImuRelay
+from auv_attitude.bench import bench_nodes
+from auv_attitude.bench.imu_relay import ImuRelay
+from auv_attitude.ros import convert
 import numpy as np
 import pytest
 import rclpy
@@ -129,7 +130,7 @@ def test_node_commands_use_the_same_qos_for_relay_and_estimator():
     qos = ['node.reliability:=reliable', f'node.depth:={bench_nodes.NODE_DEPTH}', '__ns:=/b']
     for argv in (relay, est):
         assert all(q in argv for q in qos), argv
-    assert 'auv_attitude.nodes.imu_relay' in relay
+    assert 'auv_attitude.bench.imu_relay' in relay
     assert 'node.max_batch:=1' in relay  # the plain relay: one message per callback
     batched = bench_nodes.node_argv('relay_batched', namespace='/b')
     assert all(q in batched for q in qos) and not any('max_batch' in a for a in batched)
@@ -200,9 +201,9 @@ def test_driver_runs_end_to_end_at_a_low_rate(tmp_path):
     """Check a 1 s sweep at 100 Hz: every node loses nothing, every figure is filled in."""
     out = tmp_path / 'bench.json'
     proc = subprocess.run(
-        [sys.executable, '-m', 'auv_attitude.bench_nodes', '--rates', '100', '--seconds', '1',
-         '--methods', 'weighted', '--batched-relay', '--listen-all', '--json', str(out),
-         '--log-dir', str(tmp_path / 'logs')],
+        [sys.executable, '-m', 'auv_attitude.bench.bench_nodes', '--rates', '100',
+         '--seconds', '1', '--methods', 'weighted', '--batched-relay', '--listen-all',
+         '--json', str(out), '--log-dir', str(tmp_path / 'logs')],
         cwd=ROOT, capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert 'highest sustained rate' in proc.stdout

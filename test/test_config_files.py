@@ -26,11 +26,8 @@ from pathlib import Path
 from auv_attitude.core import estimators, imu_model, vehicle
 from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
-from auv_attitude.nodes.attitude_estimator import NodeParams
-from auv_attitude.nodes.attitude_evaluator import EvaluatorParams
-from auv_attitude.nodes.bag_recorder import RecorderParams
-from auv_attitude.nodes.launch_sim import LaunchSimParams
-from auv_attitude.nodes.paced import PacingParams
+from auv_attitude.ros.node_params import EstimatorNodeParams, EvaluatorParams, LaunchSimParams
+from auv_attitude.ros.node_params import PacingParams, RecorderParams
 import pytest
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
@@ -38,7 +35,8 @@ CONFIG = Path(__file__).resolve().parents[1] / 'config'
 LAUNCH_SIM = [(LaunchSimParams, ''), (PacingParams, ''), (vehicle.VehicleParams, 'vehicle.'),
               (vehicle.ScenarioParams, 'scenario.'), (vehicle.AutopilotParams, 'autopilot.'),
               (imu_model.ImuSpec, 'imu.')]
-ESTIMATOR = [(estimators.EstimatorParams, ''), (NodeParams, 'node.'), (GuardParams, 'input.')]
+ESTIMATOR = [(estimators.EstimatorParams, ''), (EstimatorNodeParams, 'node.'),
+             (GuardParams, 'input.')]
 EVALUATOR = [(EvaluatorParams, '')]
 RECORDER = [(RecorderParams, '')]
 FILES = [('launch_sim', LAUNCH_SIM), ('attitude_estimator', ESTIMATOR),

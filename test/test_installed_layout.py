@@ -69,9 +69,11 @@ def test_ament_index_and_lib_layout(workspace):
         from ament_index_python.packages import get_package_prefix, get_package_share_directory
         prefix = get_package_prefix('auv_attitude')
         for exe in ('launch_sim', 'attitude_estimator', 'attitude_evaluator', 'bag_recorder',
-                    'bag_player', 'imu_relay', 'auv-attitude'):
+                    'bag_player', 'auv-attitude'):
             path = os.path.join(prefix, 'lib', 'auv_attitude', exe)
             assert os.path.isfile(path) and os.access(path, os.X_OK), path
+        # The benchmark's relay is a tool of the checkout, not an installed node.
+        assert not os.path.exists(os.path.join(prefix, 'lib', 'auv_attitude', 'imu_relay'))
         share = get_package_share_directory('auv_attitude')
         for f in ('package.xml', 'config/launch_sim.yaml'):
             assert os.path.isfile(os.path.join(share, f)), f

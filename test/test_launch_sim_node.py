@@ -22,9 +22,9 @@ ends; the probe checks counts, stamps, frames, units and covariances.
 from pathlib import Path
 import time
 
-from auv_attitude import convert
 from auv_attitude.core import imu_model
 from auv_attitude.nodes.launch_sim import LaunchSim
+from auv_attitude.ros import convert, graph
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
@@ -99,7 +99,7 @@ def test_every_sample_arrives_once_with_the_same_stamps(fast_run):
     assert s[0] == 0
     assert np.all(np.diff(s) == 10_000_000)
     assert convert.stamp_to_ns(rx['launch_sim/finished'][0].stamp) == s[-1]
-    assert convert.finished_samples(rx['launch_sim/finished'][0]) == sim.n_samples
+    assert graph.finished_samples(rx['launch_sim/finished'][0]) == sim.n_samples
 
 
 def test_frames_units_and_covariances(fast_run):
@@ -201,16 +201,16 @@ class _FullWriter:
 def test_a_full_writer_history_is_waited_for_counted_and_bounded(monkeypatch):
     """Check PacedPublisher.send: back-pressure retried and counted; other errors propagate."""
     from types import SimpleNamespace
-    from auv_attitude.nodes import paced
+    from auv_attitude.ros import pacing
     node = SimpleNamespace(stalls=0)
     writer = _FullWriter(full=3)
-    paced.PacedPublisher.send(node, writer, 'sample')
+    pacing.PacedPublisher.send(node, writer, 'sample')
     assert writer.sent == ['sample'] and node.stalls == 1  # one wait, sent once
-    paced.PacedPublisher.send(node, writer, 'next')
+    pacing.PacedPublisher.send(node, writer, 'next')
     assert writer.sent == ['sample', 'next'] and node.stalls == 1
     with pytest.raises(Exception, match='context is invalid'):
-        paced.PacedPublisher.send(node, _FullWriter(1, 'publisher context is invalid'), 'x')
-    monkeypatch.setattr(paced, 'STALL_TIMEOUT_S', 0.05)
+        pacing.PacedPublisher.send(node, _FullWriter(1, 'publisher context is invalid'), 'x')
+    monkeypatch.setattr(pacing, 'STALL_TIMEOUT_S', 0.05)
     with pytest.raises(RuntimeError, match='/imu/data_raw: a reliable subscriber took nothing'):
-        paced.PacedPublisher.send(node, _FullWriter(full=10 ** 6), 'stuck')
+        pacing.PacedPublisher.send(node, _FullWriter(full=10 ** 6), 'stuck')
     assert node.stalls == 2

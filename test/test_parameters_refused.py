@@ -34,9 +34,10 @@ import sys
 from auv_attitude.core import estimators
 from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError
-from auv_attitude.nodes.attitude_estimator import AttitudeEstimator, NodeParams
+from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.nodes.attitude_estimator import TUNABLE_PREFIXES
 from auv_attitude.nodes.launch_sim import LaunchSim
+from auv_attitude.ros.node_params import EstimatorNodeParams
 import numpy as np
 import pytest
 from rclpy.exceptions import ParameterException
@@ -52,7 +53,7 @@ FIELDS = {f.name: f for f in dataclasses.fields(estimators.EstimatorParams)}
 TUNABLE = sorted(n for n in FIELDS if n.startswith(TUNABLE_PREFIXES))
 STRUCTURAL = sorted(
     [n for n in FIELDS if not n.startswith(TUNABLE_PREFIXES)]
-    + ['node.' + f.name for f in dataclasses.fields(NodeParams)]
+    + ['node.' + f.name for f in dataclasses.fields(EstimatorNodeParams)]
     + ['input.' + f.name for f in dataclasses.fields(GuardParams)])
 
 

@@ -43,12 +43,12 @@ from pathlib import Path
 import sys
 import types
 
-from auv_attitude import convert
 from auv_attitude.core import estimators
 from auv_attitude.core import stream as stream_mod
 from auv_attitude.core.input_guard import COUNTERS, GuardParams
 from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
+from auv_attitude.ros import convert
 from builtin_interfaces.msg import Time
 from hypothesis import example, given, HealthCheck, settings
 from hypothesis import strategies as st

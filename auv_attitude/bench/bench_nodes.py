@@ -18,7 +18,7 @@ Node benchmarks: throughput, latency, CPU per message and memory, against a bare
 Each case runs three processes (:class:`auv_attitude.runner.ProcessGroup`), in a namespace of
 their own so other ROS processes on the machine cannot cross the streams:
 
-* a paced **publisher** (``python -m auv_attitude.bench_nodes publisher``) that sends
+* a paced **publisher** (``python -m auv_attitude.bench.bench_nodes publisher``) that sends
   sensor_msgs/Imu on ``imu/data_raw`` (RELIABLE, KEEP_LAST 1000) at a target rate: gravity plus
   1 mg of noise, small body rates plus 0.25 deg/s of noise, so the estimator does real work.
   ``header.stamp`` is the wall time (``time.time_ns``) just before the publish: it is the
@@ -26,11 +26,11 @@ their own so other ROS processes on the machine cannot cross the streams:
   ``imu/data``, it is also the send time the receiver subtracts to get the latency;
 * the **node under test**: ``attitude_estimator`` (shipped ``config/attitude_estimator.yaml``,
   ``node.reliability:=reliable``, ``node.depth:=1000``, ``method`` selectable) or
-  ``imu_relay`` (:mod:`auv_attitude.nodes.imu_relay`, the same QoS): ``relay`` is the plain
+  ``imu_relay`` (:mod:`auv_attitude.bench.imu_relay`, the same QoS): ``relay`` is the plain
   relay (``node.max_batch:=1``, one message per callback), the rclpy ceiling the ratios are
   taken against; ``relay_batched`` (``--batched-relay``) is the relay with the estimator's
-  batched taking (:mod:`auv_attitude.nodes.imu_input`), the ceiling of that design;
-* a **receiver** (``python -m auv_attitude.bench_nodes receiver``) that records the stamp and
+  batched taking (:mod:`auv_attitude.ros.queued`), the ceiling of that design;
+* a **receiver** (``python -m auv_attitude.bench.bench_nodes receiver``) that records the stamp and
   the arrival wall time of every ``imu/data`` message.  The estimator builds and publishes
   only the outputs that have a subscriber; with ``--listen-all`` the receiver also subscribes
   (raw, counting only) to ``attitude/weights``, ``attitude/rpy`` and ``attitude/pose``, so the
@@ -54,7 +54,7 @@ compare the ratios, not absolute numbers of different runs.
 
 Usage (from the checkout)::
 
-    .venv/bin/python -m auv_attitude.bench_nodes --rates 250,500,1000,1500,2000,3000
+    .venv/bin/python -m auv_attitude.bench.bench_nodes --rates 250,500,1000,1500,2000,3000
         --seconds 4 --methods weighted --long 1000000 --json runs/bench_nodes.json
 
 (one command line; docs/BENCHMARKS.md has the figures and the commands behind them).
@@ -76,18 +76,18 @@ import sys
 import tempfile
 import time
 
-from auv_attitude import convert
+from auv_attitude.core.estimators import METHODS, STANDARD_GRAVITY as G
+from auv_attitude.ros import convert, graph
+from auv_attitude.ros.qos import latched_qos
 from auv_attitude.runner import config_file, node_command, ProcessGroup
 import numpy as np
 
-G = 9.80665
 RELAY = 'relay'
 RELAY_BATCHED = 'relay_batched'
 #: The relays: node name -> extra ROS arguments.
 RELAYS = {RELAY: ['-p', 'node.max_batch:=1'], RELAY_BATCHED: []}
 #: The estimator outputs besides imu/data that ``--listen-all`` subscribes to.
-OTHER_OUTPUTS = ('attitude/weights', 'attitude/rpy', 'attitude/pose')
-METHODS = ('accel', 'gyro', 'complementary', 'weighted', 'improved')
+OTHER_OUTPUTS = tuple(t for t in graph.ESTIMATOR_OUTPUTS if t != graph.ESTIMATE_IMU)
 FRAME = 'imu_link'
 WARMUP_FRAME = 'bench_warmup'
 DEFAULT_RATES = (250.0, 500.0, 1000.0, 1500.0, 2000.0, 3000.0)
@@ -239,12 +239,6 @@ def _json_default(obj):
 # The publisher and receiver processes
 
 
-def _marker_qos():
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
 def run_publisher(*, rate_hz: float, samples: int, out: Path, namespace: str = '',
                   seed: int = 0, startup_timeout: float = 60.0, linger: float = 120.0) -> int:
     """
@@ -276,10 +270,10 @@ def run_publisher(*, rate_hz: float, samples: int, out: Path, namespace: str = '
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     ready = []
-    node.create_subscription(Header, 'bench/ready', ready.append, _marker_qos())
-    pub = node.create_publisher(Imu, 'imu/data_raw', QoSProfile(
+    node.create_subscription(Header, 'bench/ready', ready.append, latched_qos())
+    pub = node.create_publisher(Imu, graph.IMU_RAW.name, QoSProfile(
         reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000))
-    done_pub = node.create_publisher(Header, 'bench/done', _marker_qos())
+    done_pub = node.create_publisher(Header, 'bench/done', latched_qos())
     msg = Imu()
     msg.orientation_covariance[0] = -1.0
     for cov, var in ((msg.linear_acceleration_covariance, ACCEL_NOISE ** 2),
@@ -336,7 +330,7 @@ def run_publisher(*, rate_hz: float, samples: int, out: Path, namespace: str = '
                           'late_by_a_period': late, 'late_max_ms': late_max * 1e3})
         marker = Header()
         convert.set_stamp(marker.stamp, last_ns)
-        marker.frame_id = convert.finished_frame_id(samples)
+        marker.frame_id = graph.finished_frame_id(samples)
         done_pub.publish(marker)
         end = time.monotonic() + linger
         while time.monotonic() < end:
@@ -385,8 +379,7 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
     :param listen_all: also subscribe to :data:`OTHER_OUTPUTS` (raw, counting only).
     :return: exit code.
     """
-    from auv_attitude.nodes.imu_input import handle_queued
-    from geometry_msgs.msg import PoseStamped, Vector3Stamped
+    from auv_attitude.ros.queued import handle_queued
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -402,7 +395,7 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
     warmup = [0]
     done = []
     last_rx = [time.monotonic()]
-    ready_pub = node.create_publisher(Header, 'bench/ready', _marker_qos())
+    ready_pub = node.create_publisher(Header, 'bench/ready', latched_qos())
     clock = time.time_ns
     add_stamp, add_recv = stamps.append, recv.append
 
@@ -423,17 +416,16 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
     def on_imu(raw):
         handle_queued(sub, raw, on_raw, 1000)
 
-    sub = node.create_subscription(Imu, 'imu/data', on_imu, QoSProfile(
+    sub = node.create_subscription(Imu, graph.ESTIMATE_IMU.name, on_imu, QoSProfile(
         reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10000),
         raw=True)
-    node.create_subscription(Header, 'bench/done', done.append, _marker_qos())
+    node.create_subscription(Header, 'bench/done', done.append, latched_qos())
     other_counts = [0] * len(OTHER_OUTPUTS)
     if listen_all:
-        for i, (topic, cls) in enumerate(zip(OTHER_OUTPUTS, (Vector3Stamped, Vector3Stamped,
-                                                             PoseStamped))):
+        for i, topic in enumerate(OTHER_OUTPUTS):
             def count(_, i=i):
                 other_counts[i] += 1
-            node.create_subscription(cls, topic, count, QoSProfile(
+            node.create_subscription(topic.msg_class(), topic.name, count, QoSProfile(
                 reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                 depth=10000), raw=True)
     timed_out = True
@@ -450,7 +442,7 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    done_samples = convert.finished_samples(done[0]) if done else None
+    done_samples = graph.finished_samples(done[0]) if done else None
     tmp = Path(out).with_name(Path(out).name + '.tmp.npz')
     np.savez(tmp, stamps=np.frombuffer(stamps, dtype=np.int64),
              recv=np.frombuffer(recv, dtype=np.int64), warmup=warmup[0],
@@ -524,7 +516,7 @@ def node_argv(node: str, *, namespace: str, depth: int = NODE_DEPTH,
     qos = ['-p', 'node.reliability:=reliable', '-p', f'node.depth:={int(depth)}',
            '-r', f'__ns:={namespace}']
     if node in RELAYS:
-        return ([sys.executable, '-m', 'auv_attitude.nodes.imu_relay', '--ros-args'] + qos
+        return ([sys.executable, '-m', 'auv_attitude.bench.imu_relay', '--ros-args'] + qos
                 + RELAYS[node])
     method, _, variant = node.partition('+')
     if method not in METHODS:
@@ -542,7 +534,7 @@ def node_argv(node: str, *, namespace: str, depth: int = NODE_DEPTH,
 
 
 def _self_command(role: str, *args: str) -> list[str]:
-    return [sys.executable, '-m', 'auv_attitude.bench_nodes', role, *args]
+    return [sys.executable, '-m', 'auv_attitude.bench.bench_nodes', role, *args]
 
 
 def _loadavg() -> str:
@@ -848,7 +840,7 @@ def _names(text: str) -> list[str]:
 
 def _bench_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog='python -m auv_attitude.bench_nodes',
+        prog='python -m auv_attitude.bench.bench_nodes',
         description='Node benchmarks against a bare relay: throughput, latency, CPU, memory. '
                     '(Internal roles: "publisher ..." and "receiver ...".)')
     p.add_argument('--rates', type=_floats, default=list(DEFAULT_RATES),
@@ -882,7 +874,7 @@ def _bench_parser() -> argparse.ArgumentParser:
 
 
 def _role(argv: list[str]) -> int:
-    p = argparse.ArgumentParser(prog=f'python -m auv_attitude.bench_nodes {argv[0]}')
+    p = argparse.ArgumentParser(prog=f'python -m auv_attitude.bench.bench_nodes {argv[0]}')
     p.add_argument('--out', type=Path, required=True)
     p.add_argument('--namespace', default='')
     if argv[0] == 'publisher':
@@ -900,7 +892,7 @@ def _role(argv: list[str]) -> int:
 
 
 def _machine() -> dict:
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     info = {'cpus': os.cpu_count(), 'loadavg': _loadavg(), 'python': sys.version.split()[0],
             'rmw': os.environ.get('RMW_IMPLEMENTATION', 'default (rmw_fastrtps_cpp)')}
     try:

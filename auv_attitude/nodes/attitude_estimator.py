@@ -42,103 +42,41 @@ window, since the attitude moved unobserved); every case is counted and warned a
 Only the outputs that have a subscriber are built and published (checked once per batch), so
 a vehicle that listens to ``imu/data`` alone does not pay for the other three.
 
-QoS and batches (:mod:`auv_attitude.nodes.imu_input`): the subscription is sensor-data (best
-effort, depth 5) by default, as imu_tools does; ``node.reliability: reliable`` and a larger
-``node.depth`` make it lossless behind a reliable publisher (replay, the pipeline).
-Publishers are reliable with a depth of ``max(100, node.depth)``.  Each callback also
-handles what else is already queued, up to ``node.max_batch`` messages, so a node that falls
-behind catches up instead of paying one executor wake-up per message.
+The messages are built by :mod:`auv_attitude.ros.estimates` (the offline replay uses the same
+builder).  QoS (:mod:`auv_attitude.ros.qos`) and batches (:mod:`auv_attitude.ros.queued`): the
+subscription is sensor-data (best effort, depth 5) by default, as imu_tools does;
+``node.reliability: reliable`` and a larger ``node.depth`` make it lossless behind a reliable
+publisher (replay, the pipeline).  Publishers are reliable with a depth of
+``max(100, node.depth)``.  Each callback also handles what else is already queued, up to
+``node.max_batch`` messages, so a node that falls behind catches up instead of paying one
+executor wake-up per message.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 import sys
 
-from auv_attitude import convert
 from auv_attitude.core import estimators
 from auv_attitude.core.input_guard import GuardParams
-from auv_attitude.core.params import ConfigError, from_mapping, param
+from auv_attitude.core.params import ConfigError, from_mapping
 from auv_attitude.core.stream import StreamEstimator
-from auv_attitude.nodes.entry import run_node
-from auv_attitude.nodes.imu_input import handle_queued, input_qos, InputParams, output_qos
-from auv_attitude.nodes.paced import parse_wait_for, SubscriberWait
-from auv_attitude.nodes.ros_params import declare_dataclass
+from auv_attitude.ros import convert, graph
+from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.entry import run_node
+from auv_attitude.ros.estimates import estimate_messages
+from auv_attitude.ros.node_params import EstimatorNodeParams
+from auv_attitude.ros.qos import input_qos, output_qos
+from auv_attitude.ros.queued import handle_queued
+from auv_attitude.ros.waits import parse_wait_for, SubscriberWait
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, Vector3Stamped
-import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
+#: What the node's DiagnosticStatus is about (after its fully qualified name).
+STATUS_WHAT = 'attitude estimator'
 #: Estimator parameters that may change while the node runs (gains, thresholds).
 TUNABLE_PREFIXES = ('cf_', 'weighted_', 'improved_', 'maneuver_')
-
-
-@dataclasses.dataclass(frozen=True)
-class NodeParams(InputParams):
-    """Parameters of the node itself (prefix ``node.``), after the input's (QoS, batches)."""
-
-    world_frame_id: str = param('odom', unit='', description='frame_id of attitude/pose (ENU)')
-    roll_pitch_stddev: float = param(
-        0.01, unit='rad', low=0.0, high=math.pi,
-        description='Standard deviation reported for roll and pitch in orientation_covariance')
-    yaw_stddev: float = param(
-        1.0, unit='rad', low=0.0, high=10.0,
-        description='Standard deviation reported for yaw (unobservable without a heading aid)')
-    diagnostics_period: float = param(1.0, unit='s', low=0.05, high=60.0,
-                                      description='Period of the /diagnostics messages')
-    wait_for: tuple = param(
-        (), unit='', items=str,
-        description='Subscribe to imu/data_raw only once these outputs are matched, entries '
-                    "'<topic>=<n>' (e.g. 'imu/data=2'), so no subscriber misses an estimate")
-    wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
-                                description='Subscribe anyway after waiting this long')
-
-
-def estimate_messages(msg: Imu, res, node_params: NodeParams, topics=None) -> dict:
-    """
-    Build the output messages of one estimate (the node and the offline replay share this).
-
-    :param msg: the input sensor_msgs/Imu; it becomes ``imu/data`` (modified in place).
-    :param res: the :class:`auv_attitude.core.stream.StreamResult` of the sample.
-    :param node_params: frames and reported standard deviations.
-    :param topics: the relative topics to build (a container of names), or None for all.
-    :return: {relative topic: message}, of the requested topics; ``attitude/rpy`` and
-        ``attitude/pose`` only when the estimate is valid.
-    """
-    cov = np.zeros(9)
-    if res.valid:
-        cov[[0, 4, 8]] = [node_params.roll_pitch_stddev ** 2, node_params.roll_pitch_stddev ** 2,
-                          node_params.yaw_stddev ** 2]
-    else:
-        cov[0] = -1.0
-    convert.set_quaternion(msg.orientation, res.q_enu_flu)
-    msg.orientation_covariance = cov
-    for name in ('linear_acceleration_covariance', 'angular_velocity_covariance'):
-        if not np.all(np.isfinite(getattr(msg, name))):
-            unknown = np.zeros(9)
-            unknown[0] = -1.0  # REP 145: covariance unknown (the input's was not finite)
-            setattr(msg, name, unknown)
-    wanted = OUTPUT_NAMES if topics is None else topics
-    out = {'imu/data': msg} if 'imu/data' in wanted else {}
-    if 'attitude/weights' in wanted:
-        weights = out['attitude/weights'] = Vector3Stamped()
-        weights.header = msg.header
-        convert.set_vector3(weights.vector, (res.w_accel, res.w_gyro, res.maneuver))
-    if res.valid and 'attitude/rpy' in wanted:
-        rpy = out['attitude/rpy'] = Vector3Stamped()
-        rpy.header = msg.header
-        convert.set_vector3(rpy.vector, res.euler_enu)
-    if res.valid and 'attitude/pose' in wanted:
-        pose = out['attitude/pose'] = PoseStamped()
-        # The input's stamp verbatim: re-normalised through ns, a stamp with nanosec >= 1e9
-        # near the end of the int32 seconds would not fit sec any more.
-        pose.header.stamp = msg.header.stamp
-        pose.header.frame_id = node_params.world_frame_id
-        convert.set_quaternion(pose.pose.orientation, res.q_enu_flu)
-    return out
 
 
 def _name_refusal(params, result: SetParametersResult) -> SetParametersResult:
@@ -147,12 +85,6 @@ def _name_refusal(params, result: SetParametersResult) -> SetParametersResult:
         names = ', '.join(repr(p.name) for p in params)
         result.reason = f'parameter {names}: {result.reason}'
     return result
-
-
-#: Output topics and their types, in the order they are published.
-OUTPUT_TOPICS = (('imu/data', Imu), ('attitude/weights', Vector3Stamped),
-                 ('attitude/rpy', Vector3Stamped), ('attitude/pose', PoseStamped))
-OUTPUT_NAMES = frozenset(name for name, _ in OUTPUT_TOPICS)
 
 
 class AttitudeEstimator(Node):
@@ -164,8 +96,8 @@ class AttitudeEstimator(Node):
                                  tunable=TUNABLE_PREFIXES)
         self.est_flat = dict(flat)
         params = estimators.load_estimator_params(flat)
-        node_flat = declare_dataclass(self, NodeParams, prefix='node.')
-        self.node_params = from_mapping(NodeParams, node_flat, prefix='node.')
+        node_flat = declare_dataclass(self, EstimatorNodeParams, prefix='node.')
+        self.node_params = from_mapping(EstimatorNodeParams, node_flat, prefix='node.')
         guard_flat = declare_dataclass(self, GuardParams, prefix='input.')
         guard = from_mapping(GuardParams, guard_flat, prefix='input.')
         self.stream = StreamEstimator(params, guard)
@@ -174,13 +106,13 @@ class AttitudeEstimator(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         np_ = self.node_params
-        self.pubs = {name: self.create_publisher(cls, name, output_qos(np_))
-                     for name, cls in OUTPUT_TOPICS}
+        self.pubs = {t.name: self.create_publisher(t.msg_class(), t.name, output_qos(np_))
+                     for t in graph.ESTIMATOR_OUTPUTS}
         self.sub = None
         self._wait = SubscriberWait(parse_wait_for(np_.wait_for, self.pubs), np_.wait_timeout)
         self._wait_timer = self.create_timer(0.02, self._subscribe_when_matched)
         self._subscribe_when_matched()
-        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.pub_diag = self.create_publisher(DiagnosticArray, graph.DIAGNOSTICS.name, 10)
         self.create_timer(np_.diagnostics_period, self._publish_diagnostics)
         p = params
         self.get_logger().info(
@@ -195,7 +127,7 @@ class AttitudeEstimator(Node):
         if self.sub is not None or not self._wait.ready(self.get_logger(), 'subscribing'):
             return
         self._wait_timer.cancel()
-        self.sub = self.create_subscription(Imu, 'imu/data_raw', self._on_imu,
+        self.sub = self.create_subscription(Imu, graph.ESTIMATOR_INPUT.name, self._on_imu,
                                             input_qos(self.node_params))
 
     @property
@@ -278,7 +210,7 @@ class AttitudeEstimator(Node):
 
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus()
-        status.name = f'{self.get_name()}: attitude estimator'
+        status.name = graph.status_name(self.get_fully_qualified_name(), STATUS_WHAT)
         status.hardware_id = self.params.method
         rejects = self.stream.rejects()
         counts = self.stream.counts

@@ -56,12 +56,11 @@ TRANSIENT_LOCAL, depth 1 (a late-joining evaluator still gets it).
 
 Parameters: ``estimate_topics`` (string array), ``names`` (string array, optional, one per
 topic; default derived from the topic: ``/weighted/imu/data`` -> ``weighted``) and the fields
-of :class:`EvaluatorParams`.
+of :class:`~auv_attitude.ros.node_params.EvaluatorParams`.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import datetime
 import math
 from pathlib import Path
@@ -69,66 +68,30 @@ import re
 import sys
 import time
 
-from auv_attitude import convert, report
+from auv_attitude import report
 from auv_attitude.core import evaluation
-from auv_attitude.core.params import ConfigError, from_mapping, param
-from auv_attitude.nodes.entry import run_node
-from auv_attitude.nodes.ros_params import declare_dataclass
+from auv_attitude.core.params import ConfigError, from_mapping
+from auv_attitude.ros import convert, graph
+from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.entry import run_node
+from auv_attitude.ros.node_params import EvaluatorParams
+from auv_attitude.ros.qos import latched_qos, lossless_qos
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 import numpy as np
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 #: Topic suffixes dropped when a stream's name is derived from its topic.
-_SUFFIX = {'imu': ('imu', 'data'), 'pose': ('attitude', 'pose')}
+_SUFFIX = {'imu': tuple(graph.ESTIMATE_IMU.name.split('/')),
+           'pose': tuple(graph.ESTIMATE_POSE.name.split('/'))}
 _NAME = re.compile(r'^[A-Za-z][A-Za-z0-9_]*$')
 #: Period of the end-of-run check, s (steady clock).
 DRAIN_CHECK_PERIOD = 0.05
-
-
-@dataclasses.dataclass(frozen=True)
-class EvaluatorParams:
-    """Parameters of the node."""
-
-    estimate_topics: tuple = param(('imu/data',), unit='', items=str,
-                                   description='Estimate topics, one stream each')
-    names: tuple = param((), unit='', items=str,
-                         description='Stream names, one per estimate topic (default: derived '
-                                     'from the topic, /weighted/imu/data -> weighted)')
-    estimate_type: str = param('imu', unit='', choices=('imu', 'pose'),
-                               description='Message type of the estimate topics: imu '
-                                           '(sensor_msgs/Imu) or pose (geometry_msgs/PoseStamped)')
-    truth_topic: str = param('ground_truth/pose', unit='',
-                             description='Ground-truth topic (geometry_msgs/PoseStamped, ENU/FLU)')
-    finished_topic: str = param('launch_sim/finished', unit='',
-                                description='End-of-run marker (std_msgs/Header, frame_id '
-                                            'samples=N)')
-    match_tolerance: float = param(
-        0.0, unit='s', low=0.0, high=1.0,
-        description='Largest distance of the two truth samples around an estimate stamp for '
-                    'interpolating the truth; 0 = exact stamps only')
-    time_origin: str = param('first_truth', unit='', choices=('first_truth', 'zero'),
-                             description='Origin of the report times and phases: the first '
-                                         'ground-truth stamp or stamp 0')
-    report_dir: str = param('', unit='',
-                            description="Folder of the report files; '' = log the table only")
-    overwrite: bool = param(False, unit='',
-                            description='Replace a report.json already in report_dir')
-    plots: bool = param(True, unit='', description='Write the PNG plots with the report')
-    rms_period: float = param(1.0, unit='s', low=0.01, high=60.0,
-                              description='Period of the running RMS and /diagnostics')
-    drain_timeout: float = param(
-        2.0, unit='s', low=0.0, high=600.0,
-        description='After the end marker, write the report when nothing new arrived for '
-                    'this long even if messages are missing')
-    exit_after_report: bool = param(False, unit='',
-                                    description='End the process once the report is written')
 
 
 def stream_name(topic: str, estimate_type: str) -> str:
@@ -200,19 +163,16 @@ class AttitudeEvaluator(Node):
         self._written_state = None
         self._destroyed = False
 
-        data_qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                              history=HistoryPolicy.KEEP_ALL, depth=1000)
+        data_qos = lossless_qos()
         msg_type = Imu if is_imu else PoseStamped
         for s in self.streams:
             self.create_subscription(msg_type, s.topic,
                                      lambda msg, s=s: self._on_estimate(s, msg), data_qos)
-            s.pub_rms = self.create_publisher(Vector3Stamped, f'evaluation/{s.name}/rms', 10)
+            s.pub_rms = self.create_publisher(Vector3Stamped,
+                                              graph.evaluation_rms(s.name).name, 10)
         self.create_subscription(PoseStamped, p.truth_topic, self._on_truth, data_qos)
-        self.create_subscription(
-            Header, p.finished_topic, self._on_finished,
-            QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                       depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(Header, p.finished_topic, self._on_finished, latched_qos())
+        self.pub_diag = self.create_publisher(DiagnosticArray, graph.DIAGNOSTICS.name, 10)
         self.create_service(Trigger, '~/write_report', self._on_write_report)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p.rms_period, self._on_rms_timer, clock=steady)
@@ -294,7 +254,7 @@ class AttitudeEvaluator(Node):
         if self.marker_seen:
             return
         self.marker_seen = True
-        self.expected = convert.finished_samples(msg)
+        self.expected = graph.finished_samples(msg)
         self.finished_stamp = convert.stamp_to_ns(msg.stamp)
         self.get_logger().info(
             f'end marker: last stamp {self.finished_stamp / 1e9:.6f} s, '

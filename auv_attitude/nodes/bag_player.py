@@ -20,9 +20,10 @@ It reads the bag's IMU topic (``imu_topic``) and, when present, its ground truth
 names: remap or namespace them) paced by the IMU's header stamps (measurement time) at
 ``real_time_factor`` (1: the recorded pace; 0: as fast as possible, lossless for reliable
 subscribers that keep up), with ``/clock`` following the stamps.  At the end it sends the same
-end marker as ``launch_sim`` (``launch_sim/finished``, ``samples=<N>`` with N the number of IMU
-messages), so an ``attitude_evaluator`` and a ``bag_recorder`` close the run as they do for a
-simulated launch.  The messages are published as recorded (the CDR bytes of the bag).
+end marker as ``launch_sim`` (:data:`auv_attitude.ros.graph.END_MARKER`, ``samples=<N>``
+with N the number of IMU messages), so an ``attitude_evaluator`` and a ``bag_recorder`` close
+the run as they do for a simulated launch.  The messages are published as recorded (the CDR
+bytes of the bag).
 
 A bag that is missing, corrupt or truncated, lacks the IMU topic or carries it with another type
 stops the node at start with exit code 2 and one message naming the problem.
@@ -30,33 +31,20 @@ stops the node at start with exit code 2 and one message naming the problem.
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 
-from auv_attitude import bags, convert
-from auv_attitude.core.params import ConfigError, from_mapping, param
-from auv_attitude.nodes.entry import run_node
-from auv_attitude.nodes.paced import PacedPublisher, PacingParams, spin_until_done
-from auv_attitude.nodes.ros_params import declare_dataclass
-from auv_attitude.replay import load_recording
+from auv_attitude import bags
+from auv_attitude.core.params import ConfigError, from_mapping
+from auv_attitude.ros import convert, graph
+from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.entry import run_node
+from auv_attitude.ros.node_params import BagPlayerParams, PacingParams
+from auv_attitude.ros.pacing import PacedPublisher, spin_until_done
+from auv_attitude.ros.qos import source_qos
+from auv_attitude.ros.recording import load_recording
 from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
-
-
-@dataclasses.dataclass(frozen=True)
-class BagPlayerParams:
-    """Parameters of ``bag_player``."""
-
-    bag: str = param('', unit='', description='Path of the bag to play (directory or file)')
-    imu_topic: str = param('/imu/data_raw', unit='',
-                           description='sensor_msgs/Imu topic of the bag to publish')
-    truth_topic: str = param('/ground_truth/pose', unit='',
-                             description='geometry_msgs/PoseStamped truth to publish too '
-                                         '(empty or absent from the bag: none)')
-    publish_clock: bool = param(True, unit='', description='Publish /clock from the stamps')
-    allow_incomplete: bool = param(False, unit='',
-                                   description='Play a bag marked incomplete (a killed run)')
 
 
 class BagPlayer(PacedPublisher):
@@ -86,17 +74,16 @@ class BagPlayer(PacedPublisher):
             self.truth_at.setdefault(k, []).append(raw)
         rate = ((len(rec.imu) - 1) * 1e9 / (rec.imu[-1][0] - rec.imu[0][0])
                 if len(rec.imu) > 1 and rec.imu[-1][0] > rec.imu[0][0] else 100.0)
-        qos = self.data_qos(rate, self.pacing.real_time_factor)
-        self.pub_imu = self.create_publisher(Imu, 'imu/data_raw', qos)
-        self.pub_truth = self.create_publisher(PoseStamped, 'ground_truth/pose', qos)
-        self.pub_clock = self.create_publisher(Clock, '/clock', qos)
+        qos = source_qos(rate, self.pacing.real_time_factor)
+        self.pub_imu = self.create_publisher(Imu, graph.IMU_RAW.name, qos)
+        self.pub_truth = self.create_publisher(PoseStamped, graph.TRUTH_POSE.name, qos)
+        self.pub_clock = self.create_publisher(Clock, graph.CLOCK.name, qos)
         self.get_logger().info(
             f'bag_player: {rec.info.path}: {len(rec.imu)} samples of {p.imu_topic} '
             f'({rate:.1f} Hz), truth {rec.truth_topic or "none"} ({len(rec.truth)}), '
             f'real_time_factor={self.pacing.real_time_factor:g}, clock={p.publish_clock}')
-        pubs = {'imu/data_raw': self.pub_imu,
-                'ground_truth/pose': self.pub_truth,
-                '/clock': self.pub_clock}
+        pubs = dict(zip((t.name for t in graph.PLAYER_DATA),
+                        (self.pub_imu, self.pub_truth, self.pub_clock)))
         self.start_pacing(t_ns=[s for s, _, _ in rec.imu], pacing=self.pacing, publishers=pubs)
 
     def publish_sample(self, k: int) -> None:

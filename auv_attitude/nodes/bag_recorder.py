@@ -54,90 +54,33 @@ the exit code is 1 if the bag could not be closed.  After SIGKILL the ``<output>
 directory remains, with ``INCOMPLETE.txt``; what was flushed (every ``flush_period``) is
 readable with ``bags.read_raw(..., allow_incomplete=True)``.
 
-Parameters (:class:`RecorderParams`, all read-only, documented with their defaults in
-``config/bag_recorder.yaml``): ``output`` (required), ``overwrite``, ``storage``, ``topics``,
-``all_topics``, ``discovery_period``, ``marker_topic``, ``expected_from_marker``,
-``latched_topics``, ``diagnostics_period``, ``flush_period``.
+Parameters (:class:`~auv_attitude.ros.node_params.RecorderParams`, all read-only, documented
+with their defaults in ``config/bag_recorder.yaml``): ``output`` (required), ``overwrite``,
+``storage``, ``topics``, ``all_topics``, ``discovery_period``, ``marker_topic``,
+``expected_from_marker``, ``latched_topics``, ``diagnostics_period``, ``flush_period``.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import json
 import sys
 import time
 
-from auv_attitude import bags, convert
-from auv_attitude.core.params import ConfigError, from_mapping, param
-from auv_attitude.nodes.entry import run_node
-from auv_attitude.nodes.imu_input import take_queued
-from auv_attitude.nodes.ros_params import declare_dataclass
+from auv_attitude import bags
+from auv_attitude.core.params import ConfigError, from_mapping
+from auv_attitude.ros import graph
+from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.entry import run_node
+from auv_attitude.ros.node_params import RecorderParams
+from auv_attitude.ros.qos import lossless_qos
+from auv_attitude.ros.queued import take_queued
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
-
-MARKER_TYPE = 'std_msgs/msg/Header'
-
-
-@dataclasses.dataclass(frozen=True)
-class RecorderParams:
-    """Parameters of ``bag_recorder`` (topic names relative to the node's namespace)."""
-
-    output: str = param('', unit='',
-                        description='Bag directory to write (required; written as '
-                                    '<output>.partial until closed)')
-    overwrite: bool = param(False, unit='',
-                            description='Replace an existing bag at output (else refused)')
-    storage: str = param('mcap', unit='', choices=bags.STORAGES,
-                         description='rosbag2 storage: mcap (the Jazzy default) or sqlite3')
-    topics: tuple = param(('imu/data_raw:sensor_msgs/msg/Imu',
-                           'imu/data_true:sensor_msgs/msg/Imu',
-                           'ground_truth/pose:geometry_msgs/msg/PoseStamped',
-                           '/clock:rosgraph_msgs/msg/Clock',
-                           'launch_sim/finished:std_msgs/msg/Header'), unit='', items=str,
-                          description="Topics to record: 'name:pkg/msg/Type' (subscribed at "
-                                      "start) or 'name' (type discovered from the graph)")
-    all_topics: bool = param(False, unit='',
-                             description='Also record every topic discovered in the graph '
-                                         '(like ros2 bag record -a)')
-    discovery_period: float = param(0.5, unit='s', low=0.05, high=60.0,
-                                    description='Period of the graph polls for topics to '
-                                                'discover and publishers to check')
-    marker_topic: str = param('launch_sim/finished', unit='',
-                              description='End marker (std_msgs/Header, frame_id samples=N); '
-                                          'empty: no marker needed for a complete bag')
-    expected_from_marker: tuple = param(('imu/data_raw', 'imu/data_true', 'ground_truth/pose'),
-                                        unit='', items=str,
-                                        description='Topics that must hold the N messages the '
-                                                    'end marker announces')
-    latched_topics: tuple = param(('launch_sim/finished',), unit='', items=str,
-                                  description='Topics subscribed transient local (latched)')
-    diagnostics_period: float = param(1.0, unit='s', low=0.05, high=60.0,
-                                      description='Period of the /diagnostics messages')
-    flush_period: float = param(0.5, unit='s', low=0.01, high=60.0,
-                                description='Longest time written messages stay in memory; '
-                                            'what a SIGKILL can lose')
-
-
-def message_type(msgtype: str):
-    """
-    Import the rclpy message class of a type name.
-
-    :param msgtype: e.g. ``'sensor_msgs/msg/Imu'``.
-    :return: the class.
-    :raises ConfigError: when the name is malformed or the class cannot be imported.
-    """
-    parts = msgtype.split('/')
-    if len(parts) != 3 or parts[1] != 'msg' or not all(parts):
-        raise ConfigError(f'message type {msgtype!r}: expected package/msg/Name')
-    try:
-        return getattr(importlib.import_module(f'{parts[0]}.msg'), parts[2])
-    except (ImportError, AttributeError) as err:
-        raise ConfigError(f'message type {msgtype!r} cannot be imported: {err}') from err
 
 
 def _qos_words(profile) -> str:
@@ -196,13 +139,13 @@ class BagRecorder(Node):
                     bags.type_hash(msgtype)
                 except bags.BagError as err:
                     raise ConfigError(f"parameter 'topics', entry {entry!r}: {err}") from err
-                message_type(msgtype)
+                graph.message_class(msgtype)
                 given.append((name, msgtype))
             elif name not in self.pending:
                 self.pending.append(name)
         if self.marker and self.marker not in {n for n, _ in given}:
             self.pending = [n for n in self.pending if n != self.marker]
-            given.append((self.marker, MARKER_TYPE))
+            given.append((self.marker, graph.END_MARKER.msgtype))
             record_marker = self.marker in {self._resolve(e.partition(':')[0].strip(), 'topics')
                                             for e in p.topics} or p.all_topics
         else:
@@ -223,7 +166,7 @@ class BagRecorder(Node):
                                          flush_period=p.flush_period)
         except bags.BagError as err:
             raise ConfigError(f"parameter 'output': {err}") from err
-        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.pub_diag = self.create_publisher(DiagnosticArray, graph.DIAGNOSTICS.name, 10)
         self.create_timer(p.diagnostics_period, self._publish_diagnostics)
         self.create_timer(p.flush_period, self._flush)
         self.create_timer(p.discovery_period, self._discover)
@@ -254,11 +197,7 @@ class BagRecorder(Node):
                            for i in publishers)
             durable = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
                           for i in publishers)
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_ALL, depth=1000,
-            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=(DurabilityPolicy.TRANSIENT_LOCAL if durable
-                        else DurabilityPolicy.VOLATILE))
+        return lossless_qos(reliable=reliable, transient_local=durable)
 
     def _subscribe(self, name: str, msgtype: str, qos: QoSProfile, *, record: bool) -> None:
         topic = self.topics[name] = _Topic(name=name, msgtype=msgtype, qos=qos, record=record)
@@ -266,7 +205,7 @@ class BagRecorder(Node):
             incompatible_qos=lambda status, n=name: self._on_incompatible(n, status),
             message_lost=lambda status, n=name: self._on_lost(n, status))
         topic.sub = self.create_subscription(
-            message_type(msgtype), name, lambda raw, t=topic: self._on_message(t, raw), qos,
+            graph.message_class(msgtype), name, lambda raw, t=topic: self._on_message(t, raw), qos,
             event_callbacks=events, raw=True)
 
     def _on_incompatible(self, name: str, status) -> None:
@@ -309,7 +248,7 @@ class BagRecorder(Node):
 
     def _on_marker(self, raw: bytes) -> None:
         try:
-            n = convert.finished_samples(deserialize_message(raw, Header))
+            n = graph.finished_samples(deserialize_message(raw, Header))
         except Exception as err:  # rclpy raises bare errors on bad bytes
             n = None
             self.get_logger().warning(f'{self.marker}: unreadable end marker ({err})')
@@ -342,7 +281,7 @@ class BagRecorder(Node):
             else:
                 try:
                     bags.type_hash(types[0])
-                    message_type(types[0])
+                    graph.message_class(types[0])
                 except (bags.BagError, ConfigError) as err:
                     why = str(err)
             if why is not None:

@@ -31,7 +31,7 @@ Topics (relative names, so a namespace or a remap moves them):
 * ``launch_sim/finished`` (std_msgs/Header, transient local): sent once at the end of the
   scenario; ``stamp`` is the last sample's stamp and ``frame_id`` reads ``samples=<N>``, the
   number of messages published on each data topic, so a subscriber or recorder can tell
-  whether it lost any (:func:`auv_attitude.convert.finished_samples` reads it).
+  whether it lost any (:func:`auv_attitude.ros.graph.finished_samples` reads it).
 
 QoS: every publisher is RELIABLE (a reliable publisher serves both reliable and best-effort
 subscribers), KEEP_ALL when ``real_time_factor`` is 0 (as fast as possible: the writer keeps
@@ -42,35 +42,22 @@ else KEEP_LAST with a depth of one second of samples.
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 import time
 
-from auv_attitude import convert
 from auv_attitude.core import frames, imu_model, vehicle
 from auv_attitude.core.dataset import LaunchConfig, make_launch_data
-from auv_attitude.core.params import ConfigError, from_mapping, param
-from auv_attitude.nodes.entry import run_node
-from auv_attitude.nodes.paced import PacedPublisher, PacingParams, spin_until_done
-from auv_attitude.nodes.ros_params import declare_dataclass
+from auv_attitude.core.params import ConfigError, from_mapping
+from auv_attitude.ros import convert, graph
+from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.entry import run_node
+from auv_attitude.ros.node_params import LaunchSimParams, PacingParams
+from auv_attitude.ros.pacing import PacedPublisher, spin_until_done
+from auv_attitude.ros.qos import source_qos
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
-
-
-@dataclasses.dataclass(frozen=True)
-class LaunchSimParams:
-    """Node-level parameters of ``launch_sim`` (the model's are under vehicle., imu., ...)."""
-
-    rate_hz: float = param(100.0, unit='Hz', low=1.0, high=2000.0,
-                           description='IMU sample rate; the dynamics step must divide 1/rate_hz')
-    seed: int = param(0, unit='', low=0, high=2**31 - 1,
-                      description='Seed of the sensor-error and dispersion draws')
-    sensor_errors: bool = param(True, unit='', description='Apply the IMU error model')
-    disperse: bool = param(False, unit='', description='Draw the launch dispersions')
-    frame_id: str = param('imu_link', unit='', description='frame_id of the IMU messages')
-    world_frame_id: str = param('odom', unit='', description='ENU world frame of the truth')
 
 
 class LaunchSim(PacedPublisher):
@@ -99,15 +86,13 @@ class LaunchSim(PacedPublisher):
             f'real_time_factor={self.pacing.real_time_factor:g}, seed={p.seed}, '
             f'sensor_errors={p.sensor_errors}, disperse={p.disperse}, frame_id={p.frame_id}')
 
-        qos = self.data_qos(p.rate_hz, self.pacing.real_time_factor)
-        self.pub_raw = self.create_publisher(Imu, 'imu/data_raw', qos)
-        self.pub_true = self.create_publisher(Imu, 'imu/data_true', qos)
-        self.pub_pose = self.create_publisher(PoseStamped, 'ground_truth/pose', qos)
-        self.pub_clock = self.create_publisher(Clock, '/clock', qos)
-        pubs = {'imu/data_raw': self.pub_raw,
-                'imu/data_true': self.pub_true,
-                'ground_truth/pose': self.pub_pose,
-                '/clock': self.pub_clock}
+        qos = source_qos(p.rate_hz, self.pacing.real_time_factor)
+        self.pub_raw = self.create_publisher(Imu, graph.IMU_RAW.name, qos)
+        self.pub_true = self.create_publisher(Imu, graph.IMU_TRUE.name, qos)
+        self.pub_pose = self.create_publisher(PoseStamped, graph.TRUTH_POSE.name, qos)
+        self.pub_clock = self.create_publisher(Clock, graph.CLOCK.name, qos)
+        pubs = dict(zip((t.name for t in graph.SIM_DATA),
+                        (self.pub_raw, self.pub_true, self.pub_pose, self.pub_clock)))
         self.start_pacing(t_ns=self.t_ns, pacing=self.pacing, publishers=pubs)
 
     def _prepare(self, data) -> None:
@@ -153,8 +138,8 @@ class LaunchSim(PacedPublisher):
 
     def finished_text(self, wall_s: float) -> str:
         """Return the INFO line logged at the end."""
-        return (f'launch_sim finished: {self.published} samples on each of imu/data_raw, '
-                f'imu/data_true, ground_truth/pose, /clock in {wall_s:.2f} s wall '
+        return (f'launch_sim finished: {self.published} samples on each of '
+                + ', '.join(t.name for t in graph.SIM_DATA) + f' in {wall_s:.2f} s wall '
                 f'(peak |roll| {self.summary["peak_abs_roll_deg"]:.1f} deg)')
 
 

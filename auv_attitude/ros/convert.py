@@ -136,27 +136,3 @@ def pose_arrays(msg) -> tuple[int, np.ndarray]:
     """
     o = msg.pose.orientation
     return stamp_to_ns(msg.header.stamp), np.array([o.x, o.y, o.z, o.w], dtype=float)
-
-
-def finished_frame_id(samples: int) -> str:
-    """
-    Return the ``frame_id`` of a ``launch_sim/finished`` end marker.
-
-    :param samples: number of messages published on each data topic.
-    :return: ``'samples=<N>'``.
-    """
-    return f'samples={int(samples)}'
-
-
-def finished_samples(msg) -> int | None:
-    """
-    Read the sample count of a ``launch_sim/finished`` end marker (std_msgs/Header).
-
-    :param msg: the marker.
-    :return: the number of messages published on each data topic, or None if the marker
-        does not carry one.
-    """
-    key, _, value = str(msg.frame_id).partition('=')
-    if key != 'samples' or not value.isdigit():
-        return None
-    return int(value)

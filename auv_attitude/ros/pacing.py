@@ -18,107 +18,37 @@ Publish a prepared sequence of stamped samples at a paced or an as-fast-as-possi
 The common engine of ``launch_sim`` (a simulated launch) and ``bag_player`` (a recorded one):
 wait for subscribers, publish sample ``k`` when ``stamp_k - stamp_0`` of simulated time has
 passed at ``real_time_factor`` (0: as fast as possible, in blocks), then wait for every
-reliable subscriber to acknowledge everything and send the end marker ``launch_sim/finished``
-(std_msgs/Header, transient local: ``stamp`` = last sample, ``frame_id`` = ``samples=<N>``).
+reliable subscriber to acknowledge everything and send the end marker
+(:data:`auv_attitude.ros.graph.END_MARKER`, std_msgs/Header, transient local: ``stamp`` =
+last sample, ``frame_id`` = ``samples=<N>``).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 import time
 
-from auv_attitude import convert
-from auv_attitude.core.params import ConfigError, param
+from auv_attitude.ros import convert, graph, qos
+from auv_attitude.ros.node_params import PacingParams
+from auv_attitude.ros.waits import parse_wait_for, SubscriberWait
 import numpy as np
 import rclpy
 from rclpy.duration import Duration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 
 #: As fast as possible: longest wait for a reliable subscriber to make room, s (then fail).
 STALL_TIMEOUT_S = 30.0
 
 
-@dataclasses.dataclass(frozen=True)
-class PacingParams:
-    """Pacing and start-condition parameters shared by ``launch_sim`` and ``bag_player``."""
-
-    real_time_factor: float = param(
-        1.0, unit='', low=0.0, high=1000.0,
-        description='Stamp seconds per wall second; 0 publishes as fast as possible '
-                    'without losing messages to subscribers that keep up')
-    wait_for_subscribers: int = param(
-        0, unit='', low=0, high=100,
-        description='Wait until this many subscribers match imu/data_raw before starting')
-    wait_for: tuple = param(
-        (), unit='', items=str,
-        description="More start conditions, entries '<topic>=<n>': wait until that data "
-                    'topic has n subscribers too')
-    wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
-                                description='Give up waiting for subscribers after this long')
-    block_size: int = param(100, unit='samples', low=1, high=100000,
-                            description='As-fast-as-possible mode: samples per timer tick')
-
-
-class SubscriberWait:
-    """Wait until publishers have matched enough subscriptions, or a time-out passes."""
-
-    def __init__(self, wait: dict, timeout: float):
-        """
-        Start waiting now.
-
-        :param wait: {publisher: minimum matched subscriptions}.
-        :param timeout: after this many seconds :meth:`ready` gives up waiting (with a warning).
-        """
-        self.wait = dict(wait)
-        self.timeout = timeout
-        self.start = time.monotonic()
-
-    def ready(self, logger, what: str) -> bool:
-        """
-        Return whether to go on: every publisher is matched, or the time is up.
-
-        :param logger: node logger, for the warning on a time-out.
-        :param what: what happens anyway on a time-out, for the warning.
-        """
-        short = {pub.topic_name: (pub.get_subscription_count(), n)
-                 for pub, n in self.wait.items() if pub.get_subscription_count() < n}
-        if not short:
-            return True
-        if time.monotonic() - self.start < self.timeout:
-            return False
-        logger.warning(f'after {self.timeout:g} s, matched subscribers: ' + ', '.join(
-            f'{t} {have} of {n}' for t, (have, n) in short.items()) + f'; {what} anyway')
-        return True
-
-
 class PacedPublisher(Node):
     """
     Base class: subclasses implement ``publish_sample``.
 
-    Subclasses declare :class:`PacingParams` with their own parameters and call
-    :meth:`start_pacing` at the end of their ``__init__`` once their publishers exist (create
-    them with :meth:`data_qos`).
+    Subclasses declare :class:`~auv_attitude.ros.node_params.PacingParams` with their own
+    parameters and call :meth:`start_pacing` at the end of their ``__init__`` once their
+    publishers exist (created with :func:`auv_attitude.ros.qos.source_qos`).
     """
-
-    def data_qos(self, rate_hz: float, real_time_factor: float) -> QoSProfile:
-        """
-        Return the QoS of the data publishers.
-
-        RELIABLE always; KEEP_ALL in the as-fast-as-possible mode (lossless for subscribers that
-        keep up, because the end waits for their acknowledgements), else KEEP_LAST with one
-        second of samples.
-
-        :param rate_hz: sample rate, Hz.
-        :param real_time_factor: simulated seconds per wall second (0: as fast as possible).
-        """
-        fast = real_time_factor == 0.0
-        return QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                          history=HistoryPolicy.KEEP_ALL if fast else HistoryPolicy.KEEP_LAST,
-                          depth=max(10, int(math.ceil(rate_hz))))
 
     def start_pacing(self, *, t_ns: np.ndarray, pacing: PacingParams,
                      publishers: dict) -> None:
@@ -135,13 +65,12 @@ class PacedPublisher(Node):
         self.n_samples = int(self.t_ns.size)
         self.pacing = pacing
         wait = parse_wait_for(pacing.wait_for, publishers)
-        raw = publishers['imu/data_raw']
+        raw = publishers[graph.IMU_RAW.name]
         wait[raw] = max(wait.get(raw, 0), pacing.wait_for_subscribers)
         self._wait = SubscriberWait(wait, pacing.wait_timeout)
         self._data_pubs = list(publishers.values())
-        latched = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.pub_finished = self.create_publisher(Header, 'launch_sim/finished', latched)
+        self.pub_finished = self.create_publisher(Header, graph.END_MARKER.name,
+                                                  qos.latched_qos())
         self.next_index = 0
         self.published = 0
         self.stalls = 0
@@ -222,30 +151,11 @@ class PacedPublisher(Node):
                     f'{pub.topic_name}: not every subscriber acknowledged every sample')
         msg = Header()
         convert.set_stamp(msg.stamp, int(self.t_ns[-1]) if self.n_samples else 0)
-        msg.frame_id = convert.finished_frame_id(self.published)
+        msg.frame_id = graph.finished_frame_id(self.published)
         self.pub_finished.publish(msg)
         self.get_logger().info(self.finished_text(time.monotonic() - self.start_wall) + (
             f'; {self.stalls} publishes waited for a reliable subscriber to catch up'
             if self.stalls else ''))
-
-
-def parse_wait_for(entries, publishers: dict) -> dict:
-    """
-    Read a ``wait_for`` parameter: entries ``'<topic>=<n>'`` naming the node's data topics.
-
-    :param entries: the parameter value (list of strings).
-    :param publishers: {relative topic name: publisher} of the node.
-    :return: {publisher: n}.
-    :raises ConfigError: on an unknown topic or a malformed entry.
-    """
-    out = {}
-    for entry in entries:
-        topic, sep, n = str(entry).partition('=')
-        if not sep or not n.strip().isdigit() or topic.strip() not in publishers:
-            raise ConfigError(f"parameter 'wait_for': {entry!r} is not <topic>=<count> with "
-                              f'a topic among {", ".join(publishers)}')
-        out[publishers[topic.strip()]] = int(n)
-    return out
 
 
 def spin_until_done(node: PacedPublisher) -> None:

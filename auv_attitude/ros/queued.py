@@ -13,13 +13,11 @@
 # limitations under the License.
 
 """
-How the nodes take ``imu/data_raw``: the input QoS, the output QoS, and batched taking.
+Take what is already queued on a subscription, in batches.
 
-:func:`take_queued` and :func:`handle_queued` work on any subscription (the recorder and the
-benchmark's receiver use them too).
-
-``attitude_estimator`` and the benchmark's ``imu_relay`` share these so that the relay stays
-a fair ceiling: the same subscription, the same publishers, the same way of catching up.
+:func:`take_queued` and :func:`handle_queued` work on any subscription: the estimator, the
+benchmark's relay and receiver take their IMU backlog with them, the recorder drains its
+queues at a stop.
 
 **Batches.** With rclpy's executors, every callback costs one wake-up: the wait set is
 rebuilt and every timer, service and QoS event of the node is checked, which costs more than
@@ -32,49 +30,9 @@ callback behaviour.  Order and content are unchanged; only the wake-ups are fewe
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Callable
 
-from auv_attitude.core.params import param
 from rclpy.exceptions import InvalidHandle
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-#: Smallest depth of the output publishers.
-MIN_PUBLISHER_DEPTH = 100
-
-
-@dataclasses.dataclass(frozen=True)
-class InputParams:
-    """The input subscription's parameters (prefix ``node.``), shared by the IMU nodes."""
-
-    reliability: str = param('best_effort', unit='', choices=('best_effort', 'reliable'),
-                             description='QoS reliability of the imu/data_raw subscription: '
-                                         'best_effort (sensor data) or reliable')
-    depth: int = param(5, unit='messages', low=1, high=100000,
-                       description='QoS depth of the imu/data_raw subscription')
-    max_batch: int = param(
-        100, unit='messages', low=1, high=100000,
-        description='Most queued imu/data_raw messages handled in one executor wake-up '
-                    '(1 = one message per wake-up, as a plain rclpy callback)')
-
-
-def input_qos(p: InputParams) -> QoSProfile:
-    """Return the QoS of the ``imu/data_raw`` subscription."""
-    return QoSProfile(reliability=(ReliabilityPolicy.RELIABLE if p.reliability == 'reliable'
-                                   else ReliabilityPolicy.BEST_EFFORT),
-                      history=HistoryPolicy.KEEP_LAST, depth=p.depth)
-
-
-def output_qos(p: InputParams) -> QoSProfile:
-    """
-    Return the QoS of the output publishers: reliable, depth ``max(100, depth)``.
-
-    Reliable publishers serve reliable and best-effort subscribers alike, and the depth lets
-    a reliable subscriber that falls behind during a burst (a recorder) lose nothing the input
-    kept.
-    """
-    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                      depth=max(MIN_PUBLISHER_DEPTH, p.depth))
 
 
 def take_queued(sub):

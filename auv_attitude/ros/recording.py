@@ -1,0 +1,108 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A recorded launch read from a bag and checked: its IMU stream and its ground truth.
+
+``bag_player`` publishes a recording, the offline replay (:mod:`auv_attitude.replay`) runs the
+estimator over it, and the CLI checks a bag with it before it starts any process.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from auv_attitude import bags
+from auv_attitude.ros import convert, graph
+from geometry_msgs.msg import PoseStamped
+import numpy as np
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import Imu
+
+
+@dataclasses.dataclass
+class Recording:
+    """
+    The IMU stream (and the truth, if any) of a bag, in bag order.
+
+    ``imu`` and ``truth`` are lists of (header stamp ns, bag time ns, CDR bytes).
+    """
+
+    info: bags.BagInfo
+    imu_topic: str
+    truth_topic: str | None
+    imu: list
+    truth: list
+
+
+def _check_topic(info: bags.BagInfo, topic: str, msgtype: str, what: str) -> None:
+    if topic not in info.topics:
+        have = ', '.join(f'{t} ({i.msgtype})' for t, i in sorted(info.topics.items())) or 'none'
+        raise bags.BagError(f'{info.path}: no {what} topic {topic!r} in the bag; its topics: '
+                            f'{have}')
+    if info.topics[topic].msgtype != msgtype:
+        raise bags.BagError(f'{info.path}: topic {topic!r} has type '
+                            f'{info.topics[topic].msgtype}, expected {msgtype}')
+
+
+def load_recording(path, *, imu_topic: str = graph.IMU_RAW.absolute(),
+                   truth_topic: str | None = graph.TRUTH_POSE.absolute(),
+                   allow_incomplete: bool = False) -> Recording:
+    """
+    Open a bag and read its IMU stream and ground truth, checking everything first.
+
+    :param path: bag directory (or its storage file).
+    :param imu_topic: sensor_msgs/Imu topic to replay.
+    :param truth_topic: geometry_msgs/PoseStamped ground truth; None or a topic missing from
+        the bag: no truth (the replay then has nothing to score against).
+    :param allow_incomplete: read a bag marked incomplete (or a killed recording).
+    :return: the recording.
+    :raises bags.BagError: naming the bag and the problem (missing topic, wrong type,
+        corrupt or truncated bag, unreadable message).
+    """
+    info = bags.bag_info(path, allow_incomplete=allow_incomplete)
+    _check_topic(info, imu_topic, graph.IMU_TYPE, 'IMU')
+    if truth_topic and truth_topic in info.topics:
+        _check_topic(info, truth_topic, graph.POSE_TYPE, 'ground-truth')
+    else:
+        truth_topic = None
+    rec = Recording(info=info, imu_topic=imu_topic, truth_topic=truth_topic, imu=[], truth=[])
+    wanted = [imu_topic] + ([truth_topic] if truth_topic else [])
+    for topic, _, t_bag, raw in bags.read_raw(info.path, wanted,
+                                              allow_incomplete=allow_incomplete):
+        cls, target = (Imu, rec.imu) if topic == imu_topic else (PoseStamped, rec.truth)
+        try:
+            msg = deserialize_message(raw, cls)
+        except Exception as err:  # rclpy raises a bare RuntimeError-like error
+            raise bags.BagError(f'{info.path}: message {len(target) + 1} of {topic!r} does '
+                                f'not deserialise as {cls.__name__}: {err}') from err
+        target.append((convert.stamp_to_ns(msg.header.stamp), int(t_bag), raw))
+    if not rec.imu:
+        raise bags.BagError(f'{info.path}: topic {imu_topic!r} has no messages')
+    return rec
+
+
+def truth_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the ground truth of a recording as arrays.
+
+    :param rec: the recording.
+    :return: (t_ns (M,), q_enu_flu (M, 4) xyzw); empty when the bag has no truth.
+    """
+    t, q = [], []
+    for _, _, raw in rec.truth:
+        t_ns, q_k = convert.pose_arrays(deserialize_message(raw, PoseStamped))
+        t.append(t_ns)
+        q.append(q_k)
+    return np.asarray(t, dtype=np.int64), np.asarray(q, dtype=float).reshape(-1, 4)
