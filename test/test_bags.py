@@ -19,13 +19,9 @@ Messages are built and serialised with rclpy (the bytes a raw subscription hands
 graph is needed.
 """
 
-import os
 from pathlib import Path
 import shutil
-import signal
 import sqlite3
-import subprocess
-import sys
 
 from auv_attitude import bags, convert
 from geometry_msgs.msg import PoseStamped
@@ -34,10 +30,10 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Header
+from test_bag_recovery import run_and_kill
 import yaml
 
 pytestmark = pytest.mark.ros
-ROOT = Path(__file__).resolve().parents[1]
 EXT = {'mcap': '.mcap', 'sqlite3': '.db3'}
 # What Jazzy's rclpy advertises for std_msgs/msg/Header (TopicEndpointInfo.topic_type_hash).
 HEADER_RIHS01 = 'RIHS01_f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01'
@@ -272,16 +268,7 @@ time.sleep(120)
 def killed_recording(tmp_path: Path, storage: str, n: int) -> Path:
     """Write n messages in a child process, SIGKILL it; return the final bag path."""
     path = tmp_path / 'run'
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
-    proc = subprocess.Popen([sys.executable, '-c', CHILD, str(path), storage, str(n)],
-                            stdout=subprocess.PIPE, text=True, env=env)
-    try:
-        assert proc.stdout.readline().strip() == 'written'
-    finally:
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
-        proc.stdout.close()
-    assert proc.returncode == -signal.SIGKILL
+    run_and_kill(CHILD, str(path), storage, str(n))
     return path
 
 

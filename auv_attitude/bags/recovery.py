@@ -89,7 +89,7 @@ def _read_mcap(path: Path) -> tuple[dict[int, tuple[str, str]], list[_Raw], int]
         whole = 0  # offset just after the last record read whole
         try:
             for record in StreamReader(src).records:
-                if src.short:  # this record (or its chunk) was read up to the end of the file
+                if src.short:  # read up to the end of the file (StreamReader raises there too)
                     break
                 whole = src.pos
                 if isinstance(record, Schema):
