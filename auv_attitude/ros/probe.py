@@ -43,8 +43,8 @@ class Endpoint:
     kind: str   #: ``'publisher'`` or ``'subscription'``
 
     def __str__(self) -> str:
-        """Return e.g. ``'a subscription of /bag_recorder on /clock'``."""
-        return f'a {self.kind} of {self.node} on {self.topic}'
+        """Return e.g. ``'subscription of /bag_recorder on /clock'``."""
+        return f'{self.kind} of {self.node} on {self.topic}'
 
 
 class GraphProbe:
