@@ -23,7 +23,8 @@ from pathlib import Path
 import shutil
 import sqlite3
 
-from auv_attitude import bags, convert
+from auv_attitude import bags
+from auv_attitude.ros import convert, graph
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
@@ -75,7 +76,7 @@ def write_bag(path: Path, storage: str, n: int = 50) -> list:
                 w.write(topic, t, raw)
                 written.append((topic, msgtype, t, raw))
         marker = Header()
-        marker.frame_id = convert.finished_frame_id(n)
+        marker.frame_id = graph.finished_frame_id(n)
         raw = serialize_message(marker)
         w.write('/launch_sim/finished', written[-1][2] + 1, raw)
         written.append(('/launch_sim/finished', 'std_msgs/msg/Header', written[-1][2] + 1, raw))
@@ -128,7 +129,7 @@ def test_round_trip_gives_back_the_same_bytes_values_counts_and_times(good_bag):
     assert deserialize_message(bags.serialize(msg, msgtype), Imu) == imu(7)
     back = deserialize_message(got[2 * 7 + 1][3], PoseStamped)
     assert convert.pose_arrays(back)[0] == 70_000_000
-    assert convert.finished_samples(bags.deserialize(got[-1][3], got[-1][1])) == 50
+    assert graph.finished_samples(bags.deserialize(got[-1][3], got[-1][1])) == 50
     # The storage file itself is accepted too, and a topic filter without the leading slash.
     assert bags.bag_info(path / ('run' + EXT[storage])).topics == info.topics
     only = list(bags.read_raw(path, ['launch_sim/finished']))
@@ -251,7 +252,8 @@ def test_an_exception_inside_with_closes_the_bag_marked_incomplete(tmp_path, sto
 
 CHILD = r"""
 import sys, time
-from auv_attitude import bags, convert
+from auv_attitude import bags
+from auv_attitude.ros import convert
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu
 w = bags.BagWriter(sys.argv[1], storage=sys.argv[2], flush_every=10, flush_period=3600.0)
