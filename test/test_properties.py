@@ -36,7 +36,6 @@ backwards and leap up to 1e18 ns forwards.  Whatever comes in:
 Examples kept with ``@example`` are the failures hypothesis found (see each one's comment).
 """
 
-import dataclasses
 import functools
 import math
 from pathlib import Path
@@ -226,14 +225,17 @@ def test_stream_survives_hostile_input(method, options, t0, samples):
 
 def test_stream_defence_reports_no_estimate_if_the_core_ever_returned_nan(monkeypatch):
     """Check that a NaN from the core becomes a counted reset and a finite no-estimate."""
-    real_step = stream_mod.scalar_step.step_one
+    real_step = stream_mod.kernel.step
+    o_q = stream_mod.kernel.OUTPUT_SLOTS['q_ned_frd']
+    o_w = stream_mod.kernel.OUTPUT_SLOTS['w_accel']
 
-    def poisoned(*args, **kwargs):
-        state, out = real_step(*args, **kwargs)
-        nan = float('nan')
-        return state, dataclasses.replace(out, q_ned_frd=(nan,) * 4, w_accel=nan, w_gyro=nan)
+    def poisoned(*args):
+        real_step(*args)
+        out = args[-1]
+        out[o_q] = np.nan
+        out[o_w] = np.nan
 
-    monkeypatch.setattr(stream_mod.scalar_step, 'step_one', poisoned)
+    monkeypatch.setattr(stream_mod.kernel, 'step', poisoned)
     s = StreamEstimator(estimators.EstimatorParams(), GUARD)
     res = s.process(0, np.array([0.0, 0.0, G]), np.zeros(3))
     check_result(res)

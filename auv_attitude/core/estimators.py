@@ -18,8 +18,9 @@ Attitude estimators for the launch phase (paper sections 4-6, eqs. (4)-(8)).
 Conventions: body FRD, world NED, Euler ZYX (roll phi, pitch theta nose-up, yaw psi).
 Inputs are the specific force ``f_frd`` in m/s^2 (a level vehicle at rest reads (0, 0, -g))
 and the body rate ``omega_frd`` in rad/s.  Every array carries a leading run axis ``R``: the
-ROS node calls with R = 1, the Monte Carlo with R = 500; both call :func:`step`, so they give
-the same numbers.
+ROS node feeds one sample at a time (:mod:`auv_attitude.core.stream`), the Monte Carlo R = 500
+runs at once (:func:`run`); both go through the one compiled step of
+:mod:`auv_attitude.core.kernel`, so they give the same numbers.
 
 Methods (:data:`METHODS`):
 
@@ -75,29 +76,23 @@ good rate; a non-finite, masked or near-zero specific force gives no acceleromet
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any, Mapping
 
-from auv_attitude.core import frames
+from auv_attitude.core import kernel
 from auv_attitude.core.params import ConfigError, from_mapping, param, validate
 import numpy as np
 
-METHODS = ('accel', 'gyro', 'complementary', 'weighted', 'improved')
-INIT_MODES = ('launcher', 'accel_window')
-GYRO_INTEGRATIONS = ('quaternion', 'euler')
-RATE_INTERPOLATIONS = ('trapezoid', 'hold')
-
-# Maneuver classes reported per sample.
-MANEUVER_INIT = 0  # initialising, no estimate
-MANEUVER_HIGH = 1  # high maneuver: gyro only
-MANEUVER_BLEND = 2  # transition: blending
-MANEUVER_STABLE = 3  # stable: accelerometer trusted
-
 STANDARD_GRAVITY = 9.80665  # m/s^2
-_COS_MIN = 1e-6  # |cos(pitch)| floor in the Euler-rate relation (singular at 90 deg)
-_PITCH_MAX = 0.5 * math.pi - 1e-6  # rad, Euler-integration pitch clip
-_SIG_CLIP = 60.0  # exp() argument clip of the sigmoid
-_F_MIN = 0.1  # fraction of g below which a specific force reading carries no tilt
+
+# The choices and maneuver classes are the kernel's (it codes them); named here for users.
+METHODS = kernel.METHODS
+INIT_MODES = kernel.INIT_MODES
+GYRO_INTEGRATIONS = kernel.GYRO_INTEGRATIONS
+RATE_INTERPOLATIONS = kernel.RATE_INTERPOLATIONS
+MANEUVER_INIT = kernel.MANEUVER_INIT
+MANEUVER_HIGH = kernel.MANEUVER_HIGH
+MANEUVER_BLEND = kernel.MANEUVER_BLEND
+MANEUVER_STABLE = kernel.MANEUVER_STABLE
 
 _PAPER = 'paper sec. 6'
 _LS = 'least-squares fit, auv_attitude.core.tuning (see config/attitude_estimator.yaml)'
@@ -220,34 +215,38 @@ def load_estimator_params(flat: Mapping[str, Any], *, prefix: str = '') -> Estim
 @dataclasses.dataclass(frozen=True)
 class State:
     """
-    Filter state of R runs.
+    Filter state of R runs: ``data`` (R, kernel.N_STATE), one kernel state row per run.
 
-    ``q_ned_frd`` (R, 4) xyzw and ``euler`` (R, 3) rad: the current estimate (both kept so the
-    Euler-form methods do not round-trip through the quaternion); ``x_i`` (R, 2) rad/s
-    complementary integrators (roll, pitch); ``bias`` (R, 3) rad/s gyro-bias estimate, FRD;
-    ``norm_lp`` (R,) low-passed norm error; ``hold`` (R,) s remaining gate hold;
-    ``omega_last`` (R, 3) rad/s last good gyro sample and ``has_omega`` (R,) bool whether
-    there is one; ``initialised`` (R,) bool;
-    ``init_time`` (R,) s and ``init_sum`` (R, 3) m/s^2 of the accel_window accumulator.
+    The named fields of :data:`kernel.STATE_SLOTS` read as views: ``q_ned_frd`` (R, 4) xyzw,
+    ``euler`` (R, 3) rad, ``x_i`` (R, 2) rad/s, ``bias`` (R, 3) rad/s FRD, ``norm_lp`` (R,),
+    ``hold`` (R,) s, ``omega_last`` (R, 3) rad/s, ``has_omega`` (R,) bool,
+    ``initialised`` (R,) bool, ``init_time`` (R,) s, ``init_sum`` (R, 3) m/s^2,
+    ``init_count`` (R,) int.
     """
 
-    q_ned_frd: np.ndarray
-    euler: np.ndarray
-    x_i: np.ndarray
-    bias: np.ndarray
-    norm_lp: np.ndarray
-    hold: np.ndarray
-    omega_last: np.ndarray
-    has_omega: np.ndarray
-    initialised: np.ndarray
-    init_time: np.ndarray
-    init_sum: np.ndarray
-    init_count: np.ndarray
+    data: np.ndarray
+
+    _FLAGS = ('has_omega', 'initialised')
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        """Return the named state field (see the class docstring)."""
+        slot = kernel.STATE_SLOTS.get(name)
+        if slot is None:
+            raise AttributeError(name)
+        v = self.data[:, slot]
+        if slot.stop - slot.start == 1:
+            v = v[:, 0]
+        if name in self._FLAGS:
+            return v != 0.0
+        return v.astype(np.int64) if name == 'init_count' else v
 
     @property
     def runs(self) -> int:
         """Return the number of runs R."""
-        return int(self.euler.shape[0])
+        return int(self.data.shape[0])
+
+
+_OUTPUT_FIELDS = tuple(kernel.OUTPUT_SLOTS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -294,8 +293,19 @@ class BatchOutput:
     state: State
 
 
-_OUTPUT_FIELDS = ('euler', 'q_ned_frd', 'euler_accel', 'w_accel', 'w_gyro', 'maneuver',
-                  'valid', 'norm_error', 'bias')
+def _unpack(out: np.ndarray) -> dict[str, np.ndarray]:
+    """Split kernel output rows (..., N_OUT) into the named fields, with their dtypes."""
+    fields = {}
+    for name, slot in kernel.OUTPUT_SLOTS.items():
+        v = out[..., slot]
+        if slot.stop - slot.start == 1:
+            v = v[..., 0]
+        if name == 'maneuver':
+            v = v.astype(np.int64)
+        elif name == 'valid':
+            v = v != 0.0
+        fields[name] = v
+    return fields
 
 
 def launcher_euler(params: EstimatorParams) -> np.ndarray:
@@ -319,31 +329,33 @@ def init_state(params: EstimatorParams, runs: int) -> State:
     runs = int(runs)
     if runs < 1:
         raise ValueError('runs must be >= 1')
-    euler = np.tile(launcher_euler(params), (runs, 1))
-    return State(
-        q_ned_frd=frames.euler_to_quat(euler), euler=euler, x_i=np.zeros((runs, 2)),
-        bias=np.zeros((runs, 3)), norm_lp=np.zeros(runs), hold=np.zeros(runs),
-        omega_last=np.zeros((runs, 3)), has_omega=np.zeros(runs, dtype=bool),
-        initialised=np.full(runs, params.init_mode == 'launcher'),
-        init_time=np.zeros(runs), init_sum=np.zeros((runs, 3)),
-        init_count=np.zeros(runs, dtype=np.int64))
+    data = np.empty((runs, kernel.N_STATE))
+    p = kernel.pack_params(params)
+    for row in data:
+        kernel.reset(p, row)
+    return State(data)
+
+
+def _vectorised(fn, *args: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Apply a scalar kernel helper element-wise (for analysis and tests, not hot paths)."""
+    res = np.vectorize(fn, otypes=None)(*(np.asarray(a, dtype=float) for a in args))
+    return res if isinstance(res, tuple) else (res,)
 
 
 def accel_tilt(f_frd: np.ndarray) -> np.ndarray:
     """
-    Return roll and pitch from the specific force, eq. (5) with atan2.
+    Return roll and pitch from the specific force, eq. (5) with atan2 (:func:`kernel.accel_tilt`).
 
     :param f_frd: (..., 3) specific force m/s^2, FRD (level at rest: (0, 0, -g)).
     :return: (..., 2) roll in [-pi, pi], pitch in [-pi/2, pi/2], rad.
     """
     f = np.asarray(f_frd, dtype=float)
-    fx, fy, fz = f[..., 0], f[..., 1], f[..., 2]
-    return np.stack([np.arctan2(-fy, -fz), np.arctan2(fx, np.sqrt(fy * fy + fz * fz))], -1)
+    return np.stack(_vectorised(kernel.accel_tilt, f[..., 0], f[..., 1], f[..., 2]), -1)
 
 
 def euler_rates(euler: np.ndarray, omega_frd: np.ndarray) -> np.ndarray:
     """
-    Return ZYX Euler-angle rates of a body rate, eq. (6).
+    Return ZYX Euler-angle rates of a body rate, eq. (6) (:func:`kernel.euler_rates`).
 
     Singular at |pitch| = 90 deg: |cos(pitch)| is floored at 1e-6.
 
@@ -351,14 +363,10 @@ def euler_rates(euler: np.ndarray, omega_frd: np.ndarray) -> np.ndarray:
     :param omega_frd: (..., 3) body rate p, q, r rad/s, FRD.
     :return: (..., 3) roll, pitch, yaw rates rad/s.
     """
-    euler = np.asarray(euler, dtype=float)
+    e = np.asarray(euler, dtype=float)
     w = np.asarray(omega_frd, dtype=float)
-    sp, cp = np.sin(euler[..., 0]), np.cos(euler[..., 0])
-    st, ct = np.sin(euler[..., 1]), np.cos(euler[..., 1])
-    ct = np.where(np.abs(ct) < _COS_MIN, np.copysign(_COS_MIN, ct), ct)
-    p, q, r = w[..., 0], w[..., 1], w[..., 2]
-    a = q * sp + r * cp
-    return np.stack([p + a * st / ct, q * cp - r * sp, a / ct], -1)
+    return np.stack(_vectorised(kernel.euler_rates, e[..., 0], e[..., 1], w[..., 0],
+                                w[..., 1], w[..., 2]), -1)
 
 
 def sigmoid_weight(x: np.ndarray, threshold: float, width: float) -> np.ndarray:
@@ -370,8 +378,7 @@ def sigmoid_weight(x: np.ndarray, threshold: float, width: float) -> np.ndarray:
     :param width: 1/slope, same unit as x, > 0.
     :return: same shape, in (0, 1), monotonically decreasing in x.
     """
-    z = np.clip((np.asarray(x, dtype=float) - threshold) / width, -_SIG_CLIP, _SIG_CLIP)
-    return 1.0 / (1.0 + np.exp(z))
+    return _vectorised(kernel.sigmoid_weight, x, threshold, width)[0]
 
 
 def rate_weight(rate: np.ndarray, threshold: float) -> np.ndarray:
@@ -382,24 +389,36 @@ def rate_weight(rate: np.ndarray, threshold: float) -> np.ndarray:
     :param threshold: rad/s at which the weight reaches 0.
     :return: same shape, in [0, 1]: 1 at rest, 0 at and above the threshold.
     """
-    return np.clip(1.0 - np.asarray(rate, dtype=float) / threshold, 0.0, 1.0)
+    return _vectorised(kernel.rate_weight, rate, threshold)[0]
 
 
-def _where(mask: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Select per run: ``mask`` (R,) broadcast over trailing axes."""
-    return np.where(mask.reshape(mask.shape + (1,) * (a.ndim - 1)), a, b)
+def _sample_dt(t: np.ndarray, runs: int) -> np.ndarray:
+    """Return dt per sample, (R, S), with 0 for the first sample."""
+    t = np.asarray(t, dtype=float)
+    if t.ndim == 1:
+        return np.broadcast_to(np.diff(t, prepend=t[:1]), (runs, t.size))
+    if t.ndim != 2 or t.shape[0] != runs:
+        raise ValueError('t must be (S,) or (R, S)')
+    return np.diff(t, axis=1, prepend=t[:, :1])
 
 
-def _classify(params: EstimatorParams, w_accel: np.ndarray) -> np.ndarray:
-    return np.where(w_accel < params.maneuver_gyro_below, MANEUVER_HIGH,
-                    np.where(w_accel > params.maneuver_accel_above, MANEUVER_STABLE,
-                             MANEUVER_BLEND))
+def _advance(params: EstimatorParams, state: State, f: np.ndarray, w: np.ndarray,
+             dts: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Run the kernel on copies; return (final state rows, output rows (R, S, N_OUT))."""
+    runs, samples = f.shape[:2]
+    s = np.array(state.data, dtype=float, order='C', copy=True)
+    out = np.empty((runs, samples, kernel.N_OUT))
+    kernel.run_batch(kernel.pack_params(params), s, np.ascontiguousarray(f, dtype=float),
+                     np.ascontiguousarray(w, dtype=float),
+                     np.ascontiguousarray(dts, dtype=float),
+                     np.ascontiguousarray(valid, dtype=np.bool_), out)
+    return s, out
 
 
 def step(params: EstimatorParams, state: State, f_frd: np.ndarray, omega_frd: np.ndarray,
          dt: Any, valid_input: np.ndarray | None = None) -> tuple[State, StepOutput]:
     """
-    Advance the estimator by one IMU sample.
+    Advance the estimator by one IMU sample (:func:`kernel.step` for each run).
 
     The attitude in ``state`` refers to the previous sample; ``dt`` is the time since then
     (0 for the very first sample, whose attitude is the initial one).
@@ -413,181 +432,19 @@ def step(params: EstimatorParams, state: State, f_frd: np.ndarray, omega_frd: np
     :return: (new state, output of this sample).
     """
     runs = state.runs
-    f = np.asarray(f_frd, dtype=float).reshape(runs, 3)
-    w = np.asarray(omega_frd, dtype=float).reshape(runs, 3)
-    dt = np.broadcast_to(np.asarray(dt, dtype=float), (runs,))
-    dt = np.where(np.isfinite(dt) & (dt > 0.0), dt, 0.0)
-    g = params.gravity
-
-    ok_w = np.isfinite(w).all(-1)
-    ok_f = np.isfinite(f).all(-1)
-    if valid_input is not None:
-        valid_input = np.broadcast_to(np.asarray(valid_input, dtype=bool), (runs,))
-        ok_w = ok_w & valid_input
-        ok_f = ok_f & valid_input
-    w = _where(ok_w, w, state.omega_last)
-    if params.rate_interpolation == 'trapezoid':
-        w_int = _where(state.has_omega, 0.5 * (state.omega_last + w), w)
-    else:
-        w_int = w
-    f = _where(ok_f, f, np.zeros_like(f))
-    f_norm = np.sqrt(np.sum(f * f, axis=-1))
-    ok_f = ok_f & (f_norm > _F_MIN * g)
-    f = _where(ok_f, f, np.broadcast_to(np.array([0.0, 0.0, -g]), f.shape))
-    f_norm = np.where(ok_f, f_norm, g)
-    norm_error = np.where(ok_f, np.abs(f_norm - g) / g, 1.0)
-    rate = np.sqrt(np.sum(w * w, axis=-1))
-    tilt = accel_tilt(f)
-
-    # The paper's maneuver detector (used by 'weighted', reported by the others).
-    if params.weighted_norm_tau > 0.0:
-        alpha = dt / (params.weighted_norm_tau + dt)
-        norm_lp = np.where(ok_f, state.norm_lp + alpha * (norm_error - state.norm_lp),
-                           state.norm_lp)
-        e_gate = norm_lp
-    else:
-        norm_lp = state.norm_lp
-        e_gate = norm_error
-    w_paper = (sigmoid_weight(e_gate, params.weighted_norm_threshold,
-                              params.weighted_norm_width)
-               * rate_weight(rate, params.weighted_rate_threshold))
-    w_paper = np.where(ok_f, w_paper, 0.0)
-
-    method = params.method
-    x_i, bias, hold = state.x_i, state.bias, state.hold
-    if method == 'improved':
-        q, bias, norm_lp, hold, w_accel = _improved(params, state, f, f_norm, w, w_int, dt,
-                                                    ok_f, norm_error)
-        euler = frames.quat_to_euler(q)
-    else:
-        if params.gyro_integration == 'quaternion':
-            q_pred = frames.quat_integrate_body_rate(state.q_ned_frd, w_int, dt)
-            e_pred = frames.quat_to_euler(q_pred)
-        else:
-            q_pred = None
-            e_pred = state.euler + dt[:, None] * euler_rates(state.euler, w_int)
-            e_pred = np.stack([frames.wrap_angle(e_pred[:, 0]),
-                               np.clip(e_pred[:, 1], -_PITCH_MAX, _PITCH_MAX),
-                               frames.wrap_angle(e_pred[:, 2])], -1)
-        if method == 'gyro':
-            w_accel = np.zeros(runs)
-            euler = e_pred
-            q = q_pred if q_pred is not None else frames.euler_to_quat(euler)
-        else:
-            if method == 'accel':
-                w_accel = ok_f.astype(float)
-                rp = np.where(ok_f[:, None], tilt, e_pred[:, :2])
-            elif method == 'complementary':
-                err = np.where(ok_f[:, None], frames.wrap_angle(tilt - state.euler[:, :2]),
-                               0.0)
-                x_i = state.x_i + params.cf_ki * err * dt[:, None]
-                rp = e_pred[:, :2] + dt[:, None] * (params.cf_kp * err + x_i)
-                w_accel = np.where(ok_f, np.minimum(params.cf_kp * dt, 1.0), 0.0)
-            else:  # weighted, eq. (8) on wrapped differences
-                w_accel = w_paper
-                rp = e_pred[:, :2] + w_accel[:, None] * frames.wrap_angle(tilt - e_pred[:, :2])
-            euler = np.stack([frames.wrap_angle(rp[:, 0]),
-                              np.clip(rp[:, 1], -_PITCH_MAX, _PITCH_MAX), e_pred[:, 2]], -1)
-            q = frames.euler_to_quat(euler)
-
-    maneuver = _classify(params, w_accel)
-    omega_last = w
-    initialised = state.initialised
-    init_time, init_sum, init_count = state.init_time, state.init_sum, state.init_count
-    if params.init_mode == 'accel_window' and not bool(np.all(initialised)):
-        (q, euler, x_i, bias, hold, initialised, init_time, init_sum,
-         init_count) = _accel_window(params, state, q, euler, x_i, bias, hold, f, ok_f,
-                                     norm_error, rate, dt)
-        maneuver = np.where(initialised, maneuver, MANEUVER_INIT)
-        w_accel = np.where(initialised, w_accel, 0.0)
-    new_state = State(q_ned_frd=q, euler=euler, x_i=x_i, bias=bias, norm_lp=norm_lp,
-                      hold=hold, omega_last=omega_last,
-                      has_omega=state.has_omega | ok_w, initialised=initialised,
-                      init_time=init_time, init_sum=init_sum, init_count=init_count)
-    out = StepOutput(euler=euler, q_ned_frd=q, euler_accel=tilt, w_accel=w_accel,
-                     w_gyro=1.0 - w_accel, maneuver=maneuver, valid=initialised.copy(),
-                     norm_error=norm_error, bias=bias)
-    return new_state, out
-
-
-def _improved(params: EstimatorParams, state: State, f: np.ndarray, f_norm: np.ndarray,
-              w: np.ndarray, w_int: np.ndarray, dt: np.ndarray, ok_f: np.ndarray,
-              norm_error: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Gated quaternion filter with bias estimation; returns (q, bias, norm_lp, hold, gate)."""
-    w_c = w - state.bias
-    if params.improved_norm_tau > 0.0:
-        alpha = dt / (params.improved_norm_tau + dt)
-        norm_lp = np.where(ok_f, state.norm_lp + alpha * (norm_error - state.norm_lp),
-                           state.norm_lp)
-    else:
-        norm_lp = norm_error
-    rate = np.sqrt(np.sum(w_c * w_c, axis=-1))
-    gate = (sigmoid_weight(norm_lp, params.improved_norm_threshold, params.improved_norm_width)
-            * rate_weight(rate, params.improved_rate_threshold))
-    gate = np.where(ok_f, gate, 0.0)
-    high = gate < params.maneuver_gyro_below
-    hold = np.where(high, params.improved_hold_time, np.maximum(state.hold - dt, 0.0))
-    gate = np.where(hold > 0.0, 0.0, gate)
-
-    q_pred = frames.quat_integrate_body_rate(state.q_ned_frd, w_int - state.bias, dt)
-    if params.improved_speed > 0.0:
-        u = params.improved_speed
-        f = f - np.stack([np.zeros_like(f_norm), w_c[:, 2] * u, -w_c[:, 1] * u], -1)
-        f_norm = np.sqrt(np.sum(f * f, axis=-1))
-        f_norm = np.where(f_norm > 0.0, f_norm, 1.0)
-    a = -f / f_norm[:, None]  # measured 'down' direction in body axes
-    x, y, z, qw = q_pred[:, 0], q_pred[:, 1], q_pred[:, 2], q_pred[:, 3]
-    # Predicted 'down' (NED z) in body axes: R^T e3 = third row of R_ned_frd.
-    v = np.stack([2.0 * (x * z - y * qw), 2.0 * (y * z + x * qw), 1.0 - 2.0 * (x * x + y * y)],
-                 -1)
-    err = np.cross(a, v)  # rotation (body) that turns v towards a; no yaw component
-    k = (params.improved_kp * gate * dt)[:, None]
-    q = frames.quat_multiply(q_pred, frames.quat_from_rotvec(k * err))
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    bias = np.clip(state.bias - (params.improved_ki * gate * dt)[:, None] * err,
-                   -params.improved_bias_limit, params.improved_bias_limit)
-    return q, bias, norm_lp, hold, gate
-
-
-def _accel_window(params: EstimatorParams, state: State, q: np.ndarray, euler: np.ndarray,
-                  x_i: np.ndarray, bias: np.ndarray, hold: np.ndarray, f: np.ndarray,
-                  ok_f: np.ndarray, norm_error: np.ndarray, rate: np.ndarray, dt: np.ndarray
-                  ) -> tuple[np.ndarray, ...]:
-    """Initialise runs from the first stable accelerometer window."""
-    waiting = ~state.initialised
-    stable = ok_f & (norm_error < params.init_norm_threshold) & (
-        rate < params.init_rate_threshold)
-    init_time = np.where(waiting & stable, state.init_time + dt, 0.0)
-    init_sum = _where(waiting & stable, state.init_sum + f, np.zeros_like(f))
-    init_count = np.where(waiting & stable, state.init_count + 1, 0)
-    ready = waiting & stable & (init_time >= params.init_window)
-    mean_f = init_sum / np.maximum(init_count, 1)[:, None]
-    e0 = np.concatenate([accel_tilt(mean_f), np.full((state.runs, 1),
-                                                     math.radians(params.init_yaw_deg))], -1)
-    placeholder = np.tile(launcher_euler(params), (state.runs, 1))
-    euler = _where(ready, e0, _where(waiting, placeholder, euler))
-    q = _where(waiting, frames.euler_to_quat(euler), q)
-    x_i = _where(waiting, np.zeros_like(x_i), x_i)
-    bias = _where(waiting, np.zeros_like(bias), bias)
-    hold = np.where(waiting, 0.0, hold)
-    initialised = state.initialised | ready
-    return q, euler, x_i, bias, hold, initialised, init_time, init_sum, init_count
-
-
-def _sample_dt(t: np.ndarray, runs: int) -> np.ndarray:
-    """Return dt per sample, (S,) or (S, R), with 0 for the first sample."""
-    t = np.asarray(t, dtype=float)
-    if t.ndim == 1:
-        return np.diff(t, prepend=t[:1])
-    if t.shape[0] != runs:
-        raise ValueError('t must be (S,) or (R, S)')
-    return np.ascontiguousarray(np.diff(t, axis=1, prepend=t[:, :1]).T)
+    f = np.asarray(f_frd, dtype=float).reshape(runs, 1, 3)
+    w = np.asarray(omega_frd, dtype=float).reshape(runs, 1, 3)
+    dts = np.broadcast_to(np.asarray(dt, dtype=float), (runs,)).reshape(runs, 1)
+    valid = (np.ones((runs, 1), dtype=bool) if valid_input is None else
+             np.broadcast_to(np.asarray(valid_input, dtype=bool), (runs,)).reshape(runs, 1))
+    s, out = _advance(params, state, f, w, dts, valid)
+    return State(s), StepOutput(**_unpack(out[:, 0]))
 
 
 def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np.ndarray, *,
         valid_input: np.ndarray | None = None, state: State | None = None) -> BatchOutput:
     """
-    Run the estimator over S samples of R runs (loop over samples, vectorised over runs).
+    Run the estimator over S samples of R runs (:func:`kernel.run_batch`, compiled).
 
     :param params: estimator parameters.
     :param f_frd: (R, S, 3) specific force m/s^2, FRD body.
@@ -603,36 +460,24 @@ def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np
         raise ValueError('f_frd and omega_frd must both be (R, S, 3)')
     runs, samples = f.shape[:2]
     dts = _sample_dt(t, runs)
-    if dts.shape[0] != samples:
+    if dts.shape[1] != samples:
         raise ValueError('t does not match the number of samples')
-    f_s = np.ascontiguousarray(np.moveaxis(f, 1, 0))
-    w_s = np.ascontiguousarray(np.moveaxis(w, 1, 0))
-    v_s = None
-    if valid_input is not None:
-        v_s = np.ascontiguousarray(np.broadcast_to(np.asarray(valid_input, dtype=bool),
-                                                   (runs, samples)).T)
+    valid = (np.ones((runs, samples), dtype=bool) if valid_input is None else
+             np.broadcast_to(np.asarray(valid_input, dtype=bool), (runs, samples)))
     if state is None:
         state = init_state(params, runs)
-    outs = []
-    for k in range(samples):
-        state, out = step(params, state, f_s[k], w_s[k], dts[k],
-                          None if v_s is None else v_s[k])
-        outs.append(out)
-    stacked = {name: np.stack([getattr(o, name) for o in outs], axis=1)
-               for name in _OUTPUT_FIELDS}
-    return BatchOutput(t=np.asarray(t, dtype=float), state=state, **stacked)
+    s, out = _advance(params, state, f, w, dts, valid)
+    return BatchOutput(t=np.asarray(t, dtype=float), state=State(s), **_unpack(out))
 
-
-# --- Plain scalar reference (speed benchmark and cross-check) --------------------------------
 
 def run_reference(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray,
                   t: np.ndarray) -> np.ndarray:
     """
-    Run one estimator sample by sample on plain floats: the per-sample loop of a live node.
+    Run one estimator sample by sample from Python: the per-message path of a live node.
 
-    Each run goes through :func:`auv_attitude.core.scalar_step.step_one` (the hot path of the
-    live node and of the offline replay), one sample at a time; this is the speed baseline of
-    the batched :func:`run` and agrees with it to rounding for every method and option.
+    Each sample is one call of :func:`kernel.step` from the interpreter, as
+    :class:`auv_attitude.core.stream.StreamEstimator` makes it; this is the speed baseline of
+    the compiled batch loop of :func:`run`, and gives the same numbers.
 
     :param params: estimator parameters.
     :param f_frd: (R, S, 3) specific force m/s^2, FRD body.
@@ -640,16 +485,17 @@ def run_reference(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndar
     :param t: (S,) sample times s.
     :return: (R, S, 3) roll, pitch, yaw rad.
     """
-    from auv_attitude.core import scalar_step
     f_all = np.asarray(f_frd, dtype=float).tolist()
     w_all = np.asarray(omega_frd, dtype=float).tolist()
-    dts = _sample_dt(t, len(f_all)).tolist()
-    out = []
+    dts = _sample_dt(t, 1)[0].tolist()
+    p = kernel.pack_params(params)
+    s = np.empty(kernel.N_STATE)
+    out = np.empty(kernel.N_OUT)
+    euler = kernel.OUTPUT_SLOTS['euler']
+    rows = []
     for f_run, w_run in zip(f_all, w_all):
-        state = scalar_step.init_scalar(params)
-        rows = []
+        kernel.reset(p, s)
         for f, w, dt in zip(f_run, w_run, dts):
-            state, res = scalar_step.step_one(params, state, tuple(f), tuple(w), dt)
-            rows.append(res.euler)
-        out.append(rows)
-    return np.array(out, dtype=float).reshape(len(f_all), len(dts), 3)
+            kernel.step(p, s, f[0], f[1], f[2], w[0], w[1], w[2], dt, True, out)
+            rows.append(out[euler].tolist())
+    return np.array(rows, dtype=float).reshape(len(f_all), len(dts), 3)

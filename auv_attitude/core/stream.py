@@ -30,9 +30,27 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from auv_attitude.core import estimators, scalar_step
+from auv_attitude.core import estimators, kernel
 from auv_attitude.core.input_guard import GuardParams, InputGuard, RESET, SKIP
 import numpy as np
+
+_H = math.sqrt(0.5)
+_O_Q = kernel.OUTPUT_SLOTS['q_ned_frd'].start
+_O_WACC = kernel.OUTPUT_SLOTS['w_accel'].start
+_O_WGYRO = kernel.OUTPUT_SLOTS['w_gyro'].start
+_O_MAN = kernel.OUTPUT_SLOTS['maneuver'].start
+_O_VALID = kernel.OUTPUT_SLOTS['valid'].start
+
+
+def _q_ned_frd_to_enu_flu(x: float, y: float, z: float, w: float) -> tuple:
+    """
+    Return ``Q_ENU_NED * q * Q_FRD_FLU`` with w >= 0 (:func:`frames.q_ned_frd_to_enu_flu`).
+
+    The same products in floats, through the kernel's quaternion helpers (no numpy call on
+    the per-message path).
+    """
+    r = kernel.qunit(*kernel.qmul(_H, _H, 0.0, 0.0, *kernel.qmul(x, y, z, w, 1.0, 0.0, 0.0, 0.0)))
+    return (-r[0], -r[1], -r[2], -r[3]) if r[3] < 0.0 else r
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,17 +86,20 @@ class StreamEstimator:
         self.params = params
         self.active = params
         self.guard = InputGuard(guard)
-        self._state = scalar_step.init_scalar(params)
+        self._p = kernel.pack_params(self.active)
+        self._s = np.empty(kernel.N_STATE)
+        self._out = np.empty(kernel.N_OUT)
+        kernel.reset(self._p, self._s)
         self.produced = 0
 
     @property
     def state(self) -> estimators.State:
-        """Return the filter state as an R = 1 :class:`estimators.State` (kept in floats)."""
-        return self._state.to_state()
+        """Return (a copy of) the filter state as an R = 1 :class:`estimators.State`."""
+        return estimators.State(self._s[None].copy())
 
     @state.setter
     def state(self, state: estimators.State) -> None:
-        self._state = scalar_step.Scalar.from_state(state)
+        self._s[:] = state.data[0]
 
     @property
     def counts(self) -> dict:
@@ -97,6 +118,7 @@ class StreamEstimator:
         """
         self.params = params
         self.active = dataclasses.replace(params, init_mode=self.active.init_mode)
+        self._p = kernel.pack_params(self.active)
 
     def count_unreadable(self) -> None:
         """Count a sample that could not even be read (a malformed message)."""
@@ -119,25 +141,27 @@ class StreamEstimator:
             reset = self.guard.last_reset_reason
             self.active = (self.params if reset == 'restart'
                            else dataclasses.replace(self.params, init_mode='accel_window'))
-            self._state = scalar_step.init_scalar(self.active)
-        # estimators.step for one run, in floats (the same arithmetic, ~12x faster at R = 1);
-        # FLU -> FRD is (x, -y, -z).
-        self._state, out = scalar_step.step_one(
-            self.active, self._state, (float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2])),
-            (float(omega_flu[0]), -float(omega_flu[1]), -float(omega_flu[2])),
-            0.0 if dt is None else dt)
-        q = scalar_step.q_ned_frd_to_enu_flu(out.q_ned_frd)
-        valid, w_accel, w_gyro, maneuver = out.valid, out.w_accel, out.w_gyro, out.maneuver
+            self._p = kernel.pack_params(self.active)
+            kernel.reset(self._p, self._s)
+        # The kernel's step for one run; FLU -> FRD is (x, -y, -z).
+        out = self._out
+        kernel.step(self._p, self._s, float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2]),
+                    float(omega_flu[0]), -float(omega_flu[1]), -float(omega_flu[2]),
+                    0.0 if dt is None else float(dt), True, out)
+        o = out.tolist()
+        q = _q_ned_frd_to_enu_flu(*o[_O_Q:_O_Q + 4])
+        valid, w_accel, w_gyro = o[_O_VALID] != 0.0, o[_O_WACC], o[_O_WGYRO]
+        maneuver = int(o[_O_MAN])
         if not all(map(math.isfinite, q + (w_accel, w_gyro))):
             # Defence in depth: the core never produces this; if it did, start over and
             # report no estimate (no NaN may reach a message).
             self.guard.counts['resets'] += 1
-            self._state = scalar_step.init_scalar(self.active)
+            kernel.reset(self._p, self._s)
             valid, w_accel, w_gyro = False, 0.0, 1.0
             maneuver = estimators.MANEUVER_INIT
         if not valid:
             q = (0.0, 0.0, 0.0, 1.0)
         self.produced += 1
         return StreamResult(q_enu_flu=np.array(q),
-                            euler_enu=np.array(scalar_step.quat_to_euler(q)), valid=valid,
+                            euler_enu=np.array(kernel.quat_to_euler(*q)), valid=valid,
                             w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset)

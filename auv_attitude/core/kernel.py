@@ -1,0 +1,507 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The one implementation of every estimator: a compiled step of one run by one sample.
+
+:func:`step` advances the filter of ONE run by ONE IMU sample, in scalar arithmetic compiled
+by numba.  Everything else calls it: :func:`run_batch` loops it over runs and samples inside
+compiled code (the Monte Carlo, R = 500), and :class:`auv_attitude.core.stream.StreamEstimator`
+calls it once per message (the live node and the offline replay, R = 1).  So the paper's logic
+and ours are written once, and the batched and the streaming estimates are the same numbers.
+
+The interface is flat float64 arrays, so that a call costs about a microsecond:
+
+- parameters ``p`` (:data:`N_PARAMS`,), built once by :func:`pack_params` (choices as codes);
+- state ``s`` (:data:`N_STATE`,), one row per run, laid out by :data:`STATE_SLOTS`;
+- output ``out`` (:data:`N_OUT`,), laid out by :data:`OUTPUT_SLOTS`.
+
+Frames and units are those of :mod:`auv_attitude.core.estimators`: body FRD, world NED,
+quaternions xyzw (``q_ned_frd``), angles rad, rates rad/s, specific force m/s^2 (a level
+vehicle at rest reads (0, 0, -g)), times s.  The method descriptions are in that module.
+
+Set ``NUMBA_DISABLE_JIT=1`` to run the same source as plain Python (for a debugger).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+METHODS = ('accel', 'gyro', 'complementary', 'weighted', 'improved')
+INIT_MODES = ('launcher', 'accel_window')
+GYRO_INTEGRATIONS = ('quaternion', 'euler')
+RATE_INTERPOLATIONS = ('trapezoid', 'hold')
+
+# Maneuver classes reported per sample.
+MANEUVER_INIT = 0  # initialising, no estimate
+MANEUVER_HIGH = 1  # high maneuver: gyro only
+MANEUVER_BLEND = 2  # transition: blending
+MANEUVER_STABLE = 3  # stable: accelerometer trusted
+
+COS_MIN = 1e-6  # |cos(pitch)| floor in the Euler-rate relation (singular at 90 deg)
+PITCH_MAX = 0.5 * math.pi - 1e-6  # rad, Euler-integration pitch clip
+SIG_CLIP = 60.0  # exp() argument clip of the sigmoid
+F_MIN = 0.1  # fraction of g below which a specific force reading carries no tilt
+
+_TWO_PI = 2.0 * math.pi
+_NAN = math.nan
+
+
+def _layout(fields: tuple[tuple[str, int], ...]) -> dict[str, slice]:
+    """Return consecutive slices for (name, length) fields."""
+    slots, start = {}, 0
+    for name, length in fields:
+        slots[name] = slice(start, start + length)
+        start += length
+    return slots
+
+
+#: Parameter vector: (EstimatorParams field, kind); 'choice' fields hold the index of the value
+#: in the matching tuple above, 'flag' fields 0/1.
+PARAM_FIELDS = (
+    ('method', METHODS), ('gravity', None), ('gyro_integration', GYRO_INTEGRATIONS),
+    ('rate_interpolation', RATE_INTERPOLATIONS), ('init_mode', INIT_MODES),
+    ('init_roll_deg', None), ('init_pitch_deg', None), ('init_yaw_deg', None),
+    ('init_window', None), ('init_norm_threshold', None), ('init_rate_threshold', None),
+    ('cf_kp', None), ('cf_ki', None),
+    ('weighted_norm_threshold', None), ('weighted_norm_width', None),
+    ('weighted_norm_tau', None), ('weighted_rate_threshold', None),
+    ('maneuver_gyro_below', None), ('maneuver_accel_above', None),
+    ('improved_kp', None), ('improved_ki', None), ('improved_bias_limit', None),
+    ('improved_norm_threshold', None), ('improved_norm_width', None),
+    ('improved_norm_tau', None), ('improved_rate_threshold', None),
+    ('improved_hold_time', None), ('improved_speed', None),
+)
+N_PARAMS = len(PARAM_FIELDS)
+(_P_METHOD, _P_G, _P_GYRO_INT, _P_RATE_INTERP, _P_INIT_MODE, _P_INIT_ROLL, _P_INIT_PITCH,
+ _P_INIT_YAW, _P_INIT_WINDOW, _P_INIT_NORM, _P_INIT_RATE, _P_CF_KP, _P_CF_KI,
+ _P_W_NORM, _P_W_WIDTH, _P_W_TAU, _P_W_RATE, _P_GYRO_BELOW, _P_ACCEL_ABOVE,
+ _P_I_KP, _P_I_KI, _P_I_BIAS_LIMIT, _P_I_NORM, _P_I_WIDTH, _P_I_TAU, _P_I_RATE, _P_I_HOLD,
+ _P_I_SPEED) = range(N_PARAMS)
+
+_ACCEL, _GYRO, _COMPLEMENTARY, _WEIGHTED, _IMPROVED = range(len(METHODS))
+
+#: State row of one run: q_ned_frd (xyzw), euler (roll, pitch, yaw rad), x_i (complementary
+#: integrators roll, pitch, rad/s), bias (gyro-bias estimate rad/s FRD), norm_lp (low-passed
+#: norm error), hold (s of gate hold left), omega_last (last good rate rad/s FRD), has_omega
+#: (0/1), initialised (0/1), init_time (s), init_sum (m/s^2) and init_count of the
+#: accel_window accumulator.
+STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
+                       ('norm_lp', 1), ('hold', 1), ('omega_last', 3), ('has_omega', 1),
+                       ('initialised', 1), ('init_time', 1), ('init_sum', 3),
+                       ('init_count', 1)))
+N_STATE = max(s.stop for s in STATE_SLOTS.values())
+_S_Q, _S_E, _S_XI, _S_BIAS = 0, 4, 7, 9
+_S_NLP, _S_HOLD, _S_WLAST, _S_HASW, _S_INIT, _S_ITIME, _S_ISUM, _S_ICOUNT = (
+    12, 13, 14, 17, 18, 19, 20, 23)
+
+#: Output row of one sample: euler (rad; yaw gyro-propagated), q_ned_frd (xyzw), euler_accel
+#: (accelerometer roll, pitch rad), w_accel, w_gyro (sum 1), maneuver (class code), valid
+#: (0/1), norm_error (|norm(f) - g| / g), bias (rad/s FRD).
+OUTPUT_SLOTS = _layout((('euler', 3), ('q_ned_frd', 4), ('euler_accel', 2), ('w_accel', 1),
+                        ('w_gyro', 1), ('maneuver', 1), ('valid', 1), ('norm_error', 1),
+                        ('bias', 3)))
+N_OUT = max(s.stop for s in OUTPUT_SLOTS.values())
+_O_E, _O_Q, _O_TILT, _O_WACC, _O_WGYRO, _O_MAN, _O_VALID, _O_NERR, _O_BIAS = (
+    0, 3, 7, 9, 10, 11, 12, 13, 14)
+
+
+def _check_layout() -> None:
+    """Fail at import if the hand-written slot indices drift from the layouts."""
+    s, o = STATE_SLOTS, OUTPUT_SLOTS
+    want = (s['q_ned_frd'].start, s['euler'].start, s['x_i'].start, s['bias'].start,
+            s['norm_lp'].start, s['hold'].start, s['omega_last'].start, s['has_omega'].start,
+            s['initialised'].start, s['init_time'].start, s['init_sum'].start,
+            s['init_count'].start, o['euler'].start, o['q_ned_frd'].start,
+            o['euler_accel'].start, o['w_accel'].start, o['w_gyro'].start,
+            o['maneuver'].start, o['valid'].start, o['norm_error'].start, o['bias'].start)
+    have = (_S_Q, _S_E, _S_XI, _S_BIAS, _S_NLP, _S_HOLD, _S_WLAST, _S_HASW, _S_INIT,
+            _S_ITIME, _S_ISUM, _S_ICOUNT, _O_E, _O_Q, _O_TILT, _O_WACC, _O_WGYRO, _O_MAN,
+            _O_VALID, _O_NERR, _O_BIAS)
+    if want != have:
+        raise AssertionError('kernel slot indices do not match STATE_SLOTS / OUTPUT_SLOTS')
+
+
+_check_layout()
+
+
+def pack_params(params) -> np.ndarray:
+    """
+    Return the parameter vector of validated estimator parameters.
+
+    :param params: an :class:`auv_attitude.core.estimators.EstimatorParams`.
+    :return: (N_PARAMS,) float64.
+    """
+    p = np.empty(N_PARAMS)
+    for i, (name, choices) in enumerate(PARAM_FIELDS):
+        value = getattr(params, name)
+        p[i] = choices.index(value) if choices is not None else float(value)
+    return p
+
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+# --- scalar helpers (xyzw quaternions) ---------------------------------------------------------
+
+@_jit
+def wrap(a: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return (a + math.pi) % _TWO_PI - math.pi
+
+
+@_jit
+def _clip(v: float, lo: float, hi: float) -> float:
+    return lo if v < lo else hi if v > hi else v
+
+
+@_jit
+def qmul(ax, ay, az, aw, bx, by, bz, bw):
+    """Return the Hamilton product a * b of two xyzw quaternions."""
+    return (aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz)
+
+
+@_jit
+def qunit(x, y, z, w):
+    """Return a quaternion divided by its norm (NaN for a zero quaternion)."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if n == 0.0:
+        return _NAN, _NAN, _NAN, _NAN
+    return x / n, y / n, z / n, w / n
+
+
+@_jit
+def from_rotvec(rx, ry, rz):
+    """Return the xyzw quaternion of a rotation vector (rad)."""
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if not math.isfinite(angle):
+        return _NAN, _NAN, _NAN, _NAN
+    half = 0.5 * angle
+    k = math.sin(half) / angle if angle > 1e-12 else 0.5 - angle * angle / 48.0
+    return rx * k, ry * k, rz * k, math.cos(half)
+
+
+@_jit
+def integrate(x, y, z, w, wx, wy, wz, dt):
+    """Propagate q_ned_frd by a body rate (rad/s, FRD) held over dt (s): exact exp map."""
+    dx, dy, dz, dw = from_rotvec(wx * dt, wy * dt, wz * dt)
+    x, y, z, w = qmul(x, y, z, w, dx, dy, dz, dw)
+    return qunit(x, y, z, w)
+
+
+@_jit
+def quat_to_euler(x, y, z, w):
+    """Return ZYX roll, pitch, yaw (rad) of an xyzw body-to-world quaternion."""
+    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+            math.asin(_clip(2.0 * (w * y - z * x), -1.0, 1.0)),
+            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
+@_jit
+def euler_to_quat(roll, pitch, yaw):
+    """Return the xyzw quaternion of ZYX Euler angles (rad)."""
+    hr, hp, hy = 0.5 * roll, 0.5 * pitch, 0.5 * yaw
+    cr, sr = math.cos(hr), math.sin(hr)
+    cp, sp = math.cos(hp), math.sin(hp)
+    cy, sy = math.cos(hy), math.sin(hy)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+
+
+@_jit
+def accel_tilt(fx, fy, fz):
+    """Return roll, pitch (rad) from a specific force (FRD), eq. (5) with atan2."""
+    return math.atan2(-fy, -fz), math.atan2(fx, math.sqrt(fy * fy + fz * fz))
+
+
+@_jit
+def euler_rates(roll, pitch, wx, wy, wz):
+    """Return ZYX Euler-angle rates of a body rate (FRD), eq. (6), |cos(pitch)| floored."""
+    sp, cp = math.sin(roll), math.cos(roll)
+    st, ct = math.sin(pitch), math.cos(pitch)
+    if abs(ct) < COS_MIN:
+        ct = math.copysign(COS_MIN, ct)
+    a = wy * sp + wz * cp
+    return wx + a * st / ct, wy * cp - wz * sp, a / ct
+
+
+@_jit
+def sigmoid_weight(x, threshold, width):
+    """Return the decreasing sigmoid 1 / (1 + exp((x - threshold) / width))."""
+    return 1.0 / (1.0 + math.exp(_clip((x - threshold) / width, -SIG_CLIP, SIG_CLIP)))
+
+
+@_jit
+def rate_weight(rate, threshold):
+    """Return the linear rate weight clip(1 - rate / threshold, 0, 1)."""
+    return _clip(1.0 - rate / threshold, 0.0, 1.0)
+
+
+# --- the step ------------------------------------------------------------------------------------
+
+@_jit
+def _reset_state(p, s):
+    """Write the state before the first sample (launcher attitude; see init_state)."""
+    roll = math.radians(p[_P_INIT_ROLL])
+    pitch = math.radians(p[_P_INIT_PITCH])
+    yaw = math.radians(p[_P_INIT_YAW])
+    s[:] = 0.0
+    s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3] = euler_to_quat(roll, pitch, yaw)
+    s[_S_E], s[_S_E + 1], s[_S_E + 2] = roll, pitch, yaw
+    s[_S_INIT] = 1.0 if int(p[_P_INIT_MODE]) == 0 else 0.0
+
+
+@_jit
+def reset(p, s):
+    """
+    Write the state before the first sample into ``s`` (N_STATE,).
+
+    In ``launcher`` mode the run is initialised at the launcher attitude; in ``accel_window``
+    mode it holds that attitude as a placeholder and waits for a stable window.
+    """
+    _reset_state(p, s)
+
+
+@_jit
+def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, norm_error):
+    """Gated quaternion filter; writes q and bias into s, returns (gate, norm_lp, hold)."""
+    bx, by, bz = s[_S_BIAS], s[_S_BIAS + 1], s[_S_BIAS + 2]
+    wcx, wcy, wcz = wx - bx, wy - by, wz - bz
+    tau = p[_P_I_TAU]
+    if tau > 0.0:
+        alpha = dt / (tau + dt)
+        norm_lp = s[_S_NLP] + alpha * (norm_error - s[_S_NLP]) if ok_f else s[_S_NLP]
+    else:
+        norm_lp = norm_error
+    rate = math.sqrt(wcx * wcx + wcy * wcy + wcz * wcz)
+    gate = 0.0
+    if ok_f:
+        gate = (sigmoid_weight(norm_lp, p[_P_I_NORM], p[_P_I_WIDTH])
+                * rate_weight(rate, p[_P_I_RATE]))
+    if gate < p[_P_GYRO_BELOW]:
+        hold = p[_P_I_HOLD]
+    else:
+        hold = max(s[_S_HOLD] - dt, 0.0)
+    if hold > 0.0:
+        gate = 0.0
+    x, y, z, w = integrate(s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3],
+                           ix - bx, iy - by, iz - bz, dt)
+    u = p[_P_I_SPEED]
+    if u > 0.0:
+        fy = fy - wcz * u
+        fz = fz + wcy * u
+        f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+        if not f_norm > 0.0:
+            f_norm = 1.0
+    ax, ay, az = -fx / f_norm, -fy / f_norm, -fz / f_norm  # measured 'down', body axes
+    # Predicted 'down' (NED z) in body axes: R^T e3 = third row of R_ned_frd.
+    vx, vy, vz = 2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)
+    # Rotation (body) that turns v towards a; it has no yaw component.
+    ex, ey, ez = ay * vz - az * vy, az * vx - ax * vz, ax * vy - ay * vx
+    k = p[_P_I_KP] * gate * dt
+    dx, dy, dz, dw = from_rotvec(k * ex, k * ey, k * ez)
+    x, y, z, w = qmul(x, y, z, w, dx, dy, dz, dw)
+    s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3] = qunit(x, y, z, w)
+    ki = p[_P_I_KI] * gate * dt
+    lim = p[_P_I_BIAS_LIMIT]
+    s[_S_BIAS] = _clip(bx - ki * ex, -lim, lim)
+    s[_S_BIAS + 1] = _clip(by - ki * ey, -lim, lim)
+    s[_S_BIAS + 2] = _clip(bz - ki * ez, -lim, lim)
+    return gate, norm_lp, hold
+
+
+@_jit
+def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
+    """
+    Advance one run by one IMU sample, in place.
+
+    The attitude in ``s`` refers to the previous sample; ``dt`` is the time since then (0 for
+    the very first sample, whose attitude is the initial one).  Bad input never poisons the
+    state: a non-finite gyro sample is replaced by the last good rate; a non-finite or
+    near-zero specific force gives no accelerometer correction (weight 0); a non-finite or
+    non-positive ``dt`` propagates nothing; ``valid`` False ignores both sensors.
+
+    :param p: (N_PARAMS,) from :func:`pack_params`.
+    :param s: (N_STATE,) state of the run, updated in place.
+    :param fx: specific force x m/s^2, FRD body (likewise fy, fz).
+    :param wx: body rate x rad/s, FRD body (likewise wy, wz).
+    :param dt: s since the previous sample.
+    :param valid: False to ignore this sample's f and omega.
+    :param out: (N_OUT,) written with this sample's output.
+    """
+    if not (math.isfinite(dt) and dt > 0.0):
+        dt = 0.0
+    g = p[_P_G]
+    method = int(p[_P_METHOD])
+    ok_w = valid and math.isfinite(wx) and math.isfinite(wy) and math.isfinite(wz)
+    ok_f = valid and math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)
+    if not ok_w:
+        wx, wy, wz = s[_S_WLAST], s[_S_WLAST + 1], s[_S_WLAST + 2]
+    if int(p[_P_RATE_INTERP]) == 0 and s[_S_HASW] != 0.0:
+        ix = 0.5 * (s[_S_WLAST] + wx)
+        iy = 0.5 * (s[_S_WLAST + 1] + wy)
+        iz = 0.5 * (s[_S_WLAST + 2] + wz)
+    else:
+        ix, iy, iz = wx, wy, wz
+    if not ok_f:
+        fx = fy = fz = 0.0
+    f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+    ok_f = ok_f and f_norm > F_MIN * g
+    if not ok_f:
+        fx, fy, fz, f_norm = 0.0, 0.0, -g, g
+    norm_error = abs(f_norm - g) / g if ok_f else 1.0
+    rate = math.sqrt(wx * wx + wy * wy + wz * wz)
+    t_roll, t_pitch = accel_tilt(fx, fy, fz)
+
+    # The paper's maneuver detector (used by 'weighted', reported by the others).
+    tau = p[_P_W_TAU]
+    norm_lp = s[_S_NLP]
+    if tau > 0.0:
+        alpha = dt / (tau + dt)
+        if ok_f:
+            norm_lp = norm_lp + alpha * (norm_error - norm_lp)
+        e_gate = norm_lp
+    else:
+        e_gate = norm_error
+    w_paper = 0.0
+    if ok_f:
+        w_paper = (sigmoid_weight(e_gate, p[_P_W_NORM], p[_P_W_WIDTH])
+                   * rate_weight(rate, p[_P_W_RATE]))
+
+    hold = s[_S_HOLD]
+    if method == _IMPROVED:
+        w_accel, norm_lp, hold = _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz,
+                                           dt, ok_f, norm_error)
+        x, y, z, w = s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3]
+        roll, pitch, yaw = quat_to_euler(x, y, z, w)
+    else:
+        quaternion = int(p[_P_GYRO_INT]) == 0
+        if quaternion:
+            x, y, z, w = integrate(s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3],
+                                   ix, iy, iz, dt)
+            roll, pitch, yaw = quat_to_euler(x, y, z, w)
+        else:
+            dr, dp, dy = euler_rates(s[_S_E], s[_S_E + 1], ix, iy, iz)
+            roll = wrap(s[_S_E] + dt * dr)
+            pitch = _clip(s[_S_E + 1] + dt * dp, -PITCH_MAX, PITCH_MAX)
+            yaw = wrap(s[_S_E + 2] + dt * dy)
+            x, y, z, w = euler_to_quat(roll, pitch, yaw)
+        if method == _GYRO:
+            w_accel = 0.0
+        else:
+            if method == _ACCEL:
+                w_accel = 1.0 if ok_f else 0.0
+                if ok_f:
+                    roll, pitch = t_roll, t_pitch
+            elif method == _COMPLEMENTARY:
+                er = wrap(t_roll - s[_S_E]) if ok_f else 0.0
+                ep = wrap(t_pitch - s[_S_E + 1]) if ok_f else 0.0
+                s[_S_XI] += p[_P_CF_KI] * er * dt
+                s[_S_XI + 1] += p[_P_CF_KI] * ep * dt
+                roll = roll + dt * (p[_P_CF_KP] * er + s[_S_XI])
+                pitch = pitch + dt * (p[_P_CF_KP] * ep + s[_S_XI + 1])
+                w_accel = min(p[_P_CF_KP] * dt, 1.0) if ok_f else 0.0
+            else:  # weighted, eq. (8) on wrapped differences
+                w_accel = w_paper
+                roll = roll + w_accel * wrap(t_roll - roll)
+                pitch = pitch + w_accel * wrap(t_pitch - pitch)
+            roll = wrap(roll)
+            pitch = _clip(pitch, -PITCH_MAX, PITCH_MAX)
+            x, y, z, w = euler_to_quat(roll, pitch, yaw)
+        s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3] = x, y, z, w
+
+    if w_accel < p[_P_GYRO_BELOW]:
+        maneuver = MANEUVER_HIGH
+    elif w_accel > p[_P_ACCEL_ABOVE]:
+        maneuver = MANEUVER_STABLE
+    else:
+        maneuver = MANEUVER_BLEND
+
+    if int(p[_P_INIT_MODE]) == 1 and s[_S_INIT] == 0.0:
+        # accel_window: wait for init_window seconds of stable samples, then start from
+        # the mean specific force of the window (yaw from init_yaw_deg).
+        stable = (ok_f and norm_error < p[_P_INIT_NORM] and rate < p[_P_INIT_RATE])
+        if stable:
+            s[_S_ITIME] += dt
+            s[_S_ISUM] += fx
+            s[_S_ISUM + 1] += fy
+            s[_S_ISUM + 2] += fz
+            s[_S_ICOUNT] += 1.0
+        else:
+            s[_S_ITIME] = 0.0
+            s[_S_ISUM] = s[_S_ISUM + 1] = s[_S_ISUM + 2] = 0.0
+            s[_S_ICOUNT] = 0.0
+        ready = stable and s[_S_ITIME] >= p[_P_INIT_WINDOW]
+        yaw = math.radians(p[_P_INIT_YAW])
+        if ready:
+            n = max(s[_S_ICOUNT], 1.0)
+            roll, pitch = accel_tilt(s[_S_ISUM] / n, s[_S_ISUM + 1] / n, s[_S_ISUM + 2] / n)
+        else:
+            roll = math.radians(p[_P_INIT_ROLL])
+            pitch = math.radians(p[_P_INIT_PITCH])
+        x, y, z, w = euler_to_quat(roll, pitch, yaw)
+        s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3] = x, y, z, w
+        s[_S_XI] = s[_S_XI + 1] = 0.0
+        s[_S_BIAS] = s[_S_BIAS + 1] = s[_S_BIAS + 2] = 0.0
+        hold = 0.0
+        if ready:
+            s[_S_INIT] = 1.0
+        else:
+            maneuver = MANEUVER_INIT
+            w_accel = 0.0
+
+    s[_S_E], s[_S_E + 1], s[_S_E + 2] = roll, pitch, yaw
+    s[_S_NLP] = norm_lp
+    s[_S_HOLD] = hold
+    s[_S_WLAST], s[_S_WLAST + 1], s[_S_WLAST + 2] = wx, wy, wz
+    if ok_w:
+        s[_S_HASW] = 1.0
+
+    out[_O_E], out[_O_E + 1], out[_O_E + 2] = roll, pitch, yaw
+    out[_O_Q], out[_O_Q + 1], out[_O_Q + 2], out[_O_Q + 3] = x, y, z, w
+    out[_O_TILT], out[_O_TILT + 1] = t_roll, t_pitch
+    out[_O_WACC] = w_accel
+    out[_O_WGYRO] = 1.0 - w_accel
+    out[_O_MAN] = maneuver
+    out[_O_VALID] = s[_S_INIT]
+    out[_O_NERR] = norm_error
+    out[_O_BIAS], out[_O_BIAS + 1], out[_O_BIAS + 2] = (s[_S_BIAS], s[_S_BIAS + 1],
+                                                        s[_S_BIAS + 2])
+
+
+@_jit
+def run_batch(p, s, f, w, dts, valid, out):
+    """
+    Run :func:`step` over S samples of R runs, in place.
+
+    :param p: (N_PARAMS,) from :func:`pack_params`.
+    :param s: (R, N_STATE) state, updated in place to the state after the last sample.
+    :param f: (R, S, 3) specific force m/s^2, FRD body.
+    :param w: (R, S, 3) body rate rad/s, FRD body.
+    :param dts: (R, S) s since the previous sample (0 for the first).
+    :param valid: (R, S) bool, False to ignore a sample.
+    :param out: (R, S, N_OUT) written with every sample's output.
+    """
+    runs, samples = f.shape[0], f.shape[1]
+    for r in range(runs):
+        sr = s[r]
+        for k in range(samples):
+            step(p, sr, f[r, k, 0], f[r, k, 1], f[r, k, 2], w[r, k, 0], w[r, k, 1],
+                 w[r, k, 2], dts[r, k], valid[r, k], out[r, k])

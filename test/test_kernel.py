@@ -1,0 +1,150 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The one estimator kernel: batched runs and the per-sample stream give the same numbers."""
+
+import itertools
+import math
+
+from auv_attitude.core import estimators as est, frames, kernel
+from auv_attitude.core import stream as stream_mod
+from auv_attitude.core.input_guard import GuardParams
+from auv_attitude.core.stream import StreamEstimator
+import numpy as np
+import pytest
+
+G0 = est.STANDARD_GRAVITY
+RATE = 128.0  # Hz: the stamps' dt (ns * 1e-9) and diff(t) are then the same double
+
+
+def _launch_like(samples: int = 600, seed: int = 4) -> tuple[np.ndarray, ...]:
+    """Return (t, f_frd, omega_frd) of a roll excursion with surge, noise and bad samples."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(samples) / RATE
+    roll = np.radians(110.0) * np.sin(np.pi * np.clip(t / 2.0, 0.0, 1.0)) ** 2
+    euler = np.stack([roll, 0.05 * np.sin(t), 0.1 * t], -1)
+    q = frames.euler_to_quat(euler)
+    f = frames.quat_rotate_inverse(q, np.array([0.0, 0.0, -G0]))
+    f[:, 0] += np.where(t < 2.0, -3.0, 0.0)  # surge: accelerometer tilt wrong early
+    omega = np.gradient(euler, t, axis=0)  # near enough to a body rate for this test
+    f += rng.normal(0.0, 0.01, f.shape)
+    omega += rng.normal(0.0, 0.003, omega.shape) + 0.005
+    return t, f, omega
+
+
+CASES = [{'method': m, 'gyro_integration': g, 'init_mode': i, 'init_norm_threshold': 0.05,
+          'init_rate_threshold': 2.0, 'improved_ki': 0.02, 'weighted_norm_tau': 0.05}
+         for m, g, i in itertools.product(est.METHODS, est.GYRO_INTEGRATIONS, est.INIT_MODES)]
+
+
+@pytest.mark.parametrize('case', CASES, ids=lambda c: '-'.join(
+    str(c[k]) for k in ('method', 'gyro_integration', 'init_mode')))
+def test_batch_and_stream_give_the_same_estimates_value_for_value(case):
+    """The compiled batch loop and the per-message stream path run one step: equal bits."""
+    t, f, omega = _launch_like()
+    params = est.EstimatorParams(**case)
+    batch = est.run(params, f[None], omega[None], t)
+    stream = StreamEstimator(params, GuardParams())
+    got = []
+    assert np.all(np.diff(t) == 1.0 / RATE)
+    for k in range(t.size):
+        res = stream.process(k * 7812500, frames.frd_to_flu(f[k]),
+                             frames.frd_to_flu(omega[k]))
+        got.append((res.q_enu_flu, res.w_accel, res.maneuver, res.valid))
+    q_batch = np.array([stream_mod._q_ned_frd_to_enu_flu(*q) for q in batch.q_ned_frd[0]])
+    valid = batch.valid[0]
+    assert valid.any()
+    q_stream = np.array([g[0] for g in got])
+    np.testing.assert_array_equal(q_stream[valid], q_batch[valid])
+    np.testing.assert_array_equal([g[1] for g in got], batch.w_accel[0])
+    np.testing.assert_array_equal([g[2] for g in got], batch.maneuver[0])
+    np.testing.assert_array_equal([g[3] for g in got], valid)
+
+
+def test_reference_loop_equals_batch_and_runs_are_independent():
+    """Per-sample calls from Python equal the compiled loop; a run ignores its neighbours."""
+    t, f, omega = _launch_like(300)
+    f2 = np.stack([f, f[::-1], f])
+    w2 = np.stack([omega, -omega, omega])
+    params = est.EstimatorParams(method='improved', improved_ki=0.05)
+    batch = est.run(params, f2, w2, t)
+    np.testing.assert_array_equal(est.run_reference(params, f2, w2, t), batch.euler)
+    np.testing.assert_array_equal(batch.euler[0], batch.euler[2])
+    assert not np.array_equal(batch.euler[0], batch.euler[1])
+
+
+def test_state_views_follow_the_kernel_layout():
+    """Each named state field reads its own slots; launcher mode starts initialised."""
+    p = est.EstimatorParams(init_roll_deg=30.0, init_pitch_deg=-10.0, init_yaw_deg=45.0)
+    s = est.init_state(p, 2)
+    assert s.runs == 2 and s.data.shape == (2, kernel.N_STATE)
+    np.testing.assert_allclose(s.euler, np.radians([[30.0, -10.0, 45.0]] * 2))
+    np.testing.assert_allclose(frames.quat_to_euler(s.q_ned_frd), s.euler, atol=1e-12)
+    assert s.initialised.all() and s.initialised.dtype == bool
+    assert not s.has_omega.any() and s.init_count.dtype == np.int64
+    waiting = est.init_state(est.EstimatorParams(init_mode='accel_window'), 1)
+    assert not waiting.initialised.any()
+    with pytest.raises(AttributeError):
+        s.no_such_field  # noqa: B018
+
+
+def test_parameter_vector_codes_every_choice_and_value():
+    """pack_params writes each field at its index, choices as their position."""
+    p = est.EstimatorParams(method='complementary', gyro_integration='euler', cf_kp=0.25)
+    v = kernel.pack_params(p)
+    names = [name for name, _ in kernel.PARAM_FIELDS]
+    assert v.shape == (kernel.N_PARAMS,)
+    assert v[names.index('method')] == est.METHODS.index('complementary')
+    assert v[names.index('gyro_integration')] == 1
+    assert v[names.index('cf_kp')] == 0.25
+    numeric = {f for f, c in kernel.PARAM_FIELDS if c is None}
+    assert all(isinstance(getattr(p, n), float) for n in numeric)
+
+
+def test_step_input_rules_nan_and_dt():
+    """Non-finite dt propagates nothing; a NaN rate reuses the last good one; invalid skips."""
+    p = kernel.pack_params(est.EstimatorParams(method='gyro', rate_interpolation='hold'))
+    s = np.empty(kernel.N_STATE)
+    out = np.empty(kernel.N_OUT)
+    kernel.reset(p, s)
+    roll = kernel.OUTPUT_SLOTS['euler'].start
+    kernel.step(p, s, 0.0, 0.0, -G0, 1.0, 0.0, 0.0, math.nan, True, out)
+    assert out[roll] == 0.0
+    kernel.step(p, s, 0.0, 0.0, -G0, 1.0, 0.0, 0.0, 0.01, True, out)
+    assert out[roll] == pytest.approx(0.01, abs=1e-12)
+    kernel.step(p, s, 0.0, 0.0, -G0, math.nan, 0.0, 0.0, 0.01, True, out)
+    assert out[roll] == pytest.approx(0.02, abs=1e-12)
+    kernel.step(p, s, math.inf, 0.0, -G0, 5.0, 0.0, 0.0, 0.01, False, out)
+    assert out[roll] == pytest.approx(0.03, abs=1e-12)  # invalid: last good rate, no accel
+    assert np.isfinite(out).all()
+
+
+def test_scalar_quaternion_helpers_equal_the_frames_module():
+    """The kernel's float helpers and the vectorised frames functions agree to rounding."""
+    rng = np.random.default_rng(7)
+    e = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi], (50, 3))
+    q = frames.euler_to_quat(e)
+    b = frames.euler_to_quat(e[::-1])
+    rv = rng.normal(0.0, 1.0, (50, 3))
+    for k in range(50):
+        np.testing.assert_allclose(kernel.euler_to_quat(*e[k]), q[k], atol=1e-15)
+        np.testing.assert_allclose(kernel.quat_to_euler(*q[k]), frames.quat_to_euler(q[k]),
+                                   atol=1e-12)
+        np.testing.assert_allclose(kernel.qmul(*q[k], *b[k]), frames.quat_multiply(q[k], b[k]),
+                                   atol=1e-15)
+        np.testing.assert_allclose(kernel.from_rotvec(*rv[k]), frames.quat_from_rotvec(rv[k]),
+                                   atol=1e-15)
+        np.testing.assert_allclose(stream_mod._q_ned_frd_to_enu_flu(*q[k]),
+                                   frames.q_ned_frd_to_enu_flu(q[k]), atol=1e-15)
+    assert kernel.wrap(math.pi) == -math.pi and kernel.wrap(-3 * math.pi) == -math.pi
