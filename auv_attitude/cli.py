@@ -219,6 +219,7 @@ def _progress(prefix: str):
 
 def cmd_montecarlo(args) -> int:
     """Run N launches and all estimators; print Table 2; write json, plots, npz."""
+    from auv_attitude import montecarlo_report
     from auv_attitude.core import montecarlo
     targets = [p for p in (args.json, args.export) if p is not None]
     if args.json is not None and args.export is not None and (
@@ -240,7 +241,7 @@ def cmd_montecarlo(args) -> int:
     result = montecarlo.run_montecarlo(config, params, runs=args.runs, seed=args.seed,
                                        rate_hz=args.rate_hz, disperse=args.disperse,
                                        progress=say)
-    print(montecarlo.format_table(result), flush=True)
+    print(montecarlo_report.format_table(result), flush=True)
     extra = {'config_files': {'launch_sim': str(sim_path), 'attitude_estimator': str(est_path)},
              'duration_override_s': args.duration}
     if args.budget:
@@ -249,7 +250,7 @@ def cmd_montecarlo(args) -> int:
                                          rate_hz=args.rate_hz, disperse=args.disperse,
                                          progress=say)
         print()
-        print(montecarlo.format_budget(budget), flush=True)
+        print(montecarlo_report.format_budget(budget), flush=True)
         extra['error_budget'] = budget
     if args.plots is not None:
         from auv_attitude import plots
@@ -258,10 +259,11 @@ def cmd_montecarlo(args) -> int:
             say(f'wrote {path}')
     if args.export is not None:
         say(f'writing {args.export} ...')
-        montecarlo.export_npz(result, args.export)
+        montecarlo_report.export_npz(result, args.export)
         say(f'wrote {args.export}')
     if args.json is not None:
-        montecarlo.write_json(montecarlo.to_json_dict(result, extra=extra), args.json)
+        montecarlo_report.write_json(montecarlo_report.to_json_dict(result, extra=extra),
+                                     args.json)
         say(f'wrote {args.json}')
     timings = ', '.join(f'{k} {v:.2f} s' for k, v in result.timings.items())
     say(f'done: {timings}')
@@ -270,6 +272,7 @@ def cmd_montecarlo(args) -> int:
 
 def cmd_bench(args) -> int:
     """Time the batched estimators and their speed-up over the plain Python loop."""
+    from auv_attitude import montecarlo_report
     from auv_attitude.core import montecarlo
     _, config = _launch_config(args.config_sim)
     _, params = _estimator_params(args.config_estimator)
@@ -277,9 +280,9 @@ def cmd_bench(args) -> int:
     bench = montecarlo.benchmark(config, params, runs=args.runs, seed=args.seed,
                                  rate_hz=args.rate_hz, ref_runs=args.ref_runs,
                                  progress=_progress('bench'))
-    print(montecarlo.format_benchmark(bench), flush=True)
+    print(montecarlo_report.format_benchmark(bench), flush=True)
     if args.json is not None:
-        montecarlo.write_json(bench, args.json)
+        montecarlo_report.write_json(bench, args.json)
     return 0
 
 

@@ -150,7 +150,7 @@ class EstimatorParams:
         0.003, unit='', low=0.0, high=1.0, source=_PAPER + ' (0.3 %)',
         description='weighted: |norm(f) - g| / g at which the sigmoid accel weight is 1/2')
     weighted_norm_width: float = param(
-        0.0005, unit='', low=1e-6, high=1.0, source='research notes 5.6',
+        0.0005, unit='', low=1e-6, high=1.0, source='design; the paper gives no width',
         description='weighted: sigmoid width (1/slope) in units of |norm(f) - g| / g')
     weighted_norm_tau: float = param(
         0.0, unit='s', low=0.0, high=10.0, source=_PAPER + ' (no filter)',
@@ -177,10 +177,10 @@ class EstimatorParams:
         0.003, unit='', low=0.0, high=1.0, source=_PAPER + ' (0.3 %)',
         description='improved: low-passed |norm(f) - g| / g at which the gate is 1/2')
     improved_norm_width: float = param(
-        0.0005, unit='', low=1e-6, high=1.0, source='research notes 5.6',
+        0.0005, unit='', low=1e-6, high=1.0, source='design; the paper gives no width',
         description='improved: sigmoid width of the norm gate')
     improved_norm_tau: float = param(
-        0.2, unit='s', low=0.0, high=10.0, source='research notes 5.6',
+        0.2, unit='s', low=0.0, high=10.0, source='design (the paper has no low-pass)',
         description='improved: low-pass time constant of the norm error (0 = raw)')
     improved_rate_threshold: float = param(
         0.1, unit='rad/s', low=1e-6, high=100.0, source=_PAPER,

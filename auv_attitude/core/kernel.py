@@ -505,3 +505,40 @@ def run_batch(p, s, f, w, dts, valid, out):
         for k in range(samples):
             step(p, sr, f[r, k, 0], f[r, k, 1], f[r, k, 2], w[r, k, 0], w[r, k, 1],
                  w[r, k, 2], dts[r, k], valid[r, k], out[r, k])
+
+
+def warm() -> float:
+    """
+    Compile (or load from numba's on-disk cache) every entry point called from Python.
+
+    The first call in a fresh checkout or install compiles for tens of seconds; afterwards
+    each process loads the cached machine code.  The Makefile and the test session call this
+    once, so that the node processes a run starts do not all compile at once.
+
+    :return: seconds it took.
+    """
+    import time
+    t0 = time.perf_counter()
+    p = np.zeros(N_PARAMS)
+    p[_P_G] = 9.80665
+    p[_P_W_WIDTH] = p[_P_I_WIDTH] = p[_P_W_RATE] = p[_P_I_RATE] = 1.0
+    s = np.zeros((1, N_STATE))
+    out = np.zeros((1, 1, N_OUT))
+    reset(p, s[0])
+    step(p, s[0], 0.0, 0.0, -9.8, 0.0, 0.0, 0.0, 0.01, True, out[0, 0])
+    run_batch(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)),
+              np.ones((1, 1), dtype=np.bool_), out)
+    qunit(*qmul(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0))
+    quat_to_euler(0.0, 0.0, 0.0, 1.0)
+    euler_to_quat(0.0, 0.0, 0.0)
+    from_rotvec(0.0, 0.0, 0.0)
+    accel_tilt(0.0, 0.0, -9.8)
+    euler_rates(0.0, 0.0, 0.0, 0.0, 0.0)
+    sigmoid_weight(0.0, 0.0, 1.0)
+    rate_weight(0.0, 1.0)
+    wrap(0.0)
+    return time.perf_counter() - t0
+
+
+if __name__ == '__main__':
+    print(f'auv_attitude: estimator kernel ready in {warm():.1f} s')
