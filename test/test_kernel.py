@@ -18,7 +18,6 @@ import itertools
 import math
 
 from auv_attitude.core import estimators as est, frames, kernel
-from auv_attitude.core import stream as stream_mod
 from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.stream import StreamEstimator
 import numpy as np
@@ -62,7 +61,12 @@ def test_batch_and_stream_give_the_same_estimates_value_for_value(case):
         res = stream.process(k * 7812500, frames.frd_to_flu(f[k]),
                              frames.frd_to_flu(omega[k]))
         got.append((res.q_enu_flu, res.w_accel, res.maneuver, res.valid))
-    q_batch = np.array([stream_mod._q_ned_frd_to_enu_flu(*q) for q in batch.q_ned_frd[0]])
+    q_batch = np.empty((t.size, 4))
+    pose, out = np.empty(7), np.empty(kernel.N_OUT)
+    for k, q in enumerate(batch.q_ned_frd[0]):
+        out[kernel.OUTPUT_SLOTS['q_ned_frd']] = q
+        kernel.enu_pose(out, pose)
+        q_batch[k] = pose[:4]
     valid = batch.valid[0]
     assert valid.any()
     q_stream = np.array([g[0] for g in got])
@@ -145,6 +149,11 @@ def test_scalar_quaternion_helpers_equal_the_frames_module():
                                    atol=1e-15)
         np.testing.assert_allclose(kernel.from_rotvec(*rv[k]), frames.quat_from_rotvec(rv[k]),
                                    atol=1e-15)
-        np.testing.assert_allclose(stream_mod._q_ned_frd_to_enu_flu(*q[k]),
-                                   frames.q_ned_frd_to_enu_flu(q[k]), atol=1e-15)
+        out = np.zeros(kernel.N_OUT)
+        out[kernel.OUTPUT_SLOTS['q_ned_frd']] = q[k]
+        pose = np.empty(7)
+        kernel.enu_pose(out, pose)
+        q_enu = frames.q_ned_frd_to_enu_flu(q[k])
+        np.testing.assert_allclose(pose[:4], q_enu, atol=1e-15)
+        np.testing.assert_allclose(pose[4:], frames.quat_to_euler(q_enu), atol=1e-12)
     assert kernel.wrap(math.pi) == -math.pi and kernel.wrap(-3 * math.pi) == -math.pi

@@ -254,6 +254,27 @@ def rate_weight(rate, threshold):
     return _clip(1.0 - rate / threshold, 0.0, 1.0)
 
 
+_H = math.sqrt(0.5)
+
+
+@_jit
+def enu_pose(out, pose):
+    """
+    Write the ROS attitude of a step's output: ``pose`` (7,) = q_enu_flu xyzw (w >= 0), roll,
+    pitch, yaw rad (REP 103), from ``out`` (N_OUT,) of :func:`step`.
+
+    ``R_enu_flu = C R_ned_frd D`` as :func:`auv_attitude.core.frames.q_ned_frd_to_enu_flu`,
+    in floats, so the per-message path makes one compiled call for it.
+    """
+    x, y, z, w = qmul(out[_O_Q], out[_O_Q + 1], out[_O_Q + 2], out[_O_Q + 3],
+                      1.0, 0.0, 0.0, 0.0)
+    x, y, z, w = qunit(*qmul(_H, _H, 0.0, 0.0, x, y, z, w))
+    if w < 0.0:
+        x, y, z, w = -x, -y, -z, -w
+    pose[0], pose[1], pose[2], pose[3] = x, y, z, w
+    pose[4], pose[5], pose[6] = quat_to_euler(x, y, z, w)
+
+
 # --- the step ------------------------------------------------------------------------------------
 
 @_jit
@@ -529,6 +550,7 @@ def warm() -> float:
     run_batch(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)),
               np.ones((1, 1), dtype=np.bool_), out)
     qunit(*qmul(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0))
+    enu_pose(out[0, 0], np.zeros(7))
     quat_to_euler(0.0, 0.0, 0.0, 1.0)
     euler_to_quat(0.0, 0.0, 0.0)
     from_rotvec(0.0, 0.0, 0.0)

@@ -34,23 +34,11 @@ from auv_attitude.core import estimators, kernel
 from auv_attitude.core.input_guard import GuardParams, InputGuard, RESET, SKIP
 import numpy as np
 
-_H = math.sqrt(0.5)
-_O_Q = kernel.OUTPUT_SLOTS['q_ned_frd'].start
 _O_WACC = kernel.OUTPUT_SLOTS['w_accel'].start
 _O_WGYRO = kernel.OUTPUT_SLOTS['w_gyro'].start
 _O_MAN = kernel.OUTPUT_SLOTS['maneuver'].start
 _O_VALID = kernel.OUTPUT_SLOTS['valid'].start
-
-
-def _q_ned_frd_to_enu_flu(x: float, y: float, z: float, w: float) -> tuple:
-    """
-    Return ``Q_ENU_NED * q * Q_FRD_FLU`` with w >= 0 (:func:`frames.q_ned_frd_to_enu_flu`).
-
-    The same products in floats, through the kernel's quaternion helpers (no numpy call on
-    the per-message path).
-    """
-    r = kernel.qunit(*kernel.qmul(_H, _H, 0.0, 0.0, *kernel.qmul(x, y, z, w, 1.0, 0.0, 0.0, 0.0)))
-    return (-r[0], -r[1], -r[2], -r[3]) if r[3] < 0.0 else r
+_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,6 +77,7 @@ class StreamEstimator:
         self._p = kernel.pack_params(self.active)
         self._s = np.empty(kernel.N_STATE)
         self._out = np.empty(kernel.N_OUT)
+        self._pose = np.empty(7)
         kernel.reset(self._p, self._s)
         self.produced = 0
 
@@ -148,20 +137,22 @@ class StreamEstimator:
         kernel.step(self._p, self._s, float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2]),
                     float(omega_flu[0]), -float(omega_flu[1]), -float(omega_flu[2]),
                     0.0 if dt is None else float(dt), True, out)
+        kernel.enu_pose(out, self._pose)
         o = out.tolist()
-        q = _q_ned_frd_to_enu_flu(*o[_O_Q:_O_Q + 4])
+        pose = self._pose.tolist()
         valid, w_accel, w_gyro = o[_O_VALID] != 0.0, o[_O_WACC], o[_O_WGYRO]
         maneuver = int(o[_O_MAN])
-        if not all(map(math.isfinite, q + (w_accel, w_gyro))):
+        if not all(map(math.isfinite, pose + [w_accel, w_gyro])):
             # Defence in depth: the core never produces this; if it did, start over and
             # report no estimate (no NaN may reach a message).
             self.guard.counts['resets'] += 1
             kernel.reset(self._p, self._s)
             valid, w_accel, w_gyro = False, 0.0, 1.0
             maneuver = estimators.MANEUVER_INIT
-        if not valid:
-            q = (0.0, 0.0, 0.0, 1.0)
         self.produced += 1
-        return StreamResult(q_enu_flu=np.array(q),
-                            euler_enu=np.array(kernel.quat_to_euler(*q)), valid=valid,
+        if valid:
+            q_enu_flu, euler_enu = np.array(pose[:4]), np.array(pose[4:])
+        else:
+            q_enu_flu, euler_enu = _IDENTITY.copy(), np.zeros(3)
+        return StreamResult(q_enu_flu=q_enu_flu, euler_enu=euler_enu, valid=valid,
                             w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset)
