@@ -14,6 +14,7 @@ export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 
 venv:
 	@bash tools/setup_env.sh
+	@$(PY) -m auv_attitude.core.kernel
 
 run: venv
 	@$(PY) -m auv_attitude.cli run

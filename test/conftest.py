@@ -28,6 +28,12 @@ import pytest
 os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(1, 100)))
 
 
+def pytest_sessionstart(session):
+    """Compile the estimator kernel once, before tests start node processes that load it."""
+    from auv_attitude.core import kernel
+    kernel.warm()
+
+
 @pytest.fixture(scope='module')
 def context():
     """Yield a private rclpy context, shared by the tests of one module."""

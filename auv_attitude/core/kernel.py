@@ -260,9 +260,9 @@ _H = math.sqrt(0.5)
 @_jit
 def enu_pose(out, pose):
     """
-    Write the ROS attitude of a step's output: ``pose`` (7,) = q_enu_flu xyzw (w >= 0), roll,
-    pitch, yaw rad (REP 103), from ``out`` (N_OUT,) of :func:`step`.
+    Write the ROS attitude of a step's output ``out`` (N_OUT,) into ``pose`` (7,).
 
+    ``pose`` = q_enu_flu xyzw (w >= 0), then roll, pitch, yaw rad (REP 103).
     ``R_enu_flu = C R_ned_frd D`` as :func:`auv_attitude.core.frames.q_ned_frd_to_enu_flu`,
     in floats, so the per-message path makes one compiled call for it.
     """
