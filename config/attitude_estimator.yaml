@@ -33,6 +33,7 @@ attitude_estimator:
     weighted_norm_width: 0.0005   # '', sigmoid width (1/slope); design, the paper gives none
     weighted_norm_tau: 0.0        # s, low-pass of the norm error (0 = raw, as the paper)
     weighted_rate_threshold: 0.1  # rad/s, norm(omega) where the rate weight reaches 0; paper
+    weighted_gyro: fused          # '', fused: from the fused estimate | independent: eq. 8 literally
     maneuver_gyro_below: 0.1      # '', accel weight below which a sample is 'high maneuver'
     maneuver_accel_above: 0.9     # '', accel weight above which a sample is 'stable'
     # Improved: gated quaternion filter (Mahony-type), see estimators.py.  Gains chosen on

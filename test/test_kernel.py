@@ -157,3 +157,20 @@ def test_scalar_quaternion_helpers_equal_the_frames_module():
         np.testing.assert_allclose(pose[:4], q_enu, atol=1e-15)
         np.testing.assert_allclose(pose[4:], frames.quat_to_euler(q_enu), atol=1e-12)
     assert kernel.wrap(math.pi) == -math.pi and kernel.wrap(-3 * math.pi) == -math.pi
+
+
+@pytest.mark.parametrize('integration', est.GYRO_INTEGRATIONS)
+def test_weighted_independent_is_eq8_literally(integration):
+    """Independent: the gyro attitude is gyro-only; the output blends it with the accel tilt."""
+    t, f, omega = _launch_like()
+    common = {'gyro_integration': integration, 'weighted_norm_threshold': 0.05}
+    lit = est.run(est.EstimatorParams(method='weighted', weighted_gyro='independent', **common),
+                  f[None], omega[None], t)
+    gyro = est.run(est.EstimatorParams(method='gyro', **common), f[None], omega[None], t)
+    fused = est.run(est.EstimatorParams(method='weighted', **common), f[None], omega[None], t)
+    g = gyro.euler[0, :, :2]
+    want = g + lit.w_accel[0, :, None] * frames.wrap_angle(lit.euler_accel[0] - g)
+    np.testing.assert_allclose(frames.wrap_angle(lit.euler[0, :, :2] - want), 0.0, atol=1e-9)
+    np.testing.assert_allclose(lit.euler[0, :, 2], gyro.euler[0, :, 2], atol=1e-12)
+    assert 0.0 < lit.w_accel.max() and lit.w_accel.min() < 1.0
+    assert np.abs(lit.euler - fused.euler).max() > 1e-3  # a different filter, not a relabel

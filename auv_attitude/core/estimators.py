@@ -89,6 +89,7 @@ METHODS = kernel.METHODS
 INIT_MODES = kernel.INIT_MODES
 GYRO_INTEGRATIONS = kernel.GYRO_INTEGRATIONS
 RATE_INTERPOLATIONS = kernel.RATE_INTERPOLATIONS
+WEIGHTED_GYRO = kernel.WEIGHTED_GYRO
 MANEUVER_INIT = kernel.MANEUVER_INIT
 MANEUVER_HIGH = kernel.MANEUVER_HIGH
 MANEUVER_BLEND = kernel.MANEUVER_BLEND
@@ -158,6 +159,10 @@ class EstimatorParams:
     weighted_rate_threshold: float = param(
         0.1, unit='rad/s', low=1e-6, high=100.0, source=_PAPER,
         description='weighted: norm(omega) at which the linear rate weight reaches 0')
+    weighted_gyro: str = param(
+        'fused', unit='', choices=WEIGHTED_GYRO, source='design; independent = paper eq. 8',
+        description='weighted: gyro branch propagated from the fused estimate (fused) or '
+                    'integrated on its own from the start, as eq. 8 reads (independent)')
     maneuver_gyro_below: float = param(
         0.1, unit='', low=0.0, high=1.0, source='design',
         description='accel weight below which the sample is classed high maneuver')

@@ -45,6 +45,7 @@ METHODS = ('accel', 'gyro', 'complementary', 'weighted', 'improved')
 INIT_MODES = ('launcher', 'accel_window')
 GYRO_INTEGRATIONS = ('quaternion', 'euler')
 RATE_INTERPOLATIONS = ('trapezoid', 'hold')
+WEIGHTED_GYRO = ('fused', 'independent')
 
 # Maneuver classes reported per sample.
 MANEUVER_INIT = 0  # initialising, no estimate
@@ -80,6 +81,7 @@ PARAM_FIELDS = (
     ('cf_kp', None), ('cf_ki', None),
     ('weighted_norm_threshold', None), ('weighted_norm_width', None),
     ('weighted_norm_tau', None), ('weighted_rate_threshold', None),
+    ('weighted_gyro', WEIGHTED_GYRO),
     ('maneuver_gyro_below', None), ('maneuver_accel_above', None),
     ('improved_kp', None), ('improved_ki', None), ('improved_bias_limit', None),
     ('improved_norm_threshold', None), ('improved_norm_width', None),
@@ -89,7 +91,7 @@ PARAM_FIELDS = (
 N_PARAMS = len(PARAM_FIELDS)
 (_P_METHOD, _P_G, _P_GYRO_INT, _P_RATE_INTERP, _P_INIT_MODE, _P_INIT_ROLL, _P_INIT_PITCH,
  _P_INIT_YAW, _P_INIT_WINDOW, _P_INIT_NORM, _P_INIT_RATE, _P_CF_KP, _P_CF_KI,
- _P_W_NORM, _P_W_WIDTH, _P_W_TAU, _P_W_RATE, _P_GYRO_BELOW, _P_ACCEL_ABOVE,
+ _P_W_NORM, _P_W_WIDTH, _P_W_TAU, _P_W_RATE, _P_W_GYRO, _P_GYRO_BELOW, _P_ACCEL_ABOVE,
  _P_I_KP, _P_I_KI, _P_I_BIAS_LIMIT, _P_I_NORM, _P_I_WIDTH, _P_I_TAU, _P_I_RATE, _P_I_HOLD,
  _P_I_SPEED) = range(N_PARAMS)
 
@@ -99,15 +101,17 @@ _ACCEL, _GYRO, _COMPLEMENTARY, _WEIGHTED, _IMPROVED = range(len(METHODS))
 #: integrators roll, pitch, rad/s), bias (gyro-bias estimate rad/s FRD), norm_lp (low-passed
 #: norm error), hold (s of gate hold left), omega_last (last good rate rad/s FRD), has_omega
 #: (0/1), initialised (0/1), init_time (s), init_sum (m/s^2) and init_count of the
-#: accel_window accumulator.
+#: accel_window accumulator; q_gyro, euler_gyro the gyro-only attitude that ``weighted`` with
+#: ``weighted_gyro: independent`` integrates on its own (the paper's eq. 8 read literally).
 STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
                        ('norm_lp', 1), ('hold', 1), ('omega_last', 3), ('has_omega', 1),
                        ('initialised', 1), ('init_time', 1), ('init_sum', 3),
-                       ('init_count', 1)))
+                       ('init_count', 1), ('q_gyro', 4), ('euler_gyro', 3)))
 N_STATE = max(s.stop for s in STATE_SLOTS.values())
 _S_Q, _S_E, _S_XI, _S_BIAS = 0, 4, 7, 9
 _S_NLP, _S_HOLD, _S_WLAST, _S_HASW, _S_INIT, _S_ITIME, _S_ISUM, _S_ICOUNT = (
     12, 13, 14, 17, 18, 19, 20, 23)
+_S_QG, _S_EG = 24, 28
 
 #: Output row of one sample: euler (rad; yaw gyro-propagated), q_ned_frd (xyzw), euler_accel
 #: (accelerometer roll, pitch rad), w_accel, w_gyro (sum 1), maneuver (class code), valid
@@ -126,11 +130,11 @@ def _check_layout() -> None:
     want = (s['q_ned_frd'].start, s['euler'].start, s['x_i'].start, s['bias'].start,
             s['norm_lp'].start, s['hold'].start, s['omega_last'].start, s['has_omega'].start,
             s['initialised'].start, s['init_time'].start, s['init_sum'].start,
-            s['init_count'].start, o['euler'].start, o['q_ned_frd'].start,
+            s['init_count'].start, s['q_gyro'].start, s['euler_gyro'].start, o['euler'].start, o['q_ned_frd'].start,
             o['euler_accel'].start, o['w_accel'].start, o['w_gyro'].start,
             o['maneuver'].start, o['valid'].start, o['norm_error'].start, o['bias'].start)
     have = (_S_Q, _S_E, _S_XI, _S_BIAS, _S_NLP, _S_HOLD, _S_WLAST, _S_HASW, _S_INIT,
-            _S_ITIME, _S_ISUM, _S_ICOUNT, _O_E, _O_Q, _O_TILT, _O_WACC, _O_WGYRO, _O_MAN,
+            _S_ITIME, _S_ISUM, _S_ICOUNT, _S_QG, _S_EG, _O_E, _O_Q, _O_TILT, _O_WACC, _O_WGYRO, _O_MAN,
             _O_VALID, _O_NERR, _O_BIAS)
     if want != have:
         raise AssertionError('kernel slot indices do not match STATE_SLOTS / OUTPUT_SLOTS')
@@ -286,6 +290,8 @@ def _reset_state(p, s):
     s[:] = 0.0
     s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3] = euler_to_quat(roll, pitch, yaw)
     s[_S_E], s[_S_E + 1], s[_S_E + 2] = roll, pitch, yaw
+    s[_S_QG:_S_QG + 4] = s[_S_Q:_S_Q + 4]
+    s[_S_EG:_S_EG + 3] = s[_S_E:_S_E + 3]
     s[_S_INIT] = 1.0 if int(p[_P_INIT_MODE]) == 0 else 0.0
 
 
@@ -346,6 +352,21 @@ def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, norm_e
     s[_S_BIAS + 1] = _clip(by - ki * ey, -lim, lim)
     s[_S_BIAS + 2] = _clip(bz - ki * ez, -lim, lim)
     return gate, norm_lp, hold
+
+
+@_jit
+def _propagate(p, s, iq, ie, ix, iy, iz, dt):
+    """Return the gyro prediction (q xyzw, roll, pitch, yaw) of the attitude at s[iq], s[ie]."""
+    if int(p[_P_GYRO_INT]) == 0:
+        x, y, z, w = integrate(s[iq], s[iq + 1], s[iq + 2], s[iq + 3], ix, iy, iz, dt)
+        roll, pitch, yaw = quat_to_euler(x, y, z, w)
+    else:
+        dr, dp, dy = euler_rates(s[ie], s[ie + 1], ix, iy, iz)
+        roll = wrap(s[ie] + dt * dr)
+        pitch = _clip(s[ie + 1] + dt * dp, -PITCH_MAX, PITCH_MAX)
+        yaw = wrap(s[ie + 2] + dt * dy)
+        x, y, z, w = euler_to_quat(roll, pitch, yaw)
+    return x, y, z, w, roll, pitch, yaw
 
 
 @_jit
@@ -413,17 +434,14 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
         x, y, z, w = s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3]
         roll, pitch, yaw = quat_to_euler(x, y, z, w)
     else:
-        quaternion = int(p[_P_GYRO_INT]) == 0
-        if quaternion:
-            x, y, z, w = integrate(s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3],
-                                   ix, iy, iz, dt)
-            roll, pitch, yaw = quat_to_euler(x, y, z, w)
+        if method == _WEIGHTED and int(p[_P_W_GYRO]) == 1:
+            # Eq. (8) read literally: the gyro attitude is integrated on its own from the
+            # start and never sees the accelerometer; only the output is blended.
+            x, y, z, w, roll, pitch, yaw = _propagate(p, s, _S_QG, _S_EG, ix, iy, iz, dt)
+            s[_S_QG], s[_S_QG + 1], s[_S_QG + 2], s[_S_QG + 3] = x, y, z, w
+            s[_S_EG], s[_S_EG + 1], s[_S_EG + 2] = roll, pitch, yaw
         else:
-            dr, dp, dy = euler_rates(s[_S_E], s[_S_E + 1], ix, iy, iz)
-            roll = wrap(s[_S_E] + dt * dr)
-            pitch = _clip(s[_S_E + 1] + dt * dp, -PITCH_MAX, PITCH_MAX)
-            yaw = wrap(s[_S_E + 2] + dt * dy)
-            x, y, z, w = euler_to_quat(roll, pitch, yaw)
+            x, y, z, w, roll, pitch, yaw = _propagate(p, s, _S_Q, _S_E, ix, iy, iz, dt)
         if method == _GYRO:
             w_accel = 0.0
         else:
@@ -479,6 +497,8 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
             pitch = math.radians(p[_P_INIT_PITCH])
         x, y, z, w = euler_to_quat(roll, pitch, yaw)
         s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3] = x, y, z, w
+        s[_S_QG], s[_S_QG + 1], s[_S_QG + 2], s[_S_QG + 3] = x, y, z, w
+        s[_S_EG], s[_S_EG + 1], s[_S_EG + 2] = roll, pitch, yaw
         s[_S_XI] = s[_S_XI + 1] = 0.0
         s[_S_BIAS] = s[_S_BIAS + 1] = s[_S_BIAS + 2] = 0.0
         hold = 0.0
