@@ -89,11 +89,22 @@ PARAM_FIELDS = (
     ('improved_hold_time', None), ('improved_speed', None),
 )
 N_PARAMS = len(PARAM_FIELDS)
-(_P_METHOD, _P_G, _P_GYRO_INT, _P_RATE_INTERP, _P_INIT_MODE, _P_INIT_ROLL, _P_INIT_PITCH,
- _P_INIT_YAW, _P_INIT_WINDOW, _P_INIT_NORM, _P_INIT_RATE, _P_CF_KP, _P_CF_KI,
- _P_W_NORM, _P_W_WIDTH, _P_W_TAU, _P_W_RATE, _P_W_GYRO, _P_GYRO_BELOW, _P_ACCEL_ABOVE,
- _P_I_KP, _P_I_KI, _P_I_BIAS_LIMIT, _P_I_NORM, _P_I_WIDTH, _P_I_TAU, _P_I_RATE, _P_I_HOLD,
- _P_I_SPEED) = range(N_PARAMS)
+_PI = {name: i for i, (name, _) in enumerate(PARAM_FIELDS)}
+_P_METHOD, _P_G, _P_GYRO_INT = _PI['method'], _PI['gravity'], _PI['gyro_integration']
+_P_RATE_INTERP, _P_INIT_MODE = _PI['rate_interpolation'], _PI['init_mode']
+_P_INIT_ROLL, _P_INIT_PITCH = _PI['init_roll_deg'], _PI['init_pitch_deg']
+_P_INIT_YAW, _P_INIT_WINDOW = _PI['init_yaw_deg'], _PI['init_window']
+_P_INIT_NORM, _P_INIT_RATE = _PI['init_norm_threshold'], _PI['init_rate_threshold']
+_P_CF_KP, _P_CF_KI = _PI['cf_kp'], _PI['cf_ki']
+_P_W_NORM, _P_W_WIDTH = _PI['weighted_norm_threshold'], _PI['weighted_norm_width']
+_P_W_TAU, _P_W_RATE = _PI['weighted_norm_tau'], _PI['weighted_rate_threshold']
+_P_W_GYRO = _PI['weighted_gyro']
+_P_GYRO_BELOW, _P_ACCEL_ABOVE = _PI['maneuver_gyro_below'], _PI['maneuver_accel_above']
+_P_I_KP, _P_I_KI, _P_I_BIAS_LIMIT = (_PI['improved_kp'], _PI['improved_ki'],
+                                     _PI['improved_bias_limit'])
+_P_I_NORM, _P_I_WIDTH = _PI['improved_norm_threshold'], _PI['improved_norm_width']
+_P_I_TAU, _P_I_RATE = _PI['improved_norm_tau'], _PI['improved_rate_threshold']
+_P_I_HOLD, _P_I_SPEED = _PI['improved_hold_time'], _PI['improved_speed']
 
 _ACCEL, _GYRO, _COMPLEMENTARY, _WEIGHTED, _IMPROVED = range(len(METHODS))
 
@@ -108,10 +119,12 @@ STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
                        ('initialised', 1), ('init_time', 1), ('init_sum', 3),
                        ('init_count', 1), ('q_gyro', 4), ('euler_gyro', 3)))
 N_STATE = max(s.stop for s in STATE_SLOTS.values())
-_S_Q, _S_E, _S_XI, _S_BIAS = 0, 4, 7, 9
-_S_NLP, _S_HOLD, _S_WLAST, _S_HASW, _S_INIT, _S_ITIME, _S_ISUM, _S_ICOUNT = (
-    12, 13, 14, 17, 18, 19, 20, 23)
-_S_QG, _S_EG = 24, 28
+_S = {name: slot.start for name, slot in STATE_SLOTS.items()}
+_S_Q, _S_E, _S_XI, _S_BIAS = _S['q_ned_frd'], _S['euler'], _S['x_i'], _S['bias']
+_S_NLP, _S_HOLD, _S_WLAST = _S['norm_lp'], _S['hold'], _S['omega_last']
+_S_HASW, _S_INIT, _S_ITIME = _S['has_omega'], _S['initialised'], _S['init_time']
+_S_ISUM, _S_ICOUNT = _S['init_sum'], _S['init_count']
+_S_QG, _S_EG = _S['q_gyro'], _S['euler_gyro']
 
 #: Output row of one sample: euler (rad; yaw gyro-propagated), q_ned_frd (xyzw), euler_accel
 #: (accelerometer roll, pitch rad), w_accel, w_gyro (sum 1), maneuver (class code), valid
@@ -120,27 +133,10 @@ OUTPUT_SLOTS = _layout((('euler', 3), ('q_ned_frd', 4), ('euler_accel', 2), ('w_
                         ('w_gyro', 1), ('maneuver', 1), ('valid', 1), ('norm_error', 1),
                         ('bias', 3)))
 N_OUT = max(s.stop for s in OUTPUT_SLOTS.values())
-_O_E, _O_Q, _O_TILT, _O_WACC, _O_WGYRO, _O_MAN, _O_VALID, _O_NERR, _O_BIAS = (
-    0, 3, 7, 9, 10, 11, 12, 13, 14)
-
-
-def _check_layout() -> None:
-    """Fail at import if the hand-written slot indices drift from the layouts."""
-    s, o = STATE_SLOTS, OUTPUT_SLOTS
-    want = (s['q_ned_frd'].start, s['euler'].start, s['x_i'].start, s['bias'].start,
-            s['norm_lp'].start, s['hold'].start, s['omega_last'].start, s['has_omega'].start,
-            s['initialised'].start, s['init_time'].start, s['init_sum'].start,
-            s['init_count'].start, s['q_gyro'].start, s['euler_gyro'].start, o['euler'].start, o['q_ned_frd'].start,
-            o['euler_accel'].start, o['w_accel'].start, o['w_gyro'].start,
-            o['maneuver'].start, o['valid'].start, o['norm_error'].start, o['bias'].start)
-    have = (_S_Q, _S_E, _S_XI, _S_BIAS, _S_NLP, _S_HOLD, _S_WLAST, _S_HASW, _S_INIT,
-            _S_ITIME, _S_ISUM, _S_ICOUNT, _S_QG, _S_EG, _O_E, _O_Q, _O_TILT, _O_WACC, _O_WGYRO, _O_MAN,
-            _O_VALID, _O_NERR, _O_BIAS)
-    if want != have:
-        raise AssertionError('kernel slot indices do not match STATE_SLOTS / OUTPUT_SLOTS')
-
-
-_check_layout()
+_O = {name: slot.start for name, slot in OUTPUT_SLOTS.items()}
+_O_E, _O_Q, _O_TILT = _O['euler'], _O['q_ned_frd'], _O['euler_accel']
+_O_WACC, _O_WGYRO, _O_MAN = _O['w_accel'], _O['w_gyro'], _O['maneuver']
+_O_VALID, _O_NERR, _O_BIAS = _O['valid'], _O['norm_error'], _O['bias']
 
 
 def pack_params(params) -> np.ndarray:
