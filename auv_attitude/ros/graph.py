@@ -75,6 +75,12 @@ IMU_RAW = Topic('imu/data_raw', IMU_TYPE)
 IMU_TRUE = Topic('imu/data_true', IMU_TYPE)
 #: True attitude of the body (FLU) in the world (ENU), the IMU's stamps.
 TRUTH_POSE = Topic('ground_truth/pose', POSE_TYPE)
+#: Which samples a real recording scores (BROAD's ``movement`` mask, ``auv-attitude import``):
+#: a std_msgs/Header at the first sample and at each change, ``stamp`` = that sample's stamp,
+#: ``frame_id`` one of :data:`MOVEMENT_STATES`; the state holds until the next message.
+TRUTH_MOVEMENT = Topic('ground_truth/movement', HEADER_TYPE)
+#: ``frame_id`` of TRUTH_MOVEMENT: (not scored, scored).
+MOVEMENT_STATES = ('rest', 'movement')
 #: Simulation time, following the samples' stamps.
 CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock')
 #: The sources' end marker (see the module docstring).
