@@ -63,7 +63,8 @@ MODES = (MODE_ACCEL_WINDOW, MODE_TRUE_START)
 #: Madgwick's gain in the comparison (BROAD's README figures use it).
 MADGWICK_GAIN = 0.033
 #: Fusion settings: the values of x-io's advanced example (gain 0.5, acceleration rejection
-#: 10 deg, recovery after 5 s), a gyroscope range of 2000 deg/s.
+#: 10 deg, rejection timeout 5 s, given to imufusion in samples), a gyroscope range of
+#: 2000 deg/s.
 FUSION_GAIN = 0.5
 FUSION_ACCEL_REJECTION_DEG = 10.0
 FUSION_REJECTION_TIMEOUT_S = 5.0
@@ -125,7 +126,7 @@ def _fusion(log: ImuLog) -> np.ndarray:
         sample_rate=rate, convention=imufusion.CONVENTION_ENU, gain=FUSION_GAIN,
         gyroscope_range=FUSION_GYRO_RANGE_DPS,
         acceleration_rejection=FUSION_ACCEL_REJECTION_DEG, magnetic_rejection=0.0,
-        rejection_timeout=FUSION_REJECTION_TIMEOUT_S))
+        rejection_timeout=round(FUSION_REJECTION_TIMEOUT_S * rate)))
     bias = imufusion.Bias()
     bias.set_settings(imufusion.BiasSettings(sample_rate=rate))
     gyro_dps = np.degrees(log.omega_flu)
@@ -337,10 +338,13 @@ def format_markdown(results: list, *, missing: list | None = None,
                          f' | {"n/a" if math.isnan(mean) else f"{mean:.2f}"} |')
         lines.append('')
     starred = [(r['trial'], label, s) for r in results for label, s in r['scores'].items()
-               if s['missing'] or not s['samples']]
+               if s['missing'] and s['samples']]
+    if any(not s['samples'] for r in results for s in r['scores'].values()):
+        lines += ['`n/a`: no movement sample had an estimate (the method never initialised).',
+                  '']
     if starred:
-        lines.append('`*`: some movement samples had no estimate (not initialised); `n/a`: '
-                     'none had one.')
+        lines.append('`*`: some movement samples had no estimate (rejected input or not '
+                     'initialised):')
         for trial, label, s in starred:
             lines.append(f'- {trial}, {label}: {s["missing"]} of '
                          f'{s["movement"] - s["no_truth"]} movement samples without estimate')
@@ -371,17 +375,19 @@ def figure_trial(result: dict, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8.0, 0.35 * len(labels) + 1.5))
     y = np.arange(len(labels))
     ax.barh(y, [0.0 if math.isnan(v) else v for v in inc], color=colors)
-    for yi, v in zip(y, inc):
-        ax.text(0.0 if math.isnan(v) else v, yi, ' n/a' if math.isnan(v) else f' {v:.2f}',
-                va='center', fontsize=8)
     ax.set_yticks(y, labels, fontsize=8)
     ax.invert_yaxis()
     finite = [v for v in inc if v > 0 and not math.isnan(v)]
     if finite and max(finite) / min(finite) > 20.0:
         ax.set_xscale('log')
+    left = ax.get_xlim()[0]
+    for yi, v in zip(y, inc):
+        ax.text(left if math.isnan(v) else v, yi,
+                ' n/a: no estimate' if math.isnan(v) else f' {v:.2f}', va='center',
+                fontsize=8)
     ax.set_xlabel('inclination RMSE over the movement samples, deg')
-    ax.set_title(f'{result["trial"]}: BROAD score (blue: accel_window, cyan: true start, '
-                 'gray: peers)', fontsize=9)
+    ax.set_title(f'{result["trial"]}: BROAD score\n(blue: accel_window, cyan: true start, '
+                 'gray: public filters)', fontsize=9)
     ax.grid(axis='x', alpha=0.4)
     fig.tight_layout()
     path = Path(path)
