@@ -19,8 +19,9 @@ The Monte Carlo's output: its tables as text, its JSON summary and its .npz expo
 budget, the benchmark) and returns data; this module turns that data into what
 ``auv-attitude montecarlo`` and ``auv-attitude bench`` print and write: the table shaped like the
 paper's Table 2 with the paper's numbers (:data:`auv_attitude.core.paper.PAPER_TABLE2`) beside
-ours, the error budget and benchmark tables, the JSON summary and the .npz of the runs.  Every
-file is written atomically (temporary file, then rename).
+ours, Table 2 under both readings of Table 1's random noise side by side, the error budget and
+benchmark tables, the JSON summary and the .npz of the runs.  Every file is written atomically
+(temporary file, then rename).
 """
 
 from __future__ import annotations
@@ -33,13 +34,37 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from auv_attitude.core import frames, metrics
-from auv_attitude.core.montecarlo import MonteCarloResult
+from auv_attitude.core.montecarlo import MonteCarloResult, rms_at_end
 from auv_attitude.core.paper import PAPER_TABLE2
 import numpy as np
+
+#: The paper's Table 2 column each of our names is compared with.
+PAPER_COLUMN = {'gyro': 'gyro', 'accel': 'accel', 'weighted': 'weighted',
+                'weighted_eq8': 'weighted'}
+#: What the readings of Table 1's random noise mean, for the table headings.
+READING_TEXT = {'per_sample': 'white, drawn at every sample',
+                'per_run': 'one constant offset per run'}
 
 
 def _fmt(x: float, width: int = 8) -> str:
     return f'{x:{width}.4f}' if math.isfinite(x) else f'{"-":>{width}}'
+
+
+def _paper(method: str) -> dict[str, float]:
+    return PAPER_TABLE2.get(PAPER_COLUMN.get(method, ''), {})
+
+
+def reading_text(gyro: str, accel: str) -> str:
+    """
+    Return one line saying how Table 1's random noise was read.
+
+    :param gyro: the gyro's reading, 'per_sample' or 'per_run'.
+    :param accel: the accelerometer's reading.
+    :return: e.g. ``random noise per_run (one constant offset per run)``.
+    """
+    if gyro == accel:
+        return f'random noise {gyro} ({READING_TEXT.get(gyro, gyro)})'
+    return f'random noise: gyro {gyro}, accel {accel}'
 
 
 def format_table(result: MonteCarloResult) -> str:
@@ -54,16 +79,20 @@ def format_table(result: MonteCarloResult) -> str:
     lines = [
         f'Table 2: RMS attitude error (deg), {result.runs} runs x {result.t.size} samples, '
         f'{result.t[0]:g}-{result.t[-1]:g} s at {result.rate_hz:g} Hz, seed {result.seed}, '
-        f'dispersions {"on" if result.disperse else "off"}',
+        f'dispersions {"on" if result.disperse else "off"}, '
+        + reading_text(result.gyro_noise_reading, result.accel_noise_reading),
         '  ours [paper Table 2]; paper: gyro = Gyroscope, accel = Accelerometer, '
         'weighted = Proposed scheme',
+        *(['  weighted_eq8 = weighted with weighted_gyro=independent (eq. 8 read literally: '
+           'the gyro attitude integrated on its own from t = 0)'] if 'weighted_eq8' in methods
+          else []),
         f'{"":8}' + ''.join(f'{m:>{w}}' for m in methods),
     ]
     for axis in metrics.AXES:
         cells = []
         for m in methods:
             ours = _fmt(result.tables[m][axis]['rms'], 7)
-            paper = PAPER_TABLE2.get(m, {}).get(axis)
+            paper = _paper(m).get(axis)
             cells.append(f'{ours} [{paper:.4f}]' if paper is not None else f'{ours}{"":9}')
         lines.append(f'{axis.capitalize():8}' + ''.join(f'{c:>{w}}' for c in cells))
     lines.append('')
@@ -87,6 +116,13 @@ def format_table(result: MonteCarloResult) -> str:
             lines.append(f'{m:15}{axis:7}{_fmt(tab["run_rms_mean"], 9)}'
                          f'{_fmt(tab["run_rms_std"], 9)}{_fmt(tab["run_rms_p95"], 9)}'
                          f'{_fmt(tab["max_abs"], 10)}')
+    lines.append('')
+    end = rms_at_end(result)
+    lines.append(f'RMS across runs of the error at the last sample, t = {result.t[-1]:g} s (deg):')
+    lines.append(f'{"":8}' + ''.join(f'{m:>{w}}' for m in methods))
+    for axis in metrics.AXES:
+        lines.append(f'{axis.capitalize():8}' + ''.join(f'{_fmt(end[m][axis], w)}'
+                                                        for m in methods))
     excluded = {m: n for m, n in result.invalid_samples.items() if n}
     lines.append('')
     if excluded:
@@ -94,6 +130,36 @@ def format_table(result: MonteCarloResult) -> str:
             f'{m} {n} of {result.runs * result.t.size}' for m, n in excluded.items()))
     else:
         lines.append('Every sample of every run has a valid estimate (none left out).')
+    return '\n'.join(line.rstrip() for line in lines)
+
+
+def format_readings(results: Mapping[str, MonteCarloResult]) -> str:
+    """
+    Return Table 2 under each reading of Table 1's random noise, side by side with the paper's.
+
+    One row per method and axis: the RMS over 0 to the end under each reading, the paper's
+    figure, and the RMS across runs at the last sample under each reading.
+
+    :param results: {reading name: Monte Carlo}, e.g. {'per_sample': ..., 'per_run': ...},
+        all with the same methods.
+    :return: multi-line text.
+    """
+    names = list(results)
+    first = results[names[0]]
+    ends = {r: rms_at_end(res) for r, res in results.items()}
+    t_end = f'{first.t[-1]:g}'
+    lines = [f"Table 2 under each reading of Table 1's random noise: RMS error (deg), "
+             f'{first.runs} runs, seed {first.seed}; [paper Table 2]',
+             '  ' + '; '.join(f'{r} = {READING_TEXT.get(r, r)}' for r in names),
+             f'{"method":15}{"axis":7}' + ''.join(f'{r:>12}' for r in names) + f'{"paper":>10}'
+             + ''.join(f'{r + " @" + t_end + "s":>18}' for r in names)]
+    for m in first.methods:
+        for axis in metrics.AXES:
+            paper = _paper(m).get(axis)
+            lines.append(f'{m:15}{axis:7}'
+                         + ''.join(_fmt(results[r].tables[m][axis]['rms'], 12) for r in names)
+                         + (f'{paper:10.4f}' if paper is not None else f'{"-":>10}')
+                         + ''.join(_fmt(ends[r][m][axis], 18) for r in names))
     return '\n'.join(line.rstrip() for line in lines)
 
 
@@ -106,8 +172,10 @@ def format_budget(budget: Mapping[str, Any]) -> str:
     """
     rms_deg = budget['rms_deg']
     methods = list(next(iter(rms_deg.values())))
+    reading = reading_text(budget.get('gyro_noise_reading', 'per_sample'),
+                           budget.get('accel_noise_reading', 'per_sample'))
     lines = [f'Error budget: RMS roll/pitch (deg) with one IMU error term of Table 1 at a time '
-             f'({budget["runs"]} runs, seed {budget["seed"]})',
+             f'({budget["runs"]} runs, seed {budget["seed"]}, {reading})',
              f'{"case":20}' + ''.join(f'{m:>17}' for m in methods)]
 
     def row(name: str, values: Mapping[str, Mapping[str, float]]) -> str:
@@ -155,8 +223,9 @@ def to_json_dict(result: MonteCarloResult, *,
     """
     Return the JSON summary of a Monte Carlo.
 
-    Keys: runs, seed, rate_hz, duration_s, samples, disperse, methods, rms_deg ({method:
-    {roll, pitch}}), paper_rms_deg, tables (the full per-phase and per-run statistics of
+    Keys: runs, seed, rate_hz, duration_s, samples, disperse, noise_reading ({gyro, accel}),
+    methods, rms_deg ({method: {roll, pitch}}), rms_at_end_deg (the same across runs at the
+    last sample), paper_rms_deg, tables (the full per-phase and per-run statistics of
     :func:`metrics.rms_table`), invalid_samples, timings_s, estimator_params, and ``extra``.
 
     :param result: the Monte Carlo.
@@ -170,12 +239,15 @@ def to_json_dict(result: MonteCarloResult, *,
         'duration_s': result.duration_s,
         'samples': int(result.t.size),
         'disperse': result.disperse,
+        'noise_reading': {'gyro': result.gyro_noise_reading,
+                          'accel': result.accel_noise_reading},
         'methods': list(result.methods),
         'metric': 'sqrt(mean over all runs and samples of the squared wrapped error), deg; '
                   'paper convention roll phi, pitch theta; phases ' + ', '.join(
                       f'{k} [{lo:g}, {hi:g}) s' for k, (lo, hi) in metrics.PHASES.items()),
         'rms_deg': {m: {a: tab[a]['rms'] for a in metrics.AXES}
                     for m, tab in result.tables.items()},
+        'rms_at_end_deg': rms_at_end(result),
         'paper_rms_deg': PAPER_TABLE2,
         'tables': result.tables,
         'invalid_samples': result.invalid_samples,

@@ -285,7 +285,8 @@ def montecarlo_figures(result, out) -> list[Path]:
     if 'weighted' in result.outputs:
         o = result.outputs['weighted']
         written.append(figure_weights(t, o.w_gyro, o.w_accel, out / 'fig8_weights.png'))
-    labels = {'gyro': 'gyro', 'accel': 'accelerometer', 'weighted': 'proposed (weighted)'}
+    labels = {'gyro': 'gyro', 'accel': 'accelerometer', 'weighted': 'proposed (weighted)',
+              'weighted_eq8': 'proposed, eq. 8 literal'}
     means = {label: err[m] for m, label in labels.items() if m in err}
     if means:
         written.append(figure_mean(t, truth, means, out / 'fig10_mean.png'))

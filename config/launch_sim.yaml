@@ -145,6 +145,11 @@ launch_sim:
       gyro_noise: 0.25            # deg/s per sample (deg/s/sqrt(Hz) if density), paper Table 1
       spec_is: sigma              # 'sigma' (1-sigma normal) or 'max' (uniform +-value); design
       noise_is: per_sample        # 'per_sample' or 'density' (sigma=density*sqrt(rate/2)); design
+      # Table 1's random noise: per_sample = white, drawn at every sample; per_run = one
+      # N(0, noise^2) offset per axis drawn once per run (the paper does not say;
+      # docs/IMU_MODEL.md section 3 on the default)
+      gyro_noise_reading: per_sample   # -; per_sample or per_run; source above
+      accel_noise_reading: per_sample  # -; per_sample or per_run; source above
       r_imu: [0.0, 0.0, 0.05]     # m, IMU from body origin, FRD; assumed (docs/IMU_MODEL.md section 5)
       g: 9.80665                  # m/s^2, value of 1 g for mg/g conversions; standard gravity
       clip_to_range: true         # bool, saturate at full scale; typical MEMS IMU

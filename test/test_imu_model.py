@@ -17,13 +17,14 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 from pathlib import Path
 
 from auv_attitude.core import imu_model
 from auv_attitude.core.imu_model import (
     draw_errors, ImuErrors, ImuSpec, lever_arm_specific_force, load_imu_spec, measure,
-    measure_counted, noise_covariance, noise_sigma, random_walk, spec_si)
+    measure_counted, noise_covariance, noise_sigma, random_walk, spec_si, white_noise_sigma)
 from auv_attitude.core.params import ConfigError, describe, load_parameter_file
 import numpy as np
 import pytest
@@ -62,6 +63,8 @@ def test_defaults_are_table1_in_datasheet_units():
     assert (spec.gyro_bias, spec.gyro_scale_factor, spec.gyro_misalignment,
             spec.gyro_noise) == (80.0, 5000.0, 1.0, 0.25)
     assert spec.spec_is == 'sigma' and spec.noise_is == 'per_sample'
+    assert spec.gyro_noise_reading in imu_model.NOISE_READING_CHOICES
+    assert spec.accel_noise_reading in imu_model.NOISE_READING_CHOICES
     assert spec.g == G0
     assert len(spec.r_imu) == 3
 
@@ -435,6 +438,8 @@ def test_load_imu_spec_defaults_and_values():
     ('imu.r_imu', [0.1, 0.2]),
     ('imu.spec_is', 'maximum'),
     ('imu.noise_is', 'psd'),
+    ('imu.gyro_noise_reading', 'per_launch'),
+    ('imu.accel_noise_reading', 'once'),
     ('imu.gyro_bias', 'eighty'),
     ('imu.clip_to_range', 1),
     ('imu.gyro_bais', 80.0),
@@ -467,6 +472,111 @@ def test_launch_sim_yaml_imu_section_equals_defaults():
     for f in dataclasses.fields(ImuSpec):
         line = next(ln for ln in block.splitlines() if ln.strip().startswith(f.name + ':'))
         assert '#' in line, f'{f.name} has no unit/source comment'
+
+
+# --- the reading of Table 1's random noise ---------------------------------------------------
+
+
+def _reference_case(spec: ImuSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return (f_true, omega_true, f_meas, omega_meas) of a fixed seeded case, 4 runs x 200."""
+    t = np.arange(200) / 100.0
+    f = np.zeros((1, 200, 3))
+    f[..., 2] = -G0
+    f[..., 0] = np.sin(t)
+    w = np.zeros((1, 200, 3))
+    w[..., 0] = 2.0 * np.cos(3.0 * t)
+    w[..., 1] = 0.1 * t
+    e = draw_errors(spec, 4, np.random.default_rng(11), rate_hz=100.0)
+    fm, wm = measure(spec, e, f, w, np.random.default_rng(12))
+    return f, w, fm, wm
+
+
+def test_per_sample_reading_is_bit_identical_to_the_old_code():
+    """Check per_sample white noise gives the bytes the code gave before the reading existed."""
+    # Digests computed with the code before gyro_noise_reading / accel_noise_reading existed.
+    _, _, fm, wm = _reference_case(ImuSpec(gyro_noise_reading='per_sample',
+                                           accel_noise_reading='per_sample'))
+    assert hashlib.sha256(fm.tobytes()).hexdigest() == (
+        'bd9ac432e8ce03d381879ebee595ec83e762ee66cba65ff73893eba8ad1198c7')
+    assert hashlib.sha256(wm.tobytes()).hexdigest() == (
+        'd744c6708c932e64bcad724f6fbe825a88a635fdf993c28d75eca3a7015dd9fa')
+
+
+def _noise_part(spec, errors, x, y, sensor):
+    """Return y minus everything but the random noise, (R, S, 3)."""
+    x = np.broadcast_to(x, y.shape)
+    matrix = errors.gyro_matrix() if sensor == 'gyro' else errors.accel_matrix()
+    bias = errors.gyro_bias if sensor == 'gyro' else errors.accel_bias
+    return y - x - np.einsum('rij,rsj->rsi', matrix, x) - bias[:, None, :]
+
+
+def test_per_run_noise_is_constant_within_a_run_and_spread_across_runs():
+    """Check per_run: one offset per run and axis, zero mean, std the declared 1-sigma."""
+    spec = zero_spec(gyro_noise=0.25, accel_noise=1.0, gyro_noise_reading='per_run',
+                     accel_noise_reading='per_run')
+    runs = 4000
+    f, w = level_at_rest(50)
+    e = draw_errors(spec, runs, np.random.default_rng(5), rate_hz=RATE)
+    fm, wm = measure(spec, e, f, w, np.random.default_rng(6))
+    si = spec_si(spec)
+    for y, x, sensor, sigma in ((wm, w, 'gyro', si.gyro_noise), (fm, f, 'accel', si.accel_noise)):
+        n = _noise_part(spec, e, x, y, sensor)
+        assert np.max(np.ptp(n, axis=1)) < 1e-12 * max(1.0, G0)  # constant within each run
+        offset = n[:, 0, :]
+        # Sample std of 4000 normals: relative std error 1.1 %, 6 % is over 5 sigma.
+        np.testing.assert_allclose(offset.std(axis=0), sigma, rtol=0.06)
+        np.testing.assert_allclose(offset.mean(axis=0), 0.0, atol=5.0 * sigma / math.sqrt(runs))
+        assert np.max(np.abs(np.corrcoef(offset.T) - np.eye(3))) < 0.1  # independent axes
+        assert len(np.unique(offset[:, 0])) == runs  # a new offset in every run
+
+
+def test_per_run_gyro_noise_integrates_to_a_ramp():
+    """Check a 0.25 deg/s offset held over 10 s gives 2.5 deg (1-sigma), not the ARW."""
+    spec = zero_spec(gyro_noise=0.25, gyro_noise_reading='per_run')
+    e = draw_errors(spec, 4000, np.random.default_rng(0), rate_hz=RATE)
+    _, w = measure(spec, e, *level_at_rest(1000), np.random.default_rng(1))
+    angle = np.degrees(w[:, :, 0].sum(axis=1) / RATE)
+    assert angle.std() == pytest.approx(2.5, rel=0.06)
+    assert random_walk(spec, RATE)[1] == 0.0  # no white noise left: no angle random walk
+
+
+def test_one_sensors_reading_leaves_every_other_draw_unchanged():
+    """Check per_run gyro noise changes the gyro noise term only (same stream use)."""
+    f, w, fm0, wm0 = _reference_case(ImuSpec())
+    spec = ImuSpec(gyro_noise_reading='per_run', accel_noise_reading='per_sample')
+    _, _, fm1, wm1 = _reference_case(spec)
+    assert fm1.tobytes() == fm0.tobytes()  # accelerometer bit-identical
+    e = draw_errors(spec, 4, np.random.default_rng(11), rate_hz=100.0)
+    n0 = _noise_part(spec, e, w, wm0, 'gyro')
+    n1 = _noise_part(spec, e, w, wm1, 'gyro')
+    # The held offset is the first sample's white-noise draw of the same run.
+    np.testing.assert_allclose(n1, np.broadcast_to(n0[:, :1, :], n1.shape), atol=1e-15)
+    both = ImuSpec(gyro_noise_reading='per_run', accel_noise_reading='per_run')
+    _, _, fm2, wm2 = _reference_case(both)
+    assert wm2.tobytes() == wm1.tobytes() and fm2.tobytes() != fm0.tobytes()
+
+
+def test_per_run_reading_reports_no_white_noise():
+    """Check the published covariance and the white sigma are zero for a per_run sensor."""
+    spec = ImuSpec(gyro_noise_reading='per_run')
+    accel_white, gyro_white = white_noise_sigma(spec, RATE)
+    np.testing.assert_array_equal(gyro_white, 0.0)
+    np.testing.assert_allclose(accel_white, spec_si(spec).accel_noise)
+    accel_var, gyro_var = noise_covariance(spec, RATE)
+    np.testing.assert_array_equal(gyro_var, 0.0)
+    np.testing.assert_allclose(accel_var, spec_si(spec).accel_noise ** 2)
+    # noise_sigma is still the figure: the 1-sigma of the offset over runs.
+    np.testing.assert_allclose(noise_sigma(spec, RATE)[1], spec_si(spec).gyro_noise)
+    assert noise_covariance(ImuSpec(), RATE)[1][0] == pytest.approx(spec_si(spec).gyro_noise ** 2)
+
+
+@pytest.mark.parametrize('name', ['gyro_noise_reading', 'accel_noise_reading'])
+def test_per_run_with_density_is_refused(name):
+    """Check a constant offset cannot be given as a spectral density."""
+    with pytest.raises(ConfigError, match=name):
+        ImuSpec(noise_is='density', **{name: 'per_run'})
+    with pytest.raises(ConfigError, match=name):
+        load_imu_spec({'imu.noise_is': 'density', f'imu.{name}': 'per_run'})
 
 
 def test_module_has_no_ros_imports():

@@ -78,7 +78,13 @@ def test_json_has_required_keys(result: montecarlo.MonteCarloResult) -> None:
     doc = json.loads(json.dumps(montecarlo_report.to_json_dict(result)))
     assert doc['runs'] == RUNS and doc['seed'] == SEED and doc['rate_hz'] == RATE_HZ
     assert doc['duration_s'] == pytest.approx(DURATION)
-    assert set(doc['rms_deg']) == {'accel', 'gyro', 'complementary', 'weighted', 'improved'}
+    assert set(doc['rms_deg']) == {'accel', 'gyro', 'complementary', 'weighted', 'improved',
+                                   'weighted_eq8'}
+    imu = _config(DURATION).imu
+    assert doc['noise_reading'] == {'gyro': imu.gyro_noise_reading,
+                                    'accel': imu.accel_noise_reading}
+    assert set(doc['rms_at_end_deg']) == set(doc['rms_deg'])
+    assert doc['estimator_params']['weighted_eq8']['method'] == 'weighted'
     for m, v in doc['rms_deg'].items():
         assert set(v) == {'roll', 'pitch'}
         assert 0.0 < v['roll'] < 90.0 and 0.0 < v['pitch'] < 90.0
@@ -168,6 +174,17 @@ def test_params_by_method(base: est.EstimatorParams) -> None:
     """Check: a base set is specialised per method; a mapping must cover every method."""
     got = montecarlo.params_by_method(base)
     assert tuple(got) == est.METHODS and all(got[m].method == m for m in est.METHODS)
+    both = montecarlo.params_by_method(base, montecarlo.DEFAULT_METHODS)
+    assert tuple(both) == est.METHODS + ('weighted_eq8',)
+    eq8 = both['weighted_eq8']
+    assert eq8.method == 'weighted' and eq8.weighted_gyro == 'independent'
+    assert both['weighted'].weighted_gyro == base.weighted_gyro
+    assert dataclasses.replace(eq8, weighted_gyro=base.weighted_gyro) == both['weighted']
+    # A variant takes its method's parameters from a mapping, overrides applied.
+    tuned = dataclasses.replace(base, weighted_rate_threshold=0.2)
+    got = montecarlo.params_by_method({'weighted': tuned}, ('weighted_eq8',))
+    assert got['weighted_eq8'].weighted_rate_threshold == 0.2
+    assert got['weighted_eq8'].weighted_gyro == 'independent'
     with pytest.raises(ValueError, match='improved'):
         montecarlo.params_by_method({'gyro': base}, ('gyro', 'improved'))
     with pytest.raises(ValueError, match='unknown'):
@@ -185,9 +202,74 @@ def test_format_table(result: montecarlo.MonteCarloResult) -> None:
     for number in ('[5.9502]', '[9.4456]', '[0.7421]'):
         assert number in pitch
     assert f'{result.tables["improved"]["pitch"]["rms"]:.4f}' in pitch
-    for m in est.METHODS:
-        assert m in lines[2]
+    header = next(line for line in lines if line.strip().startswith('accel'))
+    for m in montecarlo.DEFAULT_METHODS:
+        assert m in header
+    # weighted_eq8 is compared with the paper's proposed scheme too.
+    assert roll.count('[0.4411]') == 2 and pitch.count('[0.7421]') == 2
     assert 'transient' in text and 'p95' in text
+    assert f'random noise {result.gyro_noise_reading}' in lines[0] and 'last sample' in text
+
+
+def test_with_noise_reading(config: LaunchConfig) -> None:
+    """Check: both sensors are set to the reading, nothing else changes, a bad one is refused."""
+    cfg = montecarlo.with_noise_reading(config, 'per_run')
+    assert cfg.imu.gyro_noise_reading == cfg.imu.accel_noise_reading == 'per_run'
+    assert dataclasses.replace(cfg.imu, gyro_noise_reading=config.imu.gyro_noise_reading,
+                               accel_noise_reading=config.imu.accel_noise_reading) == config.imu
+    assert (cfg.vehicle, cfg.scenario, cfg.autopilot) == (
+        config.vehicle, config.scenario, config.autopilot)
+    with pytest.raises(ValueError, match='unknown noise reading'):
+        montecarlo.with_noise_reading(config, 'per_flight')
+
+
+def _under(config: LaunchConfig, base: est.EstimatorParams,
+           reading: str) -> montecarlo.MonteCarloResult:
+    return montecarlo.run_montecarlo(montecarlo.with_noise_reading(config, reading), base,
+                                     runs=RUNS, seed=SEED, rate_hz=RATE_HZ)
+
+
+@pytest.fixture(scope='module')
+def per_run(config: LaunchConfig, base: est.EstimatorParams) -> montecarlo.MonteCarloResult:
+    """Return the small Monte Carlo with the random noise read once per run."""
+    return _under(config, base, 'per_run')
+
+
+@pytest.fixture(scope='module')
+def per_sample(config: LaunchConfig, base: est.EstimatorParams) -> montecarlo.MonteCarloResult:
+    """Return the small Monte Carlo with the random noise read as white noise."""
+    return _under(config, base, 'per_sample')
+
+
+def test_per_run_reading_drifts_the_gyro(per_sample: montecarlo.MonteCarloResult,
+                                         per_run: montecarlo.MonteCarloResult) -> None:
+    """Check: a constant 0.25 deg/s offset per run makes gyro-only drift, weighted does not."""
+    assert (per_run.gyro_noise_reading, per_run.accel_noise_reading) == ('per_run', 'per_run')
+    # Same trajectory, same bias/scale/misalignment draws: only the noise term differs.
+    np.testing.assert_array_equal(per_run.data.f_true, per_sample.data.f_true)
+    end_white = montecarlo.rms_at_end(per_sample)['gyro']
+    end_run = montecarlo.rms_at_end(per_run)['gyro']
+    # 0.25 deg/s held for 8 s is 2 deg per axis (1-sigma); white noise integrates to 0.07 deg.
+    for axis in metrics.AXES:
+        assert end_run[axis] > 3.0 * end_white[axis]
+        assert 0.5 < end_run[axis] < 8.0
+        # The accelerometer-weighted blend is not fooled by the gyro offset at the end.
+        assert per_run.tables['weighted'][axis]['phases']['steady'] < 0.5 * (
+            per_run.tables['gyro'][axis]['phases']['steady'])
+    text = montecarlo_report.format_readings({'per_sample': per_sample, 'per_run': per_run})
+    assert 'per_sample' in text and 'per_run' in text and '5.9502' in text
+    row = next(line for line in text.splitlines() if line.startswith('gyro') and 'roll' in line)
+    assert f'{per_sample.tables["gyro"]["roll"]["rms"]:.4f}' in row
+    assert f'{per_run.tables["gyro"]["roll"]["rms"]:.4f}' in row
+    assert f'{end_run["roll"]:.4f}' in row
+
+
+def test_rms_at_end_is_the_last_sample(result: montecarlo.MonteCarloResult) -> None:
+    """Check: rms_at_end is the RMS across runs of the last sample's error."""
+    end = montecarlo.rms_at_end(result)
+    for m, err in result.errors_deg.items():
+        for k, axis in enumerate(metrics.AXES):
+            assert end[m][axis] == pytest.approx(np.sqrt(np.mean(err[:, -1, k] ** 2)))
 
 
 def test_error_budget_isolates_terms(base: est.EstimatorParams) -> None:
@@ -206,6 +288,21 @@ def test_error_budget_isolates_terms(base: est.EstimatorParams) -> None:
     for m in ('gyro', 'accel'):
         assert rms['all'][m]['pitch'] == pytest.approx(plain.tables[m]['pitch']['rms'])
     assert 'gyro_bias' in montecarlo_report.format_budget(budget)
+    assert budget['gyro_noise_reading'] == cfg.imu.gyro_noise_reading
+
+
+def test_error_budget_keeps_the_noise_reading(base: est.EstimatorParams) -> None:
+    """Check: under per_run the gyro noise case is an offset, worse than white noise."""
+    cfg = _config(3.0)
+    kw = {'runs': 4, 'seed': 2, 'rate_hz': RATE_HZ, 'methods': ('gyro',),
+          'terms': ('gyro_noise',)}
+    white = montecarlo.error_budget(montecarlo.with_noise_reading(cfg, 'per_sample'), base, **kw)
+    held = montecarlo.error_budget(montecarlo.with_noise_reading(cfg, 'per_run'), base, **kw)
+    assert held['gyro_noise_reading'] == 'per_run'
+    assert held['rms_deg']['none'] == white['rms_deg']['none']
+    assert (held['rms_deg']['gyro_noise']['gyro']['roll']
+            > 2.0 * white['rms_deg']['gyro_noise']['gyro']['roll'])
+    assert 'per_run' in montecarlo_report.format_budget(held).splitlines()[0]
 
 
 def _is_png(path: Path) -> bool:
@@ -217,6 +314,7 @@ def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     """Check: the command writes json, figures and npz, and refuses to overwrite them."""
     js, npz, plots = tmp_path / 'mc.json', tmp_path / 'mc.npz', tmp_path / 'plots'
     argv = ['montecarlo', '--runs', '4', '--seed', '3', '--duration', '7',
+            '--noise-reading', 'per_sample',
             '--json', str(js), '--export', str(npz), '--plots', str(plots)]
     assert cli.main(argv) == 0
     out = capsys.readouterr()
@@ -224,7 +322,9 @@ def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert 'simulating 4 launches' in out.err
     doc = json.loads(js.read_text())
     assert doc['runs'] == 4 and doc['seed'] == 3 and doc['duration_s'] == pytest.approx(7.0)
-    assert set(doc['rms_deg']) == set(est.METHODS)
+    assert set(doc['rms_deg']) == set(montecarlo.DEFAULT_METHODS)
+    assert doc['noise_reading'] == {'gyro': 'per_sample', 'accel': 'per_sample'}
+    assert 'by_noise_reading' not in doc
     assert Path(doc['config_files']['launch_sim']).name == 'launch_sim.yaml'
     with np.load(npz) as data:
         assert data['accel'].shape == (4, 701, 3)
@@ -243,6 +343,33 @@ def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
                      '--json', str(js), '--force']) == 0
     assert json.loads(js.read_text())['runs'] == 2
     assert not list(tmp_path.glob('.*.tmp'))  # atomic writes leave no temporary file
+
+
+def test_cli_noise_reading_both(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """Check: both readings run, print side by side, and land in the JSON and figure folders."""
+    js, plots = tmp_path / 'mc.json', tmp_path / 'plots'
+    assert cli.main(['montecarlo', '--runs', '3', '--seed', '3', '--duration', '6',
+                     '--json', str(js), '--plots', str(plots), '--budget', '--budget-runs',
+                     '2']) == 0
+    out = capsys.readouterr().out
+    assert out.count('Table 2: RMS attitude error') == 2
+    assert 'random noise per_sample' in out and 'random noise per_run' in out
+    assert "Table 2 under each reading of Table 1's random noise" in out
+    assert out.count('Error budget') == 2
+    doc = json.loads(js.read_text())
+    by = doc['by_noise_reading']
+    primary = _config(6.0).imu.gyro_noise_reading  # the shipped config's reading comes first
+    assert list(by) == [primary] + [r for r in ('per_sample', 'per_run') if r != primary]
+    assert by['per_run']['noise_reading'] == {'gyro': 'per_run', 'accel': 'per_run'}
+    assert doc['rms_deg'] == by[primary]['rms_deg']  # top level: the primary reading
+    assert by['per_run']['rms_deg'] != by['per_sample']['rms_deg']
+    assert by['per_run']['error_budget']['gyro_noise_reading'] == 'per_run'
+    assert doc['error_budget'] == by[primary]['error_budget']
+    for reading in ('per_sample', 'per_run'):
+        assert _is_png(plots / reading / 'fig6_gyro.png')
+        assert _is_png(plots / reading / 'fig10_mean.png')
+    with pytest.raises(SystemExit):
+        cli.main(['montecarlo', '--runs', '2', '--noise-reading', 'per_flight'])
 
 
 def test_core_montecarlo_imports_no_report_module() -> None:

@@ -15,14 +15,20 @@
 """
 Accelerometer and gyro error model (paper section 3, eqs. (2)-(3), Table 1).
 
-Per run the constant errors are drawn once; per sample white noise is added::
+Per run the constant errors are drawn once; the random-noise term is added::
 
     y = (I + S + M) x + b + n
 
 with ``x`` the true specific force (m/s^2) or body rate (rad/s) in FRD body
 axes at the IMU, ``S = diag(s)`` the scale-factor error, ``M`` the
 misalignment / cross-axis matrix (zero diagonal, six independent off-diagonal
-terms), ``b`` the turn-on bias and ``n ~ N(0, sigma^2)`` white noise.
+terms), ``b`` the turn-on bias and ``n`` Table 1's "random noise", read per
+sensor as ``ImuSpec.gyro_noise_reading`` / ``accel_noise_reading`` says:
+'per_sample' (white, ``n ~ N(0, sigma^2)`` drawn anew at every sample) or
+'per_run' (one ``N(0, sigma^2)`` offset per axis drawn once per run and held
+for the whole run, what ``0.25*randn(3,1)`` written outside the time loop
+gives).  The paper (Hyun et al. 2024) does not say which; docs/IMU_MODEL.md
+section 3 gives the reasons for the default.
 
 The datasheet figures are kept in the datasheet's own units in :class:`ImuSpec`
 and converted to SI once, in :func:`spec_si`.  Arrays carry a leading run axis
@@ -37,7 +43,7 @@ import dataclasses
 import math
 from typing import Any, Mapping, NamedTuple
 
-from auv_attitude.core.params import from_mapping, param, validate
+from auv_attitude.core.params import ConfigError, from_mapping, param, validate
 import numpy as np
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, the conventional value of 1 g
@@ -45,6 +51,7 @@ DEG = math.pi / 180.0  # rad per degree
 
 SPEC_IS_CHOICES = ('sigma', 'max')
 NOISE_IS_CHOICES = ('per_sample', 'density')
+NOISE_READING_CHOICES = ('per_sample', 'per_run')
 
 _TABLE1 = 'paper Table 1'
 
@@ -60,7 +67,10 @@ class ImuSpec:
     are read ('per_sample': 1-sigma of each sample, independent of the rate;
     'density': one-sided amplitude spectral density per sqrt(Hz), so that
     sigma_sample = density * sqrt(rate / 2) behind an ideal anti-alias filter
-    at the Nyquist frequency).
+    at the Nyquist frequency).  ``gyro_noise_reading`` and ``accel_noise_reading``
+    say whether the noise is white ('per_sample') or one constant offset per run
+    ('per_run'; then the figure is the 1-sigma of that offset and ``noise_is``
+    must be 'per_sample').
     """
 
     accel_bias: float = param(
@@ -74,8 +84,9 @@ class ImuSpec:
         description='accelerometer misalignment, each of the six off-diagonal terms')
     accel_noise: float = param(
         1.0, unit='mg (per sample) or mg/sqrt(Hz) (density)', low=0.0, high=100.0,
-        source=_TABLE1 + ' (random noise, read as per-sample 1-sigma)',
-        description='accelerometer white noise per axis, read as noise_is says')
+        source=_TABLE1 + ' (random noise, 1-sigma)',
+        description='accelerometer random noise per axis, 1-sigma, read as noise_is and '
+                    'accel_noise_reading say')
     gyro_bias: float = param(
         80.0, unit='deg/h', low=0.0, high=36000.0, source=_TABLE1,
         description='gyro turn-on bias per axis, drawn once per run')
@@ -87,8 +98,9 @@ class ImuSpec:
         description='gyro misalignment, each of the six off-diagonal terms')
     gyro_noise: float = param(
         0.25, unit='deg/s (per sample) or deg/s/sqrt(Hz) (density)', low=0.0, high=10.0,
-        source=_TABLE1 + ' (random noise, read as per-sample 1-sigma)',
-        description='gyro white noise per axis, read as noise_is says')
+        source=_TABLE1 + ' (random noise, 1-sigma)',
+        description='gyro random noise per axis, 1-sigma, read as noise_is and '
+                    'gyro_noise_reading say')
     spec_is: str = param(
         'sigma', unit='', choices=SPEC_IS_CHOICES,
         source='design choice; the paper does not say (docs/IMU_MODEL.md section 3)',
@@ -99,6 +111,16 @@ class ImuSpec:
         source='design choice; the paper gives a plain 1 mg / 0.25 deg/s',
         description="'per_sample': noise figures are the 1-sigma of one sample at any rate; "
                     "'density': one-sided density, sigma_sample = density*sqrt(rate/2)")
+    gyro_noise_reading: str = param(
+        'per_sample', unit='', choices=NOISE_READING_CHOICES,
+        source=_TABLE1 + ' does not say; docs/IMU_MODEL.md section 3',
+        description="gyro random noise: 'per_sample' white noise drawn at every sample, or "
+                    "'per_run' one N(0, gyro_noise^2) offset per axis held for the whole run")
+    accel_noise_reading: str = param(
+        'per_sample', unit='', choices=NOISE_READING_CHOICES,
+        source=_TABLE1 + ' does not say; docs/IMU_MODEL.md section 3',
+        description="accelerometer random noise: 'per_sample' white noise drawn at every "
+                    "sample, or 'per_run' one N(0, accel_noise^2) offset per axis per run")
     r_imu: tuple = param(
         (0.0, 0.0, 0.05), unit='m', low=-5.0, high=5.0, length=3,
         source='assumed (5 cm, docs/IMU_MODEL.md section 5); paper: IMU near the CG',
@@ -121,6 +143,13 @@ class ImuSpec:
     def __post_init__(self) -> None:
         """Validate every field against its declared type, range, length and choices."""
         validate(self)
+        if self.noise_is == 'density':
+            for name in ('gyro_noise_reading', 'accel_noise_reading'):
+                if getattr(self, name) == 'per_run':
+                    raise ConfigError(
+                        f"parameter {name!r}: 'per_run' reads the noise figure as the 1-sigma "
+                        'of a constant offset, which has no spectral density; use it with '
+                        'noise_is per_sample')
 
 
 def load_imu_spec(flat: Mapping[str, Any], *, prefix: str = 'imu.') -> ImuSpec:
@@ -185,11 +214,13 @@ def _check_rate(rate_hz: float) -> float:
 
 def noise_sigma(spec: ImuSpec, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """
-    Return the per-sample white-noise 1-sigma at a given sample rate.
+    Return the per-sample 1-sigma of the random-noise term at a given sample rate.
 
     'per_sample': the figure itself (the rate is checked but does not change it).
     'density': ``density * sqrt(rate_hz / 2)`` (one-sided density, ideal
-    anti-alias filter with bandwidth rate/2).
+    anti-alias filter with bandwidth rate/2).  Under the 'per_run' reading this
+    is the 1-sigma of the per-run offset (the spread of one sample over runs);
+    :func:`white_noise_sigma` gives the white part only.
 
     :param spec: the IMU spec.
     :param rate_hz: IMU sample rate, Hz.
@@ -201,19 +232,39 @@ def noise_sigma(spec: ImuSpec, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     return (np.full(3, si.accel_noise * factor), np.full(3, si.gyro_noise * factor))
 
 
+def white_noise_sigma(spec: ImuSpec, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the 1-sigma of the sample-to-sample (white) noise at a given sample rate.
+
+    As :func:`noise_sigma` for a sensor read 'per_sample'; zero for a sensor read
+    'per_run' (its random noise is a constant offset, no white noise is left).
+
+    :param spec: the IMU spec.
+    :param rate_hz: IMU sample rate, Hz.
+    :return: ``(accel_sigma (3,) m/s^2, gyro_sigma (3,) rad/s)``, per axis.
+    """
+    accel_sigma, gyro_sigma = noise_sigma(spec, rate_hz)
+    if spec.accel_noise_reading == 'per_run':
+        accel_sigma = np.zeros(3)
+    if spec.gyro_noise_reading == 'per_run':
+        gyro_sigma = np.zeros(3)
+    return accel_sigma, gyro_sigma
+
+
 def noise_covariance(spec: ImuSpec, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """
     Return the per-sample noise variances for the sensor_msgs/Imu covariance diagonals.
 
     The diagonal is the same in FRD and FLU (the axis flips only change the
     signs of off-diagonal terms, which are zero here).  Only the white noise
-    is included: the per-run constant errors are unknown to a consumer.
+    is included (:func:`white_noise_sigma`): the per-run constant errors, and
+    the random noise under the 'per_run' reading, are unknown to a consumer.
 
     :param spec: the IMU spec.
     :param rate_hz: IMU sample rate, Hz.
     :return: ``(accel_var (3,) (m/s^2)^2, gyro_var (3,) (rad/s)^2)``.
     """
-    accel_sigma, gyro_sigma = noise_sigma(spec, rate_hz)
+    accel_sigma, gyro_sigma = white_noise_sigma(spec, rate_hz)
     return accel_sigma ** 2, gyro_sigma ** 2
 
 
@@ -223,13 +274,15 @@ def random_walk(spec: ImuSpec, rate_hz: float) -> tuple[float, float]:
 
     ``VRW = sigma_a * sqrt(dt)`` and ``ARW = sigma_g * sqrt(dt)``: the 1-sigma
     growth of the integrated noise, per sqrt(s).  With 'per_sample' noise these
-    depend on the rate; with 'density' they do not (density / sqrt(2)).
+    depend on the rate; with 'density' they do not (density / sqrt(2)).  A sensor
+    read 'per_run' has no white noise and so no random walk (0): its offset
+    integrates to a ramp, like a bias.
 
     :param spec: the IMU spec.
     :param rate_hz: IMU sample rate, Hz.
     :return: ``(vrw m/s/sqrt(s), arw rad/sqrt(s))``.
     """
-    accel_sigma, gyro_sigma = noise_sigma(spec, rate_hz)
+    accel_sigma, gyro_sigma = white_noise_sigma(spec, rate_hz)
     root_dt = math.sqrt(1.0 / _check_rate(rate_hz))
     return float(accel_sigma[0] * root_dt), float(gyro_sigma[0] * root_dt)
 
@@ -242,13 +295,15 @@ class ImuErrors:
     :param accel_bias: (R, 3) m/s^2.
     :param accel_scale: (R, 3) scale-factor errors, dimensionless (diagonal of S).
     :param accel_misalignment: (R, 3, 3) rad, zero diagonal.
-    :param accel_noise_sigma: (3,) m/s^2 per sample.
+    :param accel_noise_sigma: (3,) m/s^2, 1-sigma of the random noise of one sample.
     :param gyro_bias: (R, 3) rad/s.
     :param gyro_scale: (R, 3) dimensionless.
     :param gyro_misalignment: (R, 3, 3) rad, zero diagonal.
-    :param gyro_noise_sigma: (3,) rad/s per sample.
+    :param gyro_noise_sigma: (3,) rad/s, 1-sigma of the random noise of one sample.
     :param rate_hz: sample rate the noise sigmas were computed for, Hz, or None
         (per-sample noise drawn without a rate: valid at any rate).
+    :param accel_noise_reading: 'per_sample' (white) or 'per_run' (one offset per run).
+    :param gyro_noise_reading: 'per_sample' (white) or 'per_run' (one offset per run).
     """
 
     accel_bias: np.ndarray
@@ -260,6 +315,8 @@ class ImuErrors:
     gyro_misalignment: np.ndarray
     gyro_noise_sigma: np.ndarray
     rate_hz: float | None
+    accel_noise_reading: str = 'per_sample'
+    gyro_noise_reading: str = 'per_sample'
 
     @property
     def runs(self) -> int:
@@ -309,7 +366,8 @@ def draw_errors(spec: ImuSpec, runs: int, rng: np.random.Generator, *,
     zy), gyro bias, gyro SF, gyro misalignment.  Each row is one run, so the
     first k runs of a draw are the same for any ``runs >= k`` with the same
     seed.  'sigma' draws standard normals; 'max' draws uniforms in [-1, 1)
-    (std = value / sqrt(3)).  Both are scaled by the SI figures.
+    (std = value / sqrt(3)).  Both are scaled by the SI figures.  The random
+    noise is not drawn here but in :func:`measure_counted`, under either reading.
 
     :param spec: the IMU spec.
     :param runs: number of runs R >= 1.
@@ -344,6 +402,8 @@ def draw_errors(spec: ImuSpec, runs: int, rng: np.random.Generator, *,
         gyro_misalignment=_misalignment(si.gyro_misalignment * unit[:, 18:24]),
         gyro_noise_sigma=gyro_sigma,
         rate_hz=rate_hz,
+        accel_noise_reading=spec.accel_noise_reading,
+        gyro_noise_reading=spec.gyro_noise_reading,
     )
 
 
@@ -381,9 +441,15 @@ def measure_counted(spec: ImuSpec, errors: ImuErrors, f_true_frd: np.ndarray,
     """
     Apply the error model to true IMU signals and count the clipped samples.
 
-    ``y = x + (S + M) x + b + sigma * N(0, 1)``, then (if ``spec.clip_to_range``)
-    each axis is saturated at the full-scale range.  Noise is drawn from ``rng``
-    as one ``(R, S, 3)`` block for the accelerometer, then one for the gyro.
+    ``y = x + (S + M) x + b + sigma * z``, then (if ``spec.clip_to_range``)
+    each axis is saturated at the full-scale range.  The unit normals ``z`` are
+    drawn from ``rng`` as one ``(R, S, 3)`` block for the accelerometer, then one
+    for the gyro, under either reading: 'per_sample' uses every sample's ``z``
+    (white noise); 'per_run' holds the first sample's ``z`` of each run for the
+    whole run (a constant N(0, sigma^2) offset per axis).  So the stream is
+    consumed the same way under both readings: one sensor's reading changes
+    neither the other sensor's noise nor any other error, and 'per_sample' is
+    what it always was, bit for bit.
 
     :param spec: the IMU spec (for the range clip).
     :param errors: the per-run errors, from :func:`draw_errors`.
@@ -395,9 +461,10 @@ def measure_counted(spec: ImuSpec, errors: ImuErrors, f_true_frd: np.ndarray,
         counts of clipped samples.
     """
     f_meas = _apply(errors.accel_matrix(), errors.accel_bias, errors.accel_noise_sigma,
-                    f_true_frd, errors.runs, rng, 'f_true_frd')
+                    errors.accel_noise_reading, f_true_frd, errors.runs, rng, 'f_true_frd')
     omega_meas = _apply(errors.gyro_matrix(), errors.gyro_bias, errors.gyro_noise_sigma,
-                        omega_true_frd, errors.runs, rng, 'omega_true_frd')
+                        errors.gyro_noise_reading, omega_true_frd, errors.runs, rng,
+                        'omega_true_frd')
     runs = errors.runs
     accel_clipped = np.zeros(runs, dtype=int)
     gyro_clipped = np.zeros(runs, dtype=int)
@@ -427,13 +494,19 @@ def measure(spec: ImuSpec, errors: ImuErrors, f_true_frd: np.ndarray,
     return out.f_meas_frd, out.omega_meas_frd
 
 
-def _apply(matrix: np.ndarray, bias: np.ndarray, sigma: np.ndarray, x: np.ndarray,
-           runs: int, rng: np.random.Generator, name: str) -> np.ndarray:
+def _apply(matrix: np.ndarray, bias: np.ndarray, sigma: np.ndarray, reading: str,
+           x: np.ndarray, runs: int, rng: np.random.Generator, name: str) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.ndim != 3 or x.shape[-1] != 3 or x.shape[0] not in (1, runs):
         raise ValueError(f'{name} must have shape ({runs}, S, 3) or (1, S, 3), got {x.shape}')
+    if reading not in NOISE_READING_CHOICES:
+        raise ValueError(f'noise reading must be one of {", ".join(NOISE_READING_CHOICES)}, '
+                         f'got {reading!r}')
     x = np.broadcast_to(x, (runs,) + x.shape[1:])
-    noise = rng.standard_normal(x.shape) * sigma
+    unit = rng.standard_normal(x.shape)  # drawn whole under both readings (same stream use)
+    if reading == 'per_run' and x.shape[1] > 0:
+        unit = np.broadcast_to(unit[:, :1, :], x.shape)
+    noise = unit * sigma
     return x + np.einsum('rij,rsj->rsi', matrix, x) + bias[:, None, :] + noise
 
 

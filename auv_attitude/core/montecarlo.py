@@ -24,6 +24,14 @@ in degrees (paper convention: roll phi, pitch theta), plus the same per phase an
 Samples where an estimator reports ``valid = False`` (initialising) carry no estimate: their
 errors are NaN, they are left out of every RMS and their number is reported.
 
+Besides the five methods, the Monte Carlo runs named variants (:data:`VARIANTS`): today
+``weighted_eq8``, the ``weighted`` method with ``weighted_gyro='independent'``, the paper's
+eq. 8 read literally (a gyro attitude integrated on its own from t = 0, blended with the
+accelerometer attitude), beside ``weighted`` as configured (fused-state propagation by
+default).  Table 1's random noise can be read per sample (white) or once per run (a constant
+offset, ``ImuSpec.gyro_noise_reading`` / ``accel_noise_reading``); :func:`with_noise_reading`
+sets both sensors to one reading, so the same Monte Carlo can be run under each.
+
 Nothing here is tuned to the paper's Table 2 (:data:`auv_attitude.core.paper.PAPER_TABLE2`,
 for comparison only).  :func:`error_budget` re-runs the Monte Carlo with one IMU error term at a
 time, which says which term produces how much of each figure; :func:`benchmark` times the
@@ -39,12 +47,21 @@ import time
 from typing import Any, Callable, Mapping, Sequence
 import warnings
 
-from auv_attitude.core import dataset, estimators, metrics
+from auv_attitude.core import dataset, estimators, imu_model, metrics
 import numpy as np
 
 #: IMU error terms of Table 1, in the order of the error budget.
 ERROR_TERMS = ('accel_bias', 'accel_scale_factor', 'accel_misalignment', 'accel_noise',
                'gyro_bias', 'gyro_scale_factor', 'gyro_misalignment', 'gyro_noise')
+
+#: Named estimator variants run beside the methods: {name: (method, parameter overrides)}.
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    'weighted_eq8': ('weighted', {'weighted_gyro': 'independent'}),
+}
+#: What the Monte Carlo runs by default: the five methods, then the variants.
+DEFAULT_METHODS = tuple(estimators.METHODS) + tuple(VARIANTS)
+#: The readings of Table 1's random noise (see :mod:`auv_attitude.core.imu_model`).
+NOISE_READINGS = imu_model.NOISE_READING_CHOICES
 
 Progress = Callable[[str], None]
 
@@ -59,7 +76,9 @@ class MonteCarloResult:
     (R, S, 3) wrapped roll, pitch, yaw error deg, NaN where the output is not valid};
     ``tables`` {method: :func:`metrics.rms_table` dict}; ``invalid_samples`` {method: number of
     (run, sample) pairs left out}; ``timings`` seconds: 'data' and one per method;
-    ``params`` {method: EstimatorParams}.
+    ``params`` {method: EstimatorParams}; ``gyro_noise_reading`` and ``accel_noise_reading``
+    the readings of Table 1's random noise the data were drawn with.  Methods are the names
+    run (the five methods and the :data:`VARIANTS`).
     """
 
     t: np.ndarray
@@ -74,6 +93,8 @@ class MonteCarloResult:
     seed: int
     rate_hz: float
     disperse: bool
+    gyro_noise_reading: str = 'per_sample'
+    accel_noise_reading: str = 'per_sample'
 
     @property
     def methods(self) -> tuple[str, ...]:
@@ -91,25 +112,69 @@ def params_by_method(params: estimators.EstimatorParams
                      methods: Sequence[str] = estimators.METHODS
                      ) -> dict[str, estimators.EstimatorParams]:
     """
-    Return one parameter set per method.
+    Return one parameter set per method or variant.
+
+    A variant of :data:`VARIANTS` takes the parameters of its method (from the mapping under
+    its own name if there, else under its method's name) with its overrides applied.
 
     :param params: a base parameter set (its ``method`` is replaced per method) or a mapping
         {method: parameters}; a mapping must cover every method.
-    :param methods: the methods wanted.
-    :return: {method: parameters with ``method`` set to that method}.
+    :param methods: the methods (or variant names) wanted.
+    :return: {name: parameters with ``method`` set to the name's method}.
     :raises ValueError: for an unknown method or a mapping that lacks one.
     """
     out = {}
     for m in methods:
-        if m not in estimators.METHODS:
-            raise ValueError(f'unknown method {m!r}; choose from {", ".join(estimators.METHODS)}')
+        method, overrides = VARIANTS.get(m, (m, {}))
+        if method not in estimators.METHODS:
+            raise ValueError(f'unknown method {m!r}; choose from '
+                             f'{", ".join(estimators.METHODS + tuple(VARIANTS))}')
         if isinstance(params, estimators.EstimatorParams):
             p = params
         elif m in params:
             p = params[m]
+        elif method in params and m in VARIANTS:
+            p = params[method]
         else:
             raise ValueError(f'no estimator parameters for method {m!r}')
-        out[m] = dataclasses.replace(p, method=m)
+        out[m] = dataclasses.replace(p, method=method, **overrides)
+    return out
+
+
+def with_noise_reading(launch_config: dataset.LaunchConfig,
+                       reading: str) -> dataset.LaunchConfig:
+    """
+    Return the configuration with both sensors' random noise read one way.
+
+    :param launch_config: vehicle, scenario, autopilot and IMU.
+    :param reading: 'per_sample' (white noise) or 'per_run' (one offset per run).
+    :return: the same configuration with ``imu.gyro_noise_reading`` and
+        ``imu.accel_noise_reading`` set to ``reading``.
+    :raises ValueError: for an unknown reading.
+    """
+    if reading not in NOISE_READINGS:
+        raise ValueError(f'unknown noise reading {reading!r}; choose from '
+                         f'{", ".join(NOISE_READINGS)}')
+    imu = dataclasses.replace(launch_config.imu, gyro_noise_reading=reading,
+                              accel_noise_reading=reading)
+    return dataclasses.replace(launch_config, imu=imu)
+
+
+def rms_at_end(result: MonteCarloResult) -> dict[str, dict[str, float]]:
+    """
+    Return the RMS across runs of the error at the last sample (the paper's Fig. 6 at 20 s).
+
+    :param result: the Monte Carlo.
+    :return: {method: {'roll', 'pitch'}} deg, RMS over the runs with a valid last sample
+        (NaN if none).
+    """
+    out = {}
+    for m, err in result.errors_deg.items():
+        last = err[:, -1, :]
+        with warnings.catch_warnings():  # no valid run at the end gives an empty-slice warning
+            warnings.simplefilter('ignore', RuntimeWarning)
+            out[m] = {a: float(np.sqrt(np.nanmean(last[:, k] ** 2)))
+                      for k, a in enumerate(metrics.AXES)}
     return out
 
 
@@ -144,7 +209,7 @@ def run_estimators(data: dataset.LaunchData,
     Run every method on the same data and score it.
 
     :param data: the launches (NED/FRD).
-    :param params: {method: parameters}, run in this order.
+    :param params: {name: parameters}, run in this order.
     :param progress: optional callable receiving one line of text per method.
     :return: (outputs, errors_deg, tables, invalid_samples, timings) keyed by method.
     """
@@ -166,7 +231,7 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                    estimator_params: estimators.EstimatorParams
                    | Mapping[str, estimators.EstimatorParams], *,
                    runs: int, seed: int, rate_hz: float, disperse: bool = False,
-                   methods: Sequence[str] = estimators.METHODS,
+                   methods: Sequence[str] = DEFAULT_METHODS,
                    progress: Progress | None = None) -> MonteCarloResult:
     """
     Simulate ``runs`` launches and run every method on the same draws.
@@ -177,15 +242,17 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
     :param seed: seed of every draw; the same seed gives bit-identical results.
     :param rate_hz: IMU rate, Hz.
     :param disperse: also draw launch dispersions per run (else one nominal launch).
-    :param methods: methods to run (default all five).
+    :param methods: methods and variants to run (default all five, then the variants).
     :param progress: optional callable receiving lines of progress text.
     :return: the result.
     """
     if int(runs) < 1:
         raise ValueError('runs must be >= 1')
     plist = params_by_method(estimator_params, methods)
+    imu = launch_config.imu
     _say(progress, f'simulating {runs} launches at {rate_hz:g} Hz (seed {seed}, '
-                   f'dispersions {"on" if disperse else "off"}) ...')
+                   f'dispersions {"on" if disperse else "off"}, random noise: gyro '
+                   f'{imu.gyro_noise_reading}, accel {imu.accel_noise_reading}) ...')
     t0 = time.perf_counter()
     data = dataset.make_launch_data(launch_config, rate_hz=rate_hz, runs=int(runs),
                                     seed=int(seed), disperse=disperse)
@@ -195,14 +262,16 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
     return MonteCarloResult(t=data.t, data=data, outputs=outputs, errors_deg=errs, tables=tables,
                             invalid_samples=invalid, timings={'data': t_data, **timings},
                             params=plist, runs=int(runs), seed=int(seed),
-                            rate_hz=float(rate_hz), disperse=bool(disperse))
+                            rate_hz=float(rate_hz), disperse=bool(disperse),
+                            gyro_noise_reading=imu.gyro_noise_reading,
+                            accel_noise_reading=imu.accel_noise_reading)
 
 
 def error_budget(launch_config: dataset.LaunchConfig,
                  estimator_params: estimators.EstimatorParams
                  | Mapping[str, estimators.EstimatorParams], *,
                  runs: int, seed: int, rate_hz: float, disperse: bool = False,
-                 methods: Sequence[str] = estimators.METHODS, terms: Sequence[str] = ERROR_TERMS,
+                 methods: Sequence[str] = DEFAULT_METHODS, terms: Sequence[str] = ERROR_TERMS,
                  progress: Progress | None = None) -> dict[str, Any]:
     """
     Measure how much of each RMS figure each IMU error term produces.
@@ -212,7 +281,9 @@ def error_budget(launch_config: dataset.LaunchConfig,
     The same seed is used throughout, so the trajectory is common and the draws of a term are
     statistically those of the full run.  With independent terms the squared figures add
     roughly: ``rss_of_terms`` is ``sqrt(none^2 + sum(term^2 - none^2))``, to compare with
-    ``all``; a large departure flags an interaction between terms.
+    ``all``; a large departure flags an interaction between terms.  The readings of the
+    random noise (``imu.gyro_noise_reading``, ``imu.accel_noise_reading``) are kept in every
+    case, so the noise terms are white noise or per-run offsets as configured.
 
     :param launch_config: vehicle, scenario, autopilot and IMU (the full error spec).
     :param estimator_params: base parameters or {method: params}.
@@ -223,7 +294,8 @@ def error_budget(launch_config: dataset.LaunchConfig,
     :param methods: methods to score.
     :param terms: error terms to isolate (fields of ImuSpec).
     :param progress: optional callable receiving lines of progress text.
-    :return: {'runs', 'seed', 'rate_hz', 'terms', 'rms_deg': {case: {method: {roll, pitch}}},
+    :return: {'runs', 'seed', 'rate_hz', 'terms', 'gyro_noise_reading',
+        'accel_noise_reading', 'rms_deg': {case: {method: {roll, pitch}}},
         'rss_of_terms': {method: {roll, pitch}}} with cases 'none', each term and 'all'.
     """
     spec = launch_config.imu
@@ -251,7 +323,9 @@ def error_budget(launch_config: dataset.LaunchConfig,
         rms_deg[term][m][a] ** 2 - rms_deg['none'][m][a] ** 2 for term in terms)))
         for a in metrics.AXES} for m in plist}
     return {'runs': int(runs), 'seed': int(seed), 'rate_hz': float(rate_hz),
-            'terms': list(terms), 'rms_deg': rms_deg, 'rss_of_terms': rss}
+            'terms': list(terms), 'gyro_noise_reading': spec.gyro_noise_reading,
+            'accel_noise_reading': spec.accel_noise_reading, 'rms_deg': rms_deg,
+            'rss_of_terms': rss}
 
 
 def benchmark(launch_config: dataset.LaunchConfig,
