@@ -36,17 +36,28 @@ attitude_estimator:
     weighted_gyro: fused          # '', fused: from the fused estimate | independent: eq. 8 literally
     maneuver_gyro_below: 0.1      # '', accel weight below which a sample is 'high maneuver'
     maneuver_accel_above: 0.9     # '', accel weight above which a sample is 'stable'
-    # Improved: gated quaternion filter (Mahony-type), see estimators.py.  Gains chosen on
-    # launch Monte Carlo runs (seed 2, 200 runs), reported on seed 1 (500 runs).
-    improved_kp: 0.05             # rad/s, gravity-direction correction gain at full gate
-    improved_ki: 0.0              # 1/s^2, gyro-bias integral gain (0: measured no gain)
-    improved_bias_limit: 0.01     # rad/s, clip of the bias estimate; 5 x Table 1 gyro bias
-    improved_norm_threshold: 0.003  # '', low-passed norm error where the gate is 1/2; paper
-    improved_norm_width: 0.0005   # '', sigmoid width of the norm gate; design, as weighted
-    improved_norm_tau: 0.2        # s, low-pass of the norm error; design (the paper: none)
-    improved_rate_threshold: 0.1  # rad/s, norm(omega - bias) where the rate gate is 0; paper
-    improved_hold_time: 0.5       # s, gate held shut after a high-maneuver sample; design
+    # Improved: error-state Kalman filter of attitude, gyro bias and accelerometer
+    # misalignment (core/kernel.py).  Sensor figures default to the paper's Table 1.
+    improved_gyro_noise: 4.4e-4   # rad/s/sqrt(Hz), gyro noise density; Table 1 0.25 deg/s at 100 Hz
+    improved_gyro_bias_sigma: 0.0087  # rad/s, 1-sigma bias at a launcher start; 0.5 deg/s
+    improved_gyro_bias_walk: 1.0e-4 # rad/s/sqrt(s), bias random walk; 0.1 deg/s per 100 s
+    improved_gyro_scale: 0.02     # '', scale-factor + misalignment error per unit rate; Table 1
+    improved_accel_noise: 1.0e-3   # m/s^2/sqrt(Hz), accelerometer noise density; Table 1 1 mg
+    improved_accel_misalignment: 0.01  # rad, 1-sigma accelerometer misalignment; Table 1
+    improved_init_sigma: 0.0035   # rad, 1-sigma launcher attitude; design (0.2 deg)
+    improved_disturbance_time: 1.0  # s, correlation time of non-gravitational acceleration
+    improved_lever_arm: 0.1       # m, distance to the rotation centre (centripetal term)
+    improved_norm_tau: 0.2        # s, low-pass of the signed norm error; design
+    improved_norm_reject: 0.05    # '', low-passed norm error above which accel is rejected
+    improved_hold_time: 0.5       # s, accel rejected this long after a high maneuver; design
+    improved_bias_limit: 0.035    # rad/s, clip of each bias estimate; 2 deg/s as VQF
+    improved_innovation_gate: 5.0  # sigma, measurements beyond this are rejected
     improved_speed: 0.0           # m/s, nominal speed for omega x v compensation (0 = off)
+    # Rest detector (init_mode accel_window, and improved's bias at rest); VQF's defaults.
+    rest_tau: 0.5                 # s, low-pass of gyro and accelerometer
+    rest_min_time: 1.5            # s, within the thresholds before rest is declared
+    rest_gyro_threshold: 0.035    # rad/s, max gyro deviation from its low-pass (2 deg/s)
+    rest_accel_threshold: 0.5     # m/s^2, max accelerometer deviation from its low-pass
     # Node (auv_attitude/nodes/attitude_estimator.py, NodeParams)
     node:
       reliability: best_effort    # QoS of the imu/data_raw subscription: best_effort | reliable

@@ -27,12 +27,13 @@ G0 = est.STANDARD_GRAVITY
 RATE = 128.0  # Hz: the stamps' dt (ns * 1e-9) and diff(t) are then the same double
 
 
-def _launch_like(samples: int = 600, seed: int = 4) -> tuple[np.ndarray, ...]:
-    """Return (t, f_frd, omega_frd) of a roll excursion with surge, noise and bad samples."""
+def _launch_like(samples: int = 900, seed: int = 4) -> tuple[np.ndarray, ...]:
+    """Return (t, f_frd, omega_frd): a roll excursion with surge and noise, then rest."""
     rng = np.random.default_rng(seed)
     t = np.arange(samples) / RATE
     roll = np.radians(110.0) * np.sin(np.pi * np.clip(t / 2.0, 0.0, 1.0)) ** 2
-    euler = np.stack([roll, 0.05 * np.sin(t), 0.1 * t], -1)
+    tm = np.minimum(t, 3.0)
+    euler = np.stack([roll, 0.05 * np.sin(tm), 0.1 * tm], -1)
     q = frames.euler_to_quat(euler)
     f = frames.quat_rotate_inverse(q, np.array([0.0, 0.0, -G0]))
     f[:, 0] += np.where(t < 2.0, -3.0, 0.0)  # surge: accelerometer tilt wrong early
@@ -43,7 +44,7 @@ def _launch_like(samples: int = 600, seed: int = 4) -> tuple[np.ndarray, ...]:
 
 
 CASES = [{'method': m, 'gyro_integration': g, 'init_mode': i, 'init_norm_threshold': 0.05,
-          'init_rate_threshold': 2.0, 'improved_ki': 0.02, 'weighted_norm_tau': 0.05}
+          'init_rate_threshold': 2.0, 'improved_disturbance_time': 0.3, 'weighted_norm_tau': 0.05}
          for m, g, i in itertools.product(est.METHODS, est.GYRO_INTEGRATIONS, est.INIT_MODES)]
 
 
@@ -81,7 +82,7 @@ def test_reference_loop_equals_batch_and_runs_are_independent():
     t, f, omega = _launch_like(300)
     f2 = np.stack([f, f[::-1], f])
     w2 = np.stack([omega, -omega, omega])
-    params = est.EstimatorParams(method='improved', improved_ki=0.05)
+    params = est.EstimatorParams(method='improved', improved_gyro_bias_walk=1e-3)
     batch = est.run(params, f2, w2, t)
     np.testing.assert_array_equal(est.run_reference(params, f2, w2, t), batch.euler)
     np.testing.assert_array_equal(batch.euler[0], batch.euler[2])

@@ -50,9 +50,10 @@ CONFIG = ROOT / 'config'
 G = estimators.STANDARD_GRAVITY
 
 FIELDS = {f.name: f for f in dataclasses.fields(estimators.EstimatorParams)}
-TUNABLE = sorted(n for n in FIELDS if n.startswith(TUNABLE_PREFIXES))
+TUNABLE = sorted(n for n in FIELDS if n.startswith(TUNABLE_PREFIXES)
+                 and FIELDS[n].metadata.get('choices') is None)
 STRUCTURAL = sorted(
-    [n for n in FIELDS if not n.startswith(TUNABLE_PREFIXES)]
+    [n for n in FIELDS if n not in TUNABLE]
     + ['node.' + f.name for f in dataclasses.fields(EstimatorNodeParams)]
     + ['input.' + f.name for f in dataclasses.fields(GuardParams)])
 

@@ -169,33 +169,68 @@ class EstimatorParams:
     maneuver_accel_above: float = param(
         0.9, unit='', low=0.0, high=1.0, source='design',
         description='accel weight above which the sample is classed stable')
-    improved_kp: float = param(
-        0.05, unit='rad/s', low=0.0, high=100.0, source=_MC,
-        description='improved: gravity-direction correction gain (full gate)')
-    improved_ki: float = param(
-        0.0, unit='1/s^2', low=0.0, high=100.0, source=_MC,
-        description='improved: gyro-bias integral gain (full gate)')
-    improved_bias_limit: float = param(
-        0.01, unit='rad/s', low=0.0, high=1.0, source='5 x Table 1 gyro bias',
-        description='improved: clip of each gyro-bias estimate')
-    improved_norm_threshold: float = param(
-        0.003, unit='', low=0.0, high=1.0, source=_PAPER + ' (0.3 %)',
-        description='improved: low-passed |norm(f) - g| / g at which the gate is 1/2')
-    improved_norm_width: float = param(
-        0.0005, unit='', low=1e-6, high=1.0, source='design; the paper gives no width',
-        description='improved: sigmoid width of the norm gate')
+    improved_gyro_noise: float = param(
+        4.4e-4, unit='rad/s/sqrt(Hz)', low=1e-7, high=1.0,
+        source='Table 1: 0.25 deg/s at 100 Hz',
+        description='improved: gyro white-noise density (angle random walk)')
+    improved_gyro_bias_sigma: float = param(
+        0.0087, unit='rad/s', low=1e-6, high=1.0,
+        source='0.5 deg/s: twice Table 1 random noise read as a turn-on offset',
+        description='improved: 1-sigma gyro bias before any measurement (launcher start)')
+    improved_gyro_bias_walk: float = param(
+        1e-4, unit='rad/s/sqrt(s)', low=0.0, high=1.0,
+        source='0.1 deg/s per 100 s, the bias drift VQF assumes in motion',
+        description='improved: gyro bias random walk')
+    improved_gyro_scale: float = param(
+        0.02, unit='', low=0.0, high=1.0,
+        source='Table 1: 5000 ppm scale factor and 1 deg misalignment',
+        description='improved: gyro scale-factor and misalignment error per unit rate')
+    improved_accel_noise: float = param(
+        1e-3, unit='m/s^2/sqrt(Hz)', low=1e-6, high=10.0, source='Table 1: 1 mg at 100 Hz',
+        description='improved: accelerometer white-noise density')
+    improved_accel_misalignment: float = param(
+        0.01, unit='rad', low=0.0, high=0.5, source='Table 1: 10 mrad',
+        description='improved: 1-sigma accelerometer misalignment (estimated)')
+    improved_init_sigma: float = param(
+        0.0035, unit='rad', low=1e-6, high=3.0, source='design: launcher attitude to 0.2 deg',
+        description='improved: 1-sigma launcher attitude at the first sample')
+    improved_disturbance_time: float = param(
+        1.0, unit='s', low=1e-3, high=100.0, source='design',
+        description='improved: correlation time of non-gravitational acceleration')
+    improved_lever_arm: float = param(
+        0.1, unit='m', low=0.0, high=10.0, source='design',
+        description='improved: distance from the rotation centre for the centripetal term')
     improved_norm_tau: float = param(
         0.2, unit='s', low=0.0, high=10.0, source='design (the paper has no low-pass)',
-        description='improved: low-pass time constant of the norm error (0 = raw)')
-    improved_rate_threshold: float = param(
-        0.1, unit='rad/s', low=1e-6, high=100.0, source=_PAPER,
-        description='improved: norm(omega - bias) at which the linear rate gate reaches 0')
+        description='improved: low-pass time constant of the signed norm error')
+    improved_norm_reject: float = param(
+        0.05, unit='', low=0.0, high=10.0, source='design',
+        description='improved: low-passed |norm(f) - g| / g above which the accelerometer '
+                    'is rejected (high maneuver)')
     improved_hold_time: float = param(
         0.5, unit='s', low=0.0, high=60.0, source='design',
-        description='improved: gate held shut this long after a high-maneuver sample')
+        description='improved: accelerometer rejected this long after a high maneuver')
+    improved_bias_limit: float = param(
+        0.035, unit='rad/s', low=0.0, high=1.0, source='2 deg/s, as VQF clips its bias',
+        description='improved: clip of each gyro-bias estimate')
+    improved_innovation_gate: float = param(
+        5.0, unit='sigma', low=1.0, high=1e6, source='design',
+        description='improved: accelerometer and rest measurements beyond this are rejected')
     improved_speed: float = param(
         0.0, unit='m/s', low=0.0, high=50.0, source='design (0 = off)',
         description='improved: nominal forward speed for the omega x v compensation')
+    rest_tau: float = param(
+        0.5, unit='s', low=1e-3, high=60.0, source='VQF restFilterTau',
+        description='rest detector: low-pass time constant of gyro and accelerometer')
+    rest_min_time: float = param(
+        1.5, unit='s', low=0.0, high=600.0, source='VQF restMinT',
+        description='rest detector: time within the thresholds before rest is declared')
+    rest_gyro_threshold: float = param(
+        0.035, unit='rad/s', low=1e-6, high=10.0, source='VQF restThGyr (2 deg/s)',
+        description='rest detector: max deviation of a gyro sample from its low-pass')
+    rest_accel_threshold: float = param(
+        0.5, unit='m/s^2', low=1e-6, high=100.0, source='VQF restThAcc',
+        description='rest detector: max deviation of an accelerometer sample from its low-pass')
 
     def __post_init__(self) -> None:
         """Validate choices and ranges."""

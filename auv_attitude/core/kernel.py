@@ -83,10 +83,15 @@ PARAM_FIELDS = (
     ('weighted_norm_tau', None), ('weighted_rate_threshold', None),
     ('weighted_gyro', WEIGHTED_GYRO),
     ('maneuver_gyro_below', None), ('maneuver_accel_above', None),
-    ('improved_kp', None), ('improved_ki', None), ('improved_bias_limit', None),
-    ('improved_norm_threshold', None), ('improved_norm_width', None),
-    ('improved_norm_tau', None), ('improved_rate_threshold', None),
-    ('improved_hold_time', None), ('improved_speed', None),
+    ('improved_gyro_noise', None), ('improved_gyro_bias_sigma', None),
+    ('improved_gyro_bias_walk', None), ('improved_gyro_scale', None),
+    ('improved_accel_noise', None), ('improved_accel_misalignment', None),
+    ('improved_init_sigma', None), ('improved_disturbance_time', None),
+    ('improved_lever_arm', None), ('improved_norm_tau', None), ('improved_norm_reject', None),
+    ('improved_hold_time', None), ('improved_bias_limit', None),
+    ('improved_innovation_gate', None), ('improved_speed', None),
+    ('rest_tau', None), ('rest_min_time', None), ('rest_gyro_threshold', None),
+    ('rest_accel_threshold', None),
 )
 N_PARAMS = len(PARAM_FIELDS)
 _PI = {name: i for i, (name, _) in enumerate(PARAM_FIELDS)}
@@ -100,24 +105,42 @@ _P_W_NORM, _P_W_WIDTH = _PI['weighted_norm_threshold'], _PI['weighted_norm_width
 _P_W_TAU, _P_W_RATE = _PI['weighted_norm_tau'], _PI['weighted_rate_threshold']
 _P_W_GYRO = _PI['weighted_gyro']
 _P_GYRO_BELOW, _P_ACCEL_ABOVE = _PI['maneuver_gyro_below'], _PI['maneuver_accel_above']
-_P_I_KP, _P_I_KI, _P_I_BIAS_LIMIT = (_PI['improved_kp'], _PI['improved_ki'],
-                                     _PI['improved_bias_limit'])
-_P_I_NORM, _P_I_WIDTH = _PI['improved_norm_threshold'], _PI['improved_norm_width']
-_P_I_TAU, _P_I_RATE = _PI['improved_norm_tau'], _PI['improved_rate_threshold']
-_P_I_HOLD, _P_I_SPEED = _PI['improved_hold_time'], _PI['improved_speed']
+_P_I_GN, _P_I_BSIG = _PI['improved_gyro_noise'], _PI['improved_gyro_bias_sigma']
+_P_I_BWALK, _P_I_SCALE = _PI['improved_gyro_bias_walk'], _PI['improved_gyro_scale']
+_P_I_AN, _P_I_MIS = _PI['improved_accel_noise'], _PI['improved_accel_misalignment']
+_P_I_ISIG, _P_I_TDIST = _PI['improved_init_sigma'], _PI['improved_disturbance_time']
+_P_I_LEVER, _P_I_TAU = _PI['improved_lever_arm'], _PI['improved_norm_tau']
+_P_I_REJECT, _P_I_HOLD = _PI['improved_norm_reject'], _PI['improved_hold_time']
+_P_I_BIAS_LIMIT, _P_I_GATE = _PI['improved_bias_limit'], _PI['improved_innovation_gate']
+_P_I_SPEED = _PI['improved_speed']
+_P_R_TAU, _P_R_MIN = _PI['rest_tau'], _PI['rest_min_time']
+_P_R_GYRO, _P_R_ACCEL = _PI['rest_gyro_threshold'], _PI['rest_accel_threshold']
 
 _ACCEL, _GYRO, _COMPLEMENTARY, _WEIGHTED, _IMPROVED = range(len(METHODS))
+
+#: Error state of ``improved``: attitude (rad, world NED), gyro bias (rad/s, FRD), accelerometer
+#: misalignment (rad, FRD).
+N_KF = 9
 
 #: State row of one run: q_ned_frd (xyzw), euler (roll, pitch, yaw rad), x_i (complementary
 #: integrators roll, pitch, rad/s), bias (gyro-bias estimate rad/s FRD), norm_lp (low-passed
 #: norm error), hold (s of gate hold left), omega_last (last good rate rad/s FRD), has_omega
 #: (0/1), initialised (0/1), init_time (s), init_sum (m/s^2) and init_count of the
 #: accel_window accumulator; q_gyro, euler_gyro the gyro-only attitude that ``weighted`` with
-#: ``weighted_gyro: independent`` integrates on its own (the paper's eq. 8 read literally).
+#: ``weighted_gyro: independent`` integrates on its own (the paper's eq. 8 read literally);
+#: rest_gyro_lp (rad/s), rest_accel_lp (m/s^2) low-passed raw samples and rest_time (s) of the
+#: rest detector; init_gyro_sum (rad/s) the accel_window gyro accumulator; g_ref (m/s^2) the
+#: specific-force norm learned at rest; accel_dev_lp ((m/s^2)^2) the low-passed squared
+#: deviation of the accelerometer from its rest low-pass; misalignment (rad, FRD) the accelerometer
+#: misalignment estimate and cov (N_KF x N_KF, row-major) the error covariance of
+#: ``improved``.
 STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
                        ('norm_lp', 1), ('hold', 1), ('omega_last', 3), ('has_omega', 1),
                        ('initialised', 1), ('init_time', 1), ('init_sum', 3),
-                       ('init_count', 1), ('q_gyro', 4), ('euler_gyro', 3)))
+                       ('init_count', 1), ('q_gyro', 4), ('euler_gyro', 3),
+                       ('rest_gyro_lp', 3), ('rest_accel_lp', 3), ('rest_time', 1),
+                       ('init_gyro_sum', 3), ('g_ref', 1), ('misalignment', 3),
+                       ('accel_dev_lp', 1), ('cov', N_KF * N_KF)))
 N_STATE = max(s.stop for s in STATE_SLOTS.values())
 _S = {name: slot.start for name, slot in STATE_SLOTS.items()}
 _S_Q, _S_E, _S_XI, _S_BIAS = _S['q_ned_frd'], _S['euler'], _S['x_i'], _S['bias']
@@ -125,6 +148,10 @@ _S_NLP, _S_HOLD, _S_WLAST = _S['norm_lp'], _S['hold'], _S['omega_last']
 _S_HASW, _S_INIT, _S_ITIME = _S['has_omega'], _S['initialised'], _S['init_time']
 _S_ISUM, _S_ICOUNT = _S['init_sum'], _S['init_count']
 _S_QG, _S_EG = _S['q_gyro'], _S['euler_gyro']
+_S_RGLP, _S_RALP, _S_RTIME = _S['rest_gyro_lp'], _S['rest_accel_lp'], _S['rest_time']
+_S_ADEV = _S['accel_dev_lp']
+_S_IGSUM, _S_GREF, _S_MU, _S_P = (_S['init_gyro_sum'], _S['g_ref'], _S['misalignment'],
+                                  _S['cov'])
 
 #: Output row of one sample: euler (rad; yaw gyro-propagated), q_ned_frd (xyzw), euler_accel
 #: (accelerometer roll, pitch rad), w_accel, w_gyro (sum 1), maneuver (class code), valid
@@ -289,6 +316,8 @@ def _reset_state(p, s):
     s[_S_QG:_S_QG + 4] = s[_S_Q:_S_Q + 4]
     s[_S_EG:_S_EG + 3] = s[_S_E:_S_E + 3]
     s[_S_INIT] = 1.0 if int(p[_P_INIT_MODE]) == 0 else 0.0
+    s[_S_GREF] = p[_P_G]
+    _kf_reset(p, s, p[_P_I_ISIG], p[_P_I_BSIG])
 
 
 @_jit
@@ -303,51 +332,207 @@ def reset(p, s):
 
 
 @_jit
-def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, norm_error):
-    """Gated quaternion filter; writes q and bias into s, returns (gate, norm_lp, hold)."""
+def _kf_reset(p, s, sig_att, sig_bias):
+    """Set the error covariance of ``improved``: attitude, bias, misalignment 1-sigma."""
+    for i in range(N_KF * N_KF):
+        s[_S_P + i] = 0.0
+    for i in range(3):
+        s[_S_P + i * (N_KF + 1)] = sig_att * sig_att
+        s[_S_P + (3 + i) * (N_KF + 1)] = sig_bias * sig_bias
+        s[_S_P + (6 + i) * (N_KF + 1)] = p[_P_I_MIS] * p[_P_I_MIS]
+
+
+@_jit
+def _kf_scalar_update(s, h, resid, var, dx, gate):
+    """
+    One scalar measurement ``resid = h . dx_true + noise(var)`` into the error state dx.
+
+    Returns False (and changes nothing) when the innovation exceeds ``gate`` sigmas.
+    """
+    ph = np.empty(N_KF)
+    for i in range(N_KF):
+        acc = 0.0
+        for j in range(N_KF):
+            if h[j] != 0.0:
+                acc += s[_S_P + i * N_KF + j] * h[j]
+        ph[i] = acc
+    sv = var
+    innov = resid
+    for j in range(N_KF):
+        sv += h[j] * ph[j]
+        innov -= h[j] * dx[j]
+    if not (sv > 0.0) or innov * innov > gate * gate * sv:
+        return False
+    for i in range(N_KF):
+        k = ph[i] / sv
+        dx[i] += k * innov
+        for j in range(N_KF):
+            s[_S_P + i * N_KF + j] -= k * ph[j]
+    return True
+
+
+@_jit
+def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, rest):
+    """
+    Error-state Kalman filter of attitude, gyro bias and accelerometer misalignment.
+
+    Propagates the bias-corrected gyro exactly (exp map), grows the covariance with the
+    gyro's noise, scale/misalignment and bias walk; corrects with the gravity direction,
+    whose variance is the sensor's plus a coloured disturbance from the low-passed norm error
+    and the lever-arm centripetal acceleration; rejects the accelerometer (with a hold) during
+    gross maneuvers; at rest adds the zero-rate measurement of the bias.  Writes q, bias,
+    misalignment and covariance into s; returns (accelerometer trust in [0, 1], norm_lp, hold).
+    """
     bx, by, bz = s[_S_BIAS], s[_S_BIAS + 1], s[_S_BIAS + 2]
     wcx, wcy, wcz = wx - bx, wy - by, wz - bz
-    tau = p[_P_I_TAU]
-    if tau > 0.0:
-        alpha = dt / (tau + dt)
-        norm_lp = s[_S_NLP] + alpha * (norm_error - s[_S_NLP]) if ok_f else s[_S_NLP]
-    else:
-        norm_lp = norm_error
     rate = math.sqrt(wcx * wcx + wcy * wcy + wcz * wcz)
-    gate = 0.0
+    x, y, z, w = integrate(s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3],
+                           ix - bx, iy - by, iz - bz, dt)
+    # R_ned_frd of the prediction.
+    r00, r01, r02 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)
+    r10, r11, r12 = 2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)
+    r20, r21, r22 = 2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)
+
+    # Covariance: P <- Phi P Phi^T + Q with d(att)/dt = -R d(bias).
+    if dt > 0.0:
+        for c in range(N_KF):
+            t0 = s[_S_P + 3 * N_KF + c]
+            t1 = s[_S_P + 4 * N_KF + c]
+            t2 = s[_S_P + 5 * N_KF + c]
+            s[_S_P + c] -= dt * (r00 * t0 + r01 * t1 + r02 * t2)
+            s[_S_P + N_KF + c] -= dt * (r10 * t0 + r11 * t1 + r12 * t2)
+            s[_S_P + 2 * N_KF + c] -= dt * (r20 * t0 + r21 * t1 + r22 * t2)
+        for r in range(N_KF):
+            t0 = s[_S_P + r * N_KF + 3]
+            t1 = s[_S_P + r * N_KF + 4]
+            t2 = s[_S_P + r * N_KF + 5]
+            s[_S_P + r * N_KF] -= dt * (r00 * t0 + r01 * t1 + r02 * t2)
+            s[_S_P + r * N_KF + 1] -= dt * (r10 * t0 + r11 * t1 + r12 * t2)
+            s[_S_P + r * N_KF + 2] -= dt * (r20 * t0 + r21 * t1 + r22 * t2)
+        sf = p[_P_I_SCALE] * rate * dt
+        q_att = p[_P_I_GN] * p[_P_I_GN] * dt + sf * sf
+        q_bias = p[_P_I_BWALK] * p[_P_I_BWALK] * dt
+        for i in range(3):
+            s[_S_P + i * (N_KF + 1)] += q_att
+            s[_S_P + (3 + i) * (N_KF + 1)] += q_bias
+
+    # Maneuver detection on the low-passed signed norm error against the learned gravity.
+    g_ref = s[_S_GREF]
+    norm_lp = s[_S_NLP]
     if ok_f:
-        gate = (sigmoid_weight(norm_lp, p[_P_I_NORM], p[_P_I_WIDTH])
-                * rate_weight(rate, p[_P_I_RATE]))
-    if gate < p[_P_GYRO_BELOW]:
+        e_n = (f_norm - g_ref) / g_ref
+        tau = p[_P_I_TAU]
+        alpha = dt / (tau + dt) if tau > 0.0 else 1.0
+        norm_lp = norm_lp + alpha * (e_n - norm_lp)
+    dist = abs(norm_lp)
+    dev = s[_S_ADEV]
+    if ok_f:
+        # Varying accelerations, also those perpendicular to gravity that leave the norm
+        # unchanged: the squared deviation of f from its rest-detector low-pass.
+        ex = fx - s[_S_RALP]
+        ey = fy - s[_S_RALP + 1]
+        ez = fz - s[_S_RALP + 2]
+        tau = p[_P_I_TAU]
+        alpha = dt / (tau + dt) if tau > 0.0 else 1.0
+        dev = dev + alpha * (ex * ex + ey * ey + ez * ez - dev)
+        s[_S_ADEV] = dev
+    if ok_f and dist > p[_P_I_REJECT]:
         hold = p[_P_I_HOLD]
     else:
         hold = max(s[_S_HOLD] - dt, 0.0)
-    if hold > 0.0:
-        gate = 0.0
-    x, y, z, w = integrate(s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3],
-                           ix - bx, iy - by, iz - bz, dt)
-    u = p[_P_I_SPEED]
-    if u > 0.0:
-        fy = fy - wcz * u
-        fz = fz + wcy * u
-        f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if not f_norm > 0.0:
-            f_norm = 1.0
-    ax, ay, az = -fx / f_norm, -fy / f_norm, -fz / f_norm  # measured 'down', body axes
-    # Predicted 'down' (NED z) in body axes: R^T e3 = third row of R_ned_frd.
-    vx, vy, vz = 2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)
-    # Rotation (body) that turns v towards a; it has no yaw component.
-    ex, ey, ez = ay * vz - az * vy, az * vx - ax * vz, ax * vy - ay * vx
-    k = p[_P_I_KP] * gate * dt
-    dx, dy, dz, dw = from_rotvec(k * ex, k * ey, k * ez)
-    x, y, z, w = qmul(x, y, z, w, dx, dy, dz, dw)
-    s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3] = qunit(x, y, z, w)
-    ki = p[_P_I_KI] * gate * dt
+
+    dx = np.zeros(N_KF)
+    h = np.zeros(N_KF)
+    trust = 0.0
+    if ok_f and hold <= 0.0 and dt > 0.0:
+        u = p[_P_I_SPEED]
+        if u > 0.0:  # transport acceleration omega x (u, 0, 0) of a vehicle moving forward
+            fy = fy - wcz * u
+            fz = fz + wcy * u
+            f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+        if f_norm > 0.0:
+            k = g_ref / f_norm
+            zx, zy, zz = fx * k, fy * k, fz * k
+            vx, vy, vz = r20, r21, r22  # R^T e_down, predicted 'down' in body axes
+            mx, my, mz = s[_S_MU], s[_S_MU + 1], s[_S_MU + 2]
+            # predicted f = -g (I + [mu x]) v
+            px = -g_ref * (vx + my * vz - mz * vy)
+            py = -g_ref * (vy + mz * vx - mx * vz)
+            pz = -g_ref * (vz + mx * vy - my * vx)
+            var_s = p[_P_I_AN] * p[_P_I_AN] / dt
+            cen = rate * rate * p[_P_I_LEVER]
+            d_acc = g_ref * dist
+            var = var_s + (d_acc * d_acc + dev + cen * cen) * p[_P_I_TDIST] / dt
+            trust = var_s / var
+            res = (zx - px, zy - py, zz - pz)
+            rows = ((r10, r00, 0.0, -vz, vy), (r11, r01, vz, 0.0, -vx),
+                    (r12, r02, -vy, vx, 0.0))
+            for kk in range(3):
+                a0, a1, m0, m1, m2 = rows[kk]
+                h[0] = -g_ref * a0
+                h[1] = g_ref * a1
+                h[6] = g_ref * m0
+                h[7] = g_ref * m1
+                h[8] = g_ref * m2
+                _kf_scalar_update(s, h, res[kk], var, dx, p[_P_I_GATE])
+            h[0] = h[1] = h[6] = h[7] = h[8] = 0.0
+    if rest:
+        # At rest the true rate is zero: the low-passed gyro measures the bias.
+        tau_r = p[_P_R_TAU]
+        var_r = p[_P_I_GN] * p[_P_I_GN] / (2.0 * tau_r)
+        for kk in range(3):
+            h[3 + kk] = 1.0
+            _kf_scalar_update(s, h, s[_S_RGLP + kk] - s[_S_BIAS + kk], var_r, dx,
+                              p[_P_I_GATE])
+            h[3 + kk] = 0.0
+        if ok_f:
+            g_ref = g_ref + dt / (tau_r + dt) * (f_norm - g_ref)
+    # Inject the error state: attitude on the left (world frame), bias and misalignment added.
+    dqx, dqy, dqz, dqw = from_rotvec(dx[0], dx[1], dx[2])
+    x, y, z, w = qunit(*qmul(dqx, dqy, dqz, dqw, x, y, z, w))
+    s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3] = x, y, z, w
     lim = p[_P_I_BIAS_LIMIT]
-    s[_S_BIAS] = _clip(bx - ki * ex, -lim, lim)
-    s[_S_BIAS + 1] = _clip(by - ki * ey, -lim, lim)
-    s[_S_BIAS + 2] = _clip(bz - ki * ez, -lim, lim)
-    return gate, norm_lp, hold
+    for i in range(3):
+        s[_S_BIAS + i] = _clip(s[_S_BIAS + i] + dx[3 + i], -lim, lim)
+        s[_S_MU + i] += dx[6 + i]
+    s[_S_GREF] = g_ref
+    return trust, norm_lp, hold
+
+
+@_jit
+def _rest_detect(p, s, fx, fy, fz, wx, wy, wz, dt, ok):
+    """
+    Update the rest detector and return whether the sensor is at rest.
+
+    Rest: for at least rest_min_time, every gyro and accelerometer sample stays within
+    rest_gyro_threshold / rest_accel_threshold of its own low-pass (time constant rest_tau)
+    and the low-passed gyro is within the bias limit.
+    """
+    if not ok:
+        s[_S_RTIME] = 0.0
+        return False
+    if s[_S_HASW] == 0.0 or dt <= 0.0:
+        a = 1.0
+    else:
+        a = dt / (p[_P_R_TAU] + dt)
+    dg = 0.0
+    da = 0.0
+    big = 0.0
+    vals = (wx, wy, wz, fx, fy, fz)
+    for i in range(3):
+        s[_S_RGLP + i] += a * (vals[i] - s[_S_RGLP + i])
+        s[_S_RALP + i] += a * (vals[3 + i] - s[_S_RALP + i])
+        e = vals[i] - s[_S_RGLP + i]
+        dg += e * e
+        e = vals[3 + i] - s[_S_RALP + i]
+        da += e * e
+        big = max(big, abs(s[_S_RGLP + i]))
+    if (dg < p[_P_R_GYRO] * p[_P_R_GYRO] and da < p[_P_R_ACCEL] * p[_P_R_ACCEL]
+            and big < p[_P_I_BIAS_LIMIT]):
+        s[_S_RTIME] += dt
+    else:
+        s[_S_RTIME] = 0.0
+    return s[_S_RTIME] >= p[_P_R_MIN]
 
 
 @_jit
@@ -407,6 +592,11 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
     norm_error = abs(f_norm - g) / g if ok_f else 1.0
     rate = math.sqrt(wx * wx + wy * wy + wz * wz)
     t_roll, t_pitch = accel_tilt(fx, fy, fz)
+    rest = _rest_detect(p, s, fx, fy, fz, wx, wy, wz, dt, ok_f and ok_w)
+    # A vehicle launched from a tube is never at rest while it runs: cruising at constant
+    # velocity reads like rest to an IMU, and its small true rates would be taken for bias.
+    # So the zero-rate measurement is used only on records that start at rest.
+    rest_bias = rest and int(p[_P_INIT_MODE]) == 1
 
     # The paper's maneuver detector (used by 'weighted', reported by the others).
     tau = p[_P_W_TAU]
@@ -426,7 +616,7 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
     hold = s[_S_HOLD]
     if method == _IMPROVED:
         w_accel, norm_lp, hold = _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz,
-                                           dt, ok_f, norm_error)
+                                           dt, ok_f, rest_bias)
         x, y, z, w = s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3]
         roll, pitch, yaw = quat_to_euler(x, y, z, w)
     else:
@@ -471,17 +661,28 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
 
     if int(p[_P_INIT_MODE]) == 1 and s[_S_INIT] == 0.0:
         # accel_window: wait for init_window seconds of stable samples, then start from
-        # the mean specific force of the window (yaw from init_yaw_deg).
-        stable = (ok_f and norm_error < p[_P_INIT_NORM] and rate < p[_P_INIT_RATE])
+        # the mean specific force of the window (yaw from init_yaw_deg).  Stable: the rest
+        # detector's deviations are small (so ordinary sensor noise passes) and the
+        # low-passed norm and rate are those of a sensor at rest.
+        gl = s[_S_RGLP:_S_RGLP + 3]
+        al = s[_S_RALP:_S_RALP + 3]
+        a_norm = math.sqrt(al[0] * al[0] + al[1] * al[1] + al[2] * al[2])
+        g_rate = math.sqrt(gl[0] * gl[0] + gl[1] * gl[1] + gl[2] * gl[2])
+        stable = (ok_f and ok_w and s[_S_RTIME] > 0.0
+                  and abs(a_norm - g) / g < p[_P_INIT_NORM] and g_rate < p[_P_INIT_RATE])
         if stable:
             s[_S_ITIME] += dt
             s[_S_ISUM] += fx
             s[_S_ISUM + 1] += fy
             s[_S_ISUM + 2] += fz
+            s[_S_IGSUM] += wx
+            s[_S_IGSUM + 1] += wy
+            s[_S_IGSUM + 2] += wz
             s[_S_ICOUNT] += 1.0
         else:
             s[_S_ITIME] = 0.0
             s[_S_ISUM] = s[_S_ISUM + 1] = s[_S_ISUM + 2] = 0.0
+            s[_S_IGSUM] = s[_S_IGSUM + 1] = s[_S_IGSUM + 2] = 0.0
             s[_S_ICOUNT] = 0.0
         ready = stable and s[_S_ITIME] >= p[_P_INIT_WINDOW]
         yaw = math.radians(p[_P_INIT_YAW])
@@ -497,9 +698,22 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
         s[_S_EG], s[_S_EG + 1], s[_S_EG + 2] = roll, pitch, yaw
         s[_S_XI] = s[_S_XI + 1] = 0.0
         s[_S_BIAS] = s[_S_BIAS + 1] = s[_S_BIAS + 2] = 0.0
+        s[_S_MU] = s[_S_MU + 1] = s[_S_MU + 2] = 0.0
         hold = 0.0
+        norm_lp = 0.0
         if ready:
             s[_S_INIT] = 1.0
+            if method == _IMPROVED:
+                # The window was a rest: its mean rate is the gyro bias, its mean norm g.
+                n = max(s[_S_ICOUNT], 1.0)
+                lim = p[_P_I_BIAS_LIMIT]
+                for i in range(3):
+                    s[_S_BIAS + i] = _clip(s[_S_IGSUM + i] / n, -lim, lim)
+                s[_S_GREF] = math.sqrt(s[_S_ISUM] ** 2 + s[_S_ISUM + 1] ** 2
+                                       + s[_S_ISUM + 2] ** 2) / n
+                t_win = max(s[_S_ITIME], dt)
+                sig_b = min(p[_P_I_BSIG], 3.0 * p[_P_I_GN] / math.sqrt(t_win))
+                _kf_reset(p, s, p[_P_I_MIS], sig_b)
         else:
             maneuver = MANEUVER_INIT
             w_accel = 0.0
@@ -556,9 +770,8 @@ def warm() -> float:
     """
     import time
     t0 = time.perf_counter()
-    p = np.zeros(N_PARAMS)
-    p[_P_G] = 9.80665
-    p[_P_W_WIDTH] = p[_P_I_WIDTH] = p[_P_W_RATE] = p[_P_I_RATE] = 1.0
+    from auv_attitude.core.estimators import EstimatorParams  # the defaults, no cycle at load
+    p = pack_params(EstimatorParams())
     s = np.zeros((1, N_STATE))
     out = np.zeros((1, 1, N_OUT))
     reset(p, s[0])
