@@ -39,13 +39,14 @@ attitude_estimator:
     # Improved: error-state Kalman filter of attitude, gyro bias and accelerometer
     # misalignment (core/kernel.py).  Sensor figures default to the paper's Table 1.
     improved_gyro_noise: 4.4e-4   # rad/s/sqrt(Hz), gyro noise density; Table 1 0.25 deg/s at 100 Hz
-    improved_gyro_bias_sigma: 0.0087  # rad/s, 1-sigma bias at a launcher start; 0.5 deg/s
+    improved_gyro_bias_sigma: 0.0044  # rad/s, 1-sigma bias at a launcher start; Table 1 0.25 deg/s per run
     improved_gyro_bias_walk: 1.0e-4 # rad/s/sqrt(s), bias random walk; 0.1 deg/s per 100 s
     improved_gyro_scale: 0.02     # '', scale-factor + misalignment error per unit rate; Table 1
     improved_accel_noise: 1.0e-3   # m/s^2/sqrt(Hz), accelerometer noise density; Table 1 1 mg
     improved_accel_misalignment: 0.01  # rad, 1-sigma accelerometer misalignment; Table 1
     improved_init_sigma: 0.0035   # rad, 1-sigma launcher attitude; design (0.2 deg)
-    improved_disturbance_time: 1.0  # s, correlation time of non-gravitational acceleration
+    improved_disturbance_time: 1.0  # s, correlation time of sustained acceleration (norm, centripetal)
+    improved_vibration_time: 0.1  # s, correlation time of varying accelerations; 1-10 Hz motion
     improved_lever_arm: 0.1       # m, distance to the rotation centre (centripetal term)
     improved_norm_tau: 0.2        # s, low-pass of the signed norm error; design
     improved_norm_reject: 0.05    # '', low-passed norm error above which accel is rejected

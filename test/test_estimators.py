@@ -270,8 +270,11 @@ def test_weighted_follows_gyro_in_maneuver_and_accel_when_stable() -> None:
 
 def test_weighted_beats_single_sensors_on_synthetic_launch(launch: dict) -> None:
     """Check: weighted beats single sensors on synthetic launch."""
-    res = {m: rms_deg(est.run(params(method=m), launch['f'], launch['omega'], launch['t']),
-                      launch['euler']) for m in ('accel', 'gyro', 'weighted', 'improved')}
+    # improved is told the sensor it is given: 80 deg/h of gyro bias (white noise per sample).
+    spec = {'improved': {'improved_gyro_bias_sigma': math.radians(80.0 / 3600.0)}}
+    res = {m: rms_deg(est.run(params(method=m, **spec.get(m, {})), launch['f'],
+                              launch['omega'], launch['t']), launch['euler'])
+           for m in ('accel', 'gyro', 'weighted', 'improved')}
     assert res['weighted'][1] < 1.0 and res['weighted'][0] < 1.0
     assert res['accel'][1] > 3.0 * res['weighted'][1]
     assert res['improved'][1] < res['weighted'][1]

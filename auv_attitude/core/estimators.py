@@ -174,8 +174,8 @@ class EstimatorParams:
         source='Table 1: 0.25 deg/s at 100 Hz',
         description='improved: gyro white-noise density (angle random walk)')
     improved_gyro_bias_sigma: float = param(
-        0.0087, unit='rad/s', low=1e-6, high=1.0,
-        source='0.5 deg/s: twice Table 1 random noise read as a turn-on offset',
+        0.0044, unit='rad/s', low=1e-6, high=1.0,
+        source='0.25 deg/s: Table 1 random noise read as a turn-on offset (per run)',
         description='improved: 1-sigma gyro bias before any measurement (launcher start)')
     improved_gyro_bias_walk: float = param(
         1e-4, unit='rad/s/sqrt(s)', low=0.0, high=1.0,
@@ -196,7 +196,12 @@ class EstimatorParams:
         description='improved: 1-sigma launcher attitude at the first sample')
     improved_disturbance_time: float = param(
         1.0, unit='s', low=1e-3, high=100.0, source='design',
-        description='improved: correlation time of non-gravitational acceleration')
+        description='improved: correlation time of sustained non-gravitational acceleration '
+                    '(norm error, centripetal)')
+    improved_vibration_time: float = param(
+        0.1, unit='s', low=1e-4, high=100.0, source='design: motion and vibration of 1-10 Hz',
+        description='improved: correlation time of varying accelerations (deviation from '
+                    'the low-pass)')
     improved_lever_arm: float = param(
         0.1, unit='m', low=0.0, high=10.0, source='design',
         description='improved: distance from the rotation centre for the centripetal term')

@@ -87,6 +87,7 @@ PARAM_FIELDS = (
     ('improved_gyro_bias_walk', None), ('improved_gyro_scale', None),
     ('improved_accel_noise', None), ('improved_accel_misalignment', None),
     ('improved_init_sigma', None), ('improved_disturbance_time', None),
+    ('improved_vibration_time', None),
     ('improved_lever_arm', None), ('improved_norm_tau', None), ('improved_norm_reject', None),
     ('improved_hold_time', None), ('improved_bias_limit', None),
     ('improved_innovation_gate', None), ('improved_speed', None),
@@ -109,6 +110,7 @@ _P_I_GN, _P_I_BSIG = _PI['improved_gyro_noise'], _PI['improved_gyro_bias_sigma']
 _P_I_BWALK, _P_I_SCALE = _PI['improved_gyro_bias_walk'], _PI['improved_gyro_scale']
 _P_I_AN, _P_I_MIS = _PI['improved_accel_noise'], _PI['improved_accel_misalignment']
 _P_I_ISIG, _P_I_TDIST = _PI['improved_init_sigma'], _PI['improved_disturbance_time']
+_P_I_TVIB = _PI['improved_vibration_time']
 _P_I_LEVER, _P_I_TAU = _PI['improved_lever_arm'], _PI['improved_norm_tau']
 _P_I_REJECT, _P_I_HOLD = _PI['improved_norm_reject'], _PI['improved_hold_time']
 _P_I_BIAS_LIMIT, _P_I_GATE = _PI['improved_bias_limit'], _PI['improved_innovation_gate']
@@ -130,8 +132,9 @@ N_KF = 9
 #: ``weighted_gyro: independent`` integrates on its own (the paper's eq. 8 read literally);
 #: rest_gyro_lp (rad/s), rest_accel_lp (m/s^2) low-passed raw samples and rest_time (s) of the
 #: rest detector; init_gyro_sum (rad/s) the accel_window gyro accumulator; g_ref (m/s^2) the
-#: specific-force norm learned at rest; accel_dev_lp ((m/s^2)^2) the low-passed squared
-#: deviation of the accelerometer from its rest low-pass; misalignment (rad, FRD) the accelerometer
+#: specific-force norm learned at rest; accel_world_lp (m/s^2, NED) the low-passed specific
+#: force in the world frame and accel_dev_lp ((m/s^2)^2) the low-passed squared deviation from
+#: it; misalignment (rad, FRD) the accelerometer
 #: misalignment estimate and cov (N_KF x N_KF, row-major) the error covariance of
 #: ``improved``.
 STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
@@ -140,7 +143,7 @@ STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
                        ('init_count', 1), ('q_gyro', 4), ('euler_gyro', 3),
                        ('rest_gyro_lp', 3), ('rest_accel_lp', 3), ('rest_time', 1),
                        ('init_gyro_sum', 3), ('g_ref', 1), ('misalignment', 3),
-                       ('accel_dev_lp', 1), ('cov', N_KF * N_KF)))
+                       ('accel_world_lp', 3), ('accel_dev_lp', 1), ('cov', N_KF * N_KF)))
 N_STATE = max(s.stop for s in STATE_SLOTS.values())
 _S = {name: slot.start for name, slot in STATE_SLOTS.items()}
 _S_Q, _S_E, _S_XI, _S_BIAS = _S['q_ned_frd'], _S['euler'], _S['x_i'], _S['bias']
@@ -149,7 +152,7 @@ _S_HASW, _S_INIT, _S_ITIME = _S['has_omega'], _S['initialised'], _S['init_time']
 _S_ISUM, _S_ICOUNT = _S['init_sum'], _S['init_count']
 _S_QG, _S_EG = _S['q_gyro'], _S['euler_gyro']
 _S_RGLP, _S_RALP, _S_RTIME = _S['rest_gyro_lp'], _S['rest_accel_lp'], _S['rest_time']
-_S_ADEV = _S['accel_dev_lp']
+_S_ADEV, _S_AWLP = _S['accel_dev_lp'], _S['accel_world_lp']
 _S_IGSUM, _S_GREF, _S_MU, _S_P = (_S['init_gyro_sum'], _S['g_ref'], _S['misalignment'],
                                   _S['cov'])
 
@@ -428,10 +431,20 @@ def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, rest):
     dev = s[_S_ADEV]
     if ok_f:
         # Varying accelerations, also those perpendicular to gravity that leave the norm
-        # unchanged: the squared deviation of f from its rest-detector low-pass.
-        ex = fx - s[_S_RALP]
-        ey = fy - s[_S_RALP + 1]
-        ez = fz - s[_S_RALP + 2]
+        # unchanged: the squared deviation of the specific force, in the world frame (where
+        # gravity stands still while the body turns), from its low-pass.
+        awx = r00 * fx + r01 * fy + r02 * fz
+        awy = r10 * fx + r11 * fy + r12 * fz
+        awz = r20 * fx + r21 * fy + r22 * fz
+        if s[_S_AWLP + 2] == 0.0:
+            s[_S_AWLP], s[_S_AWLP + 1], s[_S_AWLP + 2] = awx, awy, awz
+        a_r = dt / (p[_P_R_TAU] + dt)
+        s[_S_AWLP] += a_r * (awx - s[_S_AWLP])
+        s[_S_AWLP + 1] += a_r * (awy - s[_S_AWLP + 1])
+        s[_S_AWLP + 2] += a_r * (awz - s[_S_AWLP + 2])
+        ex = awx - s[_S_AWLP]
+        ey = awy - s[_S_AWLP + 1]
+        ez = awz - s[_S_AWLP + 2]
         tau = p[_P_I_TAU]
         alpha = dt / (tau + dt) if tau > 0.0 else 1.0
         dev = dev + alpha * (ex * ex + ey * ey + ez * ez - dev)
@@ -462,7 +475,11 @@ def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, rest):
             var_s = p[_P_I_AN] * p[_P_I_AN] / dt
             cen = rate * rate * p[_P_I_LEVER]
             d_acc = g_ref * dist
-            var = var_s + (d_acc * d_acc + dev + cen * cen) * p[_P_I_TDIST] / dt
+            # Sustained accelerations (seen in the norm, and the centripetal term) stay
+            # correlated for improved_disturbance_time, varying ones (the deviation from
+            # the low-pass) for improved_vibration_time: per-sample variance = density / dt.
+            var = var_s + ((d_acc * d_acc + cen * cen) * p[_P_I_TDIST]
+                           + dev * p[_P_I_TVIB]) / dt
             trust = var_s / var
             res = (zx - px, zy - py, zz - pz)
             rows = ((r10, r00, 0.0, -vz, vy), (r11, r01, vz, 0.0, -vx),
