@@ -19,6 +19,8 @@ The ``auv-attitude`` command.
 ``auv-attitude plot``       PNGs of the paper's Figures 2-4 (truth, accelerometer, gyro)
 ``auv-attitude montecarlo`` N launches, all five estimators, the paper's Table 2 and Figs. 5-10
 ``auv-attitude bench``      time of the batched estimators and speed-up over a plain Python loop
+``auv-attitude import``     a real IMU log (BROAD HDF5 or CSV) as a bag that replay reads
+``auv-attitude realdata``   every method and public peers scored on real recordings, BROAD's way
 """
 
 from __future__ import annotations
@@ -238,25 +240,53 @@ def cmd_montecarlo(args) -> int:
     est_path, params = _estimator_params(args.config_estimator)
     config = _with_duration(config, args.duration)
     say = _progress('montecarlo')
-    result = montecarlo.run_montecarlo(config, params, runs=args.runs, seed=args.seed,
-                                       rate_hz=args.rate_hz, disperse=args.disperse,
-                                       progress=say)
-    print(montecarlo_report.format_table(result), flush=True)
+    # The readings of Table 1's random noise to run; the first is the primary one (JSON top
+    # level, --export): with 'both', the one the config's gyro uses.
+    if args.noise_reading == 'config':
+        configs = {'config': config}
+    elif args.noise_reading == 'both':
+        first = config.imu.gyro_noise_reading
+        order = [first] + [r for r in montecarlo.NOISE_READINGS if r != first]
+        configs = {r: montecarlo.with_noise_reading(config, r) for r in order}
+    else:
+        configs = {args.noise_reading: montecarlo.with_noise_reading(config, args.noise_reading)}
+    results, budgets = {}, {}
+    for i, (reading, cfg) in enumerate(configs.items()):
+        if i:
+            print(flush=True)
+        results[reading] = montecarlo.run_montecarlo(
+            cfg, params, runs=args.runs, seed=args.seed, rate_hz=args.rate_hz,
+            disperse=args.disperse, progress=say)
+        print(montecarlo_report.format_table(results[reading]), flush=True)
+    if len(results) > 1:
+        print()
+        print(montecarlo_report.format_readings(results), flush=True)
+    result = next(iter(results.values()))
     extra = {'config_files': {'launch_sim': str(sim_path), 'attitude_estimator': str(est_path)},
              'duration_override_s': args.duration}
     if args.budget:
         budget_runs = args.budget_runs or args.runs
-        budget = montecarlo.error_budget(config, params, runs=budget_runs, seed=args.seed,
-                                         rate_hz=args.rate_hz, disperse=args.disperse,
-                                         progress=say)
-        print()
-        print(montecarlo_report.format_budget(budget), flush=True)
-        extra['error_budget'] = budget
+        for reading, cfg in configs.items():
+            budgets[reading] = montecarlo.error_budget(
+                cfg, params, runs=budget_runs, seed=args.seed, rate_hz=args.rate_hz,
+                disperse=args.disperse, progress=say)
+            print()
+            print(montecarlo_report.format_budget(budgets[reading]), flush=True)
+        extra['error_budget'] = next(iter(budgets.values()))
+    if len(results) > 1:
+        extra['by_noise_reading'] = {
+            r: {k: v for k, v in montecarlo_report.to_json_dict(
+                res, extra={'error_budget': budgets[r]} if r in budgets else None).items()
+                if k in ('noise_reading', 'rms_deg', 'rms_at_end_deg', 'tables',
+                         'invalid_samples', 'error_budget')}
+            for r, res in results.items()}
     if args.plots is not None:
         from auv_attitude import plots
-        say(f'writing figures 5-10 to {args.plots} ...')
-        for path in plots.montecarlo_figures(result, args.plots):
-            say(f'wrote {path}')
+        for reading, res in results.items():
+            folder = args.plots / reading if len(results) > 1 else args.plots
+            say(f'writing figures 5-10 to {folder} ...')
+            for path in plots.montecarlo_figures(res, folder):
+                say(f'wrote {path}')
     if args.export is not None:
         say(f'writing {args.export} ...')
         montecarlo_report.export_npz(result, args.export)
@@ -283,6 +313,68 @@ def cmd_bench(args) -> int:
     print(montecarlo_report.format_benchmark(bench), flush=True)
     if args.json is not None:
         montecarlo_report.write_json(bench, args.json)
+    return 0
+
+
+def cmd_import(args) -> int:
+    """Turn a BROAD HDF5 file or a CSV into a rosbag2 bag with IMU, truth and movement."""
+    from auv_attitude import imu_log
+    try:
+        log = imu_log.read_log(args.file)
+        if args.start is not None or args.end is not None:
+            log = log.window(args.start, args.end)
+        res = imu_log.write_bag(log, args.out, storage=args.storage,
+                                gyro_stddev=args.gyro_stddev, accel_stddev=args.accel_stddev)
+    except imu_log.LogError as err:
+        print(f'auv-attitude import: {err}', file=sys.stderr)
+        return 2
+    print(f'auv-attitude import: {args.file} -> {res["bag"]}: {res["imu"]} IMU samples, '
+          f'{res["poses"]} truth poses, {res["movement_changes"]} movement changes')
+    if res['truth_skipped']:
+        print(f'  {res["truth_skipped"]} samples have no truth (NaN, e.g. markers lost): '
+              'no pose written for them')
+    return 0
+
+
+def cmd_realdata(args) -> int:
+    """Score every method and the installed peers on real recordings; table, JSON, charts."""
+    import shlex
+    import yaml
+    from auv_attitude import imu_log, realdata
+    if args.out.exists():
+        print(f'auv-attitude realdata: {args.out} exists; choose another --out',
+              file=sys.stderr)
+        return 2
+    overrides = {}
+    for item in args.param:
+        name, sep, value = item.partition('=')
+        if not sep:
+            raise ConfigError(f'-p {item!r}: expected name=value')
+        overrides[name.strip()] = yaml.safe_load(value)
+    missing = realdata.missing_peers() if not args.no_peers else []
+    if missing:
+        print(f'auv-attitude realdata: peers not installed, skipped: {", ".join(missing)} '
+              '(pip install them to compare)', file=sys.stderr)
+    say = _progress('realdata')
+    results = []
+    try:
+        for path in args.trials:
+            results.append(realdata.score_recording(
+                path, methods=_methods(args.methods), overrides=overrides,
+                config=args.config_estimator, peers=not args.no_peers, progress=say))
+    except (imu_log.LogError, ValueError) as err:
+        print(f'auv-attitude realdata: {err}', file=sys.stderr)
+        return 2
+    words = ['realdata', *map(str, args.trials), '--out', str(args.out)]
+    words += [] if args.methods == ','.join(METHODS) else ['--methods', args.methods]
+    words += [w for item in args.param for w in ('-p', item)]
+    words += ['--no-peers'] * args.no_peers + ['--no-plots'] * args.no_plots
+    command = 'auv-attitude ' + ' '.join(shlex.quote(w) for w in words)
+    written = realdata.write_outputs(results, args.out, command=command, missing=missing,
+                                     plots=not args.no_plots)
+    print(realdata.format_markdown(results, missing=missing), flush=True)
+    for path in written:
+        say(f'wrote {path}')
     return 0
 
 
@@ -384,6 +476,14 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument('--budget', action='store_true',
                     help='also measure the error budget (one IMU error term at a time)')
     mc.add_argument('--budget-runs', type=int, help='runs per budget case (default --runs)')
+    mc.add_argument('--noise-reading', choices=('both', 'per_sample', 'per_run', 'config'),
+                    default='both',
+                    help="how Table 1's random noise is read, for both sensors: per_sample "
+                         '(white), per_run (one constant offset per run), both (default: '
+                         'the Monte Carlo under each, Table 2 side by side; --plots DIR gets '
+                         'DIR/per_sample and DIR/per_run; --json and --export the one the '
+                         "config's gyro uses at the top level), config (as imu.*_noise_reading "
+                         'in the launch_sim file say)')
     mc.add_argument('--config-sim', type=Path,
                     help='launch_sim parameter file (default: the shipped one)')
     mc.add_argument('--config-estimator', type=Path,
@@ -401,6 +501,48 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument('--config-sim', type=Path, help='launch_sim parameter file')
     bench.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
     bench.set_defaults(func=cmd_bench)
+
+    imp = sub.add_parser('import', help='a real IMU log (BROAD HDF5 or CSV) as a bag',
+                         description='Write FILE as a rosbag2 bag that replay reads: '
+                                     f'{graph.IMU_RAW.absolute()} (sensor_msgs/Imu), and when '
+                                     f'the file has them {graph.TRUTH_POSE.absolute()} '
+                                     '(PoseStamped, one per sample with finite truth) and '
+                                     f'{graph.TRUTH_MOVEMENT.absolute()} (std_msgs/Header per '
+                                     'change of the movement mask). CSV header: time, gyro_x..z '
+                                     '(rad/s), accel_x..z (m/s^2), optional q_w..q_z (body -> '
+                                     'ENU), pos_x..z (m), movement (0/1); see '
+                                     'auv_attitude/imu_log.py.')
+    imp.add_argument('file', type=Path, help='BROAD trial (.hdf5/.h5) or CSV (.csv)')
+    imp.add_argument('--out', type=Path, required=True, help='bag directory to create (must '
+                                                             'not exist)')
+    imp.add_argument('--start', type=float, help='keep samples from this time, s (an excerpt)')
+    imp.add_argument('--end', type=float, help='keep samples before this time, s')
+    imp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    imp.add_argument('--gyro-stddev', type=float, default=0.0,
+                     help='per-sample gyro noise, rad/s, for the covariance (0: unknown)')
+    imp.add_argument('--accel-stddev', type=float, default=0.0,
+                     help='per-sample accelerometer noise, m/s^2 (0: unknown)')
+    imp.set_defaults(func=cmd_import)
+
+    rd = sub.add_parser('realdata', help="score every method on real recordings, BROAD's way",
+                        description='Run every method through the replay path (init_mode '
+                                    'accel_window, and the launcher attitude set to the true '
+                                    'first attitude) and the installed public filters (vqf, '
+                                    'ahrs, imufusion) on each recording; score the inclination '
+                                    'RMSE over the movement samples (heading RMSE beside it); '
+                                    'write OUT/results.md, OUT/results.json and a bar chart '
+                                    'per trial.')
+    rd.add_argument('trials', type=Path, nargs='+',
+                    help='BROAD HDF5 files, CSVs or bags made by import')
+    rd.add_argument('--out', type=Path, required=True, help='output folder (must not exist)')
+    rd.add_argument('--methods', default=','.join(METHODS),
+                    help='comma-separated package methods (default: all)')
+    rd.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
+                    help='override an estimator parameter for every method (repeatable)')
+    rd.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
+    rd.add_argument('--no-peers', action='store_true', help="only the package's methods")
+    rd.add_argument('--no-plots', action='store_true', help='no bar charts')
+    rd.set_defaults(func=cmd_realdata)
     return parser
 
 
