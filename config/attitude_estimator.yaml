@@ -15,8 +15,8 @@ attitude_estimator:
     init_pitch_deg: 0.0           # deg, launcher pitch (nose up +); scenario.tube_pitch_deg
     init_yaw_deg: 0.0             # deg, launcher yaw; scenario.tube_yaw_deg
     init_window: 0.5              # s, accel_window: stable time before the first estimate
-    init_norm_threshold: 0.01     # '', accel_window: max |norm(f) - g| / g; design
-    init_rate_threshold: 0.05     # rad/s, accel_window: max norm(omega); design
+    init_norm_threshold: 0.01     # '', accel_window: max |norm(low-passed f) - g| / g; design
+    init_rate_threshold: 0.05     # rad/s, accel_window: max norm(low-passed omega); design
     # Complementary filter, eq. 7 (no gating).  Least-squares output-error fit:
     #   auv_attitude.core.tuning.design_complementary_gains(
     #       LaunchConfig.from_flat(load_parameter_file('config/launch_sim.yaml', 'launch_sim')),

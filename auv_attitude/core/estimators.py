@@ -49,23 +49,35 @@ Methods (:data:`METHODS`):
     on its own from t = 0), so it cannot drift away while the accelerometer is trusted and
     then jump back when the weights change; the blend is done on wrapped differences.
 ``improved``
-    A gated quaternion (Mahony-type) filter: exact quaternion propagation of the
-    bias-corrected gyro, a gravity-direction correction ``kp * gate * (a x v_hat)`` that
-    never touches yaw, gyro-bias integration only while the gate is open, a maneuver
-    detector on the low-passed norm error with a hold time (hysteresis) after a maneuver,
-    and an optional compensation of the transport acceleration ``omega x v`` with a
-    nominal forward speed.  Its gain is small: the launcher attitude is known, the gyro is
-    good over 20 s, and the accelerometer's 10 mrad misalignment is the floor of anything
-    that follows it quickly.
+    An error-state Kalman filter of nine states: the attitude error (world frame), the gyro
+    bias and the accelerometer misalignment (body frame).  The bias-corrected gyro is
+    propagated exactly; the covariance grows with the gyro's noise density, its scale and
+    misalignment error times the rate, and the bias random walk, and carries how a bias error
+    turns into attitude error (``d(att)/dt = -R d(bias)``), so that once the slope of the
+    accelerometer-minus-gyro tilt shows the bias, the drift it caused is taken back too.  The
+    gravity direction corrects roll and pitch (never yaw) with a variance made of the sensor's
+    noise plus coloured disturbances: sustained accelerations seen in the low-passed norm
+    error and the lever-arm centripetal term, and varying ones seen as the deviation of the
+    world-frame specific force from its low-pass.  Gross maneuvers (low-passed norm error
+    above ``improved_norm_reject``) reject the accelerometer for ``improved_hold_time``;
+    measurements beyond ``improved_innovation_gate`` sigmas are dropped.  On records that
+    start at rest (``init_mode: accel_window``) the rest detector adds the zero-rate
+    measurement of the bias.  The accelerometer misalignment is what a filter that follows
+    the accelerometer's level cannot see: here it is a state with Table 1's 10 mrad prior,
+    so a constant offset between the accelerometer and the gyro attitude is split between
+    the two by their uncertainties instead of being copied into the estimate.
 
 Yaw is never observable here (no magnetometer): every method carries the gyro-propagated
 yaw, which drifts with the gyro bias.
 
 Initialisation (``init_mode``): ``launcher`` (default) starts from the known tube attitude
 at the first sample (the IMU powers on mid-deceleration, when the accelerometer tilt is tens
-of degrees off); ``accel_window`` waits until the norm and rate tests pass continuously for
-``init_window`` seconds, then takes roll and pitch from the mean specific force of that
-window and yaw from ``init_yaw_deg``.  Until then ``valid`` is False, ``maneuver`` is 0 and
+of degrees off); ``accel_window`` waits until the samples are steady (the rest detector's
+deviations from a ``rest_tau`` low-pass stay within ``rest_*_threshold``, so ordinary sensor
+noise passes) and the low-passed norm and rate are within ``init_norm_threshold`` and
+``init_rate_threshold``, continuously for ``init_window`` seconds, then takes roll and pitch
+from the mean specific force of that window, yaw from ``init_yaw_deg`` and, for
+``improved``, the gyro bias from its mean rate.  Until then ``valid`` is False, ``maneuver`` is 0 and
 the outputs hold the launcher attitude as a finite placeholder.
 
 Bad input never poisons the state: a non-finite or masked gyro sample is replaced by the last
@@ -137,10 +149,10 @@ class EstimatorParams:
         description='accel_window: stable time needed before the first estimate')
     init_norm_threshold: float = param(
         0.01, unit='', low=0.0, high=1.0, source='design',
-        description='accel_window: max |norm(f) - g| / g of a stable sample')
+        description='accel_window: max |norm(low-passed f) - g| / g of a stable sample')
     init_rate_threshold: float = param(
         0.05, unit='rad/s', low=0.0, high=10.0, source='design',
-        description='accel_window: max norm(omega) of a stable sample')
+        description='accel_window: max norm(low-passed omega) of a stable sample')
     cf_kp: float = param(
         0.009760173238033992, unit='rad/s', low=0.0, high=100.0, source=_LS,
         description='complementary filter proportional gain Kp of eq. 7')
