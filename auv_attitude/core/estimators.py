@@ -77,8 +77,8 @@ deviations from a ``rest_tau`` low-pass stay within ``rest_*_threshold``, so ord
 noise passes) and the low-passed norm and rate are within ``init_norm_threshold`` and
 ``init_rate_threshold``, continuously for ``init_window`` seconds, then takes roll and pitch
 from the mean specific force of that window, yaw from ``init_yaw_deg`` and, for
-``improved``, the gyro bias from its mean rate.  Until then ``valid`` is False, ``maneuver`` is 0 and
-the outputs hold the launcher attitude as a finite placeholder.
+``improved``, the gyro bias from its mean rate.  Until then ``valid`` is False, ``maneuver``
+is 0 and the outputs hold the launcher attitude as a finite placeholder.
 
 Bad input never poisons the state: a non-finite or masked gyro sample is replaced by the last
 good rate; a non-finite, masked or near-zero specific force gives no accelerometer correction
