@@ -27,12 +27,14 @@ import json
 import os
 from pathlib import Path
 import signal
+import subprocess
+import sys
 import time
 
 from auv_attitude import bags
 from auv_attitude.core.params import ConfigError
 from auv_attitude.nodes.bag_recorder import BagRecorder
-from auv_attitude.ros import convert
+from auv_attitude.ros import convert, node_params
 from auv_attitude.runner import config_file, node_command, ProcessGroup
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
@@ -300,3 +302,36 @@ def test_messages_still_queued_at_the_stop_are_recorded(tmp_path):
         got = [deserialize_message(raw, Header).frame_id
                for topic, _, _, raw in bags.read_raw(out, ['/t'])]
         assert got == [str(i) for i in range(300)]
+
+
+def test_a_stop_after_the_context_shut_down_still_drains_and_closes_the_bag(tmp_path):
+    """Check Ctrl-C's path: the context is gone when the bag closes, the graph cannot be read."""
+    out = tmp_path / 'bag'
+    with private_graph(lambda context: make_recorder(
+            context, output=str(out), topics=['/t:std_msgs/msg/Header'],
+            expected_from_marker=[])) as (rec, probe, executor):
+        pub = probe.create_publisher(Header, '/t', QoSProfile(
+            depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        assert spin_until(executor, lambda: pub.get_subscription_count() == 1, 10.0)
+        for i in range(50):  # nothing taken yet: the topic enters the bag during the drain
+            pub.publish(Header(frame_id=str(i)))
+        time.sleep(1.0)
+        rclpy.try_shutdown(context=rec.context)  # what rclpy's SIGINT handler does first
+        assert not rec.context.ok()
+        assert rec.close_bag() == out and rec.close_error is None
+    info = bags.bag_info(out, allow_incomplete=True)
+    assert not info.complete
+    assert info.custom['auv_attitude.reason'] == 'stopped before launch_sim/finished'
+    assert info.topics['/t'].count == 50
+    assert not out.with_name('bag.partial').exists()
+
+
+def test_the_recorder_offers_the_storages_the_bag_writer_writes():
+    """Check the parameter's choices, written out so that other nodes never import rosbags."""
+    assert node_params.STORAGES == bags.STORAGES
+    code = ('import sys; import auv_attitude.nodes.attitude_estimator, '
+            'auv_attitude.nodes.launch_sim; print(sorted(m for m in sys.modules '
+            "if m.split('.')[0] == 'rosbags' or m.startswith('auv_attitude.bags')))")
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True, cwd=ROOT)
+    assert out.stdout.strip() == '[]', out.stdout

@@ -213,3 +213,11 @@ def test_ctrl_c_stops_every_process_and_marks_the_bag_incomplete(tmp_path):
     info = bags.bag_info(run_dir / 'bag', allow_incomplete=True)
     assert not info.complete
     assert 0 < info.topics['/imu/data_raw'].count < 601
+    # The recorder closed the bag itself (no bag.partial left), and the Ctrl-C cut no message
+    # out of the middle of the recording: the IMU stamps run without a hole.
+    assert not (run_dir / 'bag.partial').exists()
+    stamps = [deserialize_message(raw, Imu).header.stamp for _, _, _, raw in
+              bags.read_raw(run_dir / 'bag', ['/imu/data_raw'], allow_incomplete=True)]
+    ns = np.array([s.sec * 1_000_000_000 + s.nanosec for s in stamps])
+    assert ns.size == info.topics['/imu/data_raw'].count
+    assert np.all(np.diff(ns) == 10_000_000), np.flatnonzero(np.diff(ns) != 10_000_000)

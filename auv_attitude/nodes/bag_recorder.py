@@ -48,7 +48,9 @@ incompatible QoS, lost-message event or write error was seen) and ``auv_attitude
 ('stopped before launch_sim/finished', 'missing 3 messages on /imu/data_raw', ...).  With
 ``marker_topic: ''`` no marker is needed.
 
-Shutdown: Ctrl-C (SIGINT), SIGTERM and an external shutdown close the bag in ``destroy_node``,
+Shutdown: Ctrl-C (SIGINT), SIGTERM and an external shutdown close the bag in ``destroy_node``
+(a signal stops the spin between two callbacks, :func:`spin_until_stopped`, so no message taken
+from the middleware and no write into the file is cut short),
 marked complete or not by the rule above, and print one line with the final path and counts;
 the exit code is 1 if the bag could not be closed.  After SIGKILL the ``<output>.partial``
 directory remains, with ``INCOMPLETE.txt``; what was flushed (every ``flush_period``) is
@@ -64,6 +66,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import signal
 import sys
 import time
 
@@ -77,6 +80,8 @@ from auv_attitude.ros.qos import lossless_qos
 from auv_attitude.ros.queued import take_queued
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -241,7 +246,12 @@ class BagRecorder(Node):
                 f'received on {", ".join(self.expected) or "no expected topic"}')
 
     def _add_to_bag(self, topic: _Topic) -> None:
-        pubs = self.get_publishers_info_by_topic(topic.name)
+        try:
+            pubs = self.get_publishers_info_by_topic(topic.name)
+        except _rclpy.RCLError:
+            # The context is already shut down (the drain at Ctrl-C): the graph cannot be
+            # read any more, so the topic is recorded with the QoS it was subscribed with.
+            pubs = []
         qos = ','.join(_qos_words(i.qos_profile) for i in pubs) if pubs else _qos_words(topic.qos)
         self.writer.add_topic(topic.name, topic.msgtype, qos=qos)
         topic.in_bag = True
@@ -408,7 +418,12 @@ class BagRecorder(Node):
         """
         if self.writer is None or self.writer.closed:
             return self.final_path
-        drained = self.drain()
+        try:
+            drained = self.drain()
+        except Exception as err:  # whatever failed, the bag must still be closed
+            drained = 0
+            self.problems['drain'] = f'the queues could not be drained at the stop ({err})'
+            print(f'bag_recorder: {self.problems["drain"]}', file=sys.stderr, flush=True)
         writer, self.writer = self.writer, None
         complete, reason = self.status()
         counts = self.counts()
@@ -440,6 +455,34 @@ class BagRecorder(Node):
         return super().destroy_node()
 
 
+def spin_until_stopped(node: Node, period: float = 0.1) -> None:
+    """
+    Spin ``node`` until SIGINT or SIGTERM, stopping between callbacks, never inside one.
+
+    rclpy's own handler raises ``KeyboardInterrupt`` wherever the recorder happens to be: after
+    the executor took a message and before its callback ran (the message is lost, a hole in
+    the bag), or inside a write of the mcap file (the bag is closed around a cut record).  The
+    busier the machine, the likelier.  Here a signal only sets a flag; the loop ends at the next
+    callback boundary and the bag is closed from ``destroy_node`` while the context is valid.
+    The handlers stay installed, so a second signal does not cut the closing short either
+    (SIGKILL still ends the process; the flushed part of the bag survives it).
+
+    :param node: the recorder.
+    :param period: longest wait for work before the flag is looked at again, s.
+    """
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.append(signum))
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while not stop and node.context.ok():
+            executor.spin_once(timeout_sec=period)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown(timeout_sec=0.0)
+
+
 def main(args=None) -> int:
     """Record until Ctrl-C or an external shutdown; exit 1 if the bag could not be closed."""
     nodes = []
@@ -449,7 +492,7 @@ def main(args=None) -> int:
         nodes.append(node)
         return node
 
-    rc = run_node('bag_recorder', factory, args=args)
+    rc = run_node('bag_recorder', factory, spin=spin_until_stopped, args=args)
     if rc == 0 and nodes and nodes[0].close_error:
         return 1
     return rc

@@ -26,7 +26,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from auv_attitude import bags
 from auv_attitude.core.params import param
 from auv_attitude.ros import graph
 
@@ -117,6 +116,12 @@ class BagPlayerParams:
                                    description='Play a bag marked incomplete (a killed run)')
 
 
+#: The storages :class:`auv_attitude.bags.BagWriter` writes (``bags.STORAGES``, which
+#: test_bag_recorder_node checks): written out so that the nodes that do not record never
+#: import rosbags (about 0.3 s of every node's start-up).
+STORAGES = ('mcap', 'sqlite3')
+
+
 @dataclasses.dataclass(frozen=True)
 class RecorderParams:
     """Parameters of ``bag_recorder`` (topic names relative to the node's namespace)."""
@@ -126,7 +131,7 @@ class RecorderParams:
                                     '<output>.partial until closed)')
     overwrite: bool = param(False, unit='',
                             description='Replace an existing bag at output (else refused)')
-    storage: str = param('mcap', unit='', choices=bags.STORAGES,
+    storage: str = param('mcap', unit='', choices=STORAGES,
                          description='rosbag2 storage: mcap (the Jazzy default) or sqlite3')
     topics: tuple = param(tuple(f'{t.name}:{t.msgtype}' for t in graph.SIM_DATA + (
                               graph.END_MARKER,)), unit='', items=str,
