@@ -20,13 +20,17 @@ works() { "$1" -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 12) els
 python=''
 ros_sourced=0
 if [ -n "${ROS_DISTRO:-}" ] && command -v python3 >/dev/null && works python3 \
-    && python3 -c 'import rclpy' 2>/dev/null; then
+    && python3 -c 'import rclpy' 2>/dev/null \
+    && case "$(command -v python3)" in "$venv"/*) false ;; *) true ;; esac; then
   python=$(command -v python3)
   ros_sourced=1
 else
   for cand in "${AUV_ATTITUDE_PYTHON:-}" python3.12 python3; do
     [ -n "$cand" ] || continue
-    if command -v "$cand" >/dev/null && works "$cand"; then python=$(command -v "$cand"); break; fi
+    path=$(command -v "$cand" || true)
+    # Never the interpreter of the venv about to be recreated (make puts .venv/bin on PATH).
+    case "$path" in "$venv"/*|'') continue ;; esac
+    if works "$path"; then python=$path; break; fi
   done
   if [ -z "$python" ] && command -v pyenv >/dev/null; then
     for cand in "$(pyenv root)"/versions/3.12*/bin/python3.12; do
