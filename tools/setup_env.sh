@@ -57,6 +57,6 @@ fi
 touch "$venv/COLCON_IGNORE"
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$req_used"
-"$venv/bin/python" -c 'import rclpy, sensor_msgs.msg, rosbags, numpy, scipy' 
+"$venv/bin/python" -c 'import rclpy, sensor_msgs.msg, rosbags, numpy, scipy, numba, mcap, h5py'
 touch "$stamp"
 echo 'setup: done'
