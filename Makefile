@@ -14,7 +14,7 @@ export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 
 venv:
 	@bash tools/setup_env.sh
-	@$(PY) -m auv_attitude.core.kernel
+	@$(PY) -m auv_attitude.core.estimators
 
 run: venv
 	@$(PY) -m auv_attitude.cli run

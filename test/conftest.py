@@ -30,8 +30,8 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(1,
 
 def pytest_sessionstart(session):
     """Compile the estimator kernel once, before tests start node processes that load it."""
-    from auv_attitude.core import kernel
-    kernel.warm()
+    from auv_attitude.core import estimators
+    estimators.warm_kernel()
 
 
 @pytest.fixture(scope='module')

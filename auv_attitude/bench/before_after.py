@@ -121,9 +121,10 @@ def _run_montecarlo(tree: Path, args) -> dict:
 
 
 def _run_startup(tree: Path, args, probe, index: int) -> dict:
+    from auv_attitude.ros.graph import ESTIMATOR_INPUT
     from auv_attitude.ros.probe import Endpoint
     ns = f'/startup_{os.getpid()}_{index}'
-    endpoint = Endpoint(f'{ns}/attitude_estimator', f'{ns}/imu/data_raw', 'subscription')
+    endpoint = Endpoint(f'{ns}/attitude_estimator', ESTIMATOR_INPUT.absolute(ns), 'subscription')
     cmd = [sys.executable, '-m', 'auv_attitude.nodes.attitude_estimator', '--ros-args',
            '--params-file', str(tree / 'config' / 'attitude_estimator.yaml'),
            '-r', f'__ns:={ns}']

@@ -556,3 +556,39 @@ def run_reference(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndar
             kernel.step(p, s, f[0], f[1], f[2], w[0], w[1], w[2], dt, True, out)
             rows.append(out[euler].tolist())
     return np.array(rows, dtype=float).reshape(len(f_all), len(dts), 3)
+
+
+def warm_kernel() -> float:
+    """
+    Compile (or load from numba's on-disk cache) every kernel entry point called from Python.
+
+    The first call in a fresh checkout or install compiles for tens of seconds; afterwards
+    each process loads the cached machine code.  The Makefile and the test session call this
+    once, so that the node processes a run starts do not all compile at once.
+
+    :return: seconds it took.
+    """
+    import time
+    t0 = time.perf_counter()
+    p = kernel.pack_params(EstimatorParams())
+    s = np.zeros((1, kernel.N_STATE))
+    out = np.zeros((1, 1, kernel.N_OUT))
+    kernel.reset(p, s[0])
+    kernel.step(p, s[0], 0.0, 0.0, -9.8, 0.0, 0.0, 0.0, 0.01, True, out[0, 0])
+    kernel.run_batch(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)),
+                     np.ones((1, 1), dtype=np.bool_), out)
+    kernel.qunit(*kernel.qmul(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0))
+    kernel.enu_pose(out[0, 0], np.zeros(7))
+    kernel.quat_to_euler(0.0, 0.0, 0.0, 1.0)
+    kernel.euler_to_quat(0.0, 0.0, 0.0)
+    kernel.from_rotvec(0.0, 0.0, 0.0)
+    kernel.accel_tilt(0.0, 0.0, -9.8)
+    kernel.euler_rates(0.0, 0.0, 0.0, 0.0, 0.0)
+    kernel.sigmoid_weight(0.0, 0.0, 1.0)
+    kernel.rate_weight(0.0, 1.0)
+    kernel.wrap(0.0)
+    return time.perf_counter() - t0
+
+
+if __name__ == '__main__':
+    print(f'auv_attitude: estimator kernel ready in {warm_kernel():.1f} s')
