@@ -348,7 +348,8 @@ def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
 def test_cli_noise_reading_both(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     """Check: both readings run, print side by side, and land in the JSON and figure folders."""
     js, plots = tmp_path / 'mc.json', tmp_path / 'plots'
-    assert cli.main(['montecarlo', '--runs', '3', '--seed', '3', '--duration', '6',
+    # 2 s of launch: what is checked here is the layout of the output, not the numbers.
+    assert cli.main(['montecarlo', '--runs', '3', '--seed', '3', '--duration', '2',
                      '--json', str(js), '--plots', str(plots), '--budget', '--budget-runs',
                      '2']) == 0
     out = capsys.readouterr().out
@@ -358,7 +359,7 @@ def test_cli_noise_reading_both(tmp_path: Path, capsys: pytest.CaptureFixture) -
     assert out.count('Error budget') == 2
     doc = json.loads(js.read_text())
     by = doc['by_noise_reading']
-    primary = _config(6.0).imu.gyro_noise_reading  # the shipped config's reading comes first
+    primary = _config(2.0).imu.gyro_noise_reading  # the shipped config's reading comes first
     assert list(by) == [primary] + [r for r in ('per_sample', 'per_run') if r != primary]
     assert by['per_run']['noise_reading'] == {'gyro': 'per_run', 'accel': 'per_run'}
     assert doc['rms_deg'] == by[primary]['rms_deg']  # top level: the primary reading
