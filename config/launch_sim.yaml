@@ -148,8 +148,8 @@ launch_sim:
       # Table 1's random noise: per_sample = white, drawn at every sample; per_run = one
       # N(0, noise^2) offset per axis drawn once per run (the paper does not say;
       # docs/IMU_MODEL.md section 3 on the default)
-      gyro_noise_reading: per_sample   # -; per_sample or per_run; source above
-      accel_noise_reading: per_sample  # -; per_sample or per_run; source above
+      gyro_noise_reading: per_run      # -; per_sample or per_run; source above
+      accel_noise_reading: per_run     # -; per_sample or per_run; source above
       r_imu: [0.0, 0.0, 0.05]     # m, IMU from body origin, FRD; assumed (docs/IMU_MODEL.md section 5)
       g: 9.80665                  # m/s^2, value of 1 g for mg/g conversions; standard gravity
       clip_to_range: true         # bool, saturate at full scale; typical MEMS IMU

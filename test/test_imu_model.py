@@ -38,6 +38,15 @@ ERROR_FIELDS = ('accel_bias', 'accel_scale_factor', 'accel_misalignment', 'accel
                 'gyro_bias', 'gyro_scale_factor', 'gyro_misalignment', 'gyro_noise')
 
 
+#: Table 1's random noise read as white noise, drawn at every sample (not the default).
+WHITE = {'gyro_noise_reading': 'per_sample', 'accel_noise_reading': 'per_sample'}
+
+
+def white_spec(**kw) -> ImuSpec:
+    """Return Table 1 with its random noise read per sample (white), plus overrides."""
+    return ImuSpec(**{**WHITE, **kw})
+
+
 def zero_spec(**kw) -> ImuSpec:
     """Return a spec with every error term zero, plus overrides."""
     values = dict.fromkeys(ERROR_FIELDS, 0.0)
@@ -63,8 +72,8 @@ def test_defaults_are_table1_in_datasheet_units():
     assert (spec.gyro_bias, spec.gyro_scale_factor, spec.gyro_misalignment,
             spec.gyro_noise) == (80.0, 5000.0, 1.0, 0.25)
     assert spec.spec_is == 'sigma' and spec.noise_is == 'per_sample'
-    assert spec.gyro_noise_reading in imu_model.NOISE_READING_CHOICES
-    assert spec.accel_noise_reading in imu_model.NOISE_READING_CHOICES
+    # Table 1's random noise is read once per run by default (docs/IMU_MODEL.md section 3).
+    assert spec.gyro_noise_reading == 'per_run' and spec.accel_noise_reading == 'per_run'
     assert spec.g == G0
     assert len(spec.r_imu) == 3
 
@@ -212,7 +221,7 @@ def test_error_free_spec_returns_input_exactly():
 
 def test_static_noise_std_matches_sigma():
     """Check the noise of a long static record against the per-sample sigma."""
-    spec = zero_spec(accel_noise=1.0, gyro_noise=0.25)
+    spec = zero_spec(accel_noise=1.0, gyro_noise=0.25, **WHITE)
     e = draw_errors(spec, 2, np.random.default_rng(3), rate_hz=RATE)
     f_true, w_true = level_at_rest(100000, runs=2)
     f, w = measure(spec, e, f_true, w_true, np.random.default_rng(4))
@@ -304,18 +313,18 @@ def test_range_clip_saturates_and_counts():
 
 
 def test_per_sample_noise_is_independent_of_rate():
-    """Check per-sample variances do not depend on the rate."""
-    spec = ImuSpec()
-    for rate in (50.0, 100.0, 400.0):
-        accel_var, gyro_var = noise_covariance(spec, rate)
-        np.testing.assert_allclose(accel_var, (1.0e-3 * G0) ** 2)
-        np.testing.assert_allclose(gyro_var, math.radians(0.25) ** 2)
-        assert accel_var.shape == (3,) and gyro_var.shape == (3,)
+    """Check per-sample variances do not depend on the rate, under either reading."""
+    for spec in (white_spec(), ImuSpec()):
+        for rate in (50.0, 100.0, 400.0):
+            accel_var, gyro_var = noise_covariance(spec, rate)
+            np.testing.assert_allclose(accel_var, (1.0e-3 * G0) ** 2)
+            np.testing.assert_allclose(gyro_var, math.radians(0.25) ** 2)
+            assert accel_var.shape == (3,) and gyro_var.shape == (3,)
 
 
 def test_density_conversion():
     """Check sigma = density * sqrt(rate / 2) and its random walk."""
-    spec = ImuSpec(noise_is='density', accel_noise=0.1, gyro_noise=0.01)
+    spec = white_spec(noise_is='density', accel_noise=0.1, gyro_noise=0.01)
     for rate in (100.0, 200.0):
         accel_sigma, gyro_sigma = noise_sigma(spec, rate)
         np.testing.assert_allclose(accel_sigma, 0.1e-3 * G0 * math.sqrt(rate / 2.0))
@@ -327,9 +336,9 @@ def test_density_conversion():
         assert arw == pytest.approx(math.radians(0.01) / math.sqrt(2.0))
         assert vrw == pytest.approx(0.1e-3 * G0 / math.sqrt(2.0))
     # Round trip: the per-sample sigma at 100 Hz, given back as a density, gives it again.
-    per_sample = ImuSpec()
-    density = ImuSpec(noise_is='density', gyro_noise=0.25 / math.sqrt(50.0),
-                      accel_noise=1.0 / math.sqrt(50.0))
+    per_sample = white_spec()
+    density = white_spec(noise_is='density', gyro_noise=0.25 / math.sqrt(50.0),
+                         accel_noise=1.0 / math.sqrt(50.0))
     for a, b in zip(noise_sigma(per_sample, 100.0), noise_sigma(density, 100.0)):
         np.testing.assert_allclose(a, b)
     assert not np.allclose(noise_sigma(per_sample, 400.0)[1], noise_sigma(density, 400.0)[1])
@@ -343,28 +352,28 @@ def test_rate_is_optional_only_for_per_sample_noise():
     with_rate = draw_errors(ImuSpec(), 3, np.random.default_rng(0), rate_hz=RATE)
     assert np.array_equal(e.gyro_bias, with_rate.gyro_bias)
     with pytest.raises(ValueError, match='rate_hz'):
-        draw_errors(ImuSpec(noise_is='density'), 3, np.random.default_rng(0))
+        draw_errors(white_spec(noise_is='density'), 3, np.random.default_rng(0))
 
 
 def test_density_noise_drawn_at_rate():
     """Check density noise is drawn with the rate given to draw_errors."""
-    spec = zero_spec(noise_is='density', gyro_noise=0.01)
+    spec = zero_spec(noise_is='density', gyro_noise=0.01, **WHITE)
     e = draw_errors(spec, 1, np.random.default_rng(0), rate_hz=800.0)
     _, w = measure(spec, e, *level_at_rest(50000), np.random.default_rng(1))
     assert w.std() == pytest.approx(math.radians(0.01) * 20.0, rel=0.02)
 
 
 def test_random_walk_at_100hz():
-    """Check ARW and VRW of Table 1 at 100 Hz."""
-    vrw, arw = random_walk(ImuSpec(), 100.0)
+    """Check ARW and VRW of Table 1 at 100 Hz, read per sample (white)."""
+    vrw, arw = random_walk(white_spec(), 100.0)
     assert math.degrees(arw) * 60.0 == pytest.approx(1.5)  # deg/sqrt(h)
     assert vrw * 60.0 == pytest.approx(0.0588, rel=1e-3)  # m/s/sqrt(h)
     assert math.degrees(arw * math.sqrt(20.0)) == pytest.approx(0.1118, rel=1e-3)
 
 
 def test_integrated_gyro_noise_matches_arw():
-    """Check integrated gyro noise grows as ARW * sqrt(t)."""
-    spec = zero_spec(gyro_noise=0.25)
+    """Check integrated white gyro noise grows as ARW * sqrt(t)."""
+    spec = zero_spec(gyro_noise=0.25, **WHITE)
     e = draw_errors(spec, 4000, np.random.default_rng(0), rate_hz=RATE)
     _, w = measure(spec, e, *level_at_rest(1000), np.random.default_rng(1))
     angle = w[:, :, 0].sum(axis=1) / RATE  # 10 s of integration
@@ -542,7 +551,7 @@ def test_per_run_gyro_noise_integrates_to_a_ramp():
 
 def test_one_sensors_reading_leaves_every_other_draw_unchanged():
     """Check per_run gyro noise changes the gyro noise term only (same stream use)."""
-    f, w, fm0, wm0 = _reference_case(ImuSpec())
+    f, w, fm0, wm0 = _reference_case(white_spec())
     spec = ImuSpec(gyro_noise_reading='per_run', accel_noise_reading='per_sample')
     _, _, fm1, wm1 = _reference_case(spec)
     assert fm1.tobytes() == fm0.tobytes()  # accelerometer bit-identical
@@ -556,27 +565,48 @@ def test_one_sensors_reading_leaves_every_other_draw_unchanged():
     assert wm2.tobytes() == wm1.tobytes() and fm2.tobytes() != fm0.tobytes()
 
 
-def test_per_run_reading_reports_no_white_noise():
-    """Check the published covariance and the white sigma are zero for a per_run sensor."""
-    spec = ImuSpec(gyro_noise_reading='per_run')
+def test_per_run_reading_has_no_white_noise_but_publishes_the_offset_variance():
+    """Check a per_run sensor: no white part, and its covariance is the offset's variance."""
+    spec = ImuSpec(gyro_noise_reading='per_run', accel_noise_reading='per_sample')
+    si = spec_si(spec)
     accel_white, gyro_white = white_noise_sigma(spec, RATE)
     np.testing.assert_array_equal(gyro_white, 0.0)
-    np.testing.assert_allclose(accel_white, spec_si(spec).accel_noise)
+    np.testing.assert_allclose(accel_white, si.accel_noise)
+    # noise_sigma is the figure: the 1-sigma of the offset over runs.
+    np.testing.assert_allclose(noise_sigma(spec, RATE)[1], si.gyro_noise)
+    # The published covariance is the variance of the error a consumer sees on one sample,
+    # the same under both readings (docs/IMU_MODEL.md section 4), not the white part.
     accel_var, gyro_var = noise_covariance(spec, RATE)
-    np.testing.assert_array_equal(gyro_var, 0.0)
-    np.testing.assert_allclose(accel_var, spec_si(spec).accel_noise ** 2)
-    # noise_sigma is still the figure: the 1-sigma of the offset over runs.
-    np.testing.assert_allclose(noise_sigma(spec, RATE)[1], spec_si(spec).gyro_noise)
-    assert noise_covariance(ImuSpec(), RATE)[1][0] == pytest.approx(spec_si(spec).gyro_noise ** 2)
+    np.testing.assert_allclose(gyro_var, si.gyro_noise ** 2)
+    np.testing.assert_allclose(accel_var, si.accel_noise ** 2)
+    for other in (ImuSpec(), white_spec()):
+        for a, b in zip(noise_covariance(other, RATE), (accel_var, gyro_var)):
+            np.testing.assert_array_equal(a, b)
+    # Measured: over runs, the noise error of any one sample has that variance.
+    zero = zero_spec(gyro_noise=0.25, accel_noise=1.0)
+    e = draw_errors(zero, 4000, np.random.default_rng(7), rate_hz=RATE)
+    f, w = level_at_rest(20)
+    fm, wm = measure(zero, e, f, w, np.random.default_rng(8))
+    accel_var, gyro_var = noise_covariance(zero, RATE)
+    for err, var in ((wm - w, gyro_var), (fm - f, accel_var)):
+        # Over 4000 runs the sample variance has a relative std error of 2.2 %.
+        np.testing.assert_allclose(err[:, 13, :].var(axis=0), var, rtol=0.12)
+        assert np.max(np.ptp(err, axis=1)) < 1e-9  # and it is the same on every sample
 
 
 @pytest.mark.parametrize('name', ['gyro_noise_reading', 'accel_noise_reading'])
 def test_per_run_with_density_is_refused(name):
     """Check a constant offset cannot be given as a spectral density."""
+    other = 'accel_noise_reading' if name == 'gyro_noise_reading' else 'gyro_noise_reading'
     with pytest.raises(ConfigError, match=name):
-        ImuSpec(noise_is='density', **{name: 'per_run'})
+        ImuSpec(noise_is='density', **{name: 'per_run', other: 'per_sample'})
     with pytest.raises(ConfigError, match=name):
-        load_imu_spec({'imu.noise_is': 'density', f'imu.{name}': 'per_run'})
+        load_imu_spec({'imu.noise_is': 'density', f'imu.{name}': 'per_run',
+                       f'imu.{other}': 'per_sample'})
+    # The default reading is per_run, so a density needs both readings set to per_sample.
+    with pytest.raises(ConfigError, match='noise_is per_sample'):
+        ImuSpec(noise_is='density')
+    assert white_spec(noise_is='density').noise_is == 'density'
 
 
 def test_module_has_no_ros_imports():

@@ -79,10 +79,20 @@ def run_sim(overrides, *, timeout=60.0):
         rclpy.try_shutdown(context=context)
 
 
+FAST = {'real_time_factor': 0.0, 'scenario.duration': 3.0, 'wait_for_subscribers': 1, 'seed': 7}
+WHITE = {'imu.gyro_noise_reading': 'per_sample', 'imu.accel_noise_reading': 'per_sample'}
+
+
 @pytest.fixture(scope='module')
 def fast_run():
-    return run_sim({'real_time_factor': 0.0, 'scenario.duration': 3.0,
-                    'wait_for_subscribers': 1, 'seed': 7})
+    """Run the shipped config: Table 1's random noise once per run (per_run)."""
+    return run_sim(FAST)
+
+
+@pytest.fixture(scope='module')
+def white_run():
+    """Run the same seed with the random noise read as white noise (per_sample)."""
+    return run_sim({**FAST, **WHITE})
 
 
 def test_every_sample_arrives_once_with_the_same_stamps(fast_run):
@@ -108,6 +118,7 @@ def test_frames_units_and_covariances(fast_run):
     assert {m.header.frame_id for m in raw} == {'imu_link'}
     assert {m.header.frame_id for m in rx['ground_truth/pose']} == {'odom'}
     spec = sim.config.imu
+    assert (spec.gyro_noise_reading, spec.accel_noise_reading) == ('per_run', 'per_run')
     acc_var, gyr_var = imu_model.noise_covariance(spec, 100.0)
     for m in raw[:5]:
         assert m.orientation_covariance[0] == -1.0
@@ -115,7 +126,8 @@ def test_frames_units_and_covariances(fast_run):
                                    acc_var)
         np.testing.assert_allclose(np.asarray(m.angular_velocity_covariance)[[0, 4, 8]],
                                    gyr_var)
-    # Table 1: 1 mg and 0.25 deg/s per sample.
+    # Table 1: 1 mg and 0.25 deg/s, the 1-sigma of the per-run offset, published as it is
+    # (docs/IMU_MODEL.md section 4), not the zero variance of its white part.
     assert np.sqrt(acc_var[0]) == pytest.approx(1e-3 * G, rel=1e-6)
     assert np.sqrt(gyr_var[0]) == pytest.approx(np.radians(0.25), rel=1e-6)
     # REP 145 / REP 103: specific force in m/s^2, FLU, about +g on z while nearly level; the
@@ -127,18 +139,43 @@ def test_frames_units_and_covariances(fast_run):
     np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
 
 
-def test_raw_differs_from_true_by_the_published_noise(fast_run):
-    _, rx = fast_run
-    for field, var in ((2, np.radians(0.25) ** 2), (1, (1e-3 * G) ** 2)):
-        raw = np.array([convert.imu_arrays(m)[field] for m in rx['imu/data_raw']])
-        true = np.array([convert.imu_arrays(m)[field] for m in rx['imu/data_true']])
-        # Differencing the error removes bias and the slowly varying scale-factor and
-        # misalignment terms and leaves twice the white-noise variance; the median absolute
-        # deviation ignores the few samples of the sharp cover-separation spike.
-        d = np.diff(raw - true, axis=0)
-        mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0)
-        noise_var = (1.4826 * mad) ** 2 / 2.0
-        np.testing.assert_allclose(noise_var, var, rtol=0.3)
+def _white_variance(rx, field):
+    """Return the white-noise variance in raw - true of one field, per axis (robust)."""
+    raw = np.array([convert.imu_arrays(m)[field] for m in rx['imu/data_raw']])
+    true = np.array([convert.imu_arrays(m)[field] for m in rx['imu/data_true']])
+    # Differencing the error removes bias, a per-run noise offset and the slowly varying
+    # scale-factor and misalignment terms and leaves twice the white-noise variance; the median
+    # absolute deviation ignores the few samples of the sharp cover-separation spike.
+    d = np.diff(raw - true, axis=0)
+    mad = np.median(np.abs(d - np.median(d, axis=0)), axis=0)
+    return (1.4826 * mad) ** 2 / 2.0
+
+
+def _published(rx):
+    """Return the (accel, gyro) covariance diagonals of the first raw message."""
+    m = rx['imu/data_raw'][0]
+    return (np.asarray(m.linear_acceleration_covariance)[[0, 4, 8]],
+            np.asarray(m.angular_velocity_covariance)[[0, 4, 8]])
+
+
+def test_raw_differs_from_true_by_the_published_noise(fast_run, white_run):
+    _, rx_run = fast_run
+    _, rx_white = white_run
+    pub_run, pub_white = _published(rx_run), _published(rx_white)
+    for field, var, i in ((2, np.radians(0.25) ** 2, 1), (1, (1e-3 * G) ** 2, 0)):
+        # Both readings publish the variance of Table 1's random noise.
+        np.testing.assert_allclose(pub_run[i], var, rtol=1e-9)
+        np.testing.assert_array_equal(pub_white[i], pub_run[i])
+        # per_sample: that variance is white noise, sample to sample.
+        np.testing.assert_allclose(_white_variance(rx_white, field), var, rtol=0.3)
+        # per_run: no white noise is left ...
+        assert np.all(_white_variance(rx_run, field) < 0.05 * var)
+        # ... and the same seed's raw data differ only in the noise term: per_run holds the
+        # first sample's draw, so raw_run - raw_white = n[0] - n[k], of the published variance.
+        a = np.array([convert.imu_arrays(m)[field] for m in rx_run['imu/data_raw']])
+        b = np.array([convert.imu_arrays(m)[field] for m in rx_white['imu/data_raw']])
+        np.testing.assert_array_equal(a[0], b[0])
+        np.testing.assert_allclose((a - b)[1:].var(axis=0), var, rtol=0.3)
 
 
 def test_without_sensor_errors_raw_equals_true():

@@ -69,8 +69,9 @@ class ImuSpec:
     sigma_sample = density * sqrt(rate / 2) behind an ideal anti-alias filter
     at the Nyquist frequency).  ``gyro_noise_reading`` and ``accel_noise_reading``
     say whether the noise is white ('per_sample') or one constant offset per run
-    ('per_run'; then the figure is the 1-sigma of that offset and ``noise_is``
-    must be 'per_sample').
+    ('per_run', the default: the reading that reproduces the paper, see
+    docs/IMU_MODEL.md section 3; then the figure is the 1-sigma of that offset
+    and ``noise_is`` must be 'per_sample').
     """
 
     accel_bias: float = param(
@@ -112,12 +113,12 @@ class ImuSpec:
         description="'per_sample': noise figures are the 1-sigma of one sample at any rate; "
                     "'density': one-sided density, sigma_sample = density*sqrt(rate/2)")
     gyro_noise_reading: str = param(
-        'per_sample', unit='', choices=NOISE_READING_CHOICES,
+        'per_run', unit='', choices=NOISE_READING_CHOICES,
         source=_TABLE1 + ' does not say; docs/IMU_MODEL.md section 3',
         description="gyro random noise: 'per_sample' white noise drawn at every sample, or "
                     "'per_run' one N(0, gyro_noise^2) offset per axis held for the whole run")
     accel_noise_reading: str = param(
-        'per_sample', unit='', choices=NOISE_READING_CHOICES,
+        'per_run', unit='', choices=NOISE_READING_CHOICES,
         source=_TABLE1 + ' does not say; docs/IMU_MODEL.md section 3',
         description="accelerometer random noise: 'per_sample' white noise drawn at every "
                     "sample, or 'per_run' one N(0, accel_noise^2) offset per axis per run")
@@ -253,18 +254,21 @@ def white_noise_sigma(spec: ImuSpec, rate_hz: float) -> tuple[np.ndarray, np.nda
 
 def noise_covariance(spec: ImuSpec, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """
-    Return the per-sample noise variances for the sensor_msgs/Imu covariance diagonals.
+    Return the variances of the random-noise term for the sensor_msgs/Imu covariance diagonals.
 
-    The diagonal is the same in FRD and FLU (the axis flips only change the
-    signs of off-diagonal terms, which are zero here).  Only the white noise
-    is included (:func:`white_noise_sigma`): the per-run constant errors, and
-    the random noise under the 'per_run' reading, are unknown to a consumer.
+    ``noise_sigma ** 2`` under either reading: for a consumer that does not know
+    the run's draw, a 'per_run' offset is an error of that variance on every
+    sample, as white noise is (docs/IMU_MODEL.md section 4).  The diagonal is
+    the same in FRD and FLU (the axis flips only change the signs of
+    off-diagonal terms, which are zero here).  The turn-on biases (under 1 % of
+    these variances at Table 1) and the scale-factor and misalignment errors
+    (proportional to the motion) are not included.
 
     :param spec: the IMU spec.
     :param rate_hz: IMU sample rate, Hz.
     :return: ``(accel_var (3,) (m/s^2)^2, gyro_var (3,) (rad/s)^2)``.
     """
-    accel_sigma, gyro_sigma = white_noise_sigma(spec, rate_hz)
+    accel_sigma, gyro_sigma = noise_sigma(spec, rate_hz)
     return accel_sigma ** 2, gyro_sigma ** 2
 
 
