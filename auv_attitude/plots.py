@@ -32,7 +32,8 @@ import numpy as np  # noqa: E402
 TRUE_STYLE = {'color': 'tab:blue', 'linestyle': '--', 'linewidth': 2.5, 'label': 'true'}
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
+    """Write a figure as PNG atomically (a temporary file, then a rename) and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.stem + '.tmp.png')
@@ -56,7 +57,7 @@ def _three_axes(t, true, runs, labels, units, title, path, max_runs=10) -> Path:
     axes[0].legend(loc='upper right')
     axes[-1].set_xlabel('time since IMU power-on [s]')
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_euler(t, euler_rad, path) -> Path:
@@ -159,7 +160,7 @@ def figure_attitude_runs(t, euler_true, err_deg, path, title, max_runs=10) -> Pa
         axes[0].legend(loc='upper right')
     axes[-1].set_xlabel('time since IMU power-on [s]')
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_weights(t, w_gyro, w_accel, path, max_runs=1) -> Path:
@@ -191,7 +192,7 @@ def figure_weights(t, w_gyro, w_accel, path, max_runs=1) -> Path:
     axes[0].set_title('Fig. 8: weight functions of the proposed (weighted) estimator')
     axes[-1].set_xlabel('time since IMU power-on [s]  (dotted: 4 s and 6 s phase edges)')
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_mean(t, euler_true, err_by_label, path) -> Path:
@@ -225,7 +226,7 @@ def figure_mean(t, euler_true, err_by_label, path) -> Path:
     axes[0].legend(loc='upper right')
     axes[-1].set_xlabel('time since IMU power-on [s]')
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_rms_over_time(t, err_by_label, path) -> Path:
@@ -258,7 +259,7 @@ def figure_rms_over_time(t, err_by_label, path) -> Path:
     axes[0].legend(loc='best', fontsize='small')
     axes[-1].set_xlabel('time since IMU power-on [s]')
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def montecarlo_figures(result, out) -> list[Path]:
@@ -324,7 +325,7 @@ def figure_estimate_vs_truth(t, euler_true_deg, err_deg, path, title) -> Path:
     axes[0].legend(loc='upper right')
     axes[-1].set_xlabel('time since the time origin [s]  (dotted: phase edges)')
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_error_over_time(t, err_deg, tilt_deg, path, title) -> Path:
@@ -351,4 +352,4 @@ def figure_error_over_time(t, err_deg, tilt_deg, path, title) -> Path:
     axes[0].set_title(f'{title}: error over time (dotted: phase edges)')
     axes[-1].set_xlabel('time since the time origin [s]')
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -365,9 +365,8 @@ def figure_trial(result: dict, path: Path) -> Path:
     :param path: the PNG to write.
     :return: the path.
     """
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    from auv_attitude import plots
+    plt = plots.plt
     labels = list(result['scores'])
     inc = [result['scores'][k]['inclination_rmse_deg'] for k in labels]
     colors = ['tab:blue' if k.endswith(f'({MODE_ACCEL_WINDOW})') else 'tab:cyan'
@@ -390,13 +389,7 @@ def figure_trial(result: dict, path: Path) -> Path:
                  'gray: public filters)', fontsize=9)
     ax.grid(axis='x', alpha=0.4)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + '.tmp.png')
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return plots.save_figure(fig, path)
 
 
 def git_commit(where: Path | None = None) -> str:

@@ -308,8 +308,13 @@ def enu_pose(out, pose):
 # --- the step ------------------------------------------------------------------------------------
 
 @_jit
-def _reset_state(p, s):
-    """Write the state before the first sample (launcher attitude; see init_state)."""
+def reset(p, s):
+    """
+    Write the state before the first sample into ``s`` (N_STATE,).
+
+    In ``launcher`` mode the run is initialised at the launcher attitude; in ``accel_window``
+    mode it holds that attitude as a placeholder and waits for a stable window.
+    """
     roll = math.radians(p[_P_INIT_ROLL])
     pitch = math.radians(p[_P_INIT_PITCH])
     yaw = math.radians(p[_P_INIT_YAW])
@@ -321,17 +326,6 @@ def _reset_state(p, s):
     s[_S_INIT] = 1.0 if int(p[_P_INIT_MODE]) == 0 else 0.0
     s[_S_GREF] = p[_P_G]
     _kf_reset(p, s, p[_P_I_ISIG], p[_P_I_BSIG])
-
-
-@_jit
-def reset(p, s):
-    """
-    Write the state before the first sample into ``s`` (N_STATE,).
-
-    In ``launcher`` mode the run is initialised at the launcher attitude; in ``accel_window``
-    mode it holds that attitude as a placeholder and waits for a stable window.
-    """
-    _reset_state(p, s)
 
 
 @_jit
