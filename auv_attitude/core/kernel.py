@@ -603,11 +603,13 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
     norm_error = abs(f_norm - g) / g if ok_f else 1.0
     rate = math.sqrt(wx * wx + wy * wy + wz * wz)
     t_roll, t_pitch = accel_tilt(fx, fy, fz)
-    rest = _rest_detect(p, s, fx, fy, fz, wx, wy, wz, dt, ok_f and ok_w)
     # A vehicle launched from a tube is never at rest while it runs: cruising at constant
     # velocity reads like rest to an IMU, and its small true rates would be taken for bias.
-    # So the zero-rate measurement is used only on records that start at rest.
-    rest_bias = rest and int(p[_P_INIT_MODE]) == 1
+    # So the rest detector (the accel_window start, and improved's zero-rate measurement)
+    # runs only on records that start at rest.
+    rest_bias = False
+    if int(p[_P_INIT_MODE]) == 1:
+        rest_bias = _rest_detect(p, s, fx, fy, fz, wx, wy, wz, dt, ok_f and ok_w)
 
     # The paper's maneuver detector (used by 'weighted', reported by the others).
     tau = p[_P_W_TAU]
