@@ -60,6 +60,12 @@ import numpy as np
 MODE_ACCEL_WINDOW = 'accel_window'
 MODE_TRUE_START = 'true start'
 MODES = (MODE_ACCEL_WINDOW, MODE_TRUE_START)
+
+#: Extra rows: (method, start, overrides, label).  ``hold`` reads each gyro sample as the mean
+#: rate over the interval that ends at it, which suits an IMU that averages over its interval
+#: (BROAD's) better than the shipped trapezoid, right for launch_sim's point samples.
+EXTRA_ROWS = (('improved', MODE_ACCEL_WINDOW, {'rate_interpolation': 'hold'},
+               'improved (accel_window, rate_interpolation hold)'),)
 #: Madgwick's gain in the comparison (BROAD's README figures use it).
 MADGWICK_GAIN = 0.033
 #: Fusion settings: the values of x-io's advanced example (gain 0.5, acceleration rejection
@@ -254,6 +260,15 @@ def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None 
             label = f'{method} ({mode})'
             scores[label] = broad_metrics.score(q, log.q_enu_flu, movement, valid)
             say(f'{trial_name(path)}: {label}: {_fmt(scores[label])}')
+    for method, mode, extra, label in EXTRA_ROWS:
+        if method not in methods:
+            continue
+        params, guard = estimator_config(method, mode=mode, log=log,
+                                         overrides={**extra, **(overrides or {})},
+                                         config=config)
+        q, valid = run_package(log, params, guard)
+        scores[label] = broad_metrics.score(q, log.q_enu_flu, movement, valid)
+        say(f'{trial_name(path)}: {label}: {_fmt(scores[label])}')
     if peers:
         gone = set(missing_peers())
         for peer in PEERS:

@@ -7,7 +7,9 @@ attitude_estimator:
     method: weighted              # '', accel | gyro | complementary | weighted | improved
     gravity: 9.80665              # m/s^2, norm-test reference; standard gravity
     gyro_integration: quaternion  # '', quaternion (exact exp map) | euler (eq. 6, forward Euler)
-    rate_interpolation: trapezoid # '', trapezoid (mean of last two gyro samples) | hold
+    rate_interpolation: trapezoid # '', trapezoid (mean of the last two samples: point samples,
+                                  # launch_sim's) | hold (the current sample over the interval
+                                  # ending at it: an IMU that averages over its interval)
     # Initial attitude.  launcher: the tube attitude at IMU power-on (launch_sim scenario
     # tube_*_deg); accel_window: first stable accelerometer window (yaw from init_yaw_deg).
     init_mode: launcher           # '', launcher | accel_window
@@ -40,7 +42,7 @@ attitude_estimator:
     # misalignment (core/kernel.py).  Sensor figures default to the paper's Table 1.
     improved_gyro_noise: 4.4e-4   # rad/s/sqrt(Hz), gyro noise density; Table 1 0.25 deg/s at 100 Hz
     improved_gyro_bias_sigma: 0.0044  # rad/s, 1-sigma bias at a launcher start; Table 1 0.25 deg/s per run
-    improved_gyro_bias_walk: 1.0e-4 # rad/s/sqrt(s), bias random walk; 0.1 deg/s per 100 s
+    improved_gyro_bias_walk: 2.5e-4 # rad/s/sqrt(s), bias random walk; 0.1 deg/s * sqrt(2 / 100 s), vqf's
     improved_gyro_scale: 0.02     # '', scale-factor + misalignment error per unit rate; Table 1
     improved_accel_noise: 1.0e-3   # m/s^2/sqrt(Hz), accelerometer noise density; Table 1 1 mg
     improved_accel_misalignment: 0.01  # rad, 1-sigma accelerometer misalignment; Table 1
@@ -54,6 +56,9 @@ attitude_estimator:
     improved_bias_limit: 0.035    # rad/s, clip of each bias estimate; 2 deg/s as VQF
     improved_innovation_gate: 5.0  # sigma, measurements beyond this are rejected
     improved_speed: 0.0           # m/s, nominal speed for omega x v compensation (0 = off)
+    # From rest (init_mode accel_window) the gravity measurement is the world-frame low-pass.
+    improved_accel_lp_time: 3.0   # s, its time constant (0 = instantaneous); vqf's default
+    improved_accel_lp_floor: 0.05  # m/s^2, acceleration left in it; 0.15 m/s over 3 s, design
     # Rest detector (init_mode accel_window, and improved's bias at rest); VQF's defaults.
     rest_tau: 0.5                 # s, low-pass of gyro and accelerometer
     rest_min_time: 1.5            # s, within the thresholds before rest is declared

@@ -385,6 +385,39 @@ def test_accel_window_initialisation() -> None:
     assert launcher.valid.all()
 
 
+@pytest.mark.parametrize('lp_time', [3.0, 0.0])
+def test_improved_from_rest_averages_out_motion_that_comes_back(lp_time: float) -> None:
+    """
+    Check: from rest, the world-frame low-pass keeps the tilt under back-and-forth motion.
+
+    A tilted body at rest for 5 s, then shaken north and south (4 m/s^2 at 0.5 Hz, enough to
+    hold off the instantaneous measurement all the time) while its gyro bias moves 0.2 deg/s
+    away from the one learnt at rest, for 55 s: with the low-pass (the default) the tilt stays
+    right; with the instantaneous direction only (lp 0) the gyro's drift is all there is.
+    """
+    t = np.arange(6001) / 100.0
+    euler = np.radians([5.0, -3.0, 0.0])
+    q = np.tile(frames.euler_to_quat(euler), (t.size, 1))
+    f_world = np.zeros((t.size, 3))
+    f_world[:, 2] = -G0
+    moving = t >= 5.0
+    f_world[moving, 0] = 4.0 * np.sin(np.pi * (t[moving] - 5.0))
+    f = frames.quat_rotate_inverse(q, f_world)
+    omega = np.full((t.size, 3), [0.004, -0.003, 0.0])  # bias at rest, rad/s
+    omega[moving, :2] += np.radians(0.2) * np.array([1.0, 1.0]) / math.sqrt(2.0)
+    p = params(method='improved', init_mode='accel_window', improved_accel_lp_time=lp_time)
+    out = est.run(p, f[None], omega[None], t)
+    assert out.valid[0, t >= 3.0].all()
+    err = np.degrees(np.abs(frames.wrap_angle(out.euler[0, :, :2] - euler[:2])))
+    late = t >= 40.0
+    if lp_time > 0.0:
+        # Measured 0.1-0.3 deg; a low-pass that were not used, or lagged the body's turning,
+        # would leave the bias drift (several deg by then).
+        assert err[late].max() < 1.0
+    else:
+        assert err[late].max() > 3.0
+
+
 def test_launcher_mode_starts_at_launcher_attitude() -> None:
     """Check: launcher mode starts at launcher attitude."""
     p = params(method='weighted', init_roll_deg=5.0, init_pitch_deg=30.0, init_yaw_deg=-90.0)

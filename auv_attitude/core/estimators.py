@@ -62,10 +62,16 @@ Methods (:data:`METHODS`):
     above ``improved_norm_reject``) reject the accelerometer for ``improved_hold_time``;
     measurements beyond ``improved_innovation_gate`` sigmas are dropped.  On records that
     start at rest (``init_mode: accel_window``) the rest detector adds the zero-rate
-    measurement of the bias.  The accelerometer misalignment is what a filter that follows
-    the accelerometer's level cannot see: here it is a state with Table 1's 10 mrad prior,
-    so a constant offset between the accelerometer and the gyro attitude is split between
-    the two by their uncertainties instead of being copied into the estimate.
+    measurement of the bias, and the gravity measurement is instead the specific force
+    low-passed in the world frame over ``improved_accel_lp_time`` (as the ``vqf`` peer does
+    in its gyro-integrated frame), kept through gross maneuvers: motions of a body that starts
+    at rest average out in it, with an error of about the velocity change over the low-pass
+    time (``improved_accel_lp_floor``, and the low-pass's own norm error).  A launched
+    vehicle's velocity change does not average out, so from a launcher the instantaneous
+    direction with its disturbance model is used.  The accelerometer misalignment is what a
+    filter that follows the accelerometer's level cannot see: here it is a state with Table
+    1's 10 mrad prior, so a constant offset between the accelerometer and the gyro attitude is
+    split between the two by their uncertainties instead of being copied into the estimate.
 
 Yaw is never observable here (no magnetometer): every method carries the gyro-propagated
 yaw, which drifts with the gyro bias.
@@ -128,7 +134,8 @@ class EstimatorParams:
                     '(exact exp map) or euler (forward Euler on eq. 6)')
     rate_interpolation: str = param(
         'trapezoid', unit='', choices=RATE_INTERPOLATIONS,
-        source='design (measured: see module docstring)',
+        source="exact to second order for point samples (launch_sim's); hold suits an IMU "
+               'whose sample is the mean rate over the interval ending at it',
         description='rate over a sample interval: trapezoid (mean of the previous and the '
                     'current sample) or hold (current sample only)')
     init_mode: str = param(
@@ -190,8 +197,9 @@ class EstimatorParams:
         source='0.25 deg/s: Table 1 random noise read as a turn-on offset (per run)',
         description='improved: 1-sigma gyro bias before any measurement (launcher start)')
     improved_gyro_bias_walk: float = param(
-        1e-4, unit='rad/s/sqrt(s)', low=0.0, high=1.0,
-        source='0.1 deg/s per 100 s, the bias drift VQF assumes in motion',
+        2.5e-4, unit='rad/s/sqrt(s)', low=0.0, high=1.0,
+        source="the vqf peer's bias model in motion (0.1 deg/s, forgotten over 100 s): "
+               '0.1 deg/s * sqrt(2 / 100 s)',
         description='improved: gyro bias random walk')
     improved_gyro_scale: float = param(
         0.02, unit='', low=0.0, high=1.0,
@@ -236,6 +244,17 @@ class EstimatorParams:
     improved_speed: float = param(
         0.0, unit='m/s', low=0.0, high=50.0, source='design (0 = off)',
         description='improved: nominal forward speed for the omega x v compensation')
+    improved_accel_lp_time: float = param(
+        3.0, unit='s', low=0.0, high=60.0,
+        source="the vqf peer's default accelerometer low-pass (0 = the instantaneous gravity "
+               'direction)',
+        description='improved, from rest (accel_window): time constant of the world-frame '
+                    'low-pass of the specific force that is the gravity measurement')
+    improved_accel_lp_floor: float = param(
+        0.05, unit='m/s^2', low=1e-6, high=10.0,
+        source='design: a velocity change of 0.15 m/s over the 3 s low-pass',
+        description='improved, from rest: linear acceleration assumed left in a full-length '
+                    'low-pass (a velocity change of this times improved_accel_lp_time)')
     rest_tau: float = param(
         0.5, unit='s', low=1e-3, high=60.0, source='VQF restFilterTau',
         description='rest detector: low-pass time constant of gyro and accelerometer')

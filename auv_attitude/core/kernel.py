@@ -59,6 +59,9 @@ SIG_CLIP = 60.0  # exp() argument clip of the sigmoid
 F_MIN = 0.1  # fraction of g below which a specific force reading carries no tilt
 
 _TWO_PI = 2.0 * math.pi
+#: The norm of the world-frame low-pass sees the linear acceleration along gravity only: its
+#: error squared times this is the isotropic guess of all three axes.
+_LP_AXES = 3.0
 _NAN = math.nan
 
 
@@ -91,6 +94,7 @@ PARAM_FIELDS = (
     ('improved_lever_arm', None), ('improved_norm_tau', None), ('improved_norm_reject', None),
     ('improved_hold_time', None), ('improved_bias_limit', None),
     ('improved_innovation_gate', None), ('improved_speed', None),
+    ('improved_accel_lp_time', None), ('improved_accel_lp_floor', None),
     ('rest_tau', None), ('rest_min_time', None), ('rest_gyro_threshold', None),
     ('rest_accel_threshold', None),
 )
@@ -115,6 +119,7 @@ _P_I_LEVER, _P_I_TAU = _PI['improved_lever_arm'], _PI['improved_norm_tau']
 _P_I_REJECT, _P_I_HOLD = _PI['improved_norm_reject'], _PI['improved_hold_time']
 _P_I_BIAS_LIMIT, _P_I_GATE = _PI['improved_bias_limit'], _PI['improved_innovation_gate']
 _P_I_SPEED = _PI['improved_speed']
+_P_I_LPT, _P_I_LPF = _PI['improved_accel_lp_time'], _PI['improved_accel_lp_floor']
 _P_R_TAU, _P_R_MIN = _PI['rest_tau'], _PI['rest_min_time']
 _P_R_GYRO, _P_R_ACCEL = _PI['rest_gyro_threshold'], _PI['rest_accel_threshold']
 
@@ -134,7 +139,9 @@ N_KF = 9
 #: rest detector; init_gyro_sum (rad/s) the accel_window gyro accumulator; g_ref (m/s^2) the
 #: specific-force norm learned at rest; accel_world_lp (m/s^2, NED) the low-passed specific
 #: force in the world frame and accel_dev_lp ((m/s^2)^2) the low-passed squared deviation from
-#: it; misalignment (rad, FRD) the accelerometer
+#: it; accel_inertial_lp (m/s^2, NED) the specific force low-passed in the world frame over
+#: improved_accel_lp_time, turned with every correction, and accel_lp_age (s) its age since
+#: the last reset; misalignment (rad, FRD) the accelerometer
 #: misalignment estimate and cov (N_KF x N_KF, row-major) the error covariance of
 #: ``improved``.
 STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
@@ -143,7 +150,8 @@ STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
                        ('init_count', 1), ('q_gyro', 4), ('euler_gyro', 3),
                        ('rest_gyro_lp', 3), ('rest_accel_lp', 3), ('rest_time', 1),
                        ('init_gyro_sum', 3), ('g_ref', 1), ('misalignment', 3),
-                       ('accel_world_lp', 3), ('accel_dev_lp', 1), ('cov', N_KF * N_KF)))
+                       ('accel_world_lp', 3), ('accel_dev_lp', 1),
+                       ('accel_inertial_lp', 6), ('accel_lp_age', 1), ('cov', N_KF * N_KF)))
 N_STATE = max(s.stop for s in STATE_SLOTS.values())
 _S = {name: slot.start for name, slot in STATE_SLOTS.items()}
 _S_Q, _S_E, _S_XI, _S_BIAS = _S['q_ned_frd'], _S['euler'], _S['x_i'], _S['bias']
@@ -153,6 +161,7 @@ _S_ISUM, _S_ICOUNT = _S['init_sum'], _S['init_count']
 _S_QG, _S_EG = _S['q_gyro'], _S['euler_gyro']
 _S_RGLP, _S_RALP, _S_RTIME = _S['rest_gyro_lp'], _S['rest_accel_lp'], _S['rest_time']
 _S_ADEV, _S_AWLP = _S['accel_dev_lp'], _S['accel_world_lp']
+_S_ILP, _S_LAGE = _S['accel_inertial_lp'], _S['accel_lp_age']
 _S_IGSUM, _S_GREF, _S_MU, _S_P = (_S['init_gyro_sum'], _S['g_ref'], _S['misalignment'],
                                   _S['cov'])
 
@@ -451,13 +460,59 @@ def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, rest):
     dx = np.zeros(N_KF)
     h = np.zeros(N_KF)
     trust = 0.0
-    if ok_f and hold <= 0.0 and dt > 0.0:
+    if ok_f and dt > 0.0:
         u = p[_P_I_SPEED]
         if u > 0.0:  # transport acceleration omega x (u, 0, 0) of a vehicle moving forward
             fy = fy - wcz * u
             fz = fz + wcy * u
             f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if f_norm > 0.0:
+        t_lp = p[_P_I_LPT]
+        # From rest (accel_window) the gravity measurement is the low-pass; from a launcher
+        # it is the instantaneous direction: a launched vehicle's velocity change (tube
+        # exit, deceleration) does not average out, so there the low-pass carries a bias.
+        use_lp = t_lp > 0.0 and int(p[_P_INIT_MODE]) == 1
+        if use_lp and f_norm > 0.0:
+            # The misalignment-corrected specific force (I - [mu x]) f, low-passed in the
+            # world frame (two stages, restarted by a sensor gap, turned with every
+            # correction): the body's turning is taken out by the attitude, so what the
+            # low-pass removes is the linear acceleration, whose integral (the velocity)
+            # stays bounded.  Its error, the low-passed acceleration, is estimated from the
+            # low-pass's own norm error and a velocity-change floor, correlated over its age.
+            mx, my, mz = s[_S_MU], s[_S_MU + 1], s[_S_MU + 2]
+            cx = fx - (my * fz - mz * fy)
+            cy = fy - (mz * fx - mx * fz)
+            cz = fz - (mx * fy - my * fx)
+            cw = (r00 * cx + r01 * cy + r02 * cz, r10 * cx + r11 * cy + r12 * cz,
+                  r20 * cx + r21 * cy + r22 * cz)
+            age = s[_S_LAGE]
+            t_st = 0.5 * t_lp  # two first-order stages of half the time each
+            a_l = dt / (min(age, t_st) + dt)
+            for i in range(3):
+                s[_S_ILP + 3 + i] += a_l * (cw[i] - s[_S_ILP + 3 + i])
+                s[_S_ILP + i] += a_l * (s[_S_ILP + 3 + i] - s[_S_ILP + i])
+            age += dt
+            s[_S_LAGE] = age
+            t_eff = min(age, t_lp)
+            mx_, my_, mz_ = s[_S_ILP], s[_S_ILP + 1], s[_S_ILP + 2]
+            m_norm = math.sqrt(mx_ * mx_ + my_ * my_ + mz_ * mz_)
+            if m_norm > 0.0:
+                k = g_ref / m_norm
+                e_lp = m_norm - g_ref
+                # A velocity change dv leaves about dv / t_eff in a low-pass of age t_eff.
+                dv = p[_P_I_LPF] * t_lp
+                v_lp = _LP_AXES * e_lp * e_lp + (dv / t_eff) ** 2
+                cen = rate * rate * p[_P_I_LEVER]
+                var_s = p[_P_I_AN] * p[_P_I_AN] / dt
+                var = var_s + (2.0 * v_lp * t_eff + cen * cen * p[_P_I_TDIST]) / dt
+                trust = (dv / t_lp) ** 2 / v_lp
+                # m = -g e_z + g dtheta x e_z: x = g dtheta_y, y = -g dtheta_x.
+                h[1] = g_ref
+                _kf_scalar_update(s, h, mx_ * k, var, dx, p[_P_I_GATE])
+                h[1] = 0.0
+                h[0] = -g_ref
+                _kf_scalar_update(s, h, my_ * k, var, dx, p[_P_I_GATE])
+                h[0] = 0.0
+        if f_norm > 0.0 and hold <= 0.0 and not use_lp:
             k = g_ref / f_norm
             zx, zy, zz = fx * k, fy * k, fz * k
             vx, vy, vz = r20, r21, r22  # R^T e_down, predicted 'down' in body axes
@@ -487,6 +542,8 @@ def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, rest):
                 h[8] = g_ref * m2
                 _kf_scalar_update(s, h, res[kk], var, dx, p[_P_I_GATE])
             h[0] = h[1] = h[6] = h[7] = h[8] = 0.0
+    if not (ok_f and dt > 0.0):
+        s[_S_LAGE] = 0.0
     if rest:
         # At rest the true rate is zero: the low-passed gyro measures the bias.
         tau_r = p[_P_R_TAU]
@@ -502,6 +559,12 @@ def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, rest):
     dqx, dqy, dqz, dqw = from_rotvec(dx[0], dx[1], dx[2])
     x, y, z, w = qunit(*qmul(dqx, dqy, dqz, dqw, x, y, z, w))
     s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3] = x, y, z, w
+    # The world-frame low-pass turns with the estimate (first order: m += dtheta x m).
+    for j in (_S_ILP, _S_ILP + 3):
+        mx_, my_, mz_ = s[j], s[j + 1], s[j + 2]
+        s[j] += dx[1] * mz_ - dx[2] * my_
+        s[j + 1] += dx[2] * mx_ - dx[0] * mz_
+        s[j + 2] += dx[0] * my_ - dx[1] * mx_
     lim = p[_P_I_BIAS_LIMIT]
     for i in range(3):
         s[_S_BIAS + i] = _clip(s[_S_BIAS + i] + dx[3 + i], -lim, lim)
