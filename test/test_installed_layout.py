@@ -75,7 +75,9 @@ def test_ament_index_and_lib_layout(workspace):
         # The benchmark's relay is a tool of the checkout, not an installed node.
         assert not os.path.exists(os.path.join(prefix, 'lib', 'auv_attitude', 'imu_relay'))
         share = get_package_share_directory('auv_attitude')
-        for f in ('package.xml', 'config/launch_sim.yaml'):
+        for f in ('package.xml', 'config/launch_sim.yaml', 'launch/attitude_estimator.launch.py',
+                  'launch/attitude_estimator.launch.xml', 'launch/sim_graph.launch.py',
+                  'launch/sim_graph.launch.xml'):
             assert os.path.isfile(os.path.join(share, f)), f
         print('PREFIX', prefix)
         PY
