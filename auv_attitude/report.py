@@ -43,7 +43,7 @@ import numpy as np
 REPORT_JSON = 'report.json'
 REPORT_MD = 'report.md'
 FORMAT = 'auv_attitude.evaluation/1'
-PHASE_AXES = ('roll', 'pitch', 'tilt')
+PHASE_AXES = ('roll', 'pitch', 'tilt', 'yaw', 'rotation')
 COUNT_COLUMNS = ('received', 'matched', 'unmatched', 'no_estimate', 'invalid', 'duplicates',
                  'late', 'truth_received', 'truth_expected', 'lost_truth', 'lost_estimates')
 
@@ -63,8 +63,10 @@ def _paper(name: str, axis: str) -> str:
 
 
 def _phase_header() -> str:
-    return 'RMS per phase (deg, s since the time origin): ' + ', '.join(
+    return ('RMS per phase (deg, s since the time origin): ' + ', '.join(
         f'{k} [{lo:g}, {hi:g})' for k, (lo, hi) in metrics.PHASES.items())
+        + '; yaw is gyro-propagated (unobservable without a magnetometer), rotation the '
+        'angle of the whole rotation error')
 
 
 def warnings_of(evaluations: Iterable[Evaluation],
@@ -120,12 +122,14 @@ def format_table(evaluations: list[Evaluation] | Mapping[str, Any]) -> str:
                      f'{_fmt(tab["tilt"]["rms"], 10)}{_count(counts.get("matched")):>9}'
                      f'{_paper(name, "roll"):>12}{_paper(name, "pitch"):>12}')
     lines += ['', _phase_header(),
-              f'{"estimate":16}{"axis":7}' + ''.join(f'{n:>11}' for n in metrics.PHASES)
+              f'{"estimate":16}{"axis":9}' + ''.join(f'{n:>11}' for n in metrics.PHASES)
               + f'{"all":>11}']
     for name, table, _ in rows:
         for axis in PHASE_AXES:
+            if axis not in table:  # a report written before yaw and rotation were scored
+                continue
             tab = table[axis]
-            lines.append(f'{name:16}{axis:7}'
+            lines.append(f'{name:16}{axis:9}'
                          + ''.join(_fmt(tab['phases'][n], 11) for n in metrics.PHASES)
                          + _fmt(tab['rms'], 11))
     return '\n'.join(line.rstrip() for line in lines)
@@ -158,6 +162,8 @@ def format_markdown(evaluations: list[Evaluation], meta: Mapping[str, Any]) -> s
               '|---|---|' + '---:|' * (len(metrics.PHASES) + 2)]
     for e in evaluations:
         for axis in PHASE_AXES:
+            if axis not in e.table:
+                continue
             tab = e.table[axis]
             lines.append(f'| {e.name} | {axis} | '
                          + ' | '.join(_fmt(tab['phases'][n]) for n in metrics.PHASES)

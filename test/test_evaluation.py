@@ -317,9 +317,24 @@ def test_format_table_shape(tmp_path):
     assert lines[4] == ''
     assert lines[6].split() == ['estimate', 'axis', *metrics.PHASES, 'all']
     rows = [line.split()[:2] for line in lines[7:]]
-    assert rows == [[n, axis] for n in ('weighted', 'mine') for axis in ('roll', 'pitch', 'tilt')]
+    assert rows == [[n, axis] for n in ('weighted', 'mine')
+                    for axis in ('roll', 'pitch', 'tilt', 'yaw', 'rotation')]
+    assert a.table['rotation']['rms'] == pytest.approx(2.0, abs=1e-9)
+    assert a.table['yaw']['rms'] == pytest.approx(0.0, abs=1e-9)
     report.write_report(tmp_path, [a, b], meta={}, plots=False)
     assert report.format_table(report.load_report(tmp_path)) == text
+
+
+def test_a_heading_error_is_yaw_and_rotation_not_tilt():
+    """Check that a pure heading offset shows in yaw and the whole rotation, never in tilt."""
+    t_ns, q_true, _ = trajectory(300)
+    yaw = frames.quat_from_rotvec(np.array([0.0, 0.0, np.radians(5.0)]))
+    q_est = frames.quat_multiply(np.broadcast_to(yaw, q_true.shape), q_true)
+    e = evaluation.evaluate('x', t_ns, q_est, ok(300), t_ns, q_true, tolerance_ns=0)
+    assert e.table['tilt']['rms'] == pytest.approx(0.0, abs=1e-6)
+    assert e.table['rotation']['rms'] == pytest.approx(5.0, abs=1e-6)
+    assert abs(e.table['yaw']['rms']) == pytest.approx(5.0, abs=1e-6)
+    assert e.rotation_deg.shape == (300,)
 
 
 def test_uncovered_truth_samples_are_grouped_into_gaps():

@@ -206,34 +206,46 @@ def _nan_axis() -> dict:
             'run_rms_p95': float('nan'), 'max_abs': float('nan')}
 
 
-def score_table(t: np.ndarray, err_deg: np.ndarray, tilt_deg: np.ndarray) -> dict:
+def _angle_summary(t: np.ndarray, x: np.ndarray) -> dict:
+    """Return {'rms', 'phases', 'max_abs'} of one angle error series (NaN where empty)."""
+    phases = {}
+    for name, (lo, hi) in metrics.PHASES.items():
+        sel = (t >= lo) & (t < hi)
+        phases[name] = float(metrics.rms(x[sel])) if sel.any() else float('nan')
+    if not x.size:
+        return {'rms': float('nan'), 'phases': phases, 'max_abs': float('nan')}
+    return {'rms': float(metrics.rms(x)), 'phases': phases,
+            'max_abs': float(np.nanmax(np.abs(x)))}
+
+
+def score_table(t: np.ndarray, err_deg: np.ndarray, tilt_deg: np.ndarray,
+                rotation_deg: np.ndarray | None = None) -> dict:
     """
     Summarise one stream's errors with the Monte Carlo's metric (one run).
 
     :param t: (M,) s since the time origin.
     :param err_deg: (M, 3) wrapped roll, pitch, yaw errors, deg.
     :param tilt_deg: (M,) tilt errors, deg.
-    :return: {'roll': ..., 'pitch': ...} as :func:`metrics.rms_table` (R = 1), plus
-        'tilt': {'rms', 'phases', 'max_abs'}; NaN where there are no samples.
+    :param rotation_deg: (M,) whole-rotation errors, deg (:func:`metrics.rotation_error_deg`);
+        None leaves 'rotation' out.
+    :return: {'roll': ..., 'pitch': ...} as :func:`metrics.rms_table` (R = 1), plus 'tilt',
+        'yaw' (unobservable without a magnetometer: reported, not scored by the paper) and
+        'rotation', each {'rms', 'phases', 'max_abs'}; NaN where there are no samples.
     """
     t = np.asarray(t, dtype=float).reshape(-1)
     err = np.asarray(err_deg, dtype=float).reshape(-1, 3)
     tilt = np.asarray(tilt_deg, dtype=float).reshape(-1)
-    if t.size == 0:
-        table = {axis: _nan_axis() for axis in metrics.AXES}
-        table['tilt'] = {'rms': float('nan'),
-                         'phases': {name: float('nan') for name in metrics.PHASES},
-                         'max_abs': float('nan')}
-        return table
     with warnings.catch_warnings():  # an empty phase gives an empty-slice warning
         warnings.simplefilter('ignore', RuntimeWarning)
-        table = metrics.rms_table(t, err[None, :, :2])
-        phases = {}
-        for name, (lo, hi) in metrics.PHASES.items():
-            sel = (t >= lo) & (t < hi)
-            phases[name] = float(metrics.rms(tilt[sel])) if sel.any() else float('nan')
-        table['tilt'] = {'rms': float(metrics.rms(tilt)), 'phases': phases,
-                         'max_abs': float(np.nanmax(np.abs(tilt)))}
+        if t.size == 0:
+            table = {axis: _nan_axis() for axis in metrics.AXES}
+        else:
+            table = metrics.rms_table(t, err[None, :, :2])
+        table['tilt'] = _angle_summary(t, tilt)
+        table['yaw'] = _angle_summary(t, err[:, 2])
+        if rotation_deg is not None:
+            table['rotation'] = _angle_summary(
+                t, np.asarray(rotation_deg, dtype=float).reshape(-1))
     return table
 
 
@@ -276,6 +288,7 @@ class Evaluation:
     counts: dict
     origin_ns: int = 0
     gaps: list = dataclasses.field(default_factory=list)
+    rotation_deg: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
 
     @property
     def problems(self) -> list[str]:
@@ -334,9 +347,10 @@ def evaluate(name: str, est_t_ns, q_est_enu_flu, est_valid, truth_t_ns, truth_q_
     if t_m.size:
         euler_est, euler_true, err, tilt = attitude_errors(q_est[usable][matched],
                                                            q_true[matched])
+        rotation = metrics.rotation_error_deg(q_est[usable][matched], q_true[matched])
     else:
         euler_est = euler_true = err = np.zeros((0, 3))
-        tilt = np.zeros(0)
+        tilt = rotation = np.zeros(0)
 
     uncovered, spans = uncovered_spans(t_truth, est_t, tolerance_ns=int(tolerance_ns))
     unique_truth = t_truth.size + truth_invalid
@@ -364,9 +378,9 @@ def evaluate(name: str, est_t_ns, q_est_enu_flu, est_valid, truth_t_ns, truth_q_
     }
     gaps = [((a - int(origin_ns)) / 1e9, (b - int(origin_ns)) / 1e9) for a, b in spans]
     return Evaluation(name=name, t=t, euler_est_deg=euler_est, euler_true_deg=euler_true,
-                      err_deg=err, tilt_deg=tilt, table=score_table(t, err, tilt),
+                      err_deg=err, tilt_deg=tilt, table=score_table(t, err, tilt, rotation),
                       counts=counts, origin_ns=int(origin_ns),
-                      gaps=gaps if expected_estimates else [])
+                      gaps=gaps if expected_estimates else [], rotation_deg=rotation)
 
 
 class RunningRms:

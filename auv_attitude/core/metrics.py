@@ -59,6 +59,22 @@ def tilt_error_deg(q_est: np.ndarray, q_true: np.ndarray) -> np.ndarray:
     return np.degrees(np.arccos(cos))
 
 
+def rotation_error_deg(q_est: np.ndarray, q_true: np.ndarray) -> np.ndarray:
+    """
+    Return the angle of the whole rotation from the true to the estimated attitude.
+
+    Roll, pitch and yaw errors together, as trajectory tools report it (the angle of
+    ``q_est * q_true^-1``).
+
+    :param q_est: (..., 4) xyzw body-to-world.
+    :param q_true: (..., 4) xyzw body-to-world (same convention as q_est).
+    :return: (...,) deg in [0, 180].
+    """
+    d = frames.quat_multiply(q_est, frames.quat_conjugate(q_true))
+    w = np.abs(d[..., 3]) / np.linalg.norm(d, axis=-1)
+    return np.degrees(2.0 * np.arccos(np.clip(w, 0.0, 1.0)))
+
+
 def rms(x: np.ndarray, axis=None) -> np.ndarray:
     """
     Return the root mean square, ignoring NaN (samples with no estimate).
