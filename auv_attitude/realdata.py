@@ -61,11 +61,11 @@ MODE_ACCEL_WINDOW = 'accel_window'
 MODE_TRUE_START = 'true start'
 MODES = (MODE_ACCEL_WINDOW, MODE_TRUE_START)
 
-#: Extra rows: (method, start, overrides, label).  ``hold`` reads each gyro sample as the mean
-#: rate over the interval that ends at it, which suits an IMU that averages over its interval
-#: (BROAD's) better than the shipped trapezoid, right for launch_sim's point samples.
-EXTRA_ROWS = (('improved', MODE_ACCEL_WINDOW, {'rate_interpolation': 'hold'},
-               'improved (accel_window, rate_interpolation hold)'),)
+#: Extra rows: (method, start, overrides, label).  ``trapezoid`` reads each gyro sample as the
+#: rate at its instant (the mean of two samples over the interval), the shipped ``hold`` as
+#: the mean over the interval that ends at it, which is what a MEMS gyro delivers.
+EXTRA_ROWS = (('improved', MODE_ACCEL_WINDOW, {'rate_interpolation': 'trapezoid'},
+               'improved (accel_window, rate_interpolation trapezoid)'),)
 #: Madgwick's gain in the comparison (BROAD's README figures use it).
 MADGWICK_GAIN = 0.033
 #: Fusion settings: the values of x-io's advanced example (gain 0.5, acceleration rejection

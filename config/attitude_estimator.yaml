@@ -7,9 +7,10 @@ attitude_estimator:
     method: weighted              # '', accel | gyro | complementary | weighted | improved
     gravity: 9.80665              # m/s^2, norm-test reference; standard gravity
     gyro_integration: quaternion  # '', quaternion (exact exp map) | euler (eq. 6, forward Euler)
-    rate_interpolation: trapezoid # '', trapezoid (mean of the last two samples: point samples,
-                                  # launch_sim's) | hold (the current sample over the interval
-                                  # ending at it: an IMU that averages over its interval)
+    rate_interpolation: hold      # '', hold (the current sample over the interval ending at
+                                  # it: a gyro that averages over its interval, as MEMS gyros
+                                  # and launch_sim's do) | trapezoid (mean of the last two:
+                                  # point samples)
     # Initial attitude.  launcher: the tube attitude at IMU power-on (launch_sim scenario
     # tube_*_deg); accel_window: first stable accelerometer window (yaw from init_yaw_deg).
     init_mode: launcher           # '', launcher | accel_window
@@ -28,6 +29,8 @@ attitude_estimator:
     #   -> Kp 0.009760 rad/s, Ki 2.862e-07 rad^2/s^2 (zeta 9.12, omega_n 5.3e-4 rad/s);
     #   RMS roll/pitch train 0.299/0.431 deg, validation (500 runs) 0.281/0.428 deg.
     #   With these launch accelerations the best ungated eq. 7 barely uses the accelerometer.
+    #   (Fitted on point-sampled gyro data with trapezoid integration; with the interval-mean
+    #   gyro and hold of today the 500-run per-sample Monte Carlo, seed 1, gives 0.277/0.428.)
     cf_kp: 0.009760173238033992 # rad/s, Kp of eq. 7; LS fit above
     cf_ki: 2.861771520162061e-07 # rad^2/s^2, Ki of eq. 7; LS fit above
     # Weighted fusion, eq. 8 (paper sec. 6): W_accel = sigmoid(norm test) * linear(rate test).

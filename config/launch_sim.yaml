@@ -150,6 +150,7 @@ launch_sim:
       # docs/IMU_MODEL.md section 3 on the default)
       gyro_noise_reading: per_run      # -; per_sample or per_run; source above
       accel_noise_reading: per_run     # -; per_sample or per_run; source above
+      gyro_sampling: interval_mean # -; interval_mean (rotation over the interval / dt) or point
       r_imu: [0.0, 0.0, 0.05]     # m, IMU from body origin, FRD; assumed (docs/IMU_MODEL.md section 5)
       g: 9.80665                  # m/s^2, value of 1 g for mg/g conversions; standard gravity
       clip_to_range: true         # bool, saturate at full scale; typical MEMS IMU

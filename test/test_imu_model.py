@@ -21,7 +21,7 @@ import hashlib
 import math
 from pathlib import Path
 
-from auv_attitude.core import imu_model
+from auv_attitude.core import frames, imu_model
 from auv_attitude.core.imu_model import (
     draw_errors, ImuErrors, ImuSpec, lever_arm_specific_force, load_imu_spec, measure,
     measure_counted, noise_covariance, noise_sigma, random_walk, spec_si, white_noise_sigma)
@@ -613,3 +613,20 @@ def test_module_has_no_ros_imports():
     """Check the core module imports no ROS."""
     source = Path(imu_model.__file__).read_text(encoding='utf-8')
     assert 'rclpy' not in source and '_msgs' not in source.replace('sensor_msgs/Imu', '')
+
+
+def test_an_interval_mean_gyro_integrates_back_to_the_attitude():
+    """Check: integrating interval-mean samples over each interval gives the attitude exactly."""
+    t = np.arange(201) / 100.0
+    rotvec = np.stack([2.0 * np.sin(3.0 * t), 0.5 * t ** 2, np.cos(t) - 1.0], axis=-1)
+    q = frames.quat_from_rotvec(rotvec)[None]
+    point = np.zeros((1, t.size, 3))  # the instant rate: wrong on purpose, only sample 0 read
+    w = imu_model.sampled_rate(q, point, 100.0, 'interval_mean')
+    assert w.shape == (1, t.size, 3) and np.all(w[0, 0] == 0.0)
+    est = q[0, 0]
+    for k in range(1, t.size):
+        est = frames.quat_integrate_body_rate(est, w[0, k], 0.01)
+        np.testing.assert_allclose(np.abs(np.sum(est * q[0, k])), 1.0, atol=1e-12)
+    assert imu_model.sampled_rate(q, point, 100.0, 'point') is point
+    with pytest.raises(ValueError, match='interval_mean'):
+        imu_model.sampled_rate(q, point, 100.0, 'average')

@@ -59,8 +59,10 @@ class LaunchData:
 
     Arrays: ``t`` (S,) s from IMU power-on; ``q_ned_frd`` (R, S, 4) xyzw; ``euler`` (R, S, 3)
     roll, pitch, yaw rad (ZYX); ``p_ned`` (R, S, 3) m; ``f_true`` and ``f_meas`` (R, S, 3)
-    specific force at the IMU, m/s^2, FRD; ``omega_true`` and ``omega_meas`` (R, S, 3) rad/s,
-    FRD; ``accel_var``, ``gyro_var`` (3,) per-sample noise variances.
+    specific force at the IMU, m/s^2, FRD; ``omega_true`` (what an error-free gyro reads:
+    with ``imu.gyro_sampling: interval_mean`` the mean rate over the interval ending at the
+    sample) and ``omega_meas`` (R, S, 3) rad/s, FRD; ``accel_var``, ``gyro_var`` (3,)
+    per-sample noise variances.
     """
 
     t: np.ndarray
@@ -98,7 +100,9 @@ def make_launch_data(config: LaunchConfig, *, rate_hz: float, runs: int, seed: i
     f_true = imu_model.lever_arm_specific_force(traj.f_frd, traj.omega_frd, traj.omega_dot_frd,
                                                 config.imu.r_imu)
     f_true = np.broadcast_to(f_true, shape)
-    omega_true = np.broadcast_to(traj.omega_frd, shape)
+    # What an error-free gyro reads (imu.gyro_sampling), not the instant rate.
+    omega_true = np.broadcast_to(imu_model.sampled_rate(
+        traj.q_ned_frd, traj.omega_frd, rate_hz, config.imu.gyro_sampling), shape)
     accel_var, gyro_var = imu_model.noise_covariance(config.imu, rate_hz)
     if sensor_errors:
         errors = imu_model.draw_errors(config.imu, runs, rng_errors, rate_hz=rate_hz)

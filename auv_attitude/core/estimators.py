@@ -133,9 +133,10 @@ class EstimatorParams:
         description='gyro propagation of accel/gyro/complementary/weighted: quaternion '
                     '(exact exp map) or euler (forward Euler on eq. 6)')
     rate_interpolation: str = param(
-        'trapezoid', unit='', choices=RATE_INTERPOLATIONS,
-        source="exact to second order for point samples (launch_sim's); hold suits an IMU "
-               'whose sample is the mean rate over the interval ending at it',
+        'hold', unit='', choices=RATE_INTERPOLATIONS,
+        source='exact for a gyro whose sample is the mean rate over the interval ending at '
+               "it (a MEMS gyro's, launch_sim's imu.gyro_sampling); trapezoid suits point "
+               'samples',
         description='rate over a sample interval: trapezoid (mean of the previous and the '
                     'current sample) or hold (current sample only)')
     init_mode: str = param(

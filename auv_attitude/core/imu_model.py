@@ -43,6 +43,7 @@ import dataclasses
 import math
 from typing import Any, Mapping, NamedTuple
 
+from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError, from_mapping, param, validate
 import numpy as np
 
@@ -51,6 +52,7 @@ DEG = math.pi / 180.0  # rad per degree
 
 SPEC_IS_CHOICES = ('sigma', 'max')
 NOISE_IS_CHOICES = ('per_sample', 'density')
+GYRO_SAMPLING_CHOICES = ('interval_mean', 'point')
 NOISE_READING_CHOICES = ('per_sample', 'per_run')
 
 _TABLE1 = 'paper Table 1'
@@ -122,6 +124,12 @@ class ImuSpec:
         source=_TABLE1 + ' does not say; docs/IMU_MODEL.md section 3',
         description="accelerometer random noise: 'per_sample' white noise drawn at every "
                     "sample, or 'per_run' one N(0, accel_noise^2) offset per axis per run")
+    gyro_sampling: str = param(
+        'interval_mean', unit='', choices=GYRO_SAMPLING_CHOICES,
+        source='a MEMS gyro integrates (filters) its rate between two output samples',
+        description="what one gyro sample is: 'interval_mean' the mean rate over the interval "
+                    "that ends at it (the rotation between two samples over dt), or 'point' "
+                    'the rate at the sample instant')
     r_imu: tuple = param(
         (0.0, 0.0, 0.05), unit='m', low=-5.0, high=5.0, length=3,
         source='assumed (5 cm, docs/IMU_MODEL.md section 5); paper: IMU near the CG',
@@ -409,6 +417,37 @@ def draw_errors(spec: ImuSpec, runs: int, rng: np.random.Generator, *,
         accel_noise_reading=spec.accel_noise_reading,
         gyro_noise_reading=spec.gyro_noise_reading,
     )
+
+
+def sampled_rate(q_ned_frd: np.ndarray, omega_frd: np.ndarray, rate_hz: float,
+                 sampling: str) -> np.ndarray:
+    """
+    Return the true body rate as a gyro sampling it reads it.
+
+    :param q_ned_frd: (R, S, 4) xyzw true attitude at the samples.
+    :param omega_frd: (R, S, 3) true body rate at the samples, rad/s, FRD.
+    :param rate_hz: sample rate, Hz.
+    :param sampling: 'point' (the rate at the instant) or 'interval_mean' (the rotation from
+        the previous sample to this one over the interval, ``Log(q[k-1]^-1 q[k]) * rate``;
+        the first sample, which has no interval, reads its instant rate).
+    :return: (R, S, 3) rad/s, FRD.
+    """
+    if sampling == 'point':
+        return omega_frd
+    if sampling != 'interval_mean':
+        raise ValueError(f'gyro sampling {sampling!r}: expected one of '
+                         f'{", ".join(GYRO_SAMPLING_CHOICES)}')
+    d = frames.quat_multiply(frames.quat_conjugate(q_ned_frd[:, :-1]), q_ned_frd[:, 1:])
+    d = np.where(d[..., 3:4] < 0.0, -d, d)  # the short way round
+    v = d[..., :3]
+    s = np.linalg.norm(v, axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(s, d[..., 3:4])
+    with np.errstate(invalid='ignore', divide='ignore'):
+        axis = np.where(s > 0.0, v / s, 0.0)
+    out = np.empty(np.broadcast_shapes(q_ned_frd.shape[:-1] + (3,), omega_frd.shape))
+    out[...] = omega_frd
+    out[:, 1:] = axis * angle * float(rate_hz)
+    return out
 
 
 def lever_arm_specific_force(f_origin_frd: np.ndarray, omega_frd: np.ndarray,
