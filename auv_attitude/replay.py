@@ -34,7 +34,7 @@ import shutil
 
 from auv_attitude import bags
 from auv_attitude.core import estimators
-from auv_attitude.core.input_guard import GuardParams
+from auv_attitude.core.input_guard import GuardParams, SensorRange
 from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.estimates import estimate_messages
@@ -46,7 +46,8 @@ from sensor_msgs.msg import Imu
 
 
 def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardParams,
-               node_params: EstimatorNodeParams) -> tuple[list, StreamEstimator]:
+               node_params: EstimatorNodeParams,
+               sensor: SensorRange | None = None) -> tuple[list, StreamEstimator]:
     """
     Run the estimator over the recording's IMU messages exactly as the live node does.
 
@@ -54,10 +55,11 @@ def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardP
     :param params: estimator parameters.
     :param guard: input-check thresholds.
     :param node_params: the estimator node's parameters (frames, reported deviations).
+    :param sensor: the IMU's full-scale ranges (``imu.*``; default: the node's defaults).
     :return: ([(bag time ns, {relative topic: message})] per accepted sample, the stream with
         its counters).
     """
-    stream = StreamEstimator(params, guard)
+    stream = StreamEstimator(params, guard, sensor)
     outputs = []
     for _, t_bag, raw in rec.imu:
         msg = deserialize_message(raw, Imu)
@@ -92,7 +94,7 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                    truth_topic: str = graph.TRUTH_POSE.absolute(),
                    storage: str = 'mcap', tolerance_s: float = 0.0, plots: bool = True,
                    allow_incomplete: bool = False, meta: dict | None = None,
-                   replace: bool = False) -> dict:
+                   replace: bool = False, sensor: SensorRange | None = None) -> dict:
     """
     Run one estimator over a bag; write ``out_dir/bag`` and, with truth, ``out_dir/report``.
 
@@ -111,7 +113,9 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     :param meta: extra fields for the report.
     :param replace: remove an existing ``out_dir``, but only once the input bag has been read
         and run (a bad bag leaves the old output as it was).
-    :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters,
+    :param sensor: the IMU's full-scale ranges (``imu.*``; default: the node's defaults).
+    :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters (with
+        ``missing`` and ``expected_rate``, :meth:`StreamEstimator.input_report`),
         'estimates': number of estimates, 'evaluation': Evaluation or None}.
     :raises bags.BagError: on a bad input bag (nothing is left in out_dir).
     """
@@ -119,7 +123,7 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     from auv_attitude.core.evaluation import evaluate
     rec = load_recording(bag, imu_topic=imu_topic, truth_topic=truth_topic,
                          allow_incomplete=allow_incomplete)
-    outputs, stream = run_stream(rec, params, guard, node_params)
+    outputs, stream = run_stream(rec, params, guard, node_params, sensor)
     out_dir = Path(out_dir)
     if out_dir.is_dir() and replace:
         shutil.rmtree(out_dir)
@@ -151,7 +155,7 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                     nxt = next(pending, None)
             writer.set_info('auv_attitude.source_bag', str(rec.info.path))
             writer.set_info('auv_attitude.method', params.method)
-            writer.set_info('auv_attitude.input_counts', str(dict(stream.counts)))
+            writer.set_info('auv_attitude.input_counts', str(stream.input_report()))
             writer.set_info('auv_attitude.replaced_topics', ', '.join(replaced))
         bag_path = out_dir / 'bag'
         evaluation = report_paths = None
@@ -165,10 +169,10 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                 out_dir / 'report', [evaluation], plots=plots,
                 meta={'source_bag': str(rec.info.path), 'mode': 'offline replay',
                       'method': params.method, 'imu_topic': imu_topic,
-                      'truth_topic': rec.truth_topic, 'input_counts': dict(stream.counts),
+                      'truth_topic': rec.truth_topic, 'input_counts': stream.input_report(),
                       **(meta or {})})
     except BaseException:
         shutil.rmtree(out_dir, ignore_errors=True)
         raise
-    return {'bag': bag_path, 'report': report_paths, 'counts': dict(stream.counts),
+    return {'bag': bag_path, 'report': report_paths, 'counts': stream.input_report(),
             'estimates': len(outputs), 'evaluation': evaluation}

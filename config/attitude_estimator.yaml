@@ -63,7 +63,7 @@ attitude_estimator:
     node:
       reliability: best_effort    # QoS of the imu/data_raw subscription: best_effort | reliable
       depth: 5                    # messages, subscription depth (sensor-data QoS uses 5)
-      world_frame_id: odom        # frame_id of attitude/pose (ENU world, REP 105)
+      world_frame_id: odom        # frame_id of attitude/pose (ENU world, REP 105); at most 256 characters
       roll_pitch_stddev: 0.01     # rad, reported roll/pitch stddev in orientation_covariance
       yaw_stddev: 1.0             # rad, reported yaw stddev (yaw is unobservable)
       diagnostics_period: 1.0     # s, period of /diagnostics
@@ -73,6 +73,18 @@ attitude_estimator:
       max_batch: 100              # messages, most queued inputs handled per executor wake-up
     # Input checks (auv_attitude/core/input_guard.py, GuardParams)
     input:
-      max_gap: 0.5                # s, a longer stamp gap resets (re-initialise from the accel)
+      max_gap: 0.5                # s, a longer stamp gap is bridged or resets (see gap_tilt_tolerance)
       reset_jump: 1.0             # s, a larger backwards jump is a restart (launcher attitude)
       min_accel_norm: 0.1         # m/s^2, smaller specific-force norms are a dead sensor
+      # Samples missing from the stamps (dropped input): an interval longer than 1.5 periods
+      # counts round(interval / period) - 1 under 'missing' (diagnostics, closing report).
+      expected_rate: 0.0          # Hz, IMU sample rate; 0 = median of the first 20 intervals
+      # After a gap: at rest, and the accelerometer tilt within this of the estimate -> the
+      # estimate goes on (bridged, stays valid); else re-initialise from a stable accel window.
+      gap_tilt_tolerance: 3.0     # deg, 0 = always re-initialise; design
+    # Sensor full scale (auv_attitude/core/input_guard.py, SensorRange): a sample with an axis
+    # beyond it is no reading (skipped, counted as gyro_over_range / accel_over_range).
+    # SI units here; launch_sim's imu.gyro_range / imu.accel_range are in deg/s and g.
+    imu:
+      gyro_range: 34.90658503988659  # rad/s, +-full scale per axis; 2000 deg/s, typical MEMS
+      accel_range: 156.9064       # m/s^2, +-full scale per axis; 16 g, typical MEMS

@@ -24,7 +24,7 @@ import dataclasses
 from pathlib import Path
 
 from auv_attitude.core import estimators, imu_model, vehicle
-from auv_attitude.core.input_guard import GuardParams
+from auv_attitude.core.input_guard import GuardParams, SensorRange
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
 from auv_attitude.ros.node_params import EstimatorNodeParams, EvaluatorParams, LaunchSimParams
 from auv_attitude.ros.node_params import PacingParams, RecorderParams
@@ -36,7 +36,7 @@ LAUNCH_SIM = [(LaunchSimParams, ''), (PacingParams, ''), (vehicle.VehicleParams,
               (vehicle.ScenarioParams, 'scenario.'), (vehicle.AutopilotParams, 'autopilot.'),
               (imu_model.ImuSpec, 'imu.')]
 ESTIMATOR = [(estimators.EstimatorParams, ''), (EstimatorNodeParams, 'node.'),
-             (GuardParams, 'input.')]
+             (GuardParams, 'input.'), (SensorRange, 'imu.')]
 EVALUATOR = [(EvaluatorParams, '')]
 RECORDER = [(RecorderParams, '')]
 FILES = [('launch_sim', LAUNCH_SIM), ('attitude_estimator', ESTIMATOR),

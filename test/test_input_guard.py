@@ -14,8 +14,15 @@
 
 """Tests of the per-sample input checks shared by the estimator node and the replay."""
 
-from auv_attitude.core.input_guard import GuardParams, InputGuard, RESET, SKIP, USE
+import dataclasses
+import math
+
+from auv_attitude.core import estimators
+from auv_attitude.core.input_guard import GAP, GuardParams, InputGuard, RESET, SensorRange
+from auv_attitude.core.input_guard import SKIP, USE
+from auv_attitude.core.stream import StreamEstimator
 import numpy as np
+import pytest
 
 F = np.array([0.0, 0.0, 9.8])
 W = np.zeros(3)
@@ -52,10 +59,151 @@ def test_repeated_and_slightly_backwards_stamps_are_skipped():
     assert g.check(1010 * MS, F, W)[0] == USE
 
 
-def test_a_large_backwards_jump_is_a_restart_and_a_long_gap_resets():
+def test_a_large_backwards_jump_is_a_restart_and_a_long_gap_is_reported_with_its_length():
     g = InputGuard(GuardParams(reset_jump=1.0, max_gap=0.5))
     g.check(5000 * MS, F, W)
     assert g.check(0, F, W) == (RESET, None)
     assert g.check(10 * MS, F, W)[0] == USE
-    assert g.check(900 * MS, F, W) == (RESET, None)
-    assert g.counts['restart'] == 1 and g.counts['gap'] == 1 and g.counts['resets'] == 2
+    action, dt = g.check(900 * MS, F, W)
+    assert action == GAP and dt == pytest.approx(0.89)  # the stream bridges it or resets
+    assert g.counts['restart'] == 1 and g.counts['gap'] == 1 and g.counts['resets'] == 1
+    assert g.last_gap == pytest.approx(0.89)
+
+
+# --- Issue 14: samples beyond the sensor's full scale --------------------------------------------
+
+def test_samples_beyond_the_full_scale_are_skipped_and_counted_per_reason():
+    g = InputGuard(GuardParams())  # 2000 deg/s, 16 g
+    assert g.sensor.gyro_range == pytest.approx(math.radians(2000.0))
+    assert g.sensor.accel_range == pytest.approx(16 * 9.80665)
+    g.check(0, F, W)
+    assert g.check(10 * MS, F, np.array([1e100, 0.0, 0.0])) == (SKIP, None)
+    assert g.check(20 * MS, F, np.array([0.0, -40.0, 0.0])) == (SKIP, None)
+    assert g.check(30 * MS, np.array([0.0, 200.0, 9.8]), W) == (SKIP, None)
+    assert g.counts['gyro_over_range'] == 2 and g.counts['accel_over_range'] == 1
+    assert g.counts['nonfinite'] == 0
+    # A saturated sensor reads its full scale exactly: that is a reading.
+    at_scale = np.array([g.sensor.gyro_range, -g.sensor.gyro_range, 0.0])
+    action, dt = g.check(40 * MS, np.array([0.0, 0.0, g.sensor.accel_range]), at_scale)
+    assert action == USE and dt == pytest.approx(0.04)  # the clock did not move on the skips
+    assert g.counts['accepted'] == 2
+
+
+def test_the_ranges_are_parameters():
+    rate = np.array([30.0, 0.0, 0.0])  # inside 2000 deg/s, beyond a 500 deg/s gyro
+    assert InputGuard(GuardParams()).check(0, F, rate)[0] == USE
+    tight = InputGuard(GuardParams(), SensorRange(gyro_range=math.radians(500.0),
+                                                  accel_range=2 * 9.80665))
+    assert tight.check(0, F, rate) == (SKIP, None)
+    assert tight.check(0, np.array([0.0, 0.0, 25.0]), W) == (SKIP, None)
+    assert tight.counts['gyro_over_range'] == 1 and tight.counts['accel_over_range'] == 1
+
+
+def test_an_impossible_sample_no_longer_throws_the_estimate_off():
+    """Check a 1e100 rad/s sample changes nothing: it is skipped before the filter."""
+    def run(bad: bool):
+        s = StreamEstimator(estimators.EstimatorParams(method='weighted'), GuardParams())
+        for k in range(200):
+            if bad and k == 100:
+                assert s.process(k * 10 * MS, F, np.array([1e100, 0.0, 0.0])) is None
+                continue
+            res = s.process(k * 10 * MS, F, W)
+        return res, s
+    clean, _ = run(False)
+    hit, stream = run(True)
+    assert stream.counts['gyro_over_range'] == 1
+    assert hit.valid
+    np.testing.assert_allclose(hit.euler_enu, clean.euler_enu, atol=1e-6)
+
+
+# --- Issue 14: samples missing from the stamps (dropped input) ---------------------------------
+
+def _feed(guard, stamps_ms):
+    for t in stamps_ms:
+        guard.check(int(t * MS), F, W)
+
+
+def test_missing_samples_are_counted_once_the_rate_is_learned():
+    g = InputGuard(GuardParams())  # expected_rate 0: learned
+    kept = [k for k in range(1000) if k % 5 != 4]  # every 5th sample of a 100 Hz stream lost
+    _feed(g, [10 * k for k in kept])
+    assert g.expected_rate() == pytest.approx(100.0)
+    assert g.missing == 1000 // 5 - 1  # the last one lost is after the last received
+    assert g.counts['accepted'] == len(kept)
+    assert g.counts['accepted'] + g.missing == 1000 - 1
+
+
+def test_missing_samples_counted_in_gaps_not_in_jitter_and_from_the_start_with_a_rate():
+    g = InputGuard(GuardParams(expected_rate=100.0))
+    assert g.expected_rate() == pytest.approx(100.0)
+    _feed(g, [0, 10, 24, 30, 50, 60])  # 1.4 periods: jitter; 2 periods: one missing
+    assert g.missing == 1
+    _feed(g, [2060, 2070])  # a 2 s gap: 199 samples it would have held
+    assert g.counts['gap'] == 1 and g.missing == 1 + 199
+    learning = InputGuard(GuardParams())
+    _feed(learning, [0, 10, 20])
+    assert learning.expected_rate() is None and learning.missing == 0
+
+
+def test_the_input_report_carries_missing_and_the_rate():
+    s = StreamEstimator(estimators.EstimatorParams(), GuardParams(expected_rate=100.0))
+    for t in (0, 10, 40):
+        s.process(t * MS, F, W)
+    report = s.input_report()
+    assert report['missing'] == 2 and report['expected_rate'] == 100.0
+    assert report['accepted'] == 3 and report['gyro_over_range'] == 0
+
+
+# --- Issue 14: a good stream after a gap is estimated (bridged or re-initialised) -----------
+
+def _tilted(roll_deg: float, pitch_deg: float) -> np.ndarray:
+    """Return the FLU specific force at rest at that roll and pitch."""
+    r, p = math.radians(roll_deg), math.radians(pitch_deg)
+    return 9.80665 * np.array([-math.sin(p), math.sin(r) * math.cos(p),
+                               math.cos(r) * math.cos(p)])
+
+
+@pytest.mark.parametrize('method', estimators.METHODS)
+def test_a_gap_at_rest_is_bridged_and_the_estimate_stays_valid(method):
+    """Check a few good samples after a gap keep a valid estimate (the burst's last five)."""
+    f = _tilted(12.0, -7.0)
+    s = StreamEstimator(estimators.EstimatorParams(method=method, init_mode='accel_window'),
+                        GuardParams())
+    for k in range(200):
+        before = s.process(k * 10 * MS, f, W)
+    assert before.valid
+    after = [s.process((5000 + k) * 10 * MS, f, W) for k in range(5)]  # 48 s later, 5 samples
+    assert after[0].bridged and after[0].reset is None
+    assert all(r.valid for r in after)
+    np.testing.assert_allclose(after[-1].euler_enu[:2], before.euler_enu[:2], atol=1e-3)
+    assert s.counts['gap'] == 1 and s.counts['bridged'] == 1 and s.counts['resets'] == 0
+
+
+@pytest.mark.parametrize('case', ['moving', 'tilted', 'tolerance 0', 'invalid before'])
+def test_a_gap_that_cannot_be_bridged_re_initialises_and_becomes_valid_again(case):
+    f = _tilted(12.0, -7.0)
+    guard = GuardParams(gap_tilt_tolerance=0.0 if case == 'tolerance 0' else 3.0)
+    params = estimators.EstimatorParams(method='weighted', init_mode='accel_window')
+    s = StreamEstimator(params, guard)
+    for k in range(5 if case == 'invalid before' else 200):
+        s.process(k * 10 * MS, f, W)
+    first = {'moving': (f, np.array([0.0, 0.0, 0.5])),
+             'tilted': (_tilted(30.0, -7.0), W)}.get(case, (f, W))
+    res = s.process(5000 * 10 * MS, *first)
+    assert res.reset == 'gap' and not res.bridged and not res.valid
+    assert s.counts['resets'] == 1 and s.counts['bridged'] == 0
+    # A good stream after it: valid again once the accelerometer window (init_window) is met.
+    results = [s.process((5001 + k) * 10 * MS, first[0], W) for k in range(300)]
+    assert results[-1].valid
+    assert not results[int(params.init_window * 100) - 2].valid
+
+
+def test_the_gap_tolerance_is_an_angle_between_the_estimate_and_the_accelerometer():
+    base = GuardParams(gap_tilt_tolerance=5.0)
+    for tilt, bridged in ((4.0, True), (6.0, False)):
+        s = StreamEstimator(estimators.EstimatorParams(method='accel'), base)
+        for k in range(10):
+            s.process(k * 10 * MS, _tilted(0.0, 0.0), W)
+        res = s.process(10_000 * MS, _tilted(tilt, 0.0), W)
+        assert res.bridged is bridged, tilt
+    assert dataclasses.replace(base, gap_tilt_tolerance=0.0).gap_tilt_tolerance == 0.0

@@ -40,7 +40,7 @@ import sys
 
 from auv_attitude.core.params import from_mapping
 from auv_attitude.ros import graph
-from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_undeclared
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.node_params import InputParams
 from auv_attitude.ros.qos import input_qos, output_qos
@@ -49,12 +49,13 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu
 
 
-class ImuRelay(Node):
+class ImuRelay(NamedRefusals, Node):
     """Republish every imu/data_raw message on imu/data, unchanged."""
 
     def __init__(self, **kwargs):
         super().__init__('imu_relay', **kwargs)
         flat = declare_dataclass(self, InputParams, prefix='node.')
+        refuse_undeclared(self)
         self.node_params = np_ = from_mapping(InputParams, flat, prefix='node.')
         out_qos = output_qos(np_)
         self.pub = self.create_publisher(Imu, graph.ESTIMATE_IMU.name, out_qos)

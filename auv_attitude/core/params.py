@@ -40,9 +40,36 @@ class ConfigError(ValueError):
     """A configuration value is missing, unknown, of the wrong type or out of range."""
 
 
+#: Longest representation of a value echoed in a message; longer ones are cut (with their size).
+SHOWN_LIMIT = 60
+
+
+def shown(value: Any, limit: int = SHOWN_LIMIT) -> str:
+    """
+    Return ``repr(value)`` for a message, cut to ``limit`` characters with the value's size.
+
+    A refused 1 MB string is echoed as its first characters and its length, not whole.
+
+    :param value: the value to show.
+    :param limit: longest text returned before the size note.
+    :return: the representation.
+    """
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    if isinstance(value, str):
+        size = f'{len(value)} characters'
+    elif isinstance(value, (list, tuple)):
+        size = f'{len(value)} items'
+    else:
+        size = f'{len(text)} characters'
+    return f'{text[:limit]}... ({size})'
+
+
 def param(default: Any, *, unit: str, description: str, low: float | None = None,
           high: float | None = None, source: str = '', length: int | None = None,
-          choices: tuple[str, ...] | None = None, items: type = float) -> Any:
+          choices: tuple[str, ...] | None = None, items: type = float,
+          max_length: int | None = None) -> Any:
     """
     Declare a configuration field.
 
@@ -56,6 +83,7 @@ def param(default: Any, *, unit: str, description: str, low: float | None = None
     :param choices: allowed values of a string (or of each string of a tuple).
     :param items: element type of a tuple: float (a fixed-length vector) or str (a list of
         names of any length).
+    :param max_length: most characters of a string (e.g. a frame id).
     :return: a dataclass field.
     """
     if isinstance(default, list):
@@ -63,7 +91,8 @@ def param(default: Any, *, unit: str, description: str, low: float | None = None
     if length is None and isinstance(default, tuple) and items is float:
         length = len(default)
     meta = {'unit': unit, 'description': description, 'low': low, 'high': high,
-            'source': source, 'choices': choices, 'length': length, 'items': items}
+            'source': source, 'choices': choices, 'length': length, 'items': items,
+            'max_length': max_length}
     return dataclasses.field(default=default, metadata=meta)
 
 
@@ -73,10 +102,10 @@ def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
 
     def number(v: Any, kind: type) -> float | int:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ConfigError(f'parameter {name!r}: expected a number, got {v!r}')
+            raise ConfigError(f'parameter {name!r}: expected a number, got {shown(v)}')
         if kind is int:
             if isinstance(v, float) and not v.is_integer():
-                raise ConfigError(f'parameter {name!r}: expected an integer, got {v!r}')
+                raise ConfigError(f'parameter {name!r}: expected an integer, got {shown(v)}')
             v = int(v)
         else:
             v = float(v)
@@ -84,13 +113,13 @@ def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
                 raise ConfigError(f'parameter {name!r}: expected a finite number, got {v!r}')
         low, high = meta.get('low'), meta.get('high')
         if low is not None and v < low or high is not None and v > high:
-            raise ConfigError(f'parameter {name!r}: {v!r} is outside [{low}, {high}] '
+            raise ConfigError(f'parameter {name!r}: {shown(v)} is outside [{low}, {high}] '
                               f'{meta.get("unit", "")}'.rstrip())
         return v
 
     if isinstance(default, bool):
         if not isinstance(value, bool):
-            raise ConfigError(f'parameter {name!r}: expected true or false, got {value!r}')
+            raise ConfigError(f'parameter {name!r}: expected true or false, got {shown(value)}')
         return value
     if isinstance(default, int):
         return number(value, int)
@@ -98,25 +127,31 @@ def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
         return number(value, float)
     if isinstance(default, str):
         if not isinstance(value, str):
-            raise ConfigError(f'parameter {name!r}: expected a string, got {value!r}')
+            raise ConfigError(f'parameter {name!r}: expected a string, got {shown(value)}')
         choices = meta.get('choices')
         if choices and value not in choices:
             raise ConfigError(f'parameter {name!r}: expected one of {", ".join(choices)}, '
-                              f'got {value!r}')
+                              f'got {shown(value)}')
+        longest = meta.get('max_length')
+        if longest is not None and len(value) > longest:
+            raise ConfigError(f'parameter {name!r}: {len(value)} characters, more than the '
+                              f'{longest} allowed ({shown(value)})')
         return value
     if isinstance(default, tuple) and meta.get('items') is str:
         value = () if value is None else value
         if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
-            raise ConfigError(f'parameter {name!r}: expected a list of strings, got {value!r}')
+            raise ConfigError(f'parameter {name!r}: expected a list of strings, got '
+                              f'{shown(value)}')
         choices = meta.get('choices')
         bad = [v for v in value if choices and v not in choices]
         if bad:
-            raise ConfigError(f'parameter {name!r}: {bad[0]!r} is not one of '
+            raise ConfigError(f'parameter {name!r}: {shown(bad[0])} is not one of '
                               f'{", ".join(choices)}')
         return tuple(value)
     if isinstance(default, tuple):
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(f'parameter {name!r}: expected a list of numbers, got {value!r}')
+            raise ConfigError(f'parameter {name!r}: expected a list of numbers, got '
+                              f'{shown(value)}')
         length = meta.get('length')
         if length is not None and len(value) != length:
             raise ConfigError(f'parameter {name!r}: expected {length} numbers, '

@@ -21,8 +21,15 @@ It joins the input guard (:mod:`auv_attitude.core.input_guard`) and the estimato
 class on the same samples in the same order, they produce the same estimates bit for bit.
 
 Reset rules: a restarted stream (a large backwards jump of the stamps) starts over from the
-launcher attitude, as at power-on; a gap longer than ``max_gap`` re-initialises from a stable
-accelerometer window, because the attitude moved while nobody watched.
+launcher attitude, as at power-on.  A gap longer than ``max_gap`` (a sensor that paused, or
+input dropped by a best-effort subscription) is **bridged** when the estimate before it was
+valid and the first sample after it shows the sensor at rest (specific-force norm within
+``init_norm_threshold`` of g, rate below ``init_rate_threshold``: the estimator's own test of
+a stable sample) with an accelerometer tilt within ``input.gap_tilt_tolerance`` of the
+estimate: the estimate goes on from that sample (nothing is integrated over the gap) and stays
+valid.  Otherwise the attitude may have moved while nobody watched, and the estimator
+re-initialises from a stable accelerometer window (``valid`` False until it has one), so a
+gap never leaves a wrong estimate marked valid, and a good stream after it is estimated again.
 """
 
 from __future__ import annotations
@@ -31,13 +38,14 @@ import dataclasses
 import math
 
 from auv_attitude.core import estimators, kernel
-from auv_attitude.core.input_guard import GuardParams, InputGuard, RESET, SKIP
+from auv_attitude.core.input_guard import GAP, GuardParams, InputGuard, RESET, SensorRange, SKIP
 import numpy as np
 
 _O_WACC = kernel.OUTPUT_SLOTS['w_accel'].start
 _O_WGYRO = kernel.OUTPUT_SLOTS['w_gyro'].start
 _O_MAN = kernel.OUTPUT_SLOTS['maneuver'].start
 _O_VALID = kernel.OUTPUT_SLOTS['valid'].start
+_O_Q = kernel.OUTPUT_SLOTS['q_ned_frd'].start
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
@@ -49,7 +57,8 @@ class StreamResult:
     ``q_enu_flu`` (4,) xyzw body FLU in world ENU (identity while not ``valid``);
     ``euler_enu`` (3,) REP 103 roll, pitch, yaw rad; ``w_accel``, ``w_gyro`` fusion weights;
     ``maneuver`` state (0 initialising, 1 high maneuver, 2 blending, 3 stable);
-    ``reset`` None, 'restart' or 'gap' when this sample re-initialised the estimator.
+    ``reset`` None, 'restart' or 'gap' when this sample re-initialised the estimator;
+    ``bridged`` True when this sample ended a gap and the estimate went on.
     """
 
     q_enu_flu: np.ndarray
@@ -59,21 +68,25 @@ class StreamResult:
     w_gyro: float
     maneuver: int
     reset: str | None
+    bridged: bool = False
 
 
 class StreamEstimator:
     """Run one estimator on a stream of samples, rejecting and counting bad ones."""
 
-    def __init__(self, params: estimators.EstimatorParams, guard: GuardParams):
+    def __init__(self, params: estimators.EstimatorParams, guard: GuardParams,
+                 sensor: SensorRange | None = None):
         """
         Start at the launcher attitude (or as ``params.init_mode`` says).
 
         :param params: estimator parameters.
         :param guard: input-check thresholds.
+        :param sensor: the IMU's full-scale ranges (default: a common MEMS IMU's).
         """
         self.params = params
         self.active = params
-        self.guard = InputGuard(guard)
+        self.guard = InputGuard(guard, sensor)
+        self._valid = False  # whether the last estimate was valid
         self._p = kernel.pack_params(self.active)
         self._s = np.empty(kernel.N_STATE)
         self._out = np.empty(kernel.N_OUT)
@@ -98,6 +111,35 @@ class StreamEstimator:
     def rejects(self) -> dict:
         """Return the non-zero rejection and reset counters."""
         return {k: v for k, v in self.guard.counts.items() if k != 'accepted' and v}
+
+    @property
+    def missing(self) -> int:
+        """Return the samples that never arrived, from the stamps (see input_guard)."""
+        return self.guard.missing
+
+    def input_report(self) -> dict:
+        """Return the input counters with ``missing`` and ``expected_rate`` (Hz, or None)."""
+        rate = self.guard.expected_rate()
+        return {**self.guard.counts, 'missing': self.guard.missing,
+                'expected_rate': None if rate is None else round(rate, 6)}
+
+    def _bridgeable(self, f_flu: np.ndarray, omega_flu: np.ndarray) -> bool:
+        """Return whether a gap may be bridged: see the module docstring."""
+        tolerance = self.guard.params.gap_tilt_tolerance
+        if tolerance <= 0.0 or not self._valid:
+            return False
+        p = self.params
+        fx, fy, fz = float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2])  # FRD
+        f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+        w_norm = math.sqrt(sum(float(v) * float(v) for v in omega_flu))
+        if (abs(f_norm - p.gravity) / p.gravity >= p.init_norm_threshold
+                or w_norm >= p.init_rate_threshold):
+            return False
+        # At rest the specific force is -g: in FRD, -(third row of R(q_ned_frd)) * g.
+        x, y, z, w = self._out[_O_Q:_O_Q + 4].tolist()
+        px, py, pz = -2.0 * (x * z - w * y), -2.0 * (y * z + w * x), -(1.0 - 2.0 * (x * x + y * y))
+        cos_angle = (px * fx + py * fy + pz * fz) / f_norm / math.sqrt(px * px + py * py + pz * pz)
+        return math.acos(max(-1.0, min(1.0, cos_angle))) <= math.radians(tolerance)
 
     def set_params(self, params: estimators.EstimatorParams) -> None:
         """
@@ -126,6 +168,16 @@ class StreamEstimator:
         if action == SKIP:
             return None
         reset = None
+        bridged = False
+        if action == GAP:
+            dt = None  # nothing is integrated over a gap
+            if self._bridgeable(f_flu, omega_flu):
+                self.guard.counts['bridged'] += 1
+                bridged = True
+            else:
+                self.guard.counts['resets'] += 1
+                self.guard.last_reset_reason = 'gap'
+                action = RESET
         if action == RESET:
             reset = self.guard.last_reset_reason
             self.active = (self.params if reset == 'restart'
@@ -149,10 +201,12 @@ class StreamEstimator:
             kernel.reset(self._p, self._s)
             valid, w_accel, w_gyro = False, 0.0, 1.0
             maneuver = estimators.MANEUVER_INIT
+        self._valid = valid
         self.produced += 1
         if valid:
             q_enu_flu, euler_enu = np.array(pose[:4]), np.array(pose[4:])
         else:
             q_enu_flu, euler_enu = _IDENTITY.copy(), np.zeros(3)
         return StreamResult(q_enu_flu=q_enu_flu, euler_enu=euler_enu, valid=valid,
-                            w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset)
+                            w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset,
+                            bridged=bridged)

@@ -31,13 +31,18 @@ header stamps.  Publishes, with the input's stamp:
 * ``attitude/pose`` (geometry_msgs/PoseStamped): the orientation as a pose at the origin, so
   trajectory tools read the estimate.
 * ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): counters of accepted and rejected
-  samples (see :mod:`auv_attitude.core.input_guard`), resets, method and state.
+  samples (see :mod:`auv_attitude.core.input_guard`), resets, the samples ``missing`` from
+  the stamps (input dropped or never sent) against the ``expected_rate``, method and state.
+  The same counters are logged once more when the node ends.
 
-Bad input never reaches the output as NaN: the guard skips non-finite, zero-norm, repeated
+Bad input never reaches the output as NaN: the guard skips non-finite samples and samples
+beyond the sensor's full scale (``imu.gyro_range``, ``imu.accel_range``), zero-norm, repeated
 and slightly backwards samples, resets on a restarted stream (large backwards jump: the
-launcher attitude again) and on a long gap (re-initialised from a stable accelerometer
-window, since the attitude moved unobserved); every case is counted and warned about
-(throttled).
+launcher attitude again), and on a long gap either goes on (bridged: the sensor is at rest
+after it and agrees with the estimate) or re-initialises from a stable accelerometer window
+(the attitude moved unobserved; see :mod:`auv_attitude.core.stream`); every case is counted
+and warned about (throttled).  Every parameter override must name a declared parameter
+(:func:`auv_attitude.ros.declare.refuse_undeclared`).
 
 Only the outputs that have a subscriber are built and published (checked once per batch), so
 a vehicle that listens to ``imu/data`` alone does not pay for the other three.
@@ -57,11 +62,11 @@ from __future__ import annotations
 import sys
 
 from auv_attitude.core import estimators
-from auv_attitude.core.input_guard import GuardParams
+from auv_attitude.core.input_guard import GuardParams, SensorRange
 from auv_attitude.core.params import ConfigError, from_mapping
 from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.ros import convert, graph
-from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_undeclared
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.estimates import estimate_messages
 from auv_attitude.ros.node_params import EstimatorNodeParams
@@ -79,28 +84,23 @@ STATUS_WHAT = 'attitude estimator'
 TUNABLE_PREFIXES = ('cf_', 'weighted_', 'improved_', 'maneuver_')
 
 
-def _name_refusal(params, result: SetParametersResult) -> SetParametersResult:
-    """Prefix a refusal that does not name its parameter (rclpy's type check) with the names."""
-    if not result.successful and not any(p.name in result.reason for p in params):
-        names = ', '.join(repr(p.name) for p in params)
-        result.reason = f'parameter {names}: {result.reason}'
-    return result
-
-
-class AttitudeEstimator(Node):
+class AttitudeEstimator(NamedRefusals, Node):
     """Run one launch-phase estimator on an IMU topic."""
 
     def __init__(self, **kwargs):
         super().__init__('attitude_estimator', **kwargs)
         flat = declare_dataclass(self, estimators.EstimatorParams, prefix='',
                                  tunable=TUNABLE_PREFIXES)
+        node_flat = declare_dataclass(self, EstimatorNodeParams, prefix='node.')
+        guard_flat = declare_dataclass(self, GuardParams, prefix='input.')
+        sensor_flat = declare_dataclass(self, SensorRange, prefix='imu.')
+        refuse_undeclared(self)
         self.est_flat = dict(flat)
         params = estimators.load_estimator_params(flat)
-        node_flat = declare_dataclass(self, EstimatorNodeParams, prefix='node.')
         self.node_params = from_mapping(EstimatorNodeParams, node_flat, prefix='node.')
-        guard_flat = declare_dataclass(self, GuardParams, prefix='input.')
         guard = from_mapping(GuardParams, guard_flat, prefix='input.')
-        self.stream = StreamEstimator(params, guard)
+        sensor = from_mapping(SensorRange, sensor_flat, prefix='imu.')
+        self.stream = StreamEstimator(params, guard, sensor)
         self.estimated = 0  # estimates made (published to the outputs that have subscribers)
         self.last_result = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -120,7 +120,9 @@ class AttitudeEstimator(Node):
             f'gyro_integration={p.gyro_integration}, launcher attitude '
             f'({p.init_roll_deg:g}, {p.init_pitch_deg:g}, {p.init_yaw_deg:g}) deg, '
             f'input QoS {np_.reliability}/{np_.depth}, node.max_batch {np_.max_batch}, '
-            f'max_gap {guard.max_gap:g} s')
+            f'max_gap {guard.max_gap:g} s, expected rate '
+            f'{f"{guard.expected_rate:g} Hz" if guard.expected_rate else "learned"}, ranges '
+            f'{sensor.gyro_range:g} rad/s, {sensor.accel_range:g} m/s^2')
 
     def _subscribe_when_matched(self) -> None:
         """Create the input subscription once every output in ``node.wait_for`` is matched."""
@@ -134,28 +136,6 @@ class AttitudeEstimator(Node):
     def params(self) -> estimators.EstimatorParams:
         """Return the estimator parameters in use."""
         return self.stream.params
-
-    def set_parameters(self, parameter_list) -> list:
-        """
-        Set parameters one by one (rclpy), naming the parameter in every refusal.
-
-        :param parameter_list: the rclpy Parameters to set.
-        :return: one SetParametersResult per parameter.
-        """
-        results = super().set_parameters(parameter_list)
-        for p, result in zip(parameter_list, results):
-            _name_refusal([p], result)
-        return results
-
-    def set_parameters_atomically(self, parameter_list) -> SetParametersResult:
-        """
-        Set parameters all or none (rclpy; the parameter services), naming them on refusal.
-
-        :param parameter_list: the rclpy Parameters to set.
-        :return: the aggregate SetParametersResult.
-        """
-        return _name_refusal(parameter_list,
-                             super().set_parameters_atomically(parameter_list))
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         """Validate new gains with the core's rules; keep the old values on refusal."""
@@ -203,6 +183,12 @@ class AttitudeEstimator(Node):
                 f'estimator reset at stamp {t_ns / 1e9:.6f} s ('
                 f'{"stream restarted" if res.reset == "restart" else "gap in the stamps"}); '
                 f'counters {self.stream.rejects()}', throttle_duration_sec=1.0)
+        elif res.bridged:
+            self.get_logger().warning(
+                f'gap of {self.stream.guard.last_gap:.3f} s bridged at stamp {t_ns / 1e9:.6f} s '
+                '(at rest after it, the accelerometer agrees with the estimate); counters '
+                f'{self.stream.rejects()}, missing {self.stream.missing}',
+                throttle_duration_sec=1.0)
         for name, out in estimate_messages(msg, res, self.node_params, topics).items():
             self.pubs[name].publish(out)
         self.estimated += 1
@@ -213,14 +199,19 @@ class AttitudeEstimator(Node):
         status.name = graph.status_name(self.get_fully_qualified_name(), STATUS_WHAT)
         status.hardware_id = self.params.method
         rejects = self.stream.rejects()
-        counts = self.stream.counts
-        if counts['accepted'] == 0:
+        report = self.stream.input_report()
+        if report['accepted'] == 0:
             status.level, status.message = DiagnosticStatus.WARN, 'no IMU sample yet'
-        elif rejects:
-            status.level, status.message = DiagnosticStatus.WARN, 'input samples rejected'
+        elif rejects or report['missing']:
+            status.level = DiagnosticStatus.WARN
+            status.message = ', '.join(
+                (['input samples rejected'] if rejects else [])
+                + (['input samples missing'] if report['missing'] else []))
         else:
             status.level, status.message = DiagnosticStatus.OK, 'ok'
-        values = {'method': self.params.method, 'estimated': self.estimated, **counts}
+        if report['expected_rate'] is None:
+            report['expected_rate'] = 'learning'
+        values = {'method': self.params.method, 'estimated': self.estimated, **report}
         if self.last_result is not None:
             values.update({'valid': self.last_result.valid,
                            'maneuver': self.last_result.maneuver,
@@ -230,6 +221,22 @@ class AttitudeEstimator(Node):
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [status]
         self.pub_diag.publish(arr)
+
+    def summary(self) -> str:
+        """Return the node's closing report: what was estimated and the input counters."""
+        valid = None if self.last_result is None else self.last_result.valid
+        return (f'attitude_estimator: {self.estimated} estimates ({self.params.method}), last '
+                f'valid={valid}; input {self.stream.input_report()}')
+
+    def destroy_node(self):
+        """Log the closing report (the input counters, missing samples), then destroy."""
+        if not getattr(self, '_reported', False):
+            self._reported = True
+            if self.context.ok():
+                self.get_logger().info(self.summary())
+            else:  # after Ctrl-C: /rosout is gone, and rclpy would say so on every line
+                print(self.summary(), file=sys.stderr, flush=True)
+        return super().destroy_node()
 
 
 def main(args=None) -> int:

@@ -72,7 +72,7 @@ from auv_attitude import report
 from auv_attitude.core import evaluation
 from auv_attitude.core.params import ConfigError, from_mapping
 from auv_attitude.ros import convert, graph
-from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_undeclared
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.node_params import EvaluatorParams
 from auv_attitude.ros.qos import latched_qos, lossless_qos
@@ -130,12 +130,13 @@ class _Stream:
         self.pub_rms = None
 
 
-class AttitudeEvaluator(Node):
+class AttitudeEvaluator(NamedRefusals, Node):
     """Match estimate streams to the ground truth on the stamps and report the errors."""
 
     def __init__(self, **kwargs):
         super().__init__('attitude_evaluator', **kwargs)
         flat = declare_dataclass(self, EvaluatorParams, prefix='')
+        refuse_undeclared(self)
         self.params = p = from_mapping(EvaluatorParams, flat)
         topics = list(p.estimate_topics)
         names = list(p.names) or [stream_name(t, p.estimate_type) for t in topics]

@@ -36,7 +36,7 @@ import sys
 from auv_attitude import bags
 from auv_attitude.core.params import ConfigError, from_mapping
 from auv_attitude.ros import convert, graph
-from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.declare import declare_dataclass, refuse_undeclared
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.node_params import BagPlayerParams, PacingParams
 from auv_attitude.ros.pacing import PacedPublisher, spin_until_done
@@ -54,6 +54,7 @@ class BagPlayer(PacedPublisher):
         super().__init__('bag_player', **kwargs)
         flat = declare_dataclass(self, BagPlayerParams, prefix='')
         flat.update(declare_dataclass(self, PacingParams, prefix=''))
+        refuse_undeclared(self)
         p = self.params = from_mapping(BagPlayerParams, flat, strict=False)
         self.pacing = from_mapping(PacingParams, flat, strict=False)
         if not p.bag:

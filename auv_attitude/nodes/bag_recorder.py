@@ -73,7 +73,7 @@ import time
 from auv_attitude import bags
 from auv_attitude.core.params import ConfigError, from_mapping
 from auv_attitude.ros import graph
-from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_undeclared
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.node_params import RecorderParams
 from auv_attitude.ros.qos import lossless_qos
@@ -111,7 +111,7 @@ class _Topic:
 DRAIN_LIMIT_S = 6.0
 
 
-class BagRecorder(Node):
+class BagRecorder(NamedRefusals, Node):
     """Record topics into a rosbag2 bag, counting against the end marker."""
 
     def __init__(self, **kwargs):
@@ -121,6 +121,7 @@ class BagRecorder(Node):
         self.final_path = None
         p = self.params = from_mapping(RecorderParams,
                                        declare_dataclass(self, RecorderParams, prefix=''))
+        refuse_undeclared(self)
         if not p.output:
             raise ConfigError("parameter 'output': the bag path to write is required")
         self.topics: dict[str, _Topic] = {}

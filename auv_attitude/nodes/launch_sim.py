@@ -49,7 +49,7 @@ from auv_attitude.core import frames, imu_model, vehicle
 from auv_attitude.core.dataset import LaunchConfig, make_launch_data
 from auv_attitude.core.params import ConfigError, from_mapping
 from auv_attitude.ros import convert, graph
-from auv_attitude.ros.declare import declare_dataclass
+from auv_attitude.ros.declare import declare_dataclass, refuse_undeclared
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.node_params import LaunchSimParams, PacingParams
 from auv_attitude.ros.pacing import PacedPublisher, spin_until_done
@@ -72,6 +72,7 @@ class LaunchSim(PacedPublisher):
                             (imu_model.ImuSpec, 'imu.')):
             flat.update(declare_dataclass(self, cls, prefix=prefix))
         flat.update(declare_dataclass(self, PacingParams, prefix=''))
+        refuse_undeclared(self)
         self.params = from_mapping(LaunchSimParams, flat, strict=False)
         self.pacing = from_mapping(PacingParams, flat, strict=False)
         self.config = LaunchConfig.from_flat(flat)

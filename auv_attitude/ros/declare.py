@@ -13,20 +13,31 @@
 # limitations under the License.
 
 """
-Declare ROS parameters from the core's configuration dataclasses.
+Declare ROS parameters from the core's configuration dataclasses, and refuse the others.
 
 Each field made with :func:`auv_attitude.core.params.param` becomes a ROS parameter with a
 descriptor carrying its description, unit, source and range, so the node, the YAML file and the
 documentation share one definition.
+
+A parameter a node does not declare is refused, by name, with the nearest declared names
+(:mod:`difflib`): at start, from a params file or a ``-p`` override
+(:func:`refuse_undeclared`; rclpy would keep the default in force without a word), and at run
+time (:class:`NamedRefusals`; rclpy's own refusal reads ``undeclared parameter(s): []``).
+Every refusal names its parameters, and a long value is echoed cut, with its size
+(:func:`clip_text`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import difflib
+import re
 from typing import Any
 
+from auv_attitude.core.params import ConfigError, shown, SHOWN_LIMIT
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.msg import ParameterType, SetParametersResult
+from rclpy.exceptions import ParameterNotDeclaredException
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
@@ -87,3 +98,131 @@ def declare_dataclass(node, cls: type, *, prefix: str,
                                       read_only=read_only)).value
         values[name] = value
     return values
+
+
+#: Longest message line; a longer one keeps its start and end (where rclpy names the parameter).
+TEXT_LIMIT = 1000
+#: A quoted or bracketed run this long in a message is a value echoed back: cut it.
+_LONG_QUOTED = re.compile(r"'([^']{%d,})'" % (2 * SHOWN_LIMIT))
+_LONG_LIST = re.compile(r'\[([^\[\]]{%d,})\]' % (2 * SHOWN_LIMIT))
+
+
+def clip_text(text: str) -> str:
+    """
+    Return a message as one line with every long echoed value cut (keeping its size).
+
+    :param text: a refusal or error message (rclpy's or the core's).
+    :return: at most :data:`TEXT_LIMIT` characters on one line.
+    """
+    text = ' '.join(str(text).split())
+    text = _LONG_QUOTED.sub(lambda m: shown(m.group(1)), text)
+    text = _LONG_LIST.sub(
+        lambda m: f'[{m.group(1)[:SHOWN_LIMIT]}... ({len(m.group(1))} characters)]', text)
+    if len(text) > TEXT_LIMIT:
+        half = TEXT_LIMIT // 2
+        text = f'{text[:half]} ... ({len(text) - 2 * half} characters cut) ... {text[-half:]}'
+    return text
+
+
+def declared_names(node) -> list[str]:
+    """Return the names of every parameter the node has declared."""
+    return list(node.list_parameters([], 0).names)
+
+
+def undeclared_message(name: str, declared) -> str:
+    """
+    Return the refusal of an undeclared parameter: its name and the nearest declared names.
+
+    :param name: the undeclared name.
+    :param declared: the node's declared names.
+    :return: one sentence.
+    """
+    near = difflib.get_close_matches(name, list(declared), n=3, cutoff=0.6)
+    hint = (f'nearest declared: {", ".join(map(repr, near))}' if near
+            else 'no declared name is close')
+    return f'undeclared parameter {shown(name)} ({hint})'
+
+
+def refuse_undeclared(node) -> None:
+    """
+    Refuse the parameter overrides (params files, ``-p``) that name no declared parameter.
+
+    Call it once the node has declared all its parameters, before it acts on them.  rclpy
+    keeps every override in ``Node._parameter_overrides`` (the params files and ``-p`` of the
+    context and the node, and the constructor's ``parameter_overrides``) and applies only
+    those that a declaration asks for.
+
+    :param node: an rclpy node.
+    :raises ConfigError: naming every undeclared override and its nearest declared names.
+    """
+    overrides = getattr(node, '_parameter_overrides', None) or {}
+    unknown = sorted(name for name in overrides if not node.has_parameter(name))
+    if unknown:
+        declared = declared_names(node)
+        raise ConfigError('; '.join(undeclared_message(n, declared) for n in unknown))
+
+
+class UndeclaredParameter(ParameterNotDeclaredException):
+    """A set of a parameter the node does not declare, naming it and the nearest ones."""
+
+    def __init__(self, names: list[str], declared):
+        """Build the message from the undeclared names and the node's declared names."""
+        self.parameters = list(names)
+        Exception.__init__(self, '; '.join(undeclared_message(n, declared) for n in names))
+
+
+def name_refusal(params, result: SetParametersResult) -> SetParametersResult:
+    """
+    Name the parameters in a refusal that does not name them (rclpy's type check), clipped.
+
+    :param params: the rclpy Parameters of the set.
+    :param result: its result, changed in place.
+    :return: ``result``.
+    """
+    if not result.successful:
+        reason = clip_text(result.reason)
+        if not any(p.name in reason for p in params):
+            names = ', '.join(repr(p.name) for p in params)
+            reason = f'parameter {names}: {reason}'
+        result.reason = reason
+    return result
+
+
+class NamedRefusals:
+    """
+    Mixin before rclpy's Node: every refused set names its parameters, values cut short.
+
+    The parameter services (``ros2 param set``) call :meth:`set_parameters_atomically`; an
+    undeclared name raises :class:`UndeclaredParameter`, which the service turns into the
+    refusal's reason.
+    """
+
+    def _refuse_undeclared_set(self, parameter_list) -> None:
+        unknown = [p.name for p in parameter_list if not self.has_parameter(p.name)]
+        if unknown:
+            raise UndeclaredParameter(unknown, declared_names(self))
+
+    def set_parameters(self, parameter_list) -> list:
+        """
+        Set parameters one by one (rclpy), naming the parameter in every refusal.
+
+        :param parameter_list: the rclpy Parameters to set.
+        :return: one SetParametersResult per parameter.
+        :raises UndeclaredParameter: at the first undeclared one (those before it are set).
+        """
+        results = []
+        for p in parameter_list:
+            self._refuse_undeclared_set([p])
+            results.append(name_refusal([p], super().set_parameters([p])[0]))
+        return results
+
+    def set_parameters_atomically(self, parameter_list) -> SetParametersResult:
+        """
+        Set parameters all or none (rclpy; the parameter services), naming them on refusal.
+
+        :param parameter_list: the rclpy Parameters to set.
+        :return: the aggregate SetParametersResult.
+        :raises UndeclaredParameter: when any is undeclared (none is set).
+        """
+        self._refuse_undeclared_set(parameter_list)
+        return name_refusal(parameter_list, super().set_parameters_atomically(parameter_list))

@@ -29,6 +29,9 @@ import math
 from auv_attitude.core.params import param
 from auv_attitude.ros import graph
 
+#: Longest frame id accepted (a frame id is a short name; a megabyte one is a mistake).
+FRAME_ID_MAX = 256
+
 
 @dataclasses.dataclass(frozen=True)
 class InputParams:
@@ -49,7 +52,8 @@ class InputParams:
 class EstimatorNodeParams(InputParams):
     """``attitude_estimator``'s own parameters (prefix ``node.``), after the input's."""
 
-    world_frame_id: str = param('odom', unit='', description='frame_id of attitude/pose (ENU)')
+    world_frame_id: str = param('odom', unit='', max_length=FRAME_ID_MAX,
+                                description='frame_id of attitude/pose (ENU)')
     roll_pitch_stddev: float = param(
         0.01, unit='rad', low=0.0, high=math.pi,
         description='Standard deviation reported for roll and pitch in orientation_covariance')
@@ -97,8 +101,10 @@ class LaunchSimParams:
                       description='Seed of the sensor-error and dispersion draws')
     sensor_errors: bool = param(True, unit='', description='Apply the IMU error model')
     disperse: bool = param(False, unit='', description='Draw the launch dispersions')
-    frame_id: str = param('imu_link', unit='', description='frame_id of the IMU messages')
-    world_frame_id: str = param('odom', unit='', description='ENU world frame of the truth')
+    frame_id: str = param('imu_link', unit='', max_length=FRAME_ID_MAX,
+                          description='frame_id of the IMU messages')
+    world_frame_id: str = param('odom', unit='', max_length=FRAME_ID_MAX,
+                                description='ENU world frame of the truth')
 
 
 @dataclasses.dataclass(frozen=True)

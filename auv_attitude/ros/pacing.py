@@ -28,6 +28,7 @@ from __future__ import annotations
 import time
 
 from auv_attitude.ros import convert, graph, qos
+from auv_attitude.ros.declare import NamedRefusals
 from auv_attitude.ros.node_params import PacingParams
 from auv_attitude.ros.waits import parse_wait_for, SubscriberWait
 import numpy as np
@@ -41,7 +42,7 @@ from std_msgs.msg import Header
 STALL_TIMEOUT_S = 30.0
 
 
-class PacedPublisher(Node):
+class PacedPublisher(NamedRefusals, Node):
     """
     Base class: subclasses implement ``publish_sample``.
 
