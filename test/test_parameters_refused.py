@@ -32,7 +32,7 @@ import subprocess
 import sys
 
 from auv_attitude.core import estimators
-from auv_attitude.core.input_guard import GuardParams
+from auv_attitude.core.input_guard import GuardParams, SensorRange
 from auv_attitude.core.params import ConfigError
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.nodes.attitude_estimator import TUNABLE_PREFIXES
@@ -55,7 +55,8 @@ TUNABLE = sorted(n for n in FIELDS if n.startswith(TUNABLE_PREFIXES)
 STRUCTURAL = sorted(
     [n for n in FIELDS if n not in TUNABLE]
     + ['node.' + f.name for f in dataclasses.fields(EstimatorNodeParams)]
-    + ['input.' + f.name for f in dataclasses.fields(GuardParams)])
+    + ['input.' + f.name for f in dataclasses.fields(GuardParams)]
+    + ['imu.' + f.name for f in dataclasses.fields(SensorRange)])
 
 
 @pytest.fixture

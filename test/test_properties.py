@@ -23,8 +23,9 @@ backwards and leap up to 1e18 ns forwards.  Whatever comes in:
   unit quaternion with finite Euler angles and weights, or the explicit "no estimate"
   (identity, ``valid`` False); each sample is classified exactly as the rule table of
   :mod:`auv_attitude.core.input_guard` says (an independent oracle here), so
-  ``accepted + nonfinite + zero_norm + duplicate + backwards`` is the number of samples fed;
-  resets are counted within ``accepted``, and ``resets == restart + gap`` (the stream's
+  ``accepted + nonfinite + gyro_over_range + accel_over_range + zero_norm + duplicate +
+  backwards`` is the number of samples fed; resets are counted within ``accepted``, and
+  ``resets + bridged == restart + gap`` (each gap is bridged or resets; the stream's
   defence-in-depth reset never fires).
 * :mod:`auv_attitude.convert` reads any stamp and any float, and fails on malformed
   duck-typed messages only with the errors the node catches.
@@ -44,7 +45,7 @@ import types
 
 from auv_attitude.core import estimators
 from auv_attitude.core import stream as stream_mod
-from auv_attitude.core.input_guard import COUNTERS, GuardParams
+from auv_attitude.core.input_guard import COUNTERS, GuardParams, SensorRange
 from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.ros import convert
@@ -61,8 +62,12 @@ CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'attitude_estimator.ya
 G = estimators.STANDARD_GRAVITY
 NS = 1_000_000_000
 INT32_MIN, INT32_MAX, UINT32_MAX = -2 ** 31, 2 ** 31 - 1, 2 ** 32 - 1
-SKIPS = ('nonfinite', 'zero_norm', 'duplicate', 'backwards')  # every rejection counter
+SKIPS = ('nonfinite', 'gyro_over_range', 'accel_over_range', 'zero_norm', 'duplicate',
+         'backwards')  # every rejection counter
 GUARD = GuardParams()
+SENSOR = SensorRange()
+#: What the stream decides on a gap (bridge or reset), which the oracle leaves to it.
+DECIDED = ('bridged', 'resets')
 
 # --- Strategies --------------------------------------------------------------------------------
 
@@ -133,6 +138,10 @@ def guard_oracle(stamped: list, guard: GuardParams) -> tuple[list, dict]:
         if not all(math.isfinite(v) for v in (*f, *w)) or not (
                 math.isfinite(_norm(f)) and math.isfinite(_norm(w))):
             kind = 'nonfinite'
+        elif max(abs(v) for v in w) > SENSOR.gyro_range:
+            kind = 'gyro_over_range'
+        elif max(abs(v) for v in f) > SENSOR.accel_range:
+            kind = 'accel_over_range'
         elif _norm(f) < guard.min_accel_norm:
             kind = 'zero_norm'
         elif last is None:
@@ -154,6 +163,11 @@ def guard_oracle(stamped: list, guard: GuardParams) -> tuple[list, dict]:
         last = t_ns
         actions.append(kind)
     return actions, counts
+
+
+def _undecided(counts: dict) -> dict:
+    """Return the counters without those of the stream's gap decision."""
+    return {k: v for k, v in counts.items() if k not in DECIDED}
 
 
 def check_result(res) -> None:
@@ -216,10 +230,15 @@ def test_stream_survives_hostile_input(method, options, t0, samples):
         else:
             assert res is not None
             check_result(res)
-            assert res.reset == (None if action == 'use' else action)
-    assert s.counts == expected
+            if action == 'gap':  # bridged (the estimate goes on) or a reset
+                assert res.reset == (None if res.bridged else 'gap')
+            else:
+                assert res.reset == (None if action == 'use' else action)
+                assert not res.bridged
+    assert _undecided(s.counts) == _undecided(expected)
     assert sum(s.counts[k] for k in ('accepted',) + SKIPS) == len(samples)
-    assert s.counts['resets'] == s.counts['restart'] + s.counts['gap']
+    assert s.counts['resets'] + s.counts['bridged'] == s.counts['restart'] + s.counts['gap']
+    assert s.counts['bridged'] == sum(bool(r is not None and r.bridged) for r in results)
     assert s.produced == s.counts['accepted']
 
 
@@ -452,10 +471,11 @@ def test_node_callback_survives_hostile_messages(context, method, spec):
         assert [bool(out) for out in fed] == [a != 'skip' for a in actions]
         node._publish_diagnostics()
         values = diagnostics_values(sent)
-        assert {k: int(values[k]) for k in COUNTERS} == expected
+        assert _undecided({k: int(values[k]) for k in COUNTERS}) == _undecided(expected)
         assert sum(int(values[k]) for k in ('accepted',) + SKIPS) == len(msgs)
         assert int(values['estimated']) == int(values['accepted']) == sum(map(bool, fed))
-        assert int(values['resets']) == int(values['restart']) + int(values['gap'])
+        assert (int(values['resets']) + int(values['bridged'])
+                == int(values['restart']) + int(values['gap']))
         assert not any('nan' in v.lower() or 'inf' in v.lower() for v in values.values())
     finally:
         node.destroy_node()
