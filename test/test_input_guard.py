@@ -207,3 +207,19 @@ def test_the_gap_tolerance_is_an_angle_between_the_estimate_and_the_acceleromete
         res = s.process(10_000 * MS, _tilted(tilt, 0.0), W)
         assert res.bridged is bridged, tilt
     assert dataclasses.replace(base, gap_tilt_tolerance=0.0).gap_tilt_tolerance == 0.0
+
+
+def test_skipped_samples_arrived_so_they_are_not_missing():
+    g = InputGuard(GuardParams(expected_rate=100.0))
+    g.check(0, F, W)
+    g.check(10 * MS, F, np.array([1e100, 0.0, 0.0]))  # over range: skipped, but it came
+    g.check(20 * MS, np.array([np.nan, 0.0, 9.8]), W)  # non-finite: skipped, but it came
+    g.check(30 * MS, F, W)
+    g.check(30 * MS, F, W)  # duplicate
+    g.check(25 * MS, F, W)  # slightly backwards: no interval
+    g.check(40 * MS, F, W)
+    assert g.missing == 0 and g.counts['accepted'] == 3
+    g.check(5000 * MS, F, W)  # a 4.96 s gap: 495 missing
+    g.check(10 * MS, F, W)  # a restarted stream: nothing missing
+    g.check(20 * MS, F, W)
+    assert g.missing == 495 and g.counts['restart'] == 1

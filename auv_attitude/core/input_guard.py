@@ -40,13 +40,14 @@ one of the new track; the first sample after start-up or a reset has no dt and o
 initialises.  A gap is decided by :class:`auv_attitude.core.stream.StreamEstimator`: bridged
 (the estimate goes on) or a reset.  Nothing is ever averaged, interpolated or invented.
 
-**Missing samples.**  Every forward interval is also compared with the expected sample
-period (``expected_rate``; 0 learns it as the median of the first :data:`LEARN_INTERVALS`
-intervals up to ``max_gap``): an interval longer than 1.5 periods counts
-``round(interval / period) - 1`` samples under ``missing`` (a gap counts the samples it
-would have held).  Those are samples that never arrived (dropped by a best-effort
-subscription, or never sent); they are not among the samples fed, so
-``accepted + every skip counter`` is still the number of samples received.
+**Missing samples.**  Every forward interval between two received samples (skipped ones
+included: they arrived) is also compared with the expected sample period
+(``expected_rate``; 0 learns it as the median of the first :data:`LEARN_INTERVALS` intervals
+up to ``max_gap``): an interval longer than 1.5 periods counts ``round(interval / period) -
+1`` samples under ``missing`` (a gap counts the samples it would have held).  Those are
+samples that never arrived (dropped by a best-effort subscription, or never sent); they are
+not among the samples fed, so ``accepted + every skip counter`` is still the number of
+samples received.
 """
 
 from __future__ import annotations
@@ -125,6 +126,7 @@ class InputGuard:
         self.period: float | None = (1.0 / params.expected_rate if params.expected_rate > 0.0
                                      else None)
         self._learning: list[float] = []
+        self._seen_ns: int | None = None  # stamp of the latest sample received
         #: Why the last RESET happened: 'restart' (a gap returns GAP).
         self.last_reset_reason: str | None = None
         #: Length of the last gap, s.
@@ -142,6 +144,7 @@ class InputGuard:
             (dt the gap, s: the caller bridges it or resets).
         """
         p = self.params
+        self._count_missing(t_ns)
         # Plain floats: this runs once per live sample, where numpy's call overhead on
         # 3-element arrays costs more than the arithmetic.  A float product that overflows
         # is inf, as numpy's.
@@ -184,7 +187,6 @@ class InputGuard:
             self.counts['accepted'] += 1
             self.last_ns = t_ns
             return RESET, None
-        self._interval(dt)
         self.last_ns = t_ns
         self.counts['accepted'] += 1
         if dt > p.max_gap:
@@ -192,6 +194,15 @@ class InputGuard:
             self.last_gap = dt
             return GAP, dt
         return USE, dt
+
+    def _count_missing(self, t_ns: int) -> None:
+        """Count the samples missing before this received one (any values, any action)."""
+        seen = self._seen_ns
+        if seen is None or seen - t_ns > self.params.reset_jump * 1e9:
+            self._seen_ns = t_ns  # the first sample, or a restarted stream: nothing missing
+        elif t_ns > seen:
+            self._interval((t_ns - seen) * 1e-9)
+            self._seen_ns = t_ns
 
     def _interval(self, dt: float) -> None:
         """Count the samples missing in one forward interval (learning the period first)."""
