@@ -32,10 +32,10 @@ import time
 
 from auv_attitude.runner import node_command, ProcessGroup
 import pytest
-import rclpy
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters, SetParametersAtomically
+import rclpy
 from rclpy.executors import SingleThreadedExecutor
 import yaml
 
@@ -117,7 +117,7 @@ def test_a_misspelt_name_in_a_params_file_is_refused(tmp_path):
     typo = _params_file(tmp_path / 'typo.yaml', {'weighted_rate_treshold': 0.2})
     line = one_line(run(NODES['attitude_estimator'], '--params-file',
                         str(CONFIG / 'attitude_estimator.yaml'), '--params-file', str(typo)))
-    assert line == ("attitude_estimator: invalid parameter: undeclared parameter "
+    assert line == ('attitude_estimator: invalid parameter: undeclared parameter '
                     "'weighted_rate_treshold' (nearest declared: 'weighted_rate_threshold', "
                     "'weighted_norm_threshold', 'init_rate_threshold')")
 
@@ -131,7 +131,7 @@ def test_a_megabyte_value_is_echoed_cut_and_a_megabyte_frame_id_is_refused(tmp_p
     frame = _params_file(tmp_path / 'frame.yaml', {'node': {'world_frame_id': 'f' * MB}})
     line = one_line(run(NODES['attitude_estimator'], '--params-file', str(frame)))
     assert len(line) < 300, len(line)
-    assert line.startswith("attitude_estimator: invalid parameter: parameter "
+    assert line.startswith('attitude_estimator: invalid parameter: parameter '
                            f"'node.world_frame_id': {MB} characters, more than the 256 allowed")
 
 
