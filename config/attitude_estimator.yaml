@@ -92,7 +92,7 @@ attitude_estimator:
       gap_tilt_tolerance: 3.0     # deg, 0 = always re-initialise; design
     # Sensor full scale (auv_attitude/core/input_guard.py, SensorRange): a sample with an axis
     # beyond it is no reading (skipped, counted as gyro_over_range / accel_over_range).
-    # SI units here; launch_sim's imu.gyro_range / imu.accel_range are in deg/s and g.
+    # Datasheet units, as launch_sim's imu.gyro_range / imu.accel_range.
     imu:
-      gyro_range: 34.90658503988659  # rad/s, +-full scale per axis; 2000 deg/s, typical MEMS
-      accel_range: 156.9064       # m/s^2, +-full scale per axis; 16 g, typical MEMS
+      gyro_range: 2000.0          # deg/s, +-full scale per axis; typical MEMS
+      accel_range: 16.0           # g, +-full scale per axis; typical MEMS

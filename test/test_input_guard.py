@@ -74,8 +74,8 @@ def test_a_large_backwards_jump_is_a_restart_and_a_long_gap_is_reported_with_its
 
 def test_samples_beyond_the_full_scale_are_skipped_and_counted_per_reason():
     g = InputGuard(GuardParams())  # 2000 deg/s, 16 g
-    assert g.sensor.gyro_range == pytest.approx(math.radians(2000.0))
-    assert g.sensor.accel_range == pytest.approx(16 * 9.80665)
+    assert g.sensor.gyro_range_si == pytest.approx(math.radians(2000.0))
+    assert g.sensor.accel_range_si == pytest.approx(16 * 9.80665)
     g.check(0, F, W)
     assert g.check(10 * MS, F, np.array([1e100, 0.0, 0.0])) == (SKIP, None)
     assert g.check(20 * MS, F, np.array([0.0, -40.0, 0.0])) == (SKIP, None)
@@ -83,8 +83,8 @@ def test_samples_beyond_the_full_scale_are_skipped_and_counted_per_reason():
     assert g.counts['gyro_over_range'] == 2 and g.counts['accel_over_range'] == 1
     assert g.counts['nonfinite'] == 0
     # A saturated sensor reads its full scale exactly: that is a reading.
-    at_scale = np.array([g.sensor.gyro_range, -g.sensor.gyro_range, 0.0])
-    action, dt = g.check(40 * MS, np.array([0.0, 0.0, g.sensor.accel_range]), at_scale)
+    at_scale = np.array([g.sensor.gyro_range_si, -g.sensor.gyro_range_si, 0.0])
+    action, dt = g.check(40 * MS, np.array([0.0, 0.0, g.sensor.accel_range_si]), at_scale)
     assert action == USE and dt == pytest.approx(0.04)  # the clock did not move on the skips
     assert g.counts['accepted'] == 2
 
@@ -92,8 +92,7 @@ def test_samples_beyond_the_full_scale_are_skipped_and_counted_per_reason():
 def test_the_ranges_are_parameters():
     rate = np.array([30.0, 0.0, 0.0])  # inside 2000 deg/s, beyond a 500 deg/s gyro
     assert InputGuard(GuardParams()).check(0, F, rate)[0] == USE
-    tight = InputGuard(GuardParams(), SensorRange(gyro_range=math.radians(500.0),
-                                                  accel_range=2 * 9.80665))
+    tight = InputGuard(GuardParams(), SensorRange(gyro_range=500.0, accel_range=2.0))
     assert tight.check(0, F, rate) == (SKIP, None)
     assert tight.check(0, np.array([0.0, 0.0, 25.0]), W) == (SKIP, None)
     assert tight.counts['gyro_over_range'] == 1 and tight.counts['accel_over_range'] == 1

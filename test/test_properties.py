@@ -138,9 +138,9 @@ def guard_oracle(stamped: list, guard: GuardParams) -> tuple[list, dict]:
         if not all(math.isfinite(v) for v in (*f, *w)) or not (
                 math.isfinite(_norm(f)) and math.isfinite(_norm(w))):
             kind = 'nonfinite'
-        elif max(abs(v) for v in w) > SENSOR.gyro_range:
+        elif max(abs(v) for v in w) > SENSOR.gyro_range_si:
             kind = 'gyro_over_range'
-        elif max(abs(v) for v in f) > SENSOR.accel_range:
+        elif max(abs(v) for v in f) > SENSOR.accel_range_si:
             kind = 'accel_over_range'
         elif _norm(f) < guard.min_accel_norm:
             kind = 'zero_norm'

@@ -66,10 +66,8 @@ COUNTERS = ('accepted', 'nonfinite', 'gyro_over_range', 'accel_over_range', 'zer
 LEARN_INTERVALS = 20
 #: An interval longer than this many expected periods has samples missing.
 MISSING_AFTER = 1.5
-#: 2000 deg/s in rad/s: the full scale of a common MEMS gyro (launch_sim's imu.gyro_range).
-GYRO_RANGE = 2000.0 * (math.pi / 180.0)
-#: 16 g in m/s^2: the full scale of a common MEMS accelerometer (launch_sim's imu.accel_range).
-ACCEL_RANGE = 16.0 * 9.80665
+#: m/s^2 of one g, for the accelerometer's full scale in g.
+G_SI = 9.80665
 
 
 @dataclasses.dataclass(frozen=True)
@@ -98,18 +96,34 @@ class GuardParams:
 
 @dataclasses.dataclass(frozen=True)
 class SensorRange:
-    """The IMU's full-scale ranges (prefix ``imu.``): beyond them a sample is no reading."""
+    """
+    The IMU's full-scale ranges (prefix ``imu.``): beyond them a sample is no reading.
+
+    In the datasheet's units, deg/s and g, as launch_sim's ``imu.gyro_range`` /
+    ``imu.accel_range``, so one parameter file means the same sensor to both nodes;
+    :attr:`gyro_range_si` and :attr:`accel_range_si` are the limits the checks use.
+    """
 
     gyro_range: float = param(
-        GYRO_RANGE, unit='rad/s', low=1e-3, high=1e4,
-        source='typical MEMS full scale, 2000 deg/s (launch_sim imu.gyro_range)',
+        2000.0, unit='deg/s', low=0.1, high=1e6,
+        source='typical MEMS full scale (launch_sim imu.gyro_range)',
         description='Gyro full scale per axis; a sample with an axis beyond +-this is '
                     'skipped (gyro_over_range)')
     accel_range: float = param(
-        ACCEL_RANGE, unit='m/s^2', low=1e-2, high=1e5,
-        source='typical MEMS full scale, 16 g (launch_sim imu.accel_range)',
+        16.0, unit='g', low=1e-3, high=1e4,
+        source='typical MEMS full scale (launch_sim imu.accel_range)',
         description='Accelerometer full scale per axis; a sample with an axis beyond +-this '
                     'is skipped (accel_over_range)')
+
+    @property
+    def gyro_range_si(self) -> float:
+        """Return the gyro full scale, rad/s."""
+        return math.radians(self.gyro_range)
+
+    @property
+    def accel_range_si(self) -> float:
+        """Return the accelerometer full scale, m/s^2."""
+        return self.accel_range * G_SI
 
 
 class InputGuard:
@@ -118,6 +132,8 @@ class InputGuard:
     def __init__(self, params: GuardParams, sensor: SensorRange | None = None):
         self.params = params
         self.sensor = SensorRange() if sensor is None else sensor
+        self._w_max = self.sensor.gyro_range_si
+        self._f_max = self.sensor.accel_range_si
         self.last_ns: int | None = None
         self.counts = dict.fromkeys(COUNTERS, 0)
         #: Samples that never arrived, from the intervals (see the module docstring).
@@ -160,10 +176,10 @@ class InputGuard:
             # estimator's norm tests would turn them into NaN that poisons its state.
             self.counts['nonfinite'] += 1
             return SKIP, None
-        if max(abs(wx), abs(wy), abs(wz)) > self.sensor.gyro_range:
+        if max(abs(wx), abs(wy), abs(wz)) > self._w_max:
             self.counts['gyro_over_range'] += 1
             return SKIP, None
-        if max(abs(fx), abs(fy), abs(fz)) > self.sensor.accel_range:
+        if max(abs(fx), abs(fy), abs(fz)) > self._f_max:
             self.counts['accel_over_range'] += 1
             return SKIP, None
         if f_norm < p.min_accel_norm:

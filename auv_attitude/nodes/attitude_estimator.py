@@ -122,7 +122,7 @@ class AttitudeEstimator(NamedRefusals, Node):
             f'input QoS {np_.reliability}/{np_.depth}, node.max_batch {np_.max_batch}, '
             f'max_gap {guard.max_gap:g} s, expected rate '
             f'{f"{guard.expected_rate:g} Hz" if guard.expected_rate else "learned"}, ranges '
-            f'{sensor.gyro_range:g} rad/s, {sensor.accel_range:g} m/s^2')
+            f'{sensor.gyro_range:g} deg/s, {sensor.accel_range:g} g')
 
     def _subscribe_when_matched(self) -> None:
         """Create the input subscription once every output in ``node.wait_for`` is matched."""
