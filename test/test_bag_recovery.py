@@ -13,23 +13,32 @@
 # limitations under the License.
 
 """
-Tests of reading killed recordings (:mod:`auv_attitude.bags.recovery`) and of flushing.
+Tests of reading killed recordings (:mod:`auv_attitude.bags.recovery`), of flushing, of a
+storage that fails while recording, and of copying an incomplete recording into a finished bag.
 
 A killed mcap recording has no summary and no footer and may end inside a record; it is read
-with the ``mcap`` package.  Messages are built with the bags' own typestore helpers, so no
-rclpy is needed.
+with the ``mcap`` package.  A write failure is made real: the writer runs in a child process
+under a file-size limit (``RLIMIT_FSIZE``, SIGXFSZ ignored, so the write returns EFBIG).  The
+results are opened with rosbags' ``Reader`` and the ``mcap`` package's seeking reader, not only
+with this package.  Messages are built with the bags' own typestore helpers, so no rclpy is
+needed.
 """
 
 import hashlib
 import os
 from pathlib import Path
+import resource
+import shutil
 import signal
 import subprocess
 import sys
 
 from auv_attitude import bags
+from auv_attitude.bags.recovery import finish_mcap
+from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 import pytest
+from rosbags.rosbag2 import Reader
 
 ROOT = Path(__file__).resolve().parents[1]
 HEADER = 'std_msgs/msg/Header'
@@ -191,3 +200,142 @@ def test_flush_makes_what_was_written_readable_while_recording(tmp_path, storage
         assert [raw for _, _, _, raw in got] == [header(k) for k in range(25)]
     info = bags.bag_info(path)
     assert info.complete and info.topics['/marker'].count == 25
+
+
+def rosbags_count(path: Path) -> int:
+    """Return the number of messages rosbags' own Reader reads from a bag directory."""
+    with Reader(path) as reader:
+        return sum(1 for _ in reader.messages())
+
+
+def mcap_count(path: Path) -> int:
+    """Return the number of messages the mcap package's reader (seeking) reads from a file."""
+    with open(path, 'rb') as fh:
+        return sum(1 for _ in make_reader(fh).iter_messages())
+
+
+def file_size_limit(nbytes: int):
+    """Return a preexec_fn: files may grow to nbytes; a longer write returns EFBIG."""
+    def limit() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, nbytes))
+    return limit
+
+
+FAILING_CHILD = r"""
+import sys
+from auv_attitude import bags
+sys.path.insert(0, sys.argv[3])
+from test_bag_recovery import header
+w = bags.BagWriter(sys.argv[1], storage=sys.argv[2], flush_every=10, flush_period=3600.0)
+w.add_topic('/marker', 'std_msgs/msg/Header')
+w.add_topic('/quiet', 'std_msgs/msg/Header')
+errors = []
+for k in range(100000):
+    try:
+        w.write('/marker', 5000 + k, header(k))
+    except bags.BagError as err:
+        errors.append(err)
+        if len(errors) == 3:
+            break
+print(len(errors), len({id(e) for e in errors}), w.closed, w.failure, sep='|')
+print(errors[0])
+"""
+
+
+@pytest.mark.parametrize('storage', bags.STORAGES)
+def test_a_write_failure_closes_the_bag_at_once_readable_by_every_reader(tmp_path, storage):
+    """Check a file-size limit: one error, the bag closed as incomplete, and rosbags reads it."""
+    path = tmp_path / 'run'
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    proc = subprocess.run([sys.executable, '-c', FAILING_CHILD, str(path), storage,
+                           str(ROOT / 'test')], capture_output=True, text=True, env=env,
+                          timeout=120, preexec_fn=file_size_limit(64 * 1024))
+    assert proc.returncode == 0 and proc.stderr == '', proc.stderr  # no traceback at all
+    summary, message = proc.stdout.splitlines()
+    count, distinct, closed, failure = summary.split('|')
+    cause = 'File too large' if storage == 'mcap' else 'disk I/O error'
+    # One error, raised again by every later write; the writer is closed by it.
+    assert (count, distinct, closed) == ('3', '1', 'True')
+    assert failure.startswith(f'write failed: {cause}')
+    assert f'({cause}' in message and 'recording stopped' in message
+    assert f'closed, marked incomplete, at {path} ' in message
+    # Renamed to its final name, marked incomplete with the real reason (not "killed").
+    assert path.is_dir() and not path.with_name('run' + bags.PARTIAL_SUFFIX).exists()
+    note = (path / bags.INCOMPLETE_FILE).read_text()
+    assert 'write failure' in note and failure in note and 'killed' not in note
+    with pytest.raises(bags.IncompleteBagError, match=f'marked incomplete.*{cause}'):
+        bags.bag_info(path)
+    info = bags.bag_info(path, allow_incomplete=True)  # metadata.yaml agrees with the file
+    assert info.custom[bags.KEY_REASON] == failure and not info.complete
+    n = info.topics['/marker'].count
+    assert n > 0 and n % 10 == 0  # whole flushes only
+    assert info.topics['/quiet'] == bags.TopicInfo(HEADER, 0)
+    got = [raw for _, _, _, raw in bags.read_raw(path, allow_incomplete=True)]
+    assert got == [header(k) for k in range(n)]
+    assert f'the {n} messages written before' in message
+    # Other readers open it too: rosbags' Reader, and mcap's seeking reader on the file.
+    assert rosbags_count(path) == n
+    if storage == 'mcap':
+        assert mcap_count(path / 'run.mcap') == n
+
+
+def test_a_killed_recording_is_recovered_into_a_bag_every_reader_opens(tmp_path):
+    """Check recover_bag: rosbags and mcap cannot open the .partial; they open the copy."""
+    partial = killed(tmp_path, 'mcap', 47)
+    before = digest(partial)
+    with pytest.raises(Exception):
+        rosbags_count(partial)  # no metadata.yaml
+    with pytest.raises(Exception):
+        mcap_count(partial / 'run.mcap')  # no footer
+    info = bags.recover_bag(partial, tmp_path / 'fixed')
+    assert digest(partial) == before  # the recording is not changed
+    assert info.path == tmp_path / 'fixed' and not info.complete
+    assert info.topics == {'/marker': bags.TopicInfo(HEADER, 40)}
+    reason = info.custom[bags.KEY_REASON]
+    assert reason.startswith(f'recovered from {partial}: 40 messages recovered from run.mcap')
+    assert rosbags_count(tmp_path / 'fixed') == 40
+    assert mcap_count(tmp_path / 'fixed' / 'fixed.mcap') == 40
+    got = list(bags.read_raw(tmp_path / 'fixed', allow_incomplete=True))
+    assert got == list(bags.read_raw(partial, allow_incomplete=True))
+    with pytest.raises(bags.BagError, match='already exists'):
+        bags.recover_bag(partial, tmp_path / 'fixed')
+
+
+def test_finish_mcap_makes_any_cut_of_a_killed_file_readable_by_every_reader(tmp_path):
+    """Cut a killed file at many places; finished, each opens in rosbags and mcap alike."""
+    partial = killed(tmp_path, 'mcap', 30)
+    data = (partial / 'run.mcap').read_bytes()
+    cut = tmp_path / 'cut.partial'
+    cut.mkdir()
+    for keep in range(len(data), 60, -97):
+        (cut / 'cut.mcap').write_bytes(data[:keep])
+        expected = list(bags.read_raw(cut, allow_incomplete=True))
+        finish_mcap(cut / 'cut.mcap')
+        assert mcap_count(cut / 'cut.mcap') == len(expected), keep
+        assert list(bags.read_raw(cut, allow_incomplete=True)) == expected, keep
+        fixed = tmp_path / f'fixed{keep}'
+        shutil.rmtree(fixed, ignore_errors=True)
+        info = bags.recover_bag(cut, fixed)
+        assert rosbags_count(fixed) == info.message_count == len(expected)
+
+
+def test_finish_mcap_drops_whole_records_when_the_tail_does_not_fit(tmp_path):
+    """Check a file that may not grow at all: the last chunk makes room for the footer."""
+    partial = killed(tmp_path, 'mcap', 30)
+    storage_file = partial / 'run.mcap'
+    size = storage_file.stat().st_size  # ends after a whole record (killed between flushes)
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get('PYTHONPATH', ''))
+    proc = subprocess.run(
+        [sys.executable, '-c', 'import sys; from pathlib import Path; '
+         'from auv_attitude.bags.recovery import finish_mcap; '
+         'dropped, _, messages = finish_mcap(Path(sys.argv[1])); '
+         'print(dropped, len(messages))', str(storage_file)],
+        capture_output=True, text=True, env=env, timeout=120,
+        preexec_fn=file_size_limit(size))
+    assert proc.returncode == 0, proc.stderr
+    dropped, kept = map(int, proc.stdout.split())
+    # Whole records gave way at the end: the last message index (or more); the chunks stay.
+    assert 0 < dropped and kept in (30, 20)
+    assert storage_file.stat().st_size <= size
+    assert mcap_count(storage_file) == kept

@@ -18,8 +18,10 @@ Write and read rosbag2 bags with rosbags; the only package of auv_attitude that 
 The package is split by job: :mod:`~auv_attitude.bags.writer` (:class:`BagWriter`, over the
 flushable storage writers of :mod:`~auv_attitude.bags.storage`),
 :mod:`~auv_attitude.bags.reader` (:func:`bag_info`, :func:`read_raw`: checking and reading),
-:mod:`~auv_attitude.bags.recovery` (killed recordings) and :mod:`~auv_attitude.bags.common`
-(errors, results, the message helpers).  Import the names from here.
+:mod:`~auv_attitude.bags.recovery` (killed recordings), :mod:`~auv_attitude.bags.repair`
+(:func:`recover_bag`: an incomplete recording copied into a finished bag) and
+:mod:`~auv_attitude.bags.common` (errors, results, the message helpers).  Import the names from
+here.
 
 **Format.**  A bag is a rosbag2 directory as ROS 2 Jazzy writes it: ``metadata.yaml``
 (rosbag2 metadata version 9) next to one storage file, ``<name>.mcap`` (the Jazzy default) or
@@ -52,7 +54,19 @@ human-readable ``INCOMPLETE.txt`` inside; only :meth:`BagWriter.close` writes
   reads it (the mcap records are read in order with the ``mcap`` package, a record cut by the
   kill is dropped; the sqlite3 database is read from a copy, so its journal rolls back there),
   and :func:`bag_info` says under ``custom['auv_attitude.recovery']`` how many messages were
-  recovered and how many bytes dropped.
+  recovered and how many bytes dropped.  rosbags' ``Reader`` and the ``mcap`` reader cannot
+  open such a directory (no metadata, no footer); :func:`recover_bag` (``auv-attitude
+  recover``) copies it into a finished bag, marked incomplete, that they open;
+* a storage error while recording (a full disk, a file-size limit) stops the writer at once:
+  the storage file is cut back to its last whole record and finished (mcap: a footer without
+  summary, which every mcap reader reads in order; sqlite3: the open transaction rolled back),
+  ``metadata.yaml`` gets the counts of what the file holds and ``auv_attitude.reason: write
+  failed: <cause>``, and the directory is renamed to ``<path>``: a valid bag, marked
+  incomplete, that rosbags and mcap readers open.  If even that is refused, ``<path>.partial``
+  stays, readable as a killed recording.
+
+A refusal of an incomplete bag is an :class:`IncompleteBagError`; its message names the Python
+call that reads the bag anyway, :meth:`IncompleteBagError.hint` the command-line option.
 
 :func:`bag_info` refuses, with a :class:`BagError` naming the bag and the problem, a missing
 path, an empty file, a ``.partial`` directory, a missing or malformed ``metadata.yaml``, an
@@ -65,14 +79,15 @@ count as complete.
 
 from __future__ import annotations
 
-from auv_attitude.bags.common import (BagError, BagInfo, deserialize, INCOMPLETE_FILE,
-                                      KEY_COMPLETE, KEY_REASON, KEY_RECOVERY, message_class,
-                                      METADATA_VERSION, parse_qos, PARTIAL_SUFFIX, serialize,
-                                      STORAGES, TopicInfo, type_hash)
+from auv_attitude.bags.common import (BagError, BagInfo, clip, deserialize, INCOMPLETE_FILE,
+                                      IncompleteBagError, KEY_COMPLETE, KEY_REASON,
+                                      KEY_RECOVERY, message_class, METADATA_VERSION, parse_qos,
+                                      PARTIAL_SUFFIX, serialize, STORAGES, TopicInfo, type_hash)
 from auv_attitude.bags.reader import bag_info, read_raw
+from auv_attitude.bags.repair import recover_bag
 from auv_attitude.bags.writer import BagWriter
 
-__all__ = ['BagError', 'BagInfo', 'BagWriter', 'INCOMPLETE_FILE', 'KEY_COMPLETE', 'KEY_REASON',
-           'KEY_RECOVERY', 'METADATA_VERSION', 'PARTIAL_SUFFIX', 'STORAGES', 'TopicInfo',
-           'bag_info', 'deserialize', 'message_class', 'parse_qos', 'read_raw', 'serialize',
-           'type_hash']
+__all__ = ['BagError', 'BagInfo', 'BagWriter', 'INCOMPLETE_FILE', 'IncompleteBagError',
+           'KEY_COMPLETE', 'KEY_REASON', 'KEY_RECOVERY', 'METADATA_VERSION', 'PARTIAL_SUFFIX',
+           'STORAGES', 'TopicInfo', 'bag_info', 'clip', 'deserialize', 'message_class',
+           'parse_qos', 'read_raw', 'recover_bag', 'serialize', 'type_hash']

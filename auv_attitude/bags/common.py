@@ -60,6 +60,51 @@ class BagError(RuntimeError):
     """A bag cannot be written or read; the message names the bag and the problem."""
 
 
+class IncompleteBagError(BagError):
+    """
+    A bag is refused because it is incomplete; reading it with ``allow_incomplete`` would work.
+
+    ``str()`` says how from Python (``read_raw(..., allow_incomplete=True)``); a command line
+    says it with its own option: :meth:`hint`.
+    """
+
+    def __init__(self, what: str, *, path, read=None) -> None:
+        """
+        Describe the refusal.
+
+        :param what: the sentence that names the bag and why it is incomplete.
+        :param path: the bag refused.
+        :param read: what to read instead (a killed recording's ``.partial``), default path.
+        """
+        self.what = what
+        self.path = Path(path)
+        self.read = Path(read) if read is not None else self.path
+        super().__init__(f"{what}; read_raw('{self.read}', allow_incomplete=True) reads what "
+                         'it holds')
+
+    def hint(self, option: str = '--allow-incomplete') -> str:
+        """
+        Return the refusal with the command-line option that reads the bag anyway.
+
+        :param option: e.g. ``'--allow-incomplete'`` or ``'allow_incomplete:=true'``.
+        :return: one line.
+        """
+        where = f'give {self.read} and ' if self.read != self.path else ''
+        return f'{self.what}; {where}pass {option} to read what it holds'
+
+
+def clip(text: str, limit: int = 200) -> str:
+    """
+    Return ``text`` cut to ``limit`` characters (with its length) for a message.
+
+    :param text: e.g. a reason read from a bag's metadata, a topic name given by a user.
+    :param limit: longest text kept.
+    :return: the text, or its start followed by ``... (N characters)``.
+    """
+    text = str(text)
+    return text if len(text) <= limit else f'{text[:limit]}... ({len(text)} characters)'
+
+
 @dataclasses.dataclass(frozen=True)
 class TopicInfo:
     """One topic of a bag."""
@@ -95,8 +140,8 @@ def check_type(msgtype: str, what: str = '') -> None:
     :raises BagError: when the type is unknown.
     """
     if msgtype not in TYPESTORE.fielddefs:
-        raise BagError(f'{what}message type {msgtype!r} is not in the ROS 2 Jazzy typestore of '
-                       'rosbags (expected a name like sensor_msgs/msg/Imu)')
+        raise BagError(f'{what}message type {clip(repr(msgtype), 100)} is not in the ROS 2 '
+                       'Jazzy typestore of rosbags (expected a name like sensor_msgs/msg/Imu)')
 
 
 def final_name(directory: Path) -> str:

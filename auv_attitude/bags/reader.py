@@ -26,9 +26,10 @@ from pathlib import Path
 import struct
 from typing import Iterable, Iterator
 
-from auv_attitude.bags.common import (BagError, BagInfo, check_type, EXTENSIONS, first_line,
-                                      INCOMPLETE_FILE, KEY_COMPLETE, KEY_REASON,
-                                      PARTIAL_SUFFIX, STORAGES, TopicInfo, TYPESTORE)
+from auv_attitude.bags.common import (BagError, BagInfo, check_type, clip, EXTENSIONS,
+                                      first_line, INCOMPLETE_FILE, IncompleteBagError,
+                                      KEY_COMPLETE, KEY_REASON, PARTIAL_SUFFIX, STORAGES,
+                                      TopicInfo, TYPESTORE)
 from auv_attitude.bags.recovery import recover
 from rosbags.rosbag2 import Reader
 import yaml
@@ -43,9 +44,9 @@ def _locate(path) -> Path:
     if not p.exists():
         partial = p.with_name(p.name + PARTIAL_SUFFIX)
         if partial.is_dir():
-            raise BagError(f'bag {p} does not exist, but {partial} does: that recording was '
-                           'killed before it was closed (or is still running); read what was '
-                           f"written with read_raw('{partial}', allow_incomplete=True)")
+            raise IncompleteBagError(f'bag {p} does not exist, but {partial} does: that '
+                                     'recording was killed before it was closed (or is still '
+                                     'running)', path=p, read=partial)
         raise BagError(f'bag {p} does not exist')
     if p.is_file():
         if p.stat().st_size == 0:
@@ -85,26 +86,27 @@ def _check_metadata(directory: Path, meta: dict) -> tuple[str, list[Path], dict[
 
     version = meta.get('version')
     if isinstance(version, bool) or not isinstance(version, int) or not 1 <= version <= 9:
-        raise bad(f'version {version!r} (expected 1 to 9)')
+        raise bad(f'version {clip(repr(version), 60)} (expected 1 to 9)')
     storage = meta.get('storage_identifier')
     if storage not in STORAGES:
-        raise BagError(f'bag {directory}: unknown storage {storage!r} in metadata.yaml; '
-                       f'expected one of {", ".join(STORAGES)}')
+        raise BagError(f'bag {directory}: unknown storage {clip(repr(storage), 60)} in '
+                       f'metadata.yaml; expected one of {", ".join(STORAGES)}')
     rel = meta.get('relative_file_paths')
     if not isinstance(rel, list) or not rel or not all(isinstance(x, str) for x in rel):
         raise bad('relative_file_paths must list the storage files')
     files = [directory / Path(x).name for x in rel]
     for f in files:
         if not f.is_file():
-            raise BagError(f'bag {directory}: storage file {f.name} named in metadata.yaml is '
-                           'missing')
+            raise BagError(f'bag {directory}: storage file {clip(f.name, 100)} named in '
+                           'metadata.yaml is missing')
         if f.stat().st_size == 0:
             raise BagError(f'bag {directory}: storage file {f.name} is empty (0 bytes)')
         if storage == 'sqlite3':
             _check_sqlite_size(directory, f)
     if meta.get('compression_mode') not in (None, '', 'none', 'NONE'):
-        raise BagError(f'bag {directory}: compression mode {meta.get("compression_mode")!r} '
-                       'is not supported (record without --compression-mode)')
+        raise BagError(f'bag {directory}: compression mode '
+                       f'{clip(repr(meta.get("compression_mode")), 60)} is not supported '
+                       '(record without --compression-mode)')
     topics_meta = meta.get('topics_with_message_count')
     if not isinstance(topics_meta, list):
         raise bad('topics_with_message_count must be a list')
@@ -118,14 +120,15 @@ def _check_metadata(directory: Path, meta: dict) -> tuple[str, list[Path], dict[
             raise bad(f'a topic entry lacks {err}') from err
         if not isinstance(name, str) or not isinstance(msgtype, str) or \
                 isinstance(count, bool) or not isinstance(count, int):
-            raise bad(f'topic entry {entry!r} has wrong field types')
+            raise bad(f'topic entry {clip(repr(entry), 100)} has wrong field types')
         if fmt != 'cdr':
-            raise BagError(f'bag {directory}: topic {name} is serialised as {fmt!r}, not cdr')
-        check_type(msgtype, f'bag {directory}, topic {name}: ')
+            raise BagError(f'bag {directory}: topic {clip(name, 100)} is serialised as '
+                           f'{clip(repr(fmt), 60)}, not cdr')
+        check_type(msgtype, f'bag {directory}, topic {clip(name, 100)}: ')
         digest = tm.get('type_description_hash') or ''
         if digest and digest != TYPESTORE.hash_rihs01(msgtype):
             raise BagError(f'bag {directory}: topic {name} has a {msgtype} definition that '
-                           f"differs from ROS 2 Jazzy's (type hash {digest} != "
+                           f"differs from ROS 2 Jazzy's (type hash {clip(digest, 80)} != "
                            f'{TYPESTORE.hash_rihs01(msgtype)})')
         topics[name] = (msgtype, count)
     custom = meta.get('custom_data') or {}
@@ -184,9 +187,9 @@ def _open_complete(directory: Path, allow_incomplete: bool) -> BagInfo:
     flag = custom.get(KEY_COMPLETE, 'true')
     complete = flag == 'true'
     if not complete and not allow_incomplete:
-        raise BagError(f'bag {directory} is marked incomplete by its recorder: '
-                       f'{custom.get(KEY_REASON) or "no reason given"}; pass '
-                       'allow_incomplete=True to read it anyway')
+        raise IncompleteBagError(f'bag {directory} is marked incomplete by its recorder: '
+                                 f'{clip(custom.get(KEY_REASON) or "no reason given")}',
+                                 path=directory)
     info = BagInfo(path=directory, storage=storage,
                    topics={n: TopicInfo(msgtype=m, count=counts[n])
                            for n, (m, _) in topics.items()},
@@ -199,16 +202,18 @@ def _open(path, allow_incomplete: bool) -> tuple[BagInfo, list[RawMessage] | Non
     directory = _locate(path)
     if directory.name.endswith(PARTIAL_SUFFIX) and not (directory / 'metadata.yaml').is_file():
         if not allow_incomplete:
-            raise BagError(f'bag {directory} is incomplete: its directory ends in '
-                           f'{PARTIAL_SUFFIX!r}, so the recording was killed (or is still '
-                           f"running) before it was closed; read_raw('{directory}', "
-                           'allow_incomplete=True) reads what was written')
+            raise IncompleteBagError(f'bag {directory} is incomplete: its directory ends in '
+                                     f'{PARTIAL_SUFFIX!r}, so the recording was killed (or is '
+                                     'still running) before it was closed', path=directory)
         recovered = recover(directory)
         return recovered.info, recovered.messages
     if directory.name.endswith(PARTIAL_SUFFIX) and not allow_incomplete:
-        raise BagError(f'bag {directory} is incomplete: its writer finished but was killed '
-                       'before renaming it; rename it without the suffix, or pass '
-                       'allow_incomplete=True')
+        meta = _read_metadata(directory)
+        reason = str((meta.get('custom_data') or {}).get(KEY_REASON, '')) \
+            if isinstance(meta.get('custom_data'), dict) else ''
+        why = (f'its writer closed it ({clip(reason)}) but did not rename it' if reason else
+               'its writer finished but was killed before renaming it')
+        raise IncompleteBagError(f'bag {directory} is incomplete: {why}', path=directory)
     return _open_complete(directory, allow_incomplete), None
 
 
@@ -247,8 +252,8 @@ def read_raw(path, topics: Iterable[str] | None = None, *,
         wanted = {t if t.startswith('/') else '/' + t for t in topics}
         missing = sorted(wanted - set(info.topics))
         if missing:
-            raise BagError(f'bag {info.path} has no topic {", ".join(missing)}; it has '
-                           f'{", ".join(sorted(info.topics)) or "none"}')
+            raise BagError(f'bag {info.path} has no topic {clip(", ".join(missing))}; it has '
+                           f'{clip(", ".join(sorted(info.topics)) or "none", 400)}')
     if messages is not None:
         return (m for m in messages if wanted is None or m[0] in wanted)
     return _iter_complete(info, wanted)

@@ -30,6 +30,8 @@ files of the recording are not changed.
 from __future__ import annotations
 
 import dataclasses
+import errno
+import os
 from pathlib import Path
 import shutil
 import sqlite3
@@ -39,9 +41,11 @@ import tempfile
 from auv_attitude.bags.common import (BagError, BagInfo, check_type, first_line,
                                       INCOMPLETE_FILE, KEY_COMPLETE, KEY_REASON, KEY_RECOVERY,
                                       PARTIAL_SUFFIX, TopicInfo)
+from mcap.data_stream import RecordBuilder
 from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, DataEnd, Footer, Message, Schema
 from mcap.stream_reader import StreamReader
+from mcap.writer import MCAP0_MAGIC
 
 #: (channel id, bag time ns, CDR bytes), in file order.
 _Raw = tuple[int, int, bytes]
@@ -71,36 +75,41 @@ class _CountingReader:
         return data
 
 
-def _read_mcap(path: Path) -> tuple[dict[int, tuple[str, str]], list[_Raw], int]:
+def _scan_mcap(path: Path, *, keep: bool = True
+               ) -> tuple[dict[int, tuple[str, str]], list[_Raw], list[int], bool]:
     """
-    Read the channels and messages of an mcap file without using its summary.
+    Read the channels and messages of an mcap file from its start, without its summary.
 
     :param path: the .mcap file.
-    :return: (channels {id: (topic, msgtype)}, messages, bytes dropped at the end: the part
-        of a record cut by the end of the file, 0 when the file ends after a whole record).
+    :param keep: keep the message bytes (else each message is ``(channel, time, b'')``).
+    :return: (channels {id: (topic, msgtype)}, messages, the offsets just after each record
+        read whole (the header's first), whether the data section was closed: a DataEnd or
+        Footer record was read).
     :raises BagError: not an mcap file, or records that are corrupt (not merely cut).
     """
-    size = path.stat().st_size
     schemas: dict[int, str] = {}
     channels: dict[int, tuple[str, str]] = {}
     messages: list[_Raw] = []
+    ends: list[int] = []
     with open(path, 'rb') as fh:
         src = _CountingReader(fh)
-        whole = 0  # offset just after the last record read whole
         try:
             for record in StreamReader(src).records:
                 if src.short:  # read up to the end of the file (StreamReader raises there too)
                     break
-                whole = src.pos
+                if not ends or ends[-1] != src.pos:
+                    ends.append(src.pos)
                 if isinstance(record, Schema):
                     schemas[record.id] = record.name
                 elif isinstance(record, Channel):
                     channels[record.id] = (record.topic, schemas.get(record.schema_id, ''))
                 elif isinstance(record, Message):
-                    messages.append((record.channel_id, record.log_time, bytes(record.data)))
+                    messages.append((record.channel_id, record.log_time,
+                                     bytes(record.data) if keep else b''))
                 elif isinstance(record, (DataEnd, Footer)):  # the summary follows: not killed
-                    return channels, messages, 0
+                    return channels, messages, ends, True
         except (EndOfFile, McapError, struct.error, UnicodeDecodeError, ValueError) as err:
+            whole = ends[-1] if ends else 0
             if isinstance(err, EndOfFile) or src.short:
                 pass  # the end of the file cut a record
             elif src.pos <= 8:
@@ -110,10 +119,100 @@ def _read_mcap(path: Path) -> tuple[dict[int, tuple[str, str]], list[_Raw], int]
                 raise BagError(f'bag {path.parent}: {path.name} of this killed recording is '
                                f'corrupt after byte {whole} ({type(err).__name__}: {err})'
                                ) from err
-    if whole < 8:
+    if not ends or ends[0] < 8:
         raise BagError(f'bag {path.parent}: {path.name} is not an mcap file (it has no '
                        'complete mcap header)')
-    return channels, messages, size - whole
+    return channels, messages, ends, False
+
+
+def _read_mcap(path: Path) -> tuple[dict[int, tuple[str, str]], list[_Raw], int]:
+    """
+    Read the channels and messages of an mcap file without using its summary.
+
+    :param path: the .mcap file.
+    :return: (channels {id: (topic, msgtype)}, messages, bytes dropped at the end: the part
+        of a record cut by the end of the file, 0 when the file ends after a whole record or
+        its data section was closed).
+    :raises BagError: not an mcap file, or records that are corrupt (not merely cut).
+    """
+    size = path.stat().st_size
+    channels, messages, ends, closed = _scan_mcap(path)
+    return channels, messages, 0 if closed else size - ends[-1]
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
+
+
+def _has_footer(path: Path) -> bool:
+    """Return whether an mcap file ends with a Footer record and the closing magic."""
+    size = path.stat().st_size
+    if size < 8 + 37:
+        return False
+    with open(path, 'rb') as fh:
+        fh.seek(size - 37)
+        tail = fh.read(37)
+    return tail[:9] == b'\x02\x14' + bytes(7) and tail[-8:] == MCAP0_MAGIC
+
+
+#: What :func:`finish_mcap` appends: DataEnd and a Footer without summary (no CRCs), and the
+#: closing magic; a reader that finds no summary reads the records in order.
+_TAIL = DataEnd(data_section_crc=0), Footer(summary_start=0, summary_offset_start=0,
+                                            summary_crc=0)
+
+
+def finish_mcap(path: Path) -> tuple[int, dict[int, tuple[str, str]], list[_Raw]]:
+    """
+    Close an unfinished mcap file in place so that every mcap reader opens it.
+
+    The part of a record cut by the end of the file is removed, and a DataEnd record, a
+    Footer without summary and the closing magic are appended: seeking readers (rosbags'
+    ``Reader``, ``mcap.reader.make_reader``) then read the records in order.  When the file
+    system refuses the few bytes of the tail (a full disk, a file-size limit), whole records
+    are dropped from the end until it fits.
+
+    :param path: the .mcap file of a killed or failed writer (nothing else may write it).
+    :return: (bytes of records dropped: the cut one and any dropped to make room, the
+        channels and the messages the file holds now, without their bytes).
+    :raises BagError: not an mcap file, corrupt records, or the tail cannot be written even
+        after the header alone.
+    """
+    size = path.stat().st_size
+    channels, messages, ends, closed = _scan_mcap(path, keep=False)
+    if closed:
+        if _has_footer(path):
+            return 0, channels, messages
+        ends = ends[:-1]  # a summary cut short: the DataEnd and all after it are written anew
+    builder = RecordBuilder()
+    for record in _TAIL:
+        record.write(builder)
+    tail = builder.end() + MCAP0_MAGIC
+    fd = os.open(path, os.O_WRONLY)
+    error = None
+    try:
+        for end in reversed(ends):
+            try:
+                os.ftruncate(fd, end)
+                os.lseek(fd, end, os.SEEK_SET)
+                _write_all(fd, tail)
+                os.fsync(fd)
+            except OSError as err:
+                if err.errno not in (errno.EFBIG, errno.ENOSPC, errno.EDQUOT):
+                    raise
+                error = err
+                continue
+            break
+        else:
+            os.ftruncate(fd, ends[-1])
+            raise BagError(f'bag {path.parent}: {path.name} cannot be closed: even the '
+                           f'{len(tail)} bytes of its tail cannot be written '
+                           f'({error.strerror})')
+    finally:
+        os.close(fd)
+    channels, messages, _, _ = _scan_mcap(path, keep=False)
+    return size - end, channels, messages
 
 
 def _read_sqlite(path: Path) -> tuple[dict[int, tuple[str, str]], list[_Raw]]:

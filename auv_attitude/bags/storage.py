@@ -36,17 +36,36 @@ so renaming the directory at close leaves ``metadata.yaml`` right.
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 import sqlite3
 from typing import BinaryIO
 
 from auv_attitude.bags.common import EXTENSIONS, final_name
+from auv_attitude.bags.recovery import finish_mcap
 from mcap.writer import CompressionType, Writer as McapWriter
 from rosbags.interfaces import Connection, ConnectionExtRosbag2, MessageDefinitionFormat
 from rosbags.rosbag2 import CompressionMode, StoragePlugin, Writer, WriterError
 
 #: Messages are gathered into chunks of at most this many bytes between flushes.
 CHUNK_SIZE = 2 ** 20
+
+#: What a storage writer's ``salvage`` returns: ({topic: messages the file holds}, first and
+#: last bag time of them, ns; 0 and 0 without messages).
+Salvaged = tuple[dict[str, int], int, int]
+
+
+def _summed(rows) -> Salvaged:
+    """Return :data:`Salvaged` from (topic, count, first time, last time) rows."""
+    counts: dict[str, int] = {}
+    start, end = None, None
+    for topic, count, t0, t1 in rows:
+        counts[topic] = counts.get(topic, 0) + int(count)
+        if count:
+            start = t0 if start is None else min(start, t0)
+            end = t1 if end is None else max(end, t1)
+    return counts, start or 0, end or 0
+
 
 # The tables of a rosbag2 sqlite3 bag, schema version 4 (message definitions and type hashes),
 # as rosbags' reader and ``ros2 bag`` read them.
@@ -157,6 +176,26 @@ class McapStorage:
         """Close the file as it is (readable as a killed recording)."""
         self._file.close()
 
+    def salvage(self) -> Salvaged:
+        """
+        After a write error: close the file as it is, then finish it so readers open it.
+
+        What the failed write left unwritten is dropped; the record it cut is removed and a
+        footer without summary is appended (:func:`~auv_attitude.bags.recovery.finish_mcap`).
+
+        :return: what the file holds now.
+        :raises BagError: when the file cannot be finished (see ``finish_mcap``).
+        """
+        with contextlib.suppress(OSError, ValueError):  # the failed write's bytes, again
+            self._file.close()
+        _, channels, messages = finish_mcap(self.path)
+        rows = {}
+        for cid, t, _ in messages:
+            topic = channels.get(cid, ('', ''))[0]
+            n, t0, t1 = rows.get(topic, (0, t, t))
+            rows[topic] = (n + 1, min(t0, t), max(t1, t))
+        return _summed((topic, *row) for topic, row in rows.items())
+
 
 class Sqlite3Storage:
     """An sqlite3 storage writer for rosbags' ``Writer`` that can flush."""
@@ -196,6 +235,7 @@ class Sqlite3Storage:
                            (connection.id, connection.topic, connection.msgtype,
                             _serialization(connection), offered_qos_profiles,
                             connection.digest))
+        self._conn.commit()  # a topic is in the file from now on, even if a later write fails
 
     def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
         """
@@ -230,6 +270,23 @@ class Sqlite3Storage:
             self._conn.rollback()
         finally:
             self._conn.close()
+
+    def salvage(self) -> Salvaged:
+        """
+        After a write error: roll the open transaction back, close, count what was committed.
+
+        :return: what the database holds (its committed transactions).
+        """
+        with contextlib.suppress(sqlite3.Error):
+            self.abort()
+        conn = sqlite3.connect(f'file:{self.path}?mode=ro', uri=True)
+        try:
+            return _summed(conn.execute(
+                'SELECT topics.name, COUNT(messages.id), MIN(messages.timestamp), '
+                'MAX(messages.timestamp) FROM messages JOIN topics ON messages.topic_id = '
+                'topics.id GROUP BY topics.name'))
+        finally:
+            conn.close()
 
 
 class RosbagsWriter(Writer):

@@ -28,11 +28,12 @@ import datetime
 import os
 from pathlib import Path
 import shutil
+import sqlite3
 import time
 
-from auv_attitude.bags.common import (BagError, check_type, INCOMPLETE_FILE, KEY_COMPLETE,
-                                      KEY_REASON, METADATA_VERSION, parse_qos, PARTIAL_SUFFIX,
-                                      serialize, STORAGES, TYPESTORE)
+from auv_attitude.bags.common import (BagError, check_type, clip, INCOMPLETE_FILE,
+                                      KEY_COMPLETE, KEY_REASON, METADATA_VERSION, parse_qos,
+                                      PARTIAL_SUFFIX, serialize, STORAGES, TYPESTORE)
 from auv_attitude.bags.storage import McapStorage, PLUGINS, RosbagsWriter, Sqlite3Storage
 
 
@@ -47,6 +48,28 @@ def _now_utc() -> str:
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')
 
 
+def _why(err: BaseException) -> str:
+    """Return the cause of a storage error in a few words, e.g. ``'File too large'``."""
+    seen = err
+    while seen is not None:
+        if isinstance(seen, OSError) and seen.strerror:
+            return seen.strerror
+        if isinstance(seen, sqlite3.Error) and getattr(seen, 'sqlite_errorname', None):
+            return f'{seen} ({seen.sqlite_errorname})'  # sqlite names the kind, not errno
+        seen = seen.__cause__ or seen.__context__
+    return clip(str(err) or type(err).__name__)
+
+
+class _Finished:
+    """Stands for a storage writer that :meth:`BagWriter._salvage` has closed already."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def close(self, version: int, metadata: str) -> None:
+        """Do nothing: the storage file is finished as far as it could be."""
+
+
 class BagWriter:
     """
     Write one rosbag2 bag, crash-safely (a context manager).
@@ -54,6 +77,13 @@ class BagWriter:
     The bag is written into ``<path>.partial/``; :meth:`close` finalises it and renames it to
     ``<path>``.  Leaving a ``with`` block by an exception (KeyboardInterrupt included) closes
     the bag as incomplete, with the exception as the reason.
+
+    A storage error (a full disk, a file-size limit, an I/O error) while writing, flushing or
+    closing ends the recording at once: the bag is closed as far as the file system allows
+    (:meth:`_salvage`: the storage file cut back to what was written whole and finished so
+    that rosbags and mcap readers open it, ``metadata.yaml`` with the real counts, marked
+    incomplete with the reason ``write failed: <cause>``, renamed to ``<path>``), and one
+    :class:`BagError` says so; every later call raises it again (:attr:`failure`).
     """
 
     def __init__(self, path, *, storage: str = 'mcap', overwrite: bool = False,
@@ -85,9 +115,8 @@ class BagWriter:
         if self.partial.exists():
             if not overwrite:
                 raise BagError(f'bag {self.path}: {self.partial} already exists (a recording '
-                               'that was killed, or one still running); read it with '
-                               'read_raw(..., allow_incomplete=True), move it away, or allow '
-                               'overwriting')
+                               'that was killed, or one still running); move it away or '
+                               'allow overwriting (it is readable as an incomplete bag)')
             _remove(self.partial)
         self.storage = storage
         self.overwrite = overwrite
@@ -99,6 +128,8 @@ class BagWriter:
         self._info: dict[str, str] = {}
         self._closed = False
         self._error = None
+        self._failure = ''
+        self._where = self.partial
         self._unflushed = 0
         self._last_flush = time.monotonic()
         self._writer = RosbagsWriter(self.partial, version=METADATA_VERSION,
@@ -110,12 +141,19 @@ class BagWriter:
         # The storage writer that open() made from RosbagsWriter.STORAGE_PLUGINS.
         self._storage: McapStorage | Sqlite3Storage = self._writer.storage
         self._started = _now_utc()
-        self._write_note('being recorded, or its recorder was killed while recording')
+        try:
+            self._write_note('being recorded, or its recorder was killed while recording')
+        except OSError as err:
+            with contextlib.suppress(Exception):
+                self._writer.abort()
+            raise BagError(f'bag {self.path}: cannot write {INCOMPLETE_FILE} in '
+                           f'{self.partial}: {_why(err)}') from err
 
     # -- helpers
 
     def _write_note(self, state: str, reason: str = '') -> None:
-        directory = self.path if self._closed else self.partial
+        directory = self._where
+        finished = (directory / 'metadata.yaml').is_file()
         lines = [
             f'This rosbag2 bag is {state}.',
             '',
@@ -125,9 +163,10 @@ class BagWriter:
         ]
         if reason:
             lines.append(f'reason:   {reason}')
-        if self._closed:
+        if finished:
             lines += ['', 'metadata.yaml is complete and custom_data says '
                       f'{KEY_COMPLETE}: false; read it with',
+                      f'  auv-attitude replay {directory.absolute()} --allow-incomplete',
                       f"  auv_attitude.bags.read_raw('{directory.absolute()}', "
                       'allow_incomplete=True)']
         else:
@@ -138,18 +177,79 @@ class BagWriter:
                 'writing it any more, the recording was killed.  Everything written up to the',
                 f'last flush (at most {self.flush_period:g} s or {self.flush_every} messages '
                 'before the end) is readable with',
+                f'  auv-attitude replay {directory.absolute()} --allow-incomplete',
                 f"  auv_attitude.bags.read_raw('{directory.absolute()}', "
                 'allow_incomplete=True)',
+                'and `auv-attitude recover` copies it into a finished bag that every rosbag2',
+                'reader opens.',
             ]
         tmp = directory / (INCOMPLETE_FILE + '.tmp')
         tmp.write_text('\n'.join(lines) + '\n', encoding='utf-8')
         os.replace(tmp, directory / INCOMPLETE_FILE)
 
+    def _fail(self, doing: str, err: BaseException) -> BagError:
+        """
+        End the recording after a storage error: salvage the bag, remember one error.
+
+        :param doing: what failed, e.g. ``'writing to /imu/data_raw'``.
+        :param err: the storage error.
+        :return: the :class:`BagError` to raise (also raised by every later call).
+        """
+        why = _why(err)
+        self._failure = f'write failed: {why}'
+        try:
+            kept = self._salvage(self._failure)
+            outcome = (f'the bag is closed, marked incomplete, at {self._where} with the '
+                       f'{kept} messages written before')
+        except Exception as second:  # the file system refuses even the salvage
+            outcome = (f'what was flushed stays in {self._where} ({_why(second)}); read it '
+                       'as a killed recording')
+        self._closed = True
+        self._error = BagError(f'bag {self.path}: {doing} failed ({why}); recording stopped: '
+                               f'{outcome}')
+        return self._error
+
+    def _salvage(self, reason: str) -> int:
+        """
+        Close the bag as far as possible after a storage error (see the class docstring).
+
+        :param reason: the incomplete reason written into ``custom_data``.
+        :return: the number of messages the bag keeps.
+        :raises Exception: whatever the file system refuses (the bag then stays
+            ``.partial``, readable as a killed recording).
+        """
+        storage = self._writer.storage
+        if storage is None:  # rosbags' close() got as far as closing the storage
+            storage = self._storage
+            self._writer.storage = storage
+        counts, start, end = storage.salvage()
+        self.counts = {topic: counts.get(topic, 0) for topic in self.types}
+        writer = self._writer
+        writer.counts = {c.id: counts.get(c.topic, 0) for c in writer.connections}
+        writer.min_timestamp, writer.max_timestamp = (start, end) if sum(counts.values()) \
+            else (2 ** 63 - 1, 0)
+        for key, value in self._info.items():
+            writer.set_custom_data(key, value)
+        writer.set_custom_data(KEY_COMPLETE, 'false')
+        writer.set_custom_data(KEY_REASON, reason)
+        writer.storage = _Finished(storage.path)
+        try:
+            writer.close()  # metadata.yaml, with the counts of what the file holds
+            with open(self.partial / 'metadata.yaml', 'rb') as fh:
+                os.fsync(fh.fileno())
+            if not (self.path.exists() or self.path.is_symlink()):  # never over another bag
+                os.rename(self.partial, self.path)
+                self._where = self.path
+        finally:
+            with contextlib.suppress(OSError):
+                self._write_note('closed after a write failure and marked incomplete', reason)
+        return sum(counts.values())
+
     def _check_open(self) -> None:
-        if self._closed:
-            raise BagError(f'bag {self.path} is already closed')
         if self._error is not None:
             raise self._error
+        if self._closed:
+            raise BagError(f'bag {self.path} is already closed')
 
     # -- public API
 
@@ -201,7 +301,7 @@ class BagWriter:
         try:
             self._writer.write(conn, int(t_ns), raw)
         except Exception as err:  # OSError, sqlite3 errors, WriterError
-            raise BagError(f'bag {self.path}: cannot write to {topic}: {err}') from err
+            raise self._fail(f'writing to {topic}', err) from err
         self.counts[topic] += 1
         self._unflushed += 1
         if (self._unflushed >= self.flush_every
@@ -249,14 +349,24 @@ class BagWriter:
             try:
                 self._storage.flush()
             except Exception as err:  # OSError, sqlite3 errors
-                raise BagError(f'bag {self.path}: cannot flush {self.partial}: {err}') from err
+                raise self._fail(f'flushing {self.partial}', err) from err
         self._unflushed = 0
         self._last_flush = time.monotonic()
 
     @property
     def closed(self) -> bool:
-        """Return whether :meth:`close` has run."""
+        """Return True once the bag is closed: by :meth:`close`, or after a storage error."""
         return self._closed
+
+    @property
+    def failure(self) -> str:
+        """Return ``'write failed: <cause>'`` after a storage error, else ``''``."""
+        return self._failure
+
+    @property
+    def location(self) -> Path:
+        """Return where the bag is: ``<path>.partial`` until it is closed and renamed."""
+        return self._where
 
     def close(self, *, complete: bool = True, reason: str = '') -> Path:
         """
@@ -272,10 +382,10 @@ class BagWriter:
         :raises BagError: when finishing the storage or the rename fails (the ``.partial``
             directory is then left, marked incomplete).
         """
-        if self._closed:
-            return self.path
         if self._error is not None:
             raise self._error
+        if self._closed:
+            return self.path
         if not complete and not reason:
             reason = 'closed as incomplete by the writer'
         for key, value in self._info.items():
@@ -288,10 +398,7 @@ class BagWriter:
                 with open(f, 'rb') as fh:
                     os.fsync(fh.fileno())
         except Exception as err:  # OSError, sqlite3 errors, WriterError
-            with contextlib.suppress(Exception):  # the storage may be closed already
-                self._writer.abort()
-            self._error = BagError(f'bag {self.path}: finishing {self.partial} failed: {err}')
-            raise self._error from err
+            raise self._fail(f'finishing {self.partial}', err) from err
         try:
             if complete:
                 (self.partial / INCOMPLETE_FILE).unlink()
@@ -306,6 +413,7 @@ class BagWriter:
         except OSError as err:
             raise BagError(f'bag {self.path}: renaming {self.partial} failed: {err}') from err
         self._closed = True
+        self._where = self.path
         if not complete:
             self._write_note('closed but marked incomplete', reason)
         return self.path
@@ -316,6 +424,8 @@ class BagWriter:
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         """Close the bag; as incomplete when an exception leaves the block."""
+        if self._error is not None and exc_type is None:
+            raise self._error  # a storage error that the block caught must not pass unseen
         if self._closed:
             return False
         if exc_type is None:

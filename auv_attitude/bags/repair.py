@@ -1,0 +1,70 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Copy an incomplete recording into a finished bag that every rosbag2 reader opens.
+
+A killed recorder (SIGKILL, power loss) leaves ``<name>.partial/`` without ``metadata.yaml``
+and an mcap file without summary or footer, which rosbags' ``Reader`` and the ``mcap`` package's
+seeking reader cannot open (only :func:`~auv_attitude.bags.read_raw` with ``allow_incomplete``
+reads it, through :mod:`auv_attitude.bags.recovery`).  The recording itself is never changed:
+:func:`recover_bag` writes what it holds into a new bag, closed by
+:class:`~auv_attitude.bags.BagWriter` and marked incomplete (``auv_attitude.complete: false``,
+the reason saying where it was recovered from and what was dropped).  The publishers' offered QoS
+profiles of the recording are not carried over (``ros2 bag play`` then offers its defaults).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+import shutil
+
+from auv_attitude.bags.common import BagInfo, KEY_COMPLETE, KEY_REASON, KEY_RECOVERY
+from auv_attitude.bags.reader import bag_info, read_raw
+from auv_attitude.bags.writer import BagWriter
+
+
+def recover_bag(source, out, *, storage: str | None = None) -> BagInfo:
+    """
+    Write every message an incomplete (or any) bag holds into a new, finished bag.
+
+    :param source: the recording: a ``.partial`` directory, a bag marked incomplete, or any bag.
+    :param out: the new bag directory (must not exist).
+    :param storage: ``'mcap'`` or ``'sqlite3'`` (default: the recording's).
+    :return: the new bag's description (as :func:`bag_info` reads it back).
+    :raises BagError: an unreadable recording, an existing output, or an output that cannot
+        be written (what was made of it is removed).
+    """
+    info = bag_info(source, allow_incomplete=True)
+    writer = BagWriter(out, storage=storage or info.storage)
+    reason = info.custom.get(KEY_REASON, '') or ('complete' if info.complete else 'incomplete')
+    note = info.custom.get(KEY_RECOVERY, '')
+    try:
+        with writer:
+            for topic, ti in sorted(info.topics.items()):
+                writer.add_topic(topic, ti.msgtype)
+            for topic, _, t_ns, raw in read_raw(info.path, allow_incomplete=True):
+                writer.write(topic, t_ns, raw)
+            for key, value in info.custom.items():
+                if key not in (KEY_COMPLETE, KEY_REASON):
+                    writer.set_info(key, value)
+            writer.set_info('auv_attitude.recovered_from', str(Path(info.path).absolute()))
+            writer.close(complete=False, reason=f'recovered from {info.path}: '
+                         + (note or reason))
+    except BaseException:
+        for made in (writer.path, writer.partial):  # neither existed: BagWriter refuses that
+            if made.is_dir():
+                shutil.rmtree(made, ignore_errors=True)
+        raise
+    return bag_info(writer.path, allow_incomplete=True)
