@@ -37,7 +37,9 @@ everything the source announced) and the rest are shut down.  The run folder hol
 (the parameter files the nodes got), ``logs/`` (one log per process) and ``summary.txt``.
 
 Any node exiting with an error, a time-out, or Ctrl-C stops every process (SIGINT, SIGTERM,
-SIGKILL in turn) and returns non-zero, naming the node and the last lines of its log.
+SIGKILL in turn) and returns non-zero, naming the node and the last lines of its log.  A
+recorder that failed to write (a full disk, a file-size limit) does not void the evaluation: the
+table is printed with the recorder's failure named under it, and the run returns 4.
 """
 
 from __future__ import annotations
@@ -219,7 +221,9 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
     :param plots: PNGs in the report.
     :param timeout: give up after this many seconds.
     :return: 0 on success, 1 when a node failed or the time ran out, 3 when the run completed
-        but messages were lost.
+        but messages were lost, 4 when the evaluation completed (its table is printed) but the
+        recorder failed (a write error such as a full disk: the bag holds what was written
+        before it, marked incomplete).
     """
     from auv_attitude import report
     run_dir = Path(run_dir)
@@ -289,12 +293,22 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
                              f'published no diagnostics (final counters) within '
                              f'{FINAL_DIAGNOSTICS_TIMEOUT:g} s after the evaluator ended')
             group.stop('bag_recorder')
-            if group.procs['bag_recorder'].returncode != 0:
-                return _fail(group, 'bag_recorder', 'failed while closing the bag')
+            recorder = _recorder_failure(group)
         except KeyboardInterrupt:
             print('auv-attitude: interrupted; stopping every process', file=sys.stderr)
             raise
-    return _summarise(run_dir, methods, source, report)
+    return _summarise(run_dir, methods, source, report, recorder_failure=recorder)
+
+
+def _recorder_failure(group: ProcessGroup) -> str:
+    """Return '' when the recorder exited with 0, else one line: its code and its last word."""
+    code = group.procs['bag_recorder'].returncode
+    if code == 0:
+        return ''
+    lines = group.log_tail('bag_recorder', lines=40).splitlines()
+    said = [line for line in lines if line.startswith('bag_recorder: FAILED')]
+    last = said[-1] if said else (lines[-1] if lines else 'no output')
+    return f'bag_recorder failed (exit code {code}): {last}'
 
 
 def unrecorded_estimates(bag_counts: dict, report_counts: dict) -> list[str]:
@@ -321,21 +335,32 @@ def unrecorded_estimates(bag_counts: dict, report_counts: dict) -> list[str]:
     return out
 
 
-def _summarise(run_dir: Path, methods, source: Source, report) -> int:
+def _summarise(run_dir: Path, methods, source: Source, report, *,
+               recorder_failure: str = '') -> int:
     """Print the table and the recording counts; write summary.txt; return the exit code."""
     from auv_attitude import bags
     rep = report.load_report(run_dir / 'report' / 'report.json')
-    info = bags.bag_info(run_dir / 'bag', allow_incomplete=True)
     lines = [report.format_table(rep), '']
-    lost = []
-    lines.append(f'bag {info.path} ({info.storage}): '
-                 f'{"complete" if info.complete else "INCOMPLETE"}; '
-                 f'{sum(t.count for t in info.topics.values())} messages on '
-                 f'{len(info.topics)} topics')
-    if not info.complete:
-        lost.append(f'bag marked incomplete: {info.custom.get("auv_attitude.reason", "")}')
-    lost += unrecorded_estimates({t: i.count for t, i in info.topics.items()},
-                                 rep.get('counts', {}))
+    lost = [recorder_failure] if recorder_failure else []
+    bag = run_dir / 'bag'
+    if not bag.exists() and bag.with_name('bag' + bags.PARTIAL_SUFFIX).is_dir():
+        bag = bag.with_name('bag' + bags.PARTIAL_SUFFIX)
+    try:
+        info = bags.bag_info(bag, allow_incomplete=True)
+    except bags.BagError as err:
+        lines.append(f'bag {bag}: UNREADABLE ({err})')
+        lost.append('the bag cannot be read')
+        info = None
+    if info is not None:
+        lines.append(f'bag {info.path} ({info.storage}): '
+                     f'{"complete" if info.complete else "INCOMPLETE"}; '
+                     f'{sum(t.count for t in info.topics.values())} messages on '
+                     f'{len(info.topics)} topics')
+        if not info.complete:
+            lost.append(f'bag marked incomplete: {info.custom.get("auv_attitude.reason", "")}')
+        if not recorder_failure:  # else the bag ends at the failure, which says it all
+            lost += unrecorded_estimates({t: i.count for t, i in info.topics.items()},
+                                         rep.get('counts', {}))
     for name, counts in rep.get('counts', {}).items():
         if any(counts.get(k) for k in PROBLEM_COUNTS):
             lost.append(f'{name}: ' + ', '.join(f'{counts[k]} {k}' for k in PROBLEM_COUNTS
@@ -345,6 +370,9 @@ def _summarise(run_dir: Path, methods, source: Source, report) -> int:
     if lost:
         lines += ['WARNING: this run lost or could not match messages:'] + lost
     text = '\n'.join(lines)
-    (run_dir / 'summary.txt').write_text(text + '\n')
-    print(text)
-    return 3 if lost else 0
+    print(text, flush=True)
+    try:
+        (run_dir / 'summary.txt').write_text(text + '\n')
+    except OSError as err:  # the disk that failed the recorder may fail this too
+        print(f'auv-attitude: summary.txt not written ({err.strerror})', file=sys.stderr)
+    return 4 if recorder_failure else 3 if lost else 0

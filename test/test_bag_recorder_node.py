@@ -80,10 +80,22 @@ def log(group: ProcessGroup, name: str) -> str:
         return ''
 
 
+#: Runs argv[2:] with files limited to argv[1] bytes (a longer write returns EFBIG).
+FILE_SIZE_LIMIT = (
+    'import os, resource, signal, sys\n'
+    'signal.signal(signal.SIGXFSZ, signal.SIG_IGN)\n'
+    'resource.setrlimit(resource.RLIMIT_FSIZE, (int(sys.argv[1]),) * 2)\n'
+    'os.execv(sys.argv[2], sys.argv[2:])\n')
+
+
 def start(group: ProcessGroup, out: Path, *, storage: str = 'mcap', duration: float,
-          real_time_factor: float, recorder_args: tuple = ()) -> None:
+          real_time_factor: float, recorder_args: tuple = (),
+          file_size_limit: int | None = None) -> None:
     """Start the recorder, wait for its start line, then start launch_sim."""
-    group.start('bag_recorder', node_command('bag_recorder') + [
+    command = node_command('bag_recorder')
+    if file_size_limit is not None:
+        command = [sys.executable, '-c', FILE_SIZE_LIMIT, str(file_size_limit), *command]
+    group.start('bag_recorder', command + [
         '--ros-args', '--params-file', str(config_file('bag_recorder.yaml')),
         '-p', f'output:={out}', '-p', f'storage:={storage}', *recorder_args])
     wait_for(lambda: 'bag_recorder: recording into' in log(group, 'bag_recorder') or
@@ -203,6 +215,37 @@ def test_sigkill_leaves_a_partial_bag_readable_with_allow_incomplete(tmp_path):
     stamps = imu_stamps(partial, allow_incomplete=True)
     assert len(stamps) >= seen > 0
     assert stamps == [k * 10_000_000 for k in range(len(stamps))]
+
+
+def test_a_write_failure_stops_the_recording_at_once_in_one_line(tmp_path):
+    """Check a file-size limit: one error line, the bag closed with the cause, exit code 1."""
+    out = tmp_path / 'bag'
+    with ProcessGroup(tmp_path / 'logs') as group:
+        start(group, out, duration=10.0, real_time_factor=0.0, file_size_limit=400 * 1024)
+        assert group.wait('launch_sim', timeout=60.0) == 0, log(group, 'launch_sim')
+        # It still counts what it receives, so it still knows when the run is over.
+        wait_for(lambda: 'end marker seen and all' in log(group, 'bag_recorder'), 20.0,
+                 'the recorder to count everything the marker announces')
+        # The bag was closed at the failure, long before the stop.
+        assert (out / 'metadata.yaml').is_file()
+        group.stop('bag_recorder')
+        assert group.procs['bag_recorder'].returncode == 1
+        text = log(group, 'bag_recorder')
+    assert 'Traceback' not in text and 'OSError' not in text, text
+    errors = [line for line in text.splitlines() if line.startswith('[ERROR]')]
+    assert len(errors) == 1 and '(File too large); recording stopped' in errors[0], text
+    assert 'bag_recorder: FAILED: write failed: File too large; recording stopped there: ' \
+        f'{out} (marked incomplete) keeps ' in text
+    info = bags.bag_info(out, allow_incomplete=True)
+    assert not info.complete and info.custom[bags.KEY_REASON] == 'write failed: File too large'
+    note = (out / bags.INCOMPLETE_FILE).read_text()
+    assert 'write failure' in note and 'killed' not in note
+    count = info.topics['/imu/data_raw'].count
+    assert 0 < count < 1001
+    assert imu_stamps(out, allow_incomplete=True) == [k * 10_000_000 for k in range(count)]
+    from rosbags.rosbag2 import Reader
+    with Reader(out) as reader:
+        assert sum(1 for _ in reader.messages()) == info.message_count
 
 
 def spin_until(executor, predicate, timeout: float) -> bool:

@@ -22,6 +22,7 @@ estimators, the evaluator and the recorder as separate ROS processes.
 import json
 import os
 from pathlib import Path
+import resource
 import signal
 import subprocess
 import sys
@@ -221,3 +222,33 @@ def test_ctrl_c_stops_every_process_and_marks_the_bag_incomplete(tmp_path):
     ns = np.array([s.sec * 1_000_000_000 + s.nanosec for s in stamps])
     assert ns.size == info.topics['/imu/data_raw'].count
     assert np.all(np.diff(ns) == 10_000_000), np.flatnonzero(np.diff(ns) != 10_000_000)
+
+
+def _file_size_limit(nbytes: int):
+    """Return a preexec_fn: files may grow to nbytes; a longer write returns EFBIG."""
+    def limit() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, nbytes))
+    return limit
+
+
+def test_a_recorder_that_cannot_write_leaves_the_table_and_is_named(tmp_path):
+    """Check `run` under a file-size limit: the RMS table, the recorder's cause, exit 4."""
+    proc = subprocess.run(
+        [sys.executable, '-m', 'auv_attitude.cli', 'run', '--duration', '10', '--methods',
+         'weighted', '--no-plots', '--runs-dir', str(tmp_path), '--name', 'small'],
+        cwd=ROOT, capture_output=True, text=True, timeout=240,
+        preexec_fn=_file_size_limit(512 * 1024))
+    out, err = proc.stdout, proc.stderr
+    assert proc.returncode == 4, out + err
+    assert 'Traceback' not in out + err
+    rows = [line.split() for line in out.splitlines() if line.startswith('weighted ')]
+    assert rows and rows[0][4] == '1001', out  # the table the evaluator measured
+    assert 'bag_recorder failed (exit code 1): bag_recorder: FAILED: write failed: File too ' \
+        'large' in out
+    run_dir = tmp_path / 'small'
+    assert (run_dir / 'summary.txt').read_text() in out + '\n'
+    info = bags.bag_info(run_dir / 'bag', allow_incomplete=True)
+    assert info.custom[bags.KEY_REASON] == 'write failed: File too large'
+    assert 'killed' not in (run_dir / 'bag' / bags.INCOMPLETE_FILE).read_text()
+    assert not processes_mentioning(str(run_dir)), 'processes left running'

@@ -54,7 +54,15 @@ from the middleware and no write into the file is cut short),
 marked complete or not by the rule above, and print one line with the final path and counts;
 the exit code is 1 if the bag could not be closed.  After SIGKILL the ``<output>.partial``
 directory remains, with ``INCOMPLETE.txt``; what was flushed (every ``flush_period``) is
-readable with ``bags.read_raw(..., allow_incomplete=True)``.
+readable with ``bags.read_raw(..., allow_incomplete=True)`` (``auv-attitude replay
+--allow-incomplete``), and ``auv-attitude recover`` copies it into a finished bag.
+
+Write failure: a storage error (a full disk, a file-size limit, an I/O error) ends the recording
+at once.  The bag writer closes the bag as far as the file system allows (what was written
+whole, marked incomplete with ``write failed: <cause>``, readable by rosbags and mcap readers)
+and the recorder logs one error line; it keeps counting what it receives (the end marker and the
+counts still say when the run is over) but writes nothing more, and at the stop it prints
+``bag_recorder: FAILED: write failed: <cause>; ...`` and exits with 1.
 
 Parameters (:class:`~auv_attitude.ros.node_params.RecorderParams`, all read-only, documented
 with their defaults in ``config/bag_recorder.yaml``): ``output`` (required), ``overwrite``,
@@ -237,8 +245,7 @@ class BagRecorder(Node):
                     self._add_to_bag(topic)
                 self.writer.write(topic.name, t_ns, raw)
             except bags.BagError as err:
-                self.problems['write'] = f'writing failed ({err})'
-                self.get_logger().error(str(err), throttle_duration_sec=5.0)
+                self._write_error(err)
         if self.marker_seen and not self.all_received_logged and self._missing() == {}:
             self.all_received_logged = True
             self.get_logger().info(
@@ -358,8 +365,22 @@ class BagRecorder(Node):
             try:
                 self.writer.flush()
             except bags.BagError as err:
-                self.problems['write'] = f'writing failed ({err})'
-                self.get_logger().error(str(err), throttle_duration_sec=5.0)
+                self._write_error(err)
+
+    def _write_error(self, err: bags.BagError) -> None:
+        """
+        Record a failed write: a storage error ends the recording at once, with one line.
+
+        The bag writer has then closed the bag as far as it could (marked incomplete with
+        ``write failed: <cause>``); the recorder keeps counting what it receives, writes
+        nothing more, and exits with 1 at the stop.
+        """
+        if self.writer is not None and self.writer.failure:
+            self.problems['write'] = self.writer.failure
+            self.get_logger().error(f'bag_recorder: {err}; still counting, not recording')
+        else:
+            self.problems['write'] = f'writing failed ({err})'
+            self.get_logger().error(str(err), throttle_duration_sec=5.0)
 
     def _publish_diagnostics(self) -> None:
         complete, reason = self.status()
@@ -374,7 +395,7 @@ class BagRecorder(Node):
             status.level, status.message = DiagnosticStatus.WARN, reason
         else:
             status.level, status.message = DiagnosticStatus.OK, 'recording'
-        values = {'bag': str(self.writer.partial if self.writer else ''),
+        values = {'bag': str(self.writer.location if self.writer else ''),
                   'marker_samples': '' if self.marker_samples is None else self.marker_samples,
                   **self.counts()}
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
@@ -416,7 +437,7 @@ class BagRecorder(Node):
 
         :return: the final bag path, or None when there was no bag or closing failed.
         """
-        if self.writer is None or self.writer.closed:
+        if self.writer is None or (self.writer.closed and not self.writer.failure):
             return self.final_path
         try:
             drained = self.drain()
@@ -427,6 +448,13 @@ class BagRecorder(Node):
         writer, self.writer = self.writer, None
         complete, reason = self.status()
         counts = self.counts()
+        if writer.failure:  # closed by the bag writer when the storage failed
+            self.close_error = writer.failure
+            kept = sum(writer.counts.values())
+            print(f'bag_recorder: FAILED: {writer.failure}; recording stopped there: '
+                  f'{writer.location} (marked incomplete) keeps {kept} of the '
+                  f'{sum(counts.values())} messages received', file=sys.stderr, flush=True)
+            return None
         try:
             for topic in self.topics.values():
                 if topic.record and not topic.in_bag:
@@ -484,7 +512,7 @@ def spin_until_stopped(node: Node, period: float = 0.1) -> None:
 
 
 def main(args=None) -> int:
-    """Record until Ctrl-C or an external shutdown; exit 1 if the bag could not be closed."""
+    """Record until Ctrl-C or an external shutdown; exit 1 if the bag failed or did not close."""
     nodes = []
 
     def factory() -> BagRecorder:
