@@ -21,33 +21,125 @@ The ``auv-attitude`` command.
 ``auv-attitude bench``      time of the batched estimators and speed-up over a plain Python loop
 ``auv-attitude import``     a real IMU log (BROAD HDF5 or CSV) as a bag that replay reads
 ``auv-attitude realdata``   every method and public peers scored on real recordings, BROAD's way
+``auv-attitude recover``    a killed recording copied into a finished bag (marked incomplete)
+
+Exit codes: 0 done; 2 a usage error, a refused path or a bad input, reported in one line
+before any work; 1 a failure while working; ``run`` also 3 (it completed but lost or could not
+match messages) and 4 (the evaluation completed and its table is printed, but the recorder
+failed: a full disk, a file-size limit); 130 Ctrl-C.
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime
+import math
+import os
 from pathlib import Path
 import sys
 import tempfile
 import time
 
 from auv_attitude.core.estimators import METHODS
-from auv_attitude.core.params import ConfigError, load_parameter_file
+from auv_attitude.core.params import ConfigError, load_parameter_file, shown
+from auv_attitude.outputs import check_output, input_paths, OutputError
 from auv_attitude.ros import graph
 
 DEFAULT_RUNS_DIR = Path('runs')
+#: What an offline replay writes into --out (``--force`` replaces only a folder of these).
+REPLAY_ENTRIES = ('bag', 'bag.partial', 'report')
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (and exit code 2)."""
+
+    def error(self, message: str):
+        """Print ``<prog>: error: <message>`` and exit with 2."""
+        self.exit(2, f'{self.prog}: error: {message} (see {self.prog} --help)\n')
+
+
+def _integer(low: int, high: int | None = None):
+    """Return an argparse type: an integer in [low, high]."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{shown(text)} is not an integer') from None
+        if value < low or (high is not None and value > high):
+            limits = f'>= {low}' if high is None else f'in [{low}, {high}]'
+            raise argparse.ArgumentTypeError(f'{value} is not {limits}')
+        return value
+    return parse
+
+
+def _number(low: float, *, strict: bool):
+    """Return an argparse type: a finite number > low (strict) or >= low."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{shown(text)} is not a number') from None
+        if not math.isfinite(value) or (value <= low if strict else value < low):
+            raise argparse.ArgumentTypeError(
+                f'{shown(text)} is not a finite number {">" if strict else ">="} {low:g}')
+        return value
+    return parse
+
+
+_POSITIVE = _integer(1)
+_SEED = _integer(0)
+_SECONDS = _number(0.0, strict=True)
+_NONNEGATIVE = _number(0.0, strict=False)
+
+
+def _available_memory() -> int | None:
+    """Return the bytes this process can still allocate (MemAvailable, cgroup limit), or None."""
+    found = []
+    try:
+        for line in Path('/proc/meminfo').read_text().splitlines():
+            if line.startswith('MemAvailable:'):
+                found.append(int(line.split()[1]) * 1024)
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        limit = Path('/sys/fs/cgroup/memory.max').read_text().strip()
+        used = Path('/sys/fs/cgroup/memory.current').read_text().strip()
+        if limit.isdigit() and used.isdigit():
+            found.append(int(limit) - int(used))
+    except OSError:
+        pass
+    return min(found) if found else None
+
+
+def _gib(n: float) -> str:
+    for unit, size in (('TiB', 2 ** 40), ('GiB', 2 ** 30), ('MiB', 2 ** 20)):
+        if n >= size:
+            return f'{n / size:.1f} {unit}'
+    return f'{n / 2 ** 20:.2f} MiB'
+
+
+def _check_memory(need: int, what: str) -> None:
+    """Refuse a computation whose arrays would not fit in the memory available now."""
+    have = _available_memory()
+    if have is not None and need > have:
+        raise OutputError(f'{what} needs about {_gib(need)} of memory for its arrays; this '
+                          f'machine has {_gib(have)} available: use fewer runs')
 
 
 def _stamp() -> str:
     return datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
 
 
-def _run_dir(base: Path, name: str | None, prefix: str = 'run') -> Path:
+def _run_path(base: Path, name: str | None, *, prefix: str = 'run', inputs=(),
+              option: str = '--runs-dir') -> Path:
+    """Check a run folder ``base/name`` before any work (refused: one OutputError line)."""
+    if name is not None and (not name or name in ('.', '..') or '/' in name):
+        raise OutputError(f'--name {shown(name)}: expected a folder name (no /, not . or ..)')
+    check_output(option, base, kind='folder', inputs=inputs, may_exist=True)
     path = base / (name or f'{prefix}-{_stamp()}')
-    if path.exists():
-        raise SystemExit(f'auv-attitude: {path} exists; choose another --name')
-    path.mkdir(parents=True)
+    if os.path.lexists(path):
+        raise OutputError(f'{path} exists; choose another --name')
+    check_output(option, path, kind='folder', inputs=inputs)
     return path
 
 
@@ -62,7 +154,7 @@ def _methods(text: str) -> tuple:
     methods = tuple(m.strip() for m in text.split(',') if m.strip())
     unknown = [m for m in methods if m not in METHODS]
     if unknown or not methods or len(set(methods)) != len(methods):
-        raise ConfigError(f'--methods {text!r}: expected distinct names among '
+        raise ConfigError(f'--methods {shown(text)}: expected distinct names among '
                           f'{", ".join(METHODS)}')
     return methods
 
@@ -79,11 +171,13 @@ def cmd_run(args) -> int:
     extra = {} if args.duration is None else {'scenario.duration': args.duration}
     flat.update(extra)
     LaunchConfig.from_flat(flat)  # validate everything before starting anything
-    from_mapping(LaunchSimParams, flat, strict=False)
-    from_mapping(PacingParams, flat, strict=False)
+    from_mapping(LaunchSimParams, {**flat, 'seed': args.seed}, strict=False)
+    from_mapping(PacingParams, {**flat, 'real_time_factor': args.real_time_factor},
+                 strict=False)
     est_path, _ = _estimator_params(args.config_estimator)
     methods = _methods(args.methods)
-    run_dir = _run_dir(args.runs_dir, args.name)
+    run_dir = _run_path(args.runs_dir, args.name, inputs=input_paths(cfg_path, est_path))
+    run_dir.mkdir(parents=True)
     print(f'auv-attitude run: {run_dir} (launch_sim seed {args.seed}, real_time_factor '
           f'{args.real_time_factor:g}; estimators {", ".join(methods)})', flush=True)
     source = sim_source(config=cfg_path, seed=args.seed,
@@ -97,6 +191,9 @@ def cmd_replay(args) -> int:
     from auv_attitude import bags
     try:
         return _replay_live(args) if args.live else _replay_offline(args)
+    except bags.IncompleteBagError as err:
+        print(f'auv-attitude replay: {err.hint()}', file=sys.stderr)
+        return 2
     except bags.BagError as err:
         print(f'auv-attitude replay: {err}', file=sys.stderr)
         return 2
@@ -115,18 +212,19 @@ def _replay_offline(args) -> int:
     for item in args.param:
         name, sep, value = item.partition('=')
         if not sep:
-            raise ConfigError(f'-p {item!r}: expected name=value')
+            raise ConfigError(f'-p {shown(item)}: expected name=value')
         flat[name.strip()] = yaml.safe_load(value)
     if args.method:
         flat['method'] = args.method
     params = load_estimator_params(flat)
     guard = from_mapping(GuardParams, flat, prefix='input.')
     node_params = from_mapping(EstimatorNodeParams, flat, prefix='node.')
-    out = args.out or args.runs_dir / f'replay-{_stamp()}'
-    if out.exists() and not args.force:
-        print(f'auv-attitude replay: {out} exists; choose another --out or pass --force',
-              file=sys.stderr)
-        return 2
+    inputs = input_paths(args.bag, path)
+    if args.out is None:
+        out = _run_path(args.runs_dir, None, prefix='replay', inputs=inputs)
+    else:
+        out = check_output('--out', args.out, kind='folder', inputs=inputs, force=args.force,
+                           replaceable=REPLAY_ENTRIES)
     result = replay_offline(args.bag, out, params=params, guard=guard, node_params=node_params,
                             namespace=args.namespace or '', imu_topic=args.imu_topic,
                             truth_topic=args.truth_topic, storage=args.storage,
@@ -148,15 +246,20 @@ def _replay_live(args) -> int:
     from auv_attitude.pipeline import bag_source, run_pipeline
     from auv_attitude.ros.recording import load_recording
     from auv_attitude.runner import ProcessGroup
+    if args.with_graph:  # the arguments and the output first, then the bag, then processes
+        est_path, _ = _estimator_params(args.config_estimator)
+        methods = _methods(args.methods)
+        inputs = input_paths(args.bag, est_path)
+        if args.out is not None:
+            run_dir = check_output('--out', args.out, kind='folder', inputs=inputs)
+        else:
+            run_dir = _run_path(args.runs_dir, None, prefix='replay-live', inputs=inputs)
     rec = load_recording(args.bag, imu_topic=args.imu_topic, truth_topic=args.truth_topic,
                          allow_incomplete=args.allow_incomplete)  # check before any process
     source = bag_source(bag=args.bag, real_time_factor=args.rate, imu_topic=args.imu_topic,
                         truth_topic=rec.truth_topic or '', allow_incomplete=args.allow_incomplete)
     if args.with_graph:
-        est_path, _ = _estimator_params(args.config_estimator)
-        methods = _methods(args.methods)
-        run_dir = (_run_dir(args.out.parent, args.out.name) if args.out is not None
-                   else _run_dir(args.runs_dir, None, prefix='replay-live'))
+        run_dir.mkdir(parents=True)
         print(f'auv-attitude replay --live: {args.bag} -> {run_dir}', flush=True)
         return run_pipeline(run_dir, source, methods=methods, estimator_config=est_path,
                             storage=args.storage, plots=not args.no_plots,
@@ -178,11 +281,16 @@ def cmd_plot(args) -> int:
     import numpy as np
 
     from auv_attitude import plots
+    from auv_attitude.core import montecarlo
     from auv_attitude.core.dataset import make_launch_data
-    _, config = _launch_config(args.config)
+    cfg_path, config = _launch_config(args.config)
+    out = _figure_folder('--out', Path(args.out), inputs=input_paths(cfg_path),
+                         force=args.force)
+    samples = _samples(config, args.rate_hz)
+    _check_memory(montecarlo.memory_estimate(args.runs, samples, methods=()),
+                  f'plot --runs {args.runs} ({samples} samples per run)')
     t0 = time.monotonic()
     data = make_launch_data(config, rate_hz=args.rate_hz, runs=args.runs, seed=args.seed)
-    out = Path(args.out)
     written = [
         plots.figure_euler(data.t, data.euler[0], out / 'fig2_euler_true.png'),
         plots.figure_accel(data.t, data.f_true[0], data.f_meas, out / 'fig3_accel.png'),
@@ -194,6 +302,32 @@ def cmd_plot(args) -> int:
     for path in written:
         print(f'  wrote {path}')
     return 0
+
+
+def _distinct_outputs(outputs: dict) -> None:
+    """Refuse two output options that name the same path, or one inside the other."""
+    given = [(k, Path(os.path.realpath(v)), v) for k, v in outputs.items() if v is not None]
+    for i, (a, pa, va) in enumerate(given):
+        for b, pb, vb in given[i + 1:]:
+            if pa == pb or pa in pb.parents or pb in pa.parents:
+                raise OutputError(f'{a} {va} and {b} {vb} overlap (the same path, or one '
+                                  'inside the other); give them separate paths')
+
+
+def _figure_folder(option: str, path: Path, *, inputs, force: bool) -> Path:
+    """Check a folder of figures: new, empty, or (with --force) one whose PNGs are replaced."""
+    try:
+        empty = path.is_dir() and not any(path.iterdir())
+    except OSError:
+        empty = False
+    return check_output(option, path, kind='folder', inputs=inputs, force=force,
+                        may_exist=path.is_dir() and (empty or force))
+
+
+def _samples(config, rate_hz: float) -> int:
+    """Check the IMU rate against the launch (ConfigError) and return the samples per run."""
+    from auv_attitude.core import vehicle
+    return vehicle.sample_count(config.scenario, rate_hz)
 
 
 def _estimator_params(path: Path | None):
@@ -223,22 +357,28 @@ def cmd_montecarlo(args) -> int:
     """Run N launches and all estimators; print Table 2; write json, plots, npz."""
     from auv_attitude import montecarlo_report
     from auv_attitude.core import montecarlo
-    targets = [p for p in (args.json, args.export) if p is not None]
-    if args.json is not None and args.export is not None and (
-            args.json.resolve() == args.export.resolve()):
-        print('auv-attitude montecarlo: --json and --export name the same file', file=sys.stderr)
-        return 2
-    existing = [p for p in targets if p.exists()]
-    if existing and not args.force:
-        print(f'auv-attitude montecarlo: {", ".join(map(str, existing))} already exists; '
-              'pass --force to overwrite', file=sys.stderr)
-        return 1
-    if args.runs < 1:
-        print('auv-attitude montecarlo: --runs must be >= 1', file=sys.stderr)
-        return 2
     sim_path, config = _launch_config(args.config_sim)
     est_path, params = _estimator_params(args.config_estimator)
     config = _with_duration(config, args.duration)
+    inputs = input_paths(sim_path, est_path)
+    _distinct_outputs({'--json': args.json, '--export': args.export, '--plots': args.plots})
+    for option in ('--json', '--export'):
+        if getattr(args, option[2:]) is not None:
+            check_output(option, getattr(args, option[2:]), kind='file', inputs=inputs,
+                         force=args.force)
+    if args.plots is not None:
+        _figure_folder('--plots', args.plots, inputs=inputs, force=args.force)
+    samples = _samples(config, args.rate_hz)
+    readings = 2 if args.noise_reading == 'both' else 1
+    if args.budget_runs is not None and not args.budget:
+        raise OutputError('--budget-runs is given without --budget; add --budget or drop it')
+    budget_runs = (args.runs if args.budget_runs is None else args.budget_runs) if args.budget \
+        else 0
+    _check_memory(montecarlo.memory_estimate(args.runs, samples, readings=readings,
+                                             budget_runs=budget_runs),
+                  f'montecarlo --runs {args.runs} ({samples} samples per run, '
+                  f'{len(montecarlo.DEFAULT_METHODS)} estimators, {readings} noise '
+                  f'reading{"s" if readings > 1 else ""})')
     say = _progress('montecarlo')
     # The readings of Table 1's random noise to run; the first is the primary one (JSON top
     # level, --export): with 'both', the one the config's gyro uses.
@@ -265,7 +405,6 @@ def cmd_montecarlo(args) -> int:
     extra = {'config_files': {'launch_sim': str(sim_path), 'attitude_estimator': str(est_path)},
              'duration_override_s': args.duration}
     if args.budget:
-        budget_runs = args.budget_runs or args.runs
         for reading, cfg in configs.items():
             budgets[reading] = montecarlo.error_budget(
                 cfg, params, runs=budget_runs, seed=args.seed, rate_hz=args.rate_hz,
@@ -304,9 +443,17 @@ def cmd_bench(args) -> int:
     """Time the batched estimators and their speed-up over the plain Python loop."""
     from auv_attitude import montecarlo_report
     from auv_attitude.core import montecarlo
-    _, config = _launch_config(args.config_sim)
-    _, params = _estimator_params(args.config_estimator)
+    sim_path, config = _launch_config(args.config_sim)
+    est_path, params = _estimator_params(args.config_estimator)
     config = _with_duration(config, args.duration)
+    if args.json is not None:
+        check_output('--json', args.json, kind='file', inputs=input_paths(sim_path, est_path),
+                     force=args.force)
+    samples = _samples(config, args.rate_hz)
+    # One method's output at a time, the next allocated before the last is freed: two alive.
+    _check_memory(montecarlo.memory_estimate(args.runs, samples,
+                                             methods=montecarlo.DEFAULT_METHODS[:2]),
+                  f'bench --runs {args.runs} ({samples} samples per run)')
     bench = montecarlo.benchmark(config, params, runs=args.runs, seed=args.seed,
                                  rate_hz=args.rate_hz, ref_runs=args.ref_runs,
                                  progress=_progress('bench'))
@@ -318,7 +465,12 @@ def cmd_bench(args) -> int:
 
 def cmd_import(args) -> int:
     """Turn a BROAD HDF5 file or a CSV into a rosbag2 bag with IMU, truth and movement."""
-    from auv_attitude import imu_log
+    from auv_attitude import bags, imu_log
+    check_output('--out', args.out, kind='folder', inputs=input_paths(args.file))
+    partial = args.out.with_name(args.out.name + bags.PARTIAL_SUFFIX)
+    if os.path.lexists(partial):
+        raise OutputError(f'--out {args.out}: {partial} exists (an unfinished bag of that name); '
+                          'choose another --out')
     try:
         log = imu_log.read_log(args.file)
         if args.start is not None or args.end is not None:
@@ -336,20 +488,37 @@ def cmd_import(args) -> int:
     return 0
 
 
+def cmd_recover(args) -> int:
+    """Copy an incomplete recording (a killed recorder's .partial) into a finished bag."""
+    from auv_attitude import bags
+    check_output('--out', args.out, kind='folder', inputs=input_paths(args.bag))
+    partial = args.out.with_name(args.out.name + bags.PARTIAL_SUFFIX)
+    if os.path.lexists(partial):
+        raise OutputError(f'--out {args.out}: {partial} exists (an unfinished bag of that name); '
+                          'choose another --out')
+    try:
+        info = bags.recover_bag(args.bag, args.out, storage=args.storage)
+    except bags.BagError as err:
+        print(f'auv-attitude recover: {err}', file=sys.stderr)
+        return 2
+    print(f'auv-attitude recover: {args.bag} -> {info.path}: {info.message_count} messages on '
+          f'{len(info.topics)} topics, a finished rosbag2 bag marked incomplete: '
+          f'{bags.clip(info.custom.get(bags.KEY_REASON, ""))}')
+    return 0
+
+
 def cmd_realdata(args) -> int:
     """Score every method and the installed peers on real recordings; table, JSON, charts."""
     import shlex
     import yaml
     from auv_attitude import imu_log, realdata
-    if args.out.exists():
-        print(f'auv-attitude realdata: {args.out} exists; choose another --out',
-              file=sys.stderr)
-        return 2
+    check_output('--out', args.out, kind='folder',
+                 inputs=input_paths(*args.trials, args.config_estimator))
     overrides = {}
     for item in args.param:
         name, sep, value = item.partition('=')
         if not sep:
-            raise ConfigError(f'-p {item!r}: expected name=value')
+            raise ConfigError(f'-p {shown(item)}: expected name=value')
         overrides[name.strip()] = yaml.safe_load(value)
     missing = realdata.missing_peers() if not args.no_peers else []
     if missing:
@@ -380,8 +549,8 @@ def cmd_realdata(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of the command."""
-    parser = argparse.ArgumentParser(prog='auv-attitude', description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _Parser(prog='auv-attitude', description=__doc__,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest='command', required=True)
 
     run = sub.add_parser('run', help='the main job: the whole graph on a simulated launch',
@@ -393,9 +562,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
     run.add_argument('--methods', default=','.join(METHODS),
                      help='comma-separated estimators, one process each (default: all five)')
-    run.add_argument('--seed', type=int, default=0, help='seed of the sensor-error draws')
+    run.add_argument('--seed', type=_SEED, default=0, help='seed of the sensor-error draws')
     run.add_argument('--duration', type=float, help='simulated time, s (default: the config)')
-    run.add_argument('--real-time-factor', type=float, default=0.0,
+    run.add_argument('--real-time-factor', type=_NONNEGATIVE, default=0.0,
                      help='0 = as fast as possible (default), 1 = real time')
     run.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
                      help='rosbag2 storage of the recording (default mcap)')
@@ -403,7 +572,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--runs-dir', type=Path, default=DEFAULT_RUNS_DIR,
                      help='folder for run folders (default runs/)')
     run.add_argument('--name', help='name of the run folder (default run-<date>-<time>)')
-    run.add_argument('--timeout', type=float, default=600.0, help='give up after this many s')
+    run.add_argument('--timeout', type=_SECONDS, default=600.0,
+                     help='give up after this many s')
     run.set_defaults(func=cmd_run)
 
     rp = sub.add_parser('replay', help='replay a bag offline through the estimator, or live',
@@ -420,7 +590,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument('--allow-incomplete', action='store_true',
                     help='accept a bag marked incomplete (a killed recording)')
     rp.add_argument('--out', type=Path, help='output folder (default runs/replay-<date>)')
-    rp.add_argument('--force', action='store_true', help='replace an existing --out')
+    rp.add_argument('--force', action='store_true',
+                    help='replace an existing --out that holds an earlier replay output')
     rp.add_argument('--runs-dir', type=Path, default=DEFAULT_RUNS_DIR)
     rp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     rp.add_argument('--no-plots', action='store_true', help='no PNGs in the report')
@@ -431,27 +602,30 @@ def build_parser() -> argparse.ArgumentParser:
                      help='override an estimator parameter (repeatable), e.g. '
                           '-p weighted_norm_threshold=0.05')
     off.add_argument('--namespace', help='publish the estimates under /NAMESPACE/ in the bag')
-    off.add_argument('--tolerance', type=float, default=0.0,
+    off.add_argument('--tolerance', type=_NONNEGATIVE, default=0.0,
                      help='stamp-matching tolerance of the evaluation, s (default exact)')
     live = rp.add_argument_group('live')
-    live.add_argument('--rate', type=float, default=1.0,
+    live.add_argument('--rate', type=_NONNEGATIVE, default=1.0,
                       help='real-time factor: 1 = recorded pace (default), 0 = as fast as '
                            'possible')
     live.add_argument('--topic', default=graph.IMU_RAW.name, help='publish the IMU stream here')
-    live.add_argument('--wait-for-subscribers', type=int, default=0,
+    live.add_argument('--wait-for-subscribers', type=_integer(0, 100), default=0,
                       help='start when this many subscribers listen on --topic')
     live.add_argument('--with-graph', action='store_true',
                       help='also run estimators, evaluator and recorder (as `run`)')
     live.add_argument('--methods', default=','.join(METHODS),
                       help='with --with-graph: estimators to run')
-    rp.add_argument('--timeout', type=float, default=600.0, help='give up after this many s')
+    rp.add_argument('--timeout', type=_SECONDS, default=600.0,
+                    help='give up after this many s')
     rp.set_defaults(func=cmd_replay)
 
     plot = sub.add_parser('plot', help="PNGs of the paper's Figures 2-4")
     plot.add_argument('--out', default='runs/plots', help='output folder')
-    plot.add_argument('--runs', type=int, default=10, help='runs with sensor errors drawn')
-    plot.add_argument('--seed', type=int, default=0)
-    plot.add_argument('--rate-hz', type=float, default=100.0)
+    plot.add_argument('--force', action='store_true',
+                      help='write into an existing, non-empty --out (its figures replaced)')
+    plot.add_argument('--runs', type=_POSITIVE, default=10, help='runs with sensor errors drawn')
+    plot.add_argument('--seed', type=_SEED, default=0)
+    plot.add_argument('--rate-hz', type=_SECONDS, default=100.0)
     plot.add_argument('--config', type=Path, help='launch_sim parameter file')
     plot.set_defaults(func=cmd_plot)
 
@@ -460,9 +634,10 @@ def build_parser() -> argparse.ArgumentParser:
                                     'all five estimators on the same draws; print a table '
                                     "shaped like the paper's Table 2 with its numbers beside "
                                     'ours. Progress goes to stderr, the table to stdout.')
-    mc.add_argument('--runs', type=int, default=500, help='number of runs (default 500)')
-    mc.add_argument('--seed', type=int, default=1, help='seed of all draws (default 1)')
-    mc.add_argument('--rate-hz', type=float, default=100.0, help='IMU rate, Hz (default 100)')
+    mc.add_argument('--runs', type=_POSITIVE, default=500, help='number of runs (default 500)')
+    mc.add_argument('--seed', type=_SEED, default=1, help='seed of all draws (default 1)')
+    mc.add_argument('--rate-hz', type=_SECONDS, default=100.0,
+                    help='IMU rate, Hz (default 100)')
     mc.add_argument('--duration', type=float,
                     help='simulated time, s (default: scenario.duration of the config, 20 s)')
     mc.add_argument('--disperse', action='store_true',
@@ -472,10 +647,12 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument('--export', type=Path,
                     help='write the runs as .npz (FLU/ENU IMU and truth, Euler deg) here')
     mc.add_argument('--force', action='store_true',
-                    help='overwrite existing --json / --export files')
+                    help='overwrite existing --json / --export files and write into an '
+                         'existing, non-empty --plots folder')
     mc.add_argument('--budget', action='store_true',
                     help='also measure the error budget (one IMU error term at a time)')
-    mc.add_argument('--budget-runs', type=int, help='runs per budget case (default --runs)')
+    mc.add_argument('--budget-runs', type=_POSITIVE,
+                    help='with --budget: runs per budget case (default --runs)')
     mc.add_argument('--noise-reading', choices=('both', 'per_sample', 'per_run', 'config'),
                     default='both',
                     help="how Table 1's random noise is read, for both sensors: per_sample "
@@ -491,13 +668,14 @@ def build_parser() -> argparse.ArgumentParser:
     mc.set_defaults(func=cmd_montecarlo)
 
     bench = sub.add_parser('bench', help='time the estimators; speed-up over a Python loop')
-    bench.add_argument('--runs', type=int, default=500, help='runs (default 500)')
-    bench.add_argument('--ref-runs', type=int, default=5,
+    bench.add_argument('--runs', type=_POSITIVE, default=500, help='runs (default 500)')
+    bench.add_argument('--ref-runs', type=_POSITIVE, default=5,
                        help='runs of the plain-loop reference, scaled per sample (default 5)')
-    bench.add_argument('--seed', type=int, default=0)
-    bench.add_argument('--rate-hz', type=float, default=100.0)
+    bench.add_argument('--seed', type=_SEED, default=0)
+    bench.add_argument('--rate-hz', type=_SECONDS, default=100.0)
     bench.add_argument('--duration', type=float, help='simulated time, s (default 20 s)')
     bench.add_argument('--json', type=Path, help='also write the numbers as JSON here')
+    bench.add_argument('--force', action='store_true', help='overwrite an existing --json')
     bench.add_argument('--config-sim', type=Path, help='launch_sim parameter file')
     bench.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
     bench.set_defaults(func=cmd_bench)
@@ -518,11 +696,24 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument('--start', type=float, help='keep samples from this time, s (an excerpt)')
     imp.add_argument('--end', type=float, help='keep samples before this time, s')
     imp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
-    imp.add_argument('--gyro-stddev', type=float, default=0.0,
+    imp.add_argument('--gyro-stddev', type=_NONNEGATIVE, default=0.0,
                      help='per-sample gyro noise, rad/s, for the covariance (0: unknown)')
-    imp.add_argument('--accel-stddev', type=float, default=0.0,
+    imp.add_argument('--accel-stddev', type=_NONNEGATIVE, default=0.0,
                      help='per-sample accelerometer noise, m/s^2 (0: unknown)')
     imp.set_defaults(func=cmd_import)
+
+    rc = sub.add_parser('recover', help='a killed or incomplete recording as a finished bag',
+                        description='Copy every message an incomplete recording holds (a killed '
+                                    "recorder's <name>.partial, or a bag marked incomplete) "
+                                    'into a new bag that rosbags, the mcap readers and ros2 bag '
+                                    'open; it is marked incomplete and says what was recovered. '
+                                    'The recording itself is not changed.')
+    rc.add_argument('bag', type=Path, help='the recording (a .partial directory or a bag)')
+    rc.add_argument('--out', type=Path, required=True, help='bag directory to create (must '
+                                                            'not exist)')
+    rc.add_argument('--storage', choices=('mcap', 'sqlite3'),
+                    help="storage of the new bag (default: the recording's)")
+    rc.set_defaults(func=cmd_recover)
 
     rd = sub.add_parser('realdata', help="score every method on real recordings, BROAD's way",
                         description='Run every method through the replay path (init_mode '
@@ -551,6 +742,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
+    except OutputError as err:
+        print(f'auv-attitude {args.command}: error: {err}', file=sys.stderr)
+        return 2
     except ConfigError as err:
         print(f'auv-attitude: invalid configuration: {err}', file=sys.stderr)
         return 2

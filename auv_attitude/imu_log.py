@@ -355,6 +355,10 @@ def read_bag(path) -> ImuLog:
                        for _, _, _, raw in bags.read_raw(rec.info.path, [topic])]
             movement = movement_mask(t_ns, [convert.stamp_to_ns(h.stamp) for h in changes],
                                      [h.frame_id for h in changes])
+    except bags.IncompleteBagError as err:  # only finished bags are scored
+        raise LogError(f'{err.what}; score a finished bag (`auv-attitude recover` copies '
+                       'it into one, marked incomplete) or replay it with --allow-incomplete'
+                       ) from err
     except bags.BagError as err:
         raise LogError(str(err)) from err
     order = np.argsort(t_ns, kind='stable')

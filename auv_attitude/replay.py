@@ -36,6 +36,7 @@ from auv_attitude import bags
 from auv_attitude.core import estimators
 from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.stream import StreamEstimator
+from auv_attitude.outputs import check_not_an_input, input_paths
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.estimates import estimate_messages
 from auv_attitude.ros.node_params import EstimatorNodeParams
@@ -114,17 +115,20 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters,
         'estimates': number of estimates, 'evaluation': Evaluation or None}.
     :raises bags.BagError: on a bad input bag (nothing is left in out_dir).
+    :raises auv_attitude.outputs.OutputError: ``out_dir`` is the bag, holds it or lies inside
+        it (checked before anything is read or removed).
     """
     from auv_attitude import report
     from auv_attitude.core.evaluation import evaluate
+    out_dir = Path(out_dir)
+    check_not_an_input('out_dir', out_dir, input_paths(bag))  # replace must never reach it
     rec = load_recording(bag, imu_topic=imu_topic, truth_topic=truth_topic,
                          allow_incomplete=allow_incomplete)
     outputs, stream = run_stream(rec, params, guard, node_params)
-    out_dir = Path(out_dir)
-    if out_dir.is_dir() and replace:
+    if replace and (out_dir.is_symlink() or out_dir.is_file()):
+        out_dir.unlink()  # a link is removed, never what it points to
+    elif replace and out_dir.is_dir():
         shutil.rmtree(out_dir)
-    elif out_dir.exists() and replace:
-        out_dir.unlink()
     if out_dir.exists():
         raise FileExistsError(f'{out_dir} exists')
     out_dir.mkdir(parents=True)

@@ -106,18 +106,27 @@ def test_offline_replay_takes_parameters_and_refuses_bad_ones(tmp_path):
 
 
 def test_replay_never_overwrites_unless_asked(tmp_path):
-    """Check that an existing output is refused, kept on a bad bag, and replaced with --force."""
+    """Check that an existing output is refused, kept on a bad bag, and replaced with --force.
+
+    --force replaces an earlier replay output only: a folder holding anything else is refused.
+    """
     out = tmp_path / 'o'
-    out.mkdir()
-    (out / 'keep.txt').write_text('mine')
+    result = cli('replay', EXAMPLE, '--method', 'weighted', '--out', out, '--no-plots')
+    assert result.returncode == 0, result.stderr
+    first = (out / 'report' / 'report.json').read_text()
     result = cli('replay', EXAMPLE, '--method', 'gyro', '--out', out, '--no-plots')
     assert result.returncode == 2 and 'exists' in result.stderr
-    assert (out / 'keep.txt').read_text() == 'mine'
     result = cli('replay', tmp_path / 'no-such-bag', '--out', out, '--force')
-    assert result.returncode == 2 and (out / 'keep.txt').read_text() == 'mine'
+    assert result.returncode == 2 and (out / 'report' / 'report.json').read_text() == first
+    (out / 'keep.txt').write_text('mine')
+    result = cli('replay', EXAMPLE, '--method', 'gyro', '--out', out, '--no-plots', '--force')
+    assert result.returncode == 2 and 'keep.txt, which this command did not write' in \
+        result.stderr
+    assert (out / 'keep.txt').read_text() == 'mine'
+    (out / 'keep.txt').unlink()
     result = cli('replay', EXAMPLE, '--method', 'gyro', '--out', out, '--no-plots', '--force')
     assert result.returncode == 0, result.stderr
-    assert not (out / 'keep.txt').exists() and (out / 'bag').is_dir()
+    assert (out / 'report' / 'report.json').read_text() != first and (out / 'bag').is_dir()
 
 
 def test_live_replay_gives_the_same_estimates_as_offline(tmp_path):

@@ -47,7 +47,7 @@ import time
 from typing import Any, Callable, Mapping, Sequence
 import warnings
 
-from auv_attitude.core import dataset, estimators, imu_model, metrics
+from auv_attitude.core import dataset, estimators, imu_model, kernel, metrics
 import numpy as np
 
 #: IMU error terms of Table 1, in the order of the error budget.
@@ -105,6 +105,43 @@ class MonteCarloResult:
     def duration_s(self) -> float:
         """Return the time span of the samples, s."""
         return float(self.t[-1] - self.t[0])
+
+
+#: Bytes per (run, sample) held by the launch data a Monte Carlo keeps: ``f_meas`` and
+#: ``omega_meas``, (R, S, 3) float64 each (the truth is broadcast from one launch).
+_DATA_HELD = 2 * 3 * 8
+#: ... and at the peak of drawing them (the error and noise draws of the IMU model alive at
+#: once with the measurements).
+_DATA_PEAK = 120
+#: Bytes per (run, sample) held per method: the kernel's output rows (N_OUT float64, which
+#: every field of the BatchOutput views), ``maneuver`` (int64) and ``valid`` (bool) copies,
+#: and the (3,) float64 Euler error.
+_PER_METHOD = 8 * kernel.N_OUT + 8 + 1 + 3 * 8
+#: Bytes per (run, sample) alive while one method is scored (the wrapped-error temporaries).
+_SCORING = 2 * 3 * 8
+
+
+def memory_estimate(runs: int, samples: int, *, methods: Sequence[str] = DEFAULT_METHODS,
+                    readings: int = 1, budget_runs: int = 0) -> int:
+    """
+    Estimate the peak memory of :func:`run_montecarlo` (and :func:`error_budget`), bytes.
+
+    The arrays grow with runs x samples; the interpreter and the libraries (a constant of a
+    few hundred MB) are not counted.  ``readings`` results are kept side by side (the CLI's
+    ``--noise-reading both``); the error budget runs one case and one method at a time next
+    to them.  With no ``methods`` it is the memory of the launch data alone (the plots).
+
+    :param runs: runs of the Monte Carlo.
+    :param samples: samples per run (:func:`auv_attitude.core.vehicle.sample_count`).
+    :param methods: the methods and variants run.
+    :param readings: Monte Carlo results held at once.
+    :param budget_runs: runs per error-budget case (0: no budget).
+    :return: bytes.
+    """
+    held = (_DATA_HELD + len(methods) * _PER_METHOD) * int(runs) * int(samples)
+    transient = max(_DATA_PEAK - _DATA_HELD, _SCORING if methods else 0)
+    budget = (_DATA_PEAK + _PER_METHOD + _SCORING) * int(budget_runs) * int(samples)
+    return int(readings) * held + transient * int(runs) * int(samples) + budget
 
 
 def params_by_method(params: estimators.EstimatorParams

@@ -40,6 +40,30 @@ class ConfigError(ValueError):
     """A configuration value is missing, unknown, of the wrong type or out of range."""
 
 
+def shown(value: Any, limit: int = 80) -> str:
+    """
+    Return ``repr(value)`` for a message, cut to ``limit`` characters (with the length) if longer.
+
+    A refusal names the value refused but never echoes a huge one whole.
+
+    :param value: any value.
+    :param limit: longest text kept from the repr.
+    :return: e.g. ``'abc'`` or ``'aaaa...' (1048576 characters)``.
+    """
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    if isinstance(value, str):
+        size = f'{len(value)} characters'
+    elif isinstance(value, (bytes, bytearray)):
+        size = f'{len(value)} bytes'
+    elif hasattr(value, '__len__'):
+        size = f'{len(value)} items'
+    else:
+        size = f'{len(text)} characters'
+    return f'{text[:limit]}... ({size})'
+
+
 def param(default: Any, *, unit: str, description: str, low: float | None = None,
           high: float | None = None, source: str = '', length: int | None = None,
           choices: tuple[str, ...] | None = None, items: type = float) -> Any:
@@ -73,24 +97,24 @@ def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
 
     def number(v: Any, kind: type) -> float | int:
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ConfigError(f'parameter {name!r}: expected a number, got {v!r}')
+            raise ConfigError(f'parameter {name!r}: expected a number, got {shown(v)}')
         if kind is int:
             if isinstance(v, float) and not v.is_integer():
-                raise ConfigError(f'parameter {name!r}: expected an integer, got {v!r}')
+                raise ConfigError(f'parameter {name!r}: expected an integer, got {shown(v)}')
             v = int(v)
         else:
             v = float(v)
             if not math.isfinite(v):
-                raise ConfigError(f'parameter {name!r}: expected a finite number, got {v!r}')
+                raise ConfigError(f'parameter {name!r}: expected a finite number, got {shown(v)}')
         low, high = meta.get('low'), meta.get('high')
         if low is not None and v < low or high is not None and v > high:
-            raise ConfigError(f'parameter {name!r}: {v!r} is outside [{low}, {high}] '
+            raise ConfigError(f'parameter {name!r}: {shown(v)} is outside [{low}, {high}] '
                               f'{meta.get("unit", "")}'.rstrip())
         return v
 
     if isinstance(default, bool):
         if not isinstance(value, bool):
-            raise ConfigError(f'parameter {name!r}: expected true or false, got {value!r}')
+            raise ConfigError(f'parameter {name!r}: expected true or false, got {shown(value)}')
         return value
     if isinstance(default, int):
         return number(value, int)
@@ -98,25 +122,27 @@ def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
         return number(value, float)
     if isinstance(default, str):
         if not isinstance(value, str):
-            raise ConfigError(f'parameter {name!r}: expected a string, got {value!r}')
+            raise ConfigError(f'parameter {name!r}: expected a string, got {shown(value)}')
         choices = meta.get('choices')
         if choices and value not in choices:
             raise ConfigError(f'parameter {name!r}: expected one of {", ".join(choices)}, '
-                              f'got {value!r}')
+                              f'got {shown(value)}')
         return value
     if isinstance(default, tuple) and meta.get('items') is str:
         value = () if value is None else value
         if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
-            raise ConfigError(f'parameter {name!r}: expected a list of strings, got {value!r}')
+            raise ConfigError(f'parameter {name!r}: expected a list of strings, '
+                              f'got {shown(value)}')
         choices = meta.get('choices')
         bad = [v for v in value if choices and v not in choices]
         if bad:
-            raise ConfigError(f'parameter {name!r}: {bad[0]!r} is not one of '
+            raise ConfigError(f'parameter {name!r}: {shown(bad[0])} is not one of '
                               f'{", ".join(choices)}')
         return tuple(value)
     if isinstance(default, tuple):
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(f'parameter {name!r}: expected a list of numbers, got {value!r}')
+            raise ConfigError(f'parameter {name!r}: expected a list of numbers, '
+                              f'got {shown(value)}')
         length = meta.get('length')
         if length is not None and len(value) != length:
             raise ConfigError(f'parameter {name!r}: expected {length} numbers, '
@@ -161,7 +187,7 @@ def from_mapping(cls: type, values: Mapping[str, Any], *, prefix: str = '',
         if short in known:
             kwargs[short] = _coerce(key, known[short], value)
         elif strict and '.' not in short:
-            raise ConfigError(f'unknown parameter {key!r}; known: '
+            raise ConfigError(f'unknown parameter {shown(key)}; known: '
                               f'{", ".join(prefix + k for k in sorted(known))}')
     return cls(**kwargs)
 
@@ -225,8 +251,9 @@ def load_parameter_file(path: str | Path, node_name: str) -> dict[str, Any]:
             continue
         if not isinstance(section, Mapping) or not isinstance(
                 section.get('ros__parameters'), Mapping):
-            raise ConfigError(f'parameter file {path}: {key!r} has no ros__parameters mapping')
+            raise ConfigError(f'parameter file {path}: {shown(key)} has no ros__parameters '
+                              'mapping')
         out.update(flatten(section['ros__parameters']))
     if not out:
-        raise ConfigError(f'parameter file {path}: no section for node {node_name!r}')
+        raise ConfigError(f'parameter file {path}: no section for node {shown(node_name)}')
     return out

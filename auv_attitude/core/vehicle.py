@@ -817,6 +817,23 @@ def _sample_count(scenario: ScenarioParams, rate_hz: float) -> int:
     return count
 
 
+def sample_count(scenario: ScenarioParams, rate_hz: Any) -> int:
+    """
+    Check an IMU rate against the scenario and return the number of samples of one launch.
+
+    The same checks as :func:`simulate` makes, without simulating: callers can refuse a bad
+    rate (or size their memory) before any work.
+
+    :param scenario: scenario parameters (duration, dynamics step).
+    :param rate_hz: IMU sample rate, Hz.
+    :return: S = duration * rate_hz + 1 samples (both ends included).
+    :raises ConfigError: naming rate_hz when it is not 1 / (k * dt) or does not divide the
+        duration.
+    """
+    _steps_per_period('rate_hz', rate_hz, scenario.dt)
+    return _sample_count(scenario, rate_hz) + 1
+
+
 def _initial_conditions(scenario: ScenarioParams, runs: int, rng: np.random.Generator | None,
                         disperse: bool) -> dict[str, np.ndarray]:
     """

@@ -62,6 +62,9 @@ class BagPlayer(PacedPublisher):
             rec = load_recording(p.bag, imu_topic=p.imu_topic,
                                  truth_topic=p.truth_topic or None,
                                  allow_incomplete=p.allow_incomplete)
+        except bags.IncompleteBagError as err:
+            raise ConfigError(f"parameter 'bag': {err.hint('-p allow_incomplete:=true')}"
+                              ) from err
         except bags.BagError as err:
             raise ConfigError(f"parameter 'bag': {err}") from err
         self.imu = rec.imu

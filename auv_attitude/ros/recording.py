@@ -49,8 +49,8 @@ class Recording:
 def _check_topic(info: bags.BagInfo, topic: str, msgtype: str, what: str) -> None:
     if topic not in info.topics:
         have = ', '.join(f'{t} ({i.msgtype})' for t, i in sorted(info.topics.items())) or 'none'
-        raise bags.BagError(f'{info.path}: no {what} topic {topic!r} in the bag; its topics: '
-                            f'{have}')
+        raise bags.BagError(f'{info.path}: no {what} topic {bags.clip(repr(topic), 100)} in the '
+                            f'bag; its topics: {bags.clip(have, 400)}')
     if info.topics[topic].msgtype != msgtype:
         raise bags.BagError(f'{info.path}: topic {topic!r} has type '
                             f'{info.topics[topic].msgtype}, expected {msgtype}')
