@@ -13,8 +13,10 @@
 # limitations under the License.
 
 """
-Tests of reading killed recordings (:mod:`auv_attitude.bags.recovery`), of flushing, of a
-storage that fails while recording, and of copying an incomplete recording into a finished bag.
+Tests of killed recordings, flushing, failing storage, and recovery into finished bags.
+
+Killed recordings are read by :mod:`auv_attitude.bags.recovery`; a storage that fails while
+recording and the copy of an incomplete recording into a finished bag are tested here too.
 
 A killed mcap recording has no summary and no footer and may end inside a record; it is read
 with the ``mcap`` package.  A write failure is made real: the writer runs in a child process

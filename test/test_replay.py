@@ -106,7 +106,8 @@ def test_offline_replay_takes_parameters_and_refuses_bad_ones(tmp_path):
 
 
 def test_replay_never_overwrites_unless_asked(tmp_path):
-    """Check that an existing output is refused, kept on a bad bag, and replaced with --force.
+    """
+    Check that an existing output is refused, kept on a bad bag, and replaced with --force.
 
     --force replaces an earlier replay output only: a folder holding anything else is refused.
     """
