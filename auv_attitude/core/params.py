@@ -59,7 +59,9 @@ def shown(value: Any, limit: int = SHOWN_LIMIT) -> str:
         return text
     if isinstance(value, str):
         size = f'{len(value)} characters'
-    elif isinstance(value, (list, tuple)):
+    elif isinstance(value, (bytes, bytearray)):
+        size = f'{len(value)} bytes'
+    elif hasattr(value, '__len__'):
         size = f'{len(value)} items'
     else:
         size = f'{len(text)} characters'
@@ -110,7 +112,7 @@ def _coerce(name: str, field: dataclasses.Field, value: Any) -> Any:
         else:
             v = float(v)
             if not math.isfinite(v):
-                raise ConfigError(f'parameter {name!r}: expected a finite number, got {v!r}')
+                raise ConfigError(f'parameter {name!r}: expected a finite number, got {shown(v)}')
         low, high = meta.get('low'), meta.get('high')
         if low is not None and v < low or high is not None and v > high:
             raise ConfigError(f'parameter {name!r}: {shown(v)} is outside [{low}, {high}] '
@@ -196,7 +198,7 @@ def from_mapping(cls: type, values: Mapping[str, Any], *, prefix: str = '',
         if short in known:
             kwargs[short] = _coerce(key, known[short], value)
         elif strict and '.' not in short:
-            raise ConfigError(f'unknown parameter {key!r}; known: '
+            raise ConfigError(f'unknown parameter {shown(key)}; known: '
                               f'{", ".join(prefix + k for k in sorted(known))}')
     return cls(**kwargs)
 
@@ -260,8 +262,9 @@ def load_parameter_file(path: str | Path, node_name: str) -> dict[str, Any]:
             continue
         if not isinstance(section, Mapping) or not isinstance(
                 section.get('ros__parameters'), Mapping):
-            raise ConfigError(f'parameter file {path}: {key!r} has no ros__parameters mapping')
+            raise ConfigError(f'parameter file {path}: {shown(key)} has no ros__parameters '
+                              'mapping')
         out.update(flatten(section['ros__parameters']))
     if not out:
-        raise ConfigError(f'parameter file {path}: no section for node {node_name!r}')
+        raise ConfigError(f'parameter file {path}: no section for node {shown(node_name)}')
     return out
