@@ -13,3 +13,6 @@
 # limitations under the License.
 
 """Attitude estimation for an underwater vehicle launched from a tube."""
+
+#: The package version (package.xml and setup.py carry the same; a test checks it).
+__version__ = '0.1.0'

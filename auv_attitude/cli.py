@@ -16,6 +16,7 @@
 The ``auv-attitude`` command.
 
 ``auv-attitude run``        the main job: the simulated launch as a real ROS graph, with a summary
+``auv-attitude replay``     a bag (yours, or one of bags/) through the estimator, offline or live
 ``auv-attitude plot``       PNGs of the paper's Figures 2-4 (truth, accelerometer, gyro)
 ``auv-attitude montecarlo`` N launches, all five estimators, the paper's Table 2 and Figs. 5-10
 ``auv-attitude bench``      time of the batched estimators and speed-up over a plain Python loop
@@ -553,6 +554,8 @@ def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of the command."""
     parser = _Parser(prog='auv-attitude', description=__doc__,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
+    from auv_attitude import __version__
+    parser.add_argument('--version', action='version', version=f'auv-attitude {__version__}')
     sub = parser.add_subparsers(dest='command', required=True)
 
     run = sub.add_parser('run', help='the main job: the whole graph on a simulated launch',
