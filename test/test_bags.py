@@ -142,6 +142,7 @@ def test_metadata_has_what_rosbag2_needs(good_bag):
     meta = yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert meta['version'] == 9
     assert meta['storage_identifier'] == storage
+    assert meta['ros_distro'] == 'jazzy'  # the message definitions' distribution
     assert meta['relative_file_paths'] == ['run' + EXT[storage]]
     assert meta['files'][0]['path'] == 'run' + EXT[storage]
     assert meta['message_count'] == 101
@@ -181,6 +182,11 @@ def test_metadata_has_what_rosbag2_needs(good_bag):
             conn.close()
         assert 'geometry_msgs/Vector3 angular_velocity' in defs['sensor_msgs/msg/Imu']
         assert set(defs) == {t['topic_metadata']['type'] for t in topics.values()}
+        conn = sqlite3.connect(storage_file)
+        try:
+            assert conn.execute('SELECT ros_distro FROM schema').fetchone() == ('jazzy',)
+        finally:
+            conn.close()
 
 
 def test_existing_paths_unknown_storage_and_types_are_refused(tmp_path):

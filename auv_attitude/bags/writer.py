@@ -60,6 +60,26 @@ def _why(err: BaseException) -> str:
     return clip(str(err) or type(err).__name__)
 
 
+
+#: The distribution whose message definitions the bags carry (metadata ``ros_distro``).
+ROS_DISTRO = 'jazzy'
+
+
+def _set_distro(metadata: Path) -> None:
+    """Write ``ros_distro: jazzy`` into a closed bag's metadata (rosbags writes its own name)."""
+    text = metadata.read_text()
+    fixed = text.replace('ros_distro: rosbags\n', f'ros_distro: {ROS_DISTRO}\n')
+    if fixed != text:
+        tmp = metadata.with_name(metadata.name + '.tmp')
+        with open(tmp, 'w') as fh:
+            fh.write(fixed)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, metadata)
+    else:
+        with open(metadata, 'rb') as fh:
+            os.fsync(fh.fileno())
+
 class _Finished:
     """Stands for a storage writer that :meth:`BagWriter._salvage` has closed already."""
 
@@ -235,8 +255,7 @@ class BagWriter:
         writer.storage = _Finished(storage.path)
         try:
             writer.close()  # metadata.yaml, with the counts of what the file holds
-            with open(self.partial / 'metadata.yaml', 'rb') as fh:
-                os.fsync(fh.fileno())
+            _set_distro(self.partial / 'metadata.yaml')
             if not (self.path.exists() or self.path.is_symlink()):  # never over another bag
                 os.rename(self.partial, self.path)
                 self._where = self.path
@@ -394,9 +413,9 @@ class BagWriter:
         self._writer.set_custom_data(KEY_REASON, reason)
         try:
             self._writer.close()
-            for f in (self._storage.path, self.partial / 'metadata.yaml'):
-                with open(f, 'rb') as fh:
-                    os.fsync(fh.fileno())
+            _set_distro(self.partial / 'metadata.yaml')
+            with open(self._storage.path, 'rb') as fh:
+                os.fsync(fh.fileno())
         except Exception as err:  # OSError, sqlite3 errors, WriterError
             raise self._fail(f'finishing {self.partial}', err) from err
         try:

@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
   message_count: 17146
   relative_file_paths:
   - broad_02_excerpt.mcap
-  ros_distro: rosbags
+  ros_distro: jazzy
   starting_time:
     nanoseconds_since_epoch: 32000500000
   storage_identifier: mcap

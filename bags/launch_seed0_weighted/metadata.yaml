@@ -24,7 +24,7 @@ rosbag2_bagfile_information:
   message_count: 16133
   relative_file_paths:
   - bag.mcap
-  ros_distro: rosbags
+  ros_distro: jazzy
   starting_time:
     nanoseconds_since_epoch: 1797452511247586682
   storage_identifier: mcap

@@ -31,7 +31,7 @@ rosbag2_bagfile_information:
   message_count: 7290
   relative_file_paths:
   - bag.db3
-  ros_distro: rosbags
+  ros_distro: jazzy
   starting_time:
     nanoseconds_since_epoch: 1797452566488845421
   storage_identifier: sqlite3
