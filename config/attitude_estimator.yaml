@@ -86,7 +86,7 @@ attitude_estimator:
       min_accel_norm: 0.1         # m/s^2, smaller specific-force norms are a dead sensor
       # Samples missing from the stamps (dropped input): an interval longer than 1.5 periods
       # counts round(interval / period) - 1 under 'missing' (diagnostics, closing report).
-      expected_rate: 0.0          # Hz, IMU sample rate; 0 = median of the first 20 intervals
+      expected_rate: 0.0          # Hz, IMU sample rate; 0 = learned from the first 20 intervals
       # After a gap: at rest, and the accelerometer tilt within this of the estimate -> the
       # estimate goes on (bridged, stays valid); else re-initialise from a stable accel window.
       gap_tilt_tolerance: 3.0     # deg, 0 = always re-initialise; design

@@ -132,6 +132,15 @@ def test_missing_samples_are_counted_once_the_rate_is_learned():
     assert g.counts['accepted'] + g.missing == 1000 - 1
 
 
+def test_the_rate_is_learned_right_when_most_samples_of_the_start_are_lost():
+    """Check: every other sample lost in 15 of the first 20 intervals still gives 100 Hz."""
+    g = InputGuard(GuardParams())
+    stamps = [20 * k for k in range(16)] + [300 + 10 * k for k in range(1, 200)]
+    _feed(g, stamps)
+    assert g.expected_rate() == pytest.approx(100.0)  # the median of all 20 gives 50
+    assert g.counts['accepted'] + g.missing == 300 // 10 + 199 + 1
+
+
 def test_missing_samples_counted_in_gaps_not_in_jitter_and_from_the_start_with_a_rate():
     g = InputGuard(GuardParams(expected_rate=100.0))
     assert g.expected_rate() == pytest.approx(100.0)

@@ -83,7 +83,8 @@ class Client:
         deadline = time.monotonic() + timeout
         while not cond():
             assert group.procs['estimator'].poll() is None, group.log_tail('estimator')
-            assert time.monotonic() < deadline, f'{what}; {group.log_tail("estimator")}'
+            assert time.monotonic() < deadline, (
+                f'{what() if callable(what) else what}; {group.log_tail("estimator")}')
             self.executor.spin_once(timeout_sec=0.01)
 
     def send(self, k: int, f=None, w=None) -> None:
@@ -204,7 +205,9 @@ def test_a_burst_under_the_default_qos_is_accounted_for_and_ends_valid(tmp_path)
             client.spin_until(lambda: any(
                 int(client._values(d).get('accepted', 0)) + int(client._values(d).get(
                     'missing', 0)) >= last - first + 1 for d in client.diag), group, 30.0,
-                'the counters do not account for every sample')
+                lambda: (f'the counters do not account for samples {first}..{last}: '
+                         f'{client._values(client.diag[-1]) if client.diag else "no diagnostics"}'
+                         f', first estimates {client.stamps()[:3]}'))
             values = client._values(client.diag[-1])
     finally:
         client.close()

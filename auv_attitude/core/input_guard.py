@@ -42,8 +42,9 @@ initialises.  A gap is decided by :class:`auv_attitude.core.stream.StreamEstimat
 
 **Missing samples.**  Every forward interval between two received samples (skipped ones
 included: they arrived) is also compared with the expected sample period
-(``expected_rate``; 0 learns it as the median of the first :data:`LEARN_INTERVALS` intervals
-up to ``max_gap``): an interval longer than 1.5 periods counts ``round(interval / period) -
+(``expected_rate``; 0 learns it from the first :data:`LEARN_INTERVALS` intervals up to
+``max_gap``: the median of those within 1.5x the shortest, since a lost sample only lengthens
+an interval): an interval longer than 1.5 periods counts ``round(interval / period) -
 1`` samples under ``missing`` (a gap counts the samples it would have held).  Those are
 samples that never arrived (dropped by a best-effort subscription, or never sent); they are
 not among the samples fed, so ``accepted + every skip counter`` is still the number of
@@ -231,7 +232,12 @@ class InputGuard:
         self._learning.append(dt)
         steps = [d for d in self._learning if d <= self.params.max_gap]
         if len(steps) >= LEARN_INTERVALS:
-            self.period = statistics.median(steps)
+            # A lost sample lengthens an interval and nothing shortens one, so the period is
+            # the median of the intervals near the shortest: drops while learning (a node
+            # starting under load behind a depth-5 queue) do not halve the learned rate.
+            shortest = min(steps)
+            self.period = statistics.median(
+                [d for d in steps if d <= MISSING_AFTER * shortest])
             self.missing += sum(self._missing_in(d) for d in self._learning)
             self._learning = []
 
