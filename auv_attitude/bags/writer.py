@@ -60,7 +60,6 @@ def _why(err: BaseException) -> str:
     return clip(str(err) or type(err).__name__)
 
 
-
 #: The distribution whose message definitions the bags carry (metadata ``ros_distro``).
 ROS_DISTRO = 'jazzy'
 
@@ -79,6 +78,7 @@ def _set_distro(metadata: Path) -> None:
     else:
         with open(metadata, 'rb') as fh:
             os.fsync(fh.fileno())
+
 
 class _Finished:
     """Stands for a storage writer that :meth:`BagWriter._salvage` has closed already."""
