@@ -466,14 +466,20 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _check_bag_out(out: Path, inputs) -> None:
+    """Refuse a bag ``--out`` that is or holds an input, or whose ``.partial`` exists."""
+    from auv_attitude import bags
+    check_output('--out', out, kind='folder', inputs=inputs)
+    partial = out.with_name(out.name + bags.PARTIAL_SUFFIX)
+    if os.path.lexists(partial):
+        raise OutputError(f'--out {out}: {partial} exists (an unfinished bag of that name); '
+                          'choose another --out')
+
+
 def cmd_import(args) -> int:
     """Turn a BROAD HDF5 file or a CSV into a rosbag2 bag with IMU, truth and movement."""
-    from auv_attitude import bags, imu_log
-    check_output('--out', args.out, kind='folder', inputs=input_paths(args.file))
-    partial = args.out.with_name(args.out.name + bags.PARTIAL_SUFFIX)
-    if os.path.lexists(partial):
-        raise OutputError(f'--out {args.out}: {partial} exists (an unfinished bag of that name); '
-                          'choose another --out')
+    from auv_attitude import imu_log
+    _check_bag_out(args.out, input_paths(args.file))
     try:
         log = imu_log.read_log(args.file)
         if args.start is not None or args.end is not None:
@@ -494,11 +500,7 @@ def cmd_import(args) -> int:
 def cmd_recover(args) -> int:
     """Copy an incomplete recording (a killed recorder's .partial) into a finished bag."""
     from auv_attitude import bags
-    check_output('--out', args.out, kind='folder', inputs=input_paths(args.bag))
-    partial = args.out.with_name(args.out.name + bags.PARTIAL_SUFFIX)
-    if os.path.lexists(partial):
-        raise OutputError(f'--out {args.out}: {partial} exists (an unfinished bag of that name); '
-                          'choose another --out')
+    _check_bag_out(args.out, input_paths(args.bag))
     try:
         info = bags.recover_bag(args.bag, args.out, storage=args.storage)
     except bags.BagError as err:

@@ -251,18 +251,10 @@ def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None 
         raise ValueError(f'{path}: no truth quaternion: nothing to score against')
     movement = log.movement if log.movement is not None else np.ones(len(log), dtype=bool)
     say = progress or (lambda text: None)
+    rows = [(method, mode, {}, f'{method} ({mode})') for mode in MODES for method in methods]
+    rows += [row for row in EXTRA_ROWS if row[0] in methods]
     scores = {}
-    for mode in MODES:
-        for method in methods:
-            params, guard = estimator_config(method, mode=mode, log=log, overrides=overrides,
-                                             config=config)
-            q, valid = run_package(log, params, guard)
-            label = f'{method} ({mode})'
-            scores[label] = broad_metrics.score(q, log.q_enu_flu, movement, valid)
-            say(f'{trial_name(path)}: {label}: {_fmt(scores[label])}')
-    for method, mode, extra, label in EXTRA_ROWS:
-        if method not in methods:
-            continue
+    for method, mode, extra, label in rows:
         params, guard = estimator_config(method, mode=mode, log=log,
                                          overrides={**extra, **(overrides or {})},
                                          config=config)
