@@ -476,8 +476,9 @@ def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, rest):
             # world frame (two stages, restarted after a sample without a usable specific
             # force, turned with every correction): the body's turning is taken out by the
             # attitude, so what the low-pass removes is the linear acceleration, whose
-            # integral (the velocity) stays bounded.  Its error, the low-passed acceleration, is estimated from the
-            # low-pass's own norm error and a velocity-change floor, correlated over its age.
+            # integral (the velocity) stays bounded.  Its error, the low-passed acceleration,
+            # is estimated from the low-pass's own norm error and a velocity-change floor,
+            # correlated over its age.
             mx, my, mz = s[_S_MU], s[_S_MU + 1], s[_S_MU + 2]
             cx = fx - (my * fz - mz * fy)
             cy = fy - (mz * fx - mx * fz)
