@@ -205,8 +205,7 @@ def _replay_offline(args) -> int:
     from auv_attitude.core.input_guard import GuardParams, SensorRange
     from auv_attitude.core.params import from_mapping
     from auv_attitude.replay import replay_offline
-    from auv_attitude.ros.node_params import EstimatorNodeParams
-    from auv_attitude.core.estimators import load_estimator_params
+    from auv_attitude.ros.node_params import estimator_file_params
     from auv_attitude.runner import config_file
     path = args.config_estimator or config_file('attitude_estimator.yaml')
     flat = load_parameter_file(path, 'attitude_estimator')
@@ -217,17 +216,16 @@ def _replay_offline(args) -> int:
         flat[name.strip()] = yaml.safe_load(value)
     if args.method:
         flat['method'] = args.method
-    params = load_estimator_params(flat)
+    params, frames = estimator_file_params(flat)
     guard = from_mapping(GuardParams, flat, prefix='input.')
     sensor = from_mapping(SensorRange, flat, prefix='imu.')
-    node_params = from_mapping(EstimatorNodeParams, flat, prefix='node.')
     inputs = input_paths(args.bag, path)
     if args.out is None:
         out = _run_path(args.runs_dir, None, prefix='replay', inputs=inputs)
     else:
         out = check_output('--out', args.out, kind='folder', inputs=inputs, force=args.force,
                            replaceable=REPLAY_ENTRIES)
-    result = replay_offline(args.bag, out, params=params, guard=guard, node_params=node_params,
+    result = replay_offline(args.bag, out, params=params, guard=guard, frames=frames,
                             namespace=args.namespace or '', imu_topic=args.imu_topic,
                             truth_topic=args.truth_topic, storage=args.storage,
                             tolerance_s=args.tolerance, plots=not args.no_plots,
@@ -334,10 +332,10 @@ def _samples(config, rate_hz: float) -> int:
 
 
 def _estimator_params(path: Path | None):
-    from auv_attitude.core.estimators import load_estimator_params
+    from auv_attitude.ros.node_params import estimator_file_params
     from auv_attitude.runner import config_file
     path = path or config_file('attitude_estimator.yaml')
-    return path, load_estimator_params(load_parameter_file(path, 'attitude_estimator'))
+    return path, estimator_file_params(load_parameter_file(path, 'attitude_estimator'))[0]
 
 
 def _with_duration(config, duration: float | None):

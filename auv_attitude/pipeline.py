@@ -245,6 +245,10 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
         'plots': plots, 'exit_after_report': True})
     est_cfg = _write_params(cfg / 'attitude_estimator_pipeline.yaml', {
         'node.reliability': 'reliable', 'node.depth': 100000,
+        # launch_sim publishes as fast as possible on stamps from 0: the arrival rate and the
+        # stamps' delay on the wall clock say nothing; five estimators would fight over one
+        # /tf child frame (and tf2_msgs is not here, see graph.TF)
+        'node.rate_tolerance': 0.0, 'node.max_stamp_delay': 0.0, 'publish_tf': False,
         # evaluator + recorder on imu/data, the recorder on the rest
         'node.wait_for': [f'{t.name}={2 if t == graph.ESTIMATE_IMU else 1}'
                           for t in graph.ESTIMATOR_OUTPUTS]})

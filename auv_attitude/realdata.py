@@ -195,8 +195,8 @@ def estimator_config(method: str, *, mode: str, log: ImuLog, overrides: dict | N
                      'init_yaw_deg': yaw})
     else:
         raise ValueError(f'mode {mode!r}: expected one of {", ".join(MODES)}')
-    return (estimators.load_estimator_params(flat),
-            from_mapping(GuardParams, flat, prefix='input.'))
+    from auv_attitude.ros.node_params import estimator_file_params
+    return (estimator_file_params(flat)[0], from_mapping(GuardParams, flat, prefix='input.'))
 
 
 def run_package(log: ImuLog, params: estimators.EstimatorParams,

@@ -37,9 +37,10 @@ from auv_attitude.core import estimators
 from auv_attitude.core.input_guard import GuardParams, SensorRange
 from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.outputs import check_not_an_input, input_paths
-from auv_attitude.ros import convert, graph
-from auv_attitude.ros.estimates import estimate_messages
-from auv_attitude.ros.node_params import EstimatorNodeParams
+from auv_attitude.ros import graph
+from auv_attitude.ros.boundary import EstimatorBoundary
+from auv_attitude.ros.estimates import TF
+from auv_attitude.ros.node_params import FrameParams
 from auv_attitude.ros.recording import load_recording, Recording, truth_arrays
 import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
@@ -47,50 +48,42 @@ from sensor_msgs.msg import Imu
 
 
 def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardParams,
-               node_params: EstimatorNodeParams,
-               sensor: SensorRange | None = None) -> tuple[list, StreamEstimator]:
+               frames: FrameParams | None = None, sensor: SensorRange | None = None
+               ) -> tuple[list, StreamEstimator, tuple]:
     """
     Run the estimator over the recording's IMU messages exactly as the live node does.
 
     :param rec: the recording.
     :param params: estimator parameters.
     :param guard: input-check thresholds.
-    :param node_params: the estimator node's parameters (frames, reported deviations).
+    :param frames: the node's frame and output parameters (default: the node's defaults).
     :param sensor: the IMU's full-scale ranges (``imu.*``; default: the node's defaults).
-    :return: ([(bag time ns, {relative topic: message})] per accepted sample, the stream with
-        its counters).
+    :return: ([(bag time ns, {relative topic or /tf: message})] per accepted sample, the
+        stream with its counters, (t_ns (N,), q_enu_flu (N, 4), valid (N,) bool) of the
+        estimates, what the evaluation scores whatever ``world_frame`` the messages use).
+    :raises ConfigError: frame parameters that do not go together.
     """
-    stream = StreamEstimator(params, guard, sensor)
-    outputs = []
+    boundary = EstimatorBoundary(params, guard, sensor, frames or FrameParams())
+    outputs, t, q, valid = [], [], [], []
     for _, t_bag, raw in rec.imu:
         msg = deserialize_message(raw, Imu)
-        t_ns, f_flu, w_flu = convert.imu_arrays(msg)
-        res = stream.process(t_ns, f_flu, w_flu)
+        try:
+            t_ns, f_flu, w_flu = boundary.read(msg)
+        except (AttributeError, TypeError, ValueError, OverflowError):
+            continue  # counted by read
+        res = boundary.stream.process(t_ns, f_flu, w_flu)
         if res is not None:
-            outputs.append((t_bag, estimate_messages(msg, res, node_params)))
-    return outputs, stream
-
-
-def estimates_arrays(outputs: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """
-    Return the estimates of :func:`run_stream` as arrays.
-
-    :param outputs: the list returned by :func:`run_stream`.
-    :return: (t_ns (N,), q_enu_flu (N, 4), valid (N,) bool).
-    """
-    t, q, valid = [], [], []
-    for _, msgs in outputs:
-        m = msgs[graph.ESTIMATE_IMU.name]
-        o = m.orientation
-        t.append(convert.stamp_to_ns(m.header.stamp))
-        q.append((o.x, o.y, o.z, o.w))
-        valid.append(m.orientation_covariance[0] != -1.0)
-    return (np.asarray(t, dtype=np.int64), np.asarray(q, dtype=float).reshape(-1, 4),
-            np.asarray(valid, dtype=bool))
+            outputs.append((t_bag, boundary.messages(msg, res)))
+            t.append(t_ns)
+            q.append(res.q_enu_flu)
+            valid.append(res.valid)
+    arrays = (np.asarray(t, dtype=np.int64), np.asarray(q, dtype=float).reshape(-1, 4),
+              np.asarray(valid, dtype=bool))
+    return outputs, boundary.stream, arrays
 
 
 def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
-                   guard: GuardParams, node_params: EstimatorNodeParams, namespace: str = '',
+                   guard: GuardParams, frames: FrameParams | None = None, namespace: str = '',
                    imu_topic: str = graph.IMU_RAW.absolute(),
                    truth_topic: str = graph.TRUTH_POSE.absolute(),
                    storage: str = 'mcap', tolerance_s: float = 0.0, plots: bool = True,
@@ -103,7 +96,9 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     :param out_dir: output folder; it must not exist unless ``replace``.
     :param params: estimator parameters.
     :param guard: input-check thresholds.
-    :param node_params: frames and reported standard deviations of the outputs.
+    :param frames: the node's frame and output parameters (default: the node's defaults);
+        with ``publish_tf`` the bag gets ``/tf`` (tf2_msgs/TFMessage, one transform per
+        estimate, the estimate's bag time).
     :param namespace: the estimates go under ``/<namespace>/...`` ('' : at the root).
     :param imu_topic: IMU topic in the bag.
     :param truth_topic: ground-truth topic in the bag (absent: no report).
@@ -128,7 +123,7 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     check_not_an_input('out_dir', out_dir, input_paths(bag))  # replace must never reach it
     rec = load_recording(bag, imu_topic=imu_topic, truth_topic=truth_topic,
                          allow_incomplete=allow_incomplete)
-    outputs, stream = run_stream(rec, params, guard, node_params, sensor)
+    outputs, stream, estimated = run_stream(rec, params, guard, frames, sensor)
     if replace and (out_dir.is_symlink() or out_dir.is_file()):
         out_dir.unlink()  # a link is removed, never what it points to
     elif replace and out_dir.is_dir():
@@ -147,6 +142,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                     writer.add_topic(topic, ti.msgtype)
             for topic, msgtype in produced.items():
                 writer.add_topic(topic, msgtype)
+            if any(TF in msgs for _, msgs in outputs) and graph.TF.name not in rec.info.topics:
+                writer.add_topic(graph.TF.name, graph.TF.msgtype)
             pending = iter(outputs)
             nxt = next(pending, None)
             for topic, _, t_bag, raw in bags.read_raw(rec.info.path, None,
@@ -155,7 +152,11 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                     writer.write(topic, t_bag, raw)
                 while nxt is not None and topic == imu_topic and nxt[0] <= t_bag:
                     for name, msg in nxt[1].items():
-                        writer.write(where[name], nxt[0], serialize_message(msg))
+                        if name == TF:
+                            writer.write(name, nxt[0],
+                                         bags.tf_message([serialize_message(msg)]))
+                        else:
+                            writer.write(where[name], nxt[0], serialize_message(msg))
                     nxt = next(pending, None)
             writer.set_info('auv_attitude.source_bag', str(rec.info.path))
             writer.set_info('auv_attitude.method', params.method)
@@ -165,7 +166,7 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
         evaluation = report_paths = None
         if rec.truth_topic is not None:
             t_truth, q_truth = truth_arrays(rec)
-            t_est, q_est, valid = estimates_arrays(outputs)
+            t_est, q_est, valid = estimated
             evaluation = evaluate(namespace.strip('/') or params.method, t_est, q_est, valid,
                                   t_truth, q_truth, tolerance_ns=int(round(tolerance_s * 1e9)),
                                   expected=len(rec.imu))

@@ -67,14 +67,27 @@ attitude_estimator:
     rest_min_time: 1.5            # s, within the thresholds before rest is declared
     rest_gyro_threshold: 0.035    # rad/s, max gyro deviation from its low-pass (2 deg/s)
     rest_accel_threshold: 0.5     # m/s^2, max accelerometer deviation from its low-pass
+    # Frames and outputs under imu_tools' names (auv_attitude/ros/node_params.py, FrameParams;
+    # the README's robot-stack section compares them with imu_tools').
+    world_frame: enu              # '', world frame of the published orientation: enu | ned | nwu
+    fixed_frame: odom             # '', parent frame of /tf, frame_id of attitude/pose; <= 256 characters
+    base_frame: ''                # '', frame of the outputs, child of /tf; '' = the input's frame_id
+    publish_tf: true              # '', publish fixed_frame -> base_frame on /tf (needs tf2_msgs)
+    constant_dt: 0.0              # s, integrate each sample over this instead of the stamps; 0 = stamps
+    orientation_stddev: 0.0       # rad, fixed reported stddev per axis; 0 = from the estimator's state
+    mount_rpy_deg: [0.0, 0.0, 0.0]  # deg, IMU frame in the body frame (needs base_frame)
+    start_yaw: auto               # '', zero (yaw 0 in world_frame, as imu_tools) | init_yaw_deg
+                                  # (that heading from north) | auto (launcher: init_yaw_deg,
+                                  # accel_window: zero)
     # Node (auv_attitude/nodes/attitude_estimator.py, NodeParams)
     node:
       reliability: best_effort    # QoS of the imu/data_raw subscription: best_effort | reliable
       depth: 5                    # messages, subscription depth (sensor-data QoS uses 5)
-      world_frame_id: odom        # frame_id of attitude/pose (ENU world, REP 105); at most 256 characters
-      roll_pitch_stddev: 0.01     # rad, reported roll/pitch stddev in orientation_covariance
-      yaw_stddev: 1.0             # rad, reported yaw stddev (yaw is unobservable)
       diagnostics_period: 1.0     # s, period of /diagnostics
+      # Input checks of /diagnostics, as diagnostic_updater's FrequencyStatus, TimeStampStatus
+      rate_tolerance: 0.1         # '', WARN outside expected_rate * (1 +- this); 0 = no rate check
+      min_stamp_delay: -1.0       # s, ERROR for a stamp more than this far in the future
+      max_stamp_delay: 0.5        # s, ERROR for a sample this late on the node clock; 0 = no check
       # wait_for: ['imu/data=2']  # subscribe to the input once these outputs are matched
       #                           # ('<topic>=<n>'; default none, empty lists cannot be written)
       wait_timeout: 30.0          # s, subscribe anyway after waiting this long

@@ -234,11 +234,11 @@ def test_a_backlog_is_taken_in_batches_and_only_listened_outputs_are_built(strea
         spin_until(lambda: len(got) == 25)
         assert [convert.stamp_to_ns(m.header.stamp) for m in got] == list(t_ns[:25])
         assert built == {'imu/data': 25, 'attitude/weights': 0, 'attitude/rpy': 0,
-                         'attitude/pose': 0}
+                         'attitude/pose': 0, 'imu/gyro_bias': 0}
         probe.create_subscription(Vector3Stamped, 'attitude/rpy', rpy.append, qos)
         spin_until(lambda: node.pubs['attitude/rpy'].get_subscription_count() == 1)
         send(range(25, 30))
         spin_until(lambda: len(got) == 30 and len(rpy) == 5)
         assert built == {'imu/data': 30, 'attitude/weights': 0, 'attitude/rpy': 5,
-                         'attitude/pose': 0}
+                         'attitude/pose': 0, 'imu/gyro_bias': 0}
         assert [convert.stamp_to_ns(m.header.stamp) for m in rpy] == list(t_ns[25:30])

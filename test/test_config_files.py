@@ -26,7 +26,8 @@ from pathlib import Path
 from auv_attitude.core import estimators, imu_model, vehicle
 from auv_attitude.core.input_guard import GuardParams, SensorRange
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
-from auv_attitude.ros.node_params import EstimatorNodeParams, EvaluatorParams, LaunchSimParams
+from auv_attitude.ros.node_params import EstimatorNodeParams, EvaluatorParams, FrameParams
+from auv_attitude.ros.node_params import LaunchSimParams
 from auv_attitude.ros.node_params import PacingParams, RecorderParams
 import pytest
 
@@ -35,7 +36,7 @@ CONFIG = Path(__file__).resolve().parents[1] / 'config'
 LAUNCH_SIM = [(LaunchSimParams, ''), (PacingParams, ''), (vehicle.VehicleParams, 'vehicle.'),
               (vehicle.ScenarioParams, 'scenario.'), (vehicle.AutopilotParams, 'autopilot.'),
               (imu_model.ImuSpec, 'imu.')]
-ESTIMATOR = [(estimators.EstimatorParams, ''), (EstimatorNodeParams, 'node.'),
+ESTIMATOR = [(estimators.EstimatorParams, ''), (FrameParams, ''), (EstimatorNodeParams, 'node.'),
              (GuardParams, 'input.'), (SensorRange, 'imu.')]
 EVALUATOR = [(EvaluatorParams, '')]
 RECORDER = [(RecorderParams, '')]

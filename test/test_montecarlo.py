@@ -27,6 +27,7 @@ from auv_attitude.core import estimators as est
 from auv_attitude.core import frames, metrics, montecarlo
 from auv_attitude.core.dataset import LaunchConfig
 from auv_attitude.core.params import load_parameter_file
+from auv_attitude.ros.node_params import estimator_file_params
 from auv_attitude.runner import config_file
 import numpy as np
 import pytest
@@ -55,8 +56,8 @@ def config() -> LaunchConfig:
 @pytest.fixture(scope='module')
 def base() -> est.EstimatorParams:
     """Return the shipped estimator parameters."""
-    return est.load_estimator_params(load_parameter_file(
-        config_file('attitude_estimator.yaml'), 'attitude_estimator'))
+    return estimator_file_params(load_parameter_file(
+        config_file('attitude_estimator.yaml'), 'attitude_estimator'))[0]
 
 
 @pytest.fixture(scope='module')

@@ -21,7 +21,7 @@ Issue 14, start-up and parameters, on real node processes.
   nearest declared names (it was ignored, the default in force).
 * ``attitude_estimator``: a misspelt name in a params file is refused the same way; a 1 MB
   value is echoed cut with its length (it was one 1,000,129-character line); a 1 MB
-  ``node.world_frame_id`` is refused (it was accepted); at run time a set of an undeclared
+  ``fixed_frame`` is refused (it was accepted); at run time a set of an undeclared
   parameter is refused naming it (rclpy said ``undeclared parameter(s): []``).
 """
 
@@ -128,11 +128,11 @@ def test_a_megabyte_value_is_echoed_cut_and_a_megabyte_frame_id_is_refused(tmp_p
     line = one_line(run(NODES['attitude_estimator'], '--params-file', str(huge)))
     assert len(line) < 300, len(line)
     assert "parameter 'method'" in line and f'({MB} characters)' in line
-    frame = _params_file(tmp_path / 'frame.yaml', {'node': {'world_frame_id': 'f' * MB}})
+    frame = _params_file(tmp_path / 'frame.yaml', {'fixed_frame': 'f' * MB})
     line = one_line(run(NODES['attitude_estimator'], '--params-file', str(frame)))
     assert len(line) < 300, len(line)
     assert line.startswith('attitude_estimator: invalid parameter: parameter '
-                           f"'node.world_frame_id': {MB} characters, more than the 256 allowed")
+                           f"'fixed_frame': {MB} characters, more than the 256 allowed")
 
 
 def _value(value: float) -> ParameterValue:

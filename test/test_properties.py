@@ -443,8 +443,10 @@ def test_node_callback_survives_hostile_messages(context, method, spec):
             fed.append(out)
             if not out:
                 continue
-            assert set(out) in ({'imu/data', 'attitude/weights'},
-                                {'imu/data', 'attitude/weights', 'attitude/rpy', 'attitude/pose'})
+            valid = {'imu/data', 'attitude/weights', 'attitude/rpy', 'attitude/pose'}
+            if method == 'improved':
+                valid.add('imu/gyro_bias')  # the one method that estimates a bias
+            assert set(out) in ({'imu/data', 'attitude/weights'}, valid)
             for m in out.values():
                 check_published(m)
                 assert (m.header.stamp.sec, m.header.stamp.nanosec) == stamp
@@ -462,7 +464,7 @@ def test_node_callback_survives_hostile_messages(context, method, spec):
                 np.testing.assert_array_equal(
                     [pose.orientation.x, pose.orientation.y, pose.orientation.z,
                      pose.orientation.w], q)
-                assert out['attitude/pose'].header.frame_id == node.node_params.world_frame_id
+                assert out['attitude/pose'].header.frame_id == node.frames.fixed_frame
             wv = out['attitude/weights'].vector
             assert 0.0 <= wv.x <= 1.0 and wv.x + wv.y == pytest.approx(1.0, abs=1e-12)
             assert wv.z in (0.0, 1.0, 2.0, 3.0)

@@ -226,6 +226,21 @@ def serialize(msg, msgtype: str) -> bytes:
         raise BagError(f'cannot encode {type(msg).__name__} as {msgtype}: {err}') from err
 
 
+def tf_message(transforms: list[bytes]) -> bytes:
+    """
+    Wrap serialised geometry_msgs/TransformStamped messages into one tf2_msgs/TFMessage.
+
+    rclpy cannot build a TFMessage without tf2_msgs (not among the PyPI wheels); rosbags'
+    typestore knows the type, so the offline replay writes ``/tf`` through it.
+
+    :param transforms: CDR bytes of each TransformStamped (as rclpy serialises them).
+    :return: CDR bytes of the TFMessage.
+    """
+    tf_class = message_class('tf2_msgs/msg/TFMessage')
+    items = [deserialize(raw, 'geometry_msgs/msg/TransformStamped') for raw in transforms]
+    return serialize(tf_class(transforms=items), 'tf2_msgs/msg/TFMessage')
+
+
 def parse_qos(qos: str) -> list[Qos]:
     """
     Turn a compact QoS description into rosbag2 ``offered_qos_profiles``.

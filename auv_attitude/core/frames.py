@@ -245,3 +245,53 @@ def q_enu_flu_to_ned_frd(q_enu_flu: np.ndarray) -> np.ndarray:
     """
     q = quat_multiply(quat_conjugate(Q_ENU_NED), quat_multiply(q_enu_flu, Q_FRD_FLU))
     return quat_normalize(q)
+
+
+#: World frames an attitude can be published in (imu_tools' ``world_frame``), each as the
+#: rotation from ENU into it: ``q_world_flu = q_world_enu * q_enu_flu``.  NED: x north,
+#: y east, z down; NWU: x north, y west, z up (``[[0,1,0],[-1,0,0],[0,0,1]]``, -90 deg about z).
+Q_WORLD_ENU = {
+    'enu': np.array([0.0, 0.0, 0.0, 1.0]),
+    'ned': Q_ENU_NED,  # its own inverse
+    'nwu': np.array([0.0, 0.0, -np.sqrt(0.5), np.sqrt(0.5)]),
+}
+
+#: The heading (NED yaw, deg, clockwise from north) whose attitude has a yaw of 0 in each
+#: world frame (ENU yaw 0 faces east; NED and NWU yaw 0 face north).  test_frames checks it.
+ZERO_YAW_HEADING_DEG = {'enu': 90.0, 'ned': 0.0, 'nwu': 0.0}
+
+
+def q_enu_flu_to_world(q_enu_flu: np.ndarray, world_frame: str) -> np.ndarray:
+    """
+    Express a body (FLU) attitude in another world frame (:data:`Q_WORLD_ENU`).
+
+    :param q_enu_flu: (..., 4) xyzw.
+    :param world_frame: 'enu', 'ned' or 'nwu'.
+    :return: (..., 4) xyzw ``q_world_flu`` with w >= 0 (``q_enu_flu`` itself for 'enu').
+    """
+    if world_frame == 'enu':
+        return np.asarray(q_enu_flu, dtype=float)
+    return quat_normalize(quat_multiply(Q_WORLD_ENU[world_frame], q_enu_flu))
+
+
+def mount_quaternion(mount_rpy_deg) -> np.ndarray:
+    """
+    Return the rotation of an IMU mounted on the body: ``v_body = rotate(q_body_imu, v_imu)``.
+
+    :param mount_rpy_deg: (3,) roll, pitch, yaw of the IMU frame in the body frame, deg
+        (ZYX, both frames FLU as REP 103).
+    :return: (4,) xyzw ``q_body_imu``.
+    """
+    return euler_to_quat(np.radians(np.asarray(mount_rpy_deg, dtype=float)))
+
+
+def rotate_covariance(q: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """
+    Rotate a 3x3 covariance into another frame: ``R C R^T``.
+
+    :param q: (4,) xyzw rotation from the covariance's frame into the new one.
+    :param cov: (9,) or (3, 3), row-major.
+    :return: (9,) row-major.
+    """
+    r = quat_to_matrix(q)
+    return (r @ np.asarray(cov, dtype=float).reshape(3, 3) @ r.T).reshape(9)

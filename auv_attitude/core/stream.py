@@ -46,6 +46,7 @@ _O_WGYRO = kernel.OUTPUT_SLOTS['w_gyro'].start
 _O_MAN = kernel.OUTPUT_SLOTS['maneuver'].start
 _O_VALID = kernel.OUTPUT_SLOTS['valid'].start
 _O_Q = kernel.OUTPUT_SLOTS['q_ned_frd'].start
+_O_BIAS = kernel.OUTPUT_SLOTS['bias'].start
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
@@ -58,7 +59,9 @@ class StreamResult:
     ``euler_enu`` (3,) REP 103 roll, pitch, yaw rad; ``w_accel``, ``w_gyro`` fusion weights;
     ``maneuver`` state (0 initialising, 1 high maneuver, 2 blending, 3 stable);
     ``reset`` None, 'restart' or 'gap' when this sample re-initialised the estimator;
-    ``bridged`` True when this sample ended a gap and the estimate went on.
+    ``bridged`` True when this sample ended a gap and the estimate went on;
+    ``gyro_bias_flu`` (3,) the gyro bias the estimator removes, rad/s, FLU body (zeros for the
+    methods that estimate none).
     """
 
     q_enu_flu: np.ndarray
@@ -69,20 +72,28 @@ class StreamResult:
     maneuver: int
     reset: str | None
     bridged: bool = False
+    gyro_bias_flu: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
 
 
 class StreamEstimator:
     """Run one estimator on a stream of samples, rejecting and counting bad ones."""
 
     def __init__(self, params: estimators.EstimatorParams, guard: GuardParams,
-                 sensor: SensorRange | None = None):
+                 sensor: SensorRange | None = None, constant_dt: float = 0.0):
         """
         Start at the launcher attitude (or as ``params.init_mode`` says).
 
         :param params: estimator parameters.
         :param guard: input-check thresholds.
         :param sensor: the IMU's full-scale ranges (default: a common MEMS IMU's).
+        :param constant_dt: s; > 0 integrates every accepted sample over this interval
+            instead of the difference of the stamps (imu_tools' ``constant_dt``, for a
+            sensor whose stamps jitter).  The stamps still order the samples and find the
+            gaps.
         """
+        if not (math.isfinite(constant_dt) and constant_dt >= 0.0):
+            raise ValueError(f'constant_dt {constant_dt!r}: expected a finite value >= 0')
+        self.constant_dt = float(constant_dt)
         self.params = params
         self.active = params
         self.guard = InputGuard(guard, sensor)
@@ -184,6 +195,8 @@ class StreamEstimator:
                            else dataclasses.replace(self.params, init_mode='accel_window'))
             self._p = kernel.pack_params(self.active)
             kernel.reset(self._p, self._s)
+        if dt is not None and self.constant_dt > 0.0:
+            dt = self.constant_dt
         # The kernel's step for one run; FLU -> FRD is (x, -y, -z).
         out = self._out
         kernel.step(self._p, self._s, float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2]),
@@ -207,6 +220,8 @@ class StreamEstimator:
             q_enu_flu, euler_enu = np.array(pose[:4]), np.array(pose[4:])
         else:
             q_enu_flu, euler_enu = _IDENTITY.copy(), np.zeros(3)
+        bias = o[_O_BIAS:_O_BIAS + 3]
         return StreamResult(q_enu_flu=q_enu_flu, euler_enu=euler_enu, valid=valid,
                             w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset,
-                            bridged=bridged)
+                            bridged=bridged,
+                            gyro_bias_flu=np.array([bias[0], -bias[1], -bias[2]]))

@@ -64,12 +64,13 @@ import sys
 from auv_attitude.core import estimators
 from auv_attitude.core.input_guard import GuardParams, SensorRange
 from auv_attitude.core.params import ConfigError, from_mapping
-from auv_attitude.core.stream import StreamEstimator
-from auv_attitude.ros import convert, graph
+from auv_attitude.core.topic_status import TopicStatus
+from auv_attitude.ros import graph
+from auv_attitude.ros.boundary import EstimatorBoundary
 from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_undeclared
 from auv_attitude.ros.entry import run_node
-from auv_attitude.ros.estimates import estimate_messages
-from auv_attitude.ros.node_params import EstimatorNodeParams
+from auv_attitude.ros.estimates import TF
+from auv_attitude.ros.node_params import EstimatorNodeParams, FrameParams, IMU_TOOLS_ONLY
 from auv_attitude.ros.qos import input_qos, output_qos
 from auv_attitude.ros.queued import handle_queued
 from auv_attitude.ros.waits import parse_wait_for, SubscriberWait
@@ -94,20 +95,35 @@ class AttitudeEstimator(NamedRefusals, Node):
         node_flat = declare_dataclass(self, EstimatorNodeParams, prefix='node.')
         guard_flat = declare_dataclass(self, GuardParams, prefix='input.')
         sensor_flat = declare_dataclass(self, SensorRange, prefix='imu.')
-        refuse_undeclared(self)
+        frames_flat = declare_dataclass(self, FrameParams, prefix='')
+        refuse_undeclared(self, IMU_TOOLS_ONLY)
         self.est_flat = dict(flat)
         params = estimators.load_estimator_params(flat)
         self.node_params = from_mapping(EstimatorNodeParams, node_flat, prefix='node.')
         guard = from_mapping(GuardParams, guard_flat, prefix='input.')
         sensor = from_mapping(SensorRange, sensor_flat, prefix='imu.')
-        self.stream = StreamEstimator(params, guard, sensor)
+        self.frames = from_mapping(FrameParams, frames_flat, prefix='')
+        self.boundary = EstimatorBoundary(params, guard, sensor, self.frames)
+        self.stream = self.boundary.stream
+        np_ = self.node_params
+        self.input_status = TopicStatus(np_.rate_tolerance, np_.min_stamp_delay,
+                                        np_.max_stamp_delay)
         self.estimated = 0  # estimates made (published to the outputs that have subscribers)
         self.last_result = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        np_ = self.node_params
         self.pubs = {t.name: self.create_publisher(t.msg_class(), t.name, output_qos(np_))
                      for t in graph.ESTIMATOR_OUTPUTS}
+        self.tf_message = self.pub_tf = None
+        if self.frames.publish_tf:
+            try:
+                self.tf_message = graph.TF.msg_class()
+            except ConfigError:
+                self.get_logger().warning(
+                    'publish_tf: tf2_msgs is not importable (a ROS 2 install has it, the PyPI '
+                    'wheels do not), so /tf is not published; publish_tf:=false silences this')
+            else:
+                self.pub_tf = self.create_publisher(self.tf_message, graph.TF.name, 100)
         self.sub = None
         self._wait = SubscriberWait(parse_wait_for(np_.wait_for, self.pubs), np_.wait_timeout)
         self._wait_timer = self.create_timer(0.02, self._subscribe_when_matched)
@@ -122,7 +138,11 @@ class AttitudeEstimator(NamedRefusals, Node):
             f'input QoS {np_.reliability}/{np_.depth}, node.max_batch {np_.max_batch}, '
             f'max_gap {guard.max_gap:g} s, expected rate '
             f'{f"{guard.expected_rate:g} Hz" if guard.expected_rate else "learned"}, ranges '
-            f'{sensor.gyro_range:g} deg/s, {sensor.accel_range:g} g')
+            f'{sensor.gyro_range:g} deg/s, {sensor.accel_range:g} g; world_frame '
+            f'{self.frames.world_frame}, start yaw {self.params.init_yaw_deg:g} deg from north, '
+            f'tf {self.frames.fixed_frame} -> '
+            f'{self.frames.base_frame or "<input frame_id>"} '
+            f'{"on" if self.pub_tf is not None else "off"}')
 
     def _subscribe_when_matched(self) -> None:
         """Create the input subscription once every output in ``node.wait_for`` is matched."""
@@ -148,30 +168,33 @@ class AttitudeEstimator(NamedRefusals, Node):
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
         self.est_flat = flat
-        self.stream.set_params(new)
+        self.boundary.set_params(new)
         self.get_logger().info('estimator parameters updated: ' +
                                ', '.join(f'{p.name}={p.value}' for p in params))
         return SetParametersResult(successful=True)
 
     def listened(self) -> frozenset:
         """Return the output topics that have a subscriber now (only those are built)."""
-        return frozenset(name for name, pub in self.pubs.items()
-                         if pub.get_subscription_count() > 0)
+        topics = [name for name, pub in self.pubs.items() if pub.get_subscription_count() > 0]
+        if self.pub_tf is not None and self.pub_tf.get_subscription_count() > 0:
+            topics.append(TF)
+        return frozenset(topics)
 
     def _on_imu(self, msg: Imu) -> None:
         """Handle the message the executor took and what else is queued (node.max_batch)."""
         topics = self.listened()  # once per batch
-        handle_queued(self.sub, msg, lambda m: self._handle(m, topics),
+        now_ns = self.get_clock().now().nanoseconds  # every message of the batch has arrived
+        handle_queued(self.sub, msg, lambda m: self._handle(m, topics, now_ns),
                       self.node_params.max_batch)
 
-    def _handle(self, msg: Imu, topics: frozenset) -> None:
+    def _handle(self, msg: Imu, topics: frozenset, now_ns: int) -> None:
         try:
-            t_ns, f_flu, w_flu = convert.imu_arrays(msg)
+            t_ns, f_flu, w_flu = self.boundary.read(msg)
         except (AttributeError, TypeError, ValueError, OverflowError) as err:
-            self.stream.count_unreadable()
             self.get_logger().warning(f'unreadable Imu message: {err}',
                                       throttle_duration_sec=5.0)
             return
+        self.input_status.tick(now_ns, t_ns)
         res = self.stream.process(t_ns, f_flu, w_flu)
         if res is None:
             self.get_logger().warning(
@@ -189,8 +212,11 @@ class AttitudeEstimator(NamedRefusals, Node):
                 '(at rest after it, the accelerometer agrees with the estimate); counters '
                 f'{self.stream.rejects()}, missing {self.stream.missing}',
                 throttle_duration_sec=1.0)
-        for name, out in estimate_messages(msg, res, self.node_params, topics).items():
-            self.pubs[name].publish(out)
+        for name, out in self.boundary.messages(msg, res, topics).items():
+            if name == TF:
+                self.pub_tf.publish(self.tf_message(transforms=[out]))
+            else:
+                self.pubs[name].publish(out)
         self.estimated += 1
         self.last_result = res
 
@@ -217,9 +243,18 @@ class AttitudeEstimator(NamedRefusals, Node):
                            'maneuver': self.last_result.maneuver,
                            'w_accel': f'{self.last_result.w_accel:.4f}'})
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        now = self.get_clock().now()
+        level, message, values = self.input_status.report(now.nanoseconds,
+                                                          self.stream.guard.expected_rate())
+        topic = DiagnosticStatus(
+            name=graph.status_name(self.get_fully_qualified_name(),
+                                   f'{self.sub.topic_name if self.sub else "input"} '
+                                   'topic status'),
+            hardware_id=self.params.method, level=bytes([level]), message=message,
+            values=[KeyValue(key=k, value=v) for k, v in values])
         arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [status]
+        arr.header.stamp = now.to_msg()
+        arr.status = [status, topic]
         self.pub_diag.publish(arr)
 
     def summary(self) -> str:

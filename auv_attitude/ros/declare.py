@@ -129,21 +129,25 @@ def declared_names(node) -> list[str]:
     return list(node.list_parameters([], 0).names)
 
 
-def undeclared_message(name: str, declared) -> str:
+def undeclared_message(name: str, declared, hints=None) -> str:
     """
     Return the refusal of an undeclared parameter: its name and the nearest declared names.
 
     :param name: the undeclared name.
     :param declared: the node's declared names.
+    :param hints: {name: reason} for names known from other packages (e.g.
+        :data:`auv_attitude.ros.node_params.IMU_TOOLS_ONLY`).
     :return: one sentence.
     """
+    if hints and name in hints:
+        return f'undeclared parameter {shown(name)} ({hints[name]})'
     near = difflib.get_close_matches(name, list(declared), n=3, cutoff=0.6)
     hint = (f'nearest declared: {", ".join(map(repr, near))}' if near
             else 'no declared name is close')
     return f'undeclared parameter {shown(name)} ({hint})'
 
 
-def refuse_undeclared(node) -> None:
+def refuse_undeclared(node, hints=None) -> None:
     """
     Refuse the parameter overrides (params files, ``-p``) that name no declared parameter.
 
@@ -153,13 +157,15 @@ def refuse_undeclared(node) -> None:
     those that a declaration asks for.
 
     :param node: an rclpy node.
+    :param hints: {name: reason} for names known from other packages (see
+        :func:`undeclared_message`).
     :raises ConfigError: naming every undeclared override and its nearest declared names.
     """
     overrides = getattr(node, '_parameter_overrides', None) or {}
     unknown = sorted(name for name in overrides if not node.has_parameter(name))
     if unknown:
         declared = declared_names(node)
-        raise ConfigError('; '.join(undeclared_message(n, declared) for n in unknown))
+        raise ConfigError('; '.join(undeclared_message(n, declared, hints) for n in unknown))
 
 
 class UndeclaredParameter(ParameterNotDeclaredException):

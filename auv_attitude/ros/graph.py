@@ -85,6 +85,10 @@ MOVEMENT_STATES = ('rest', 'movement')
 CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock')
 #: The sources' end marker (see the module docstring).
 END_MARKER = Topic('launch_sim/finished', HEADER_TYPE)
+#: The estimator's orientation as a transform (``publish_tf``).  Not among
+#: ESTIMATOR_OUTPUTS: tf2_msgs is not one of the PyPI wheels, so the live node publishes it
+#: only where a ROS install provides tf2_msgs; the offline replay writes it through rosbags.
+TF = Topic('/tf', 'tf2_msgs/msg/TFMessage')
 #: Health and counters of every node.
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray')
 
@@ -93,7 +97,11 @@ ESTIMATE_IMU = Topic('imu/data', IMU_TYPE)
 ESTIMATE_WEIGHTS = Topic('attitude/weights', VECTOR_TYPE)
 ESTIMATE_RPY = Topic('attitude/rpy', VECTOR_TYPE)
 ESTIMATE_POSE = Topic('attitude/pose', POSE_TYPE)
-ESTIMATOR_OUTPUTS = (ESTIMATE_IMU, ESTIMATE_WEIGHTS, ESTIMATE_RPY, ESTIMATE_POSE)
+#: The gyro bias the estimator removes (rad/s, the outputs' frame), by the methods that
+#: estimate one (``improved``).
+ESTIMATE_GYRO_BIAS = Topic('imu/gyro_bias', VECTOR_TYPE)
+ESTIMATOR_OUTPUTS = (ESTIMATE_IMU, ESTIMATE_WEIGHTS, ESTIMATE_RPY, ESTIMATE_POSE,
+                     ESTIMATE_GYRO_BIAS)
 ESTIMATOR_OUTPUT_NAMES = frozenset(t.name for t in ESTIMATOR_OUTPUTS)
 #: attitude_estimator's input.
 ESTIMATOR_INPUT = IMU_RAW

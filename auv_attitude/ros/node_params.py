@@ -24,9 +24,8 @@ default (``test/test_config_files.py`` checks that they agree).
 from __future__ import annotations
 
 import dataclasses
-import math
 
-from auv_attitude.core.params import param
+from auv_attitude.core.params import from_mapping, param
 from auv_attitude.ros import graph
 
 #: Longest frame id accepted (a frame id is a short name; a megabyte one is a mistake).
@@ -52,22 +51,96 @@ class InputParams:
 class EstimatorNodeParams(InputParams):
     """``attitude_estimator``'s own parameters (prefix ``node.``), after the input's."""
 
-    world_frame_id: str = param('odom', unit='', max_length=FRAME_ID_MAX,
-                                description='frame_id of attitude/pose (ENU)')
-    roll_pitch_stddev: float = param(
-        0.01, unit='rad', low=0.0, high=math.pi,
-        description='Standard deviation reported for roll and pitch in orientation_covariance')
-    yaw_stddev: float = param(
-        1.0, unit='rad', low=0.0, high=10.0,
-        description='Standard deviation reported for yaw (unobservable without a heading aid)')
     diagnostics_period: float = param(1.0, unit='s', low=0.05, high=60.0,
                                       description='Period of the /diagnostics messages')
+    rate_tolerance: float = param(
+        0.1, unit='', low=0.0, high=10.0,
+        description='Input rate check of /diagnostics: WARN when the rate of imu/data_raw '
+                    'over a diagnostics period is outside expected_rate * (1 +- this); '
+                    '0 = no rate check (diagnostic_updater FrequencyStatus tolerance)')
+    min_stamp_delay: float = param(
+        -1.0, unit='s', low=-3600.0, high=0.0,
+        description='Stamp check of /diagnostics: ERROR when a sample is stamped more than '
+                    '-min_stamp_delay in the future of the node clock')
+    max_stamp_delay: float = param(
+        0.5, unit='s', low=0.0, high=3600.0,
+        description='Stamp check of /diagnostics: ERROR when a sample arrives more than this '
+                    'after its stamp (node clock, use_sim_time honoured); 0 = no stamp check')
     wait_for: tuple = param(
         (), unit='', items=str,
         description='Subscribe to imu/data_raw only once these outputs are matched, entries '
                     "'<topic>=<n>' (e.g. 'imu/data=2'), so no subscriber misses an estimate")
     wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
                                 description='Subscribe anyway after waiting this long')
+
+
+#: ``world_frame`` values (see :data:`auv_attitude.core.frames.Q_WORLD_ENU`).
+WORLD_FRAMES = ('enu', 'ned', 'nwu')
+
+
+@dataclasses.dataclass(frozen=True)
+class FrameParams:
+    """
+    ``attitude_estimator``'s frames and outputs, under imu_tools' names (no prefix).
+
+    ``world_frame``, ``fixed_frame``, ``publish_tf``, ``constant_dt`` and
+    ``orientation_stddev`` mean what they mean to imu_filter_madgwick and
+    imu_complementary_filter; ``base_frame``, ``mount_rpy_deg`` and ``start_yaw`` are this
+    package's (the README's robot-stack section has the table).
+    """
+
+    world_frame: str = param('enu', unit='', choices=WORLD_FRAMES,
+                             description='World frame of the published orientation: enu '
+                                         '(REP 103), ned or nwu')
+    fixed_frame: str = param('odom', unit='', max_length=FRAME_ID_MAX,
+                             description='Parent frame of /tf and frame_id of attitude/pose')
+    base_frame: str = param('', unit='', max_length=FRAME_ID_MAX,
+                            description="Frame of the outputs and child frame of /tf; '' = "
+                                        "the input's frame_id (required with mount_rpy_deg)")
+    publish_tf: bool = param(True, unit='',
+                             description='Publish the orientation on /tf, fixed_frame -> '
+                                         'base_frame (offline replay writes it into its bag)')
+    constant_dt: float = param(0.0, unit='s', low=0.0, high=1.0,
+                               description='Integrate every sample over this interval '
+                                           'instead of the stamps difference; 0 = stamps')
+    orientation_stddev: float = param(
+        0.0, unit='rad', low=0.0, high=10.0,
+        description='Report this fixed standard deviation on every axis of '
+                    "orientation_covariance; 0 = from the estimator's state")
+    mount_rpy_deg: tuple = param((0.0, 0.0, 0.0), unit='deg', low=-180.0, high=180.0,
+                                 description='Roll, pitch, yaw of the IMU frame in the body '
+                                             '(base_frame) frame; the inputs are turned into '
+                                             'the body frame before the estimator')
+    start_yaw: str = param('auto', unit='', choices=('auto', 'zero', 'init_yaw_deg'),
+                           description='Yaw at start: zero (0 in world_frame, as imu_tools), '
+                                       'init_yaw_deg (the heading from north given there), '
+                                       'auto (init_yaw_deg from a launcher, zero from '
+                                       'accel_window)')
+
+
+#: imu_tools parameters with no counterpart here, and what to use instead: refused at start
+#: with this reason (:func:`auv_attitude.ros.declare.refuse_undeclared`), never ignored.
+_GAINS = 'the gains are per method: cf_kp, cf_ki (complementary), weighted_*, improved_*'
+IMU_TOOLS_ONLY = {
+    'gain': f"imu_filter_madgwick's filter gain; {_GAINS}",
+    'zeta': f"imu_filter_madgwick's bias gain; {_GAINS}",
+    'gain_acc': f"imu_complementary_filter's gain; {_GAINS}",
+    'gain_mag': 'there is no magnetometer input',
+    'use_mag': 'there is no magnetometer input',
+    'mag_bias_x': 'there is no magnetometer input',
+    'mag_bias_y': 'there is no magnetometer input',
+    'mag_bias_z': 'there is no magnetometer input',
+    'declination': 'there is no magnetometer input',
+    'yaw_offset': 'use start_yaw and init_yaw_deg',
+    'bias_alpha': 'improved estimates the gyro bias (improved_gyro_bias_*)',
+    'do_bias_estimation': 'method:=improved estimates the gyro bias',
+    'do_adaptive_gain': 'the weighted and improved methods weigh the accelerometer by the '
+                        'maneuver',
+    'reverse_tf': 'not supported: /tf goes fixed_frame -> base_frame',
+    'stateless': 'not supported: every method keeps a state',
+    'remove_gravity_vector': 'not supported: imu/data keeps the specific force',
+    'publish_debug_topics': 'attitude/rpy and attitude/weights are always published',
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -202,3 +275,32 @@ class EvaluatorParams:
                     'this long even if messages are missing')
     exit_after_report: bool = param(False, unit='',
                                     description='End the process once the report is written')
+
+
+def split_frames(flat: dict) -> tuple[dict, dict]:
+    """
+    Split the flat parameters of an ``attitude_estimator`` file into estimator and frames.
+
+    The estimator's names and :class:`FrameParams`' share the empty prefix (as imu_tools'
+    names do), so the estimator's loader must not see the frames' names.
+
+    :param flat: e.g. the ``ros__parameters`` of config/attitude_estimator.yaml.
+    :return: (every other name, the :class:`FrameParams` names).
+    """
+    names = {f.name for f in dataclasses.fields(FrameParams)}
+    return ({k: v for k, v in flat.items() if k not in names},
+            {k: v for k, v in flat.items() if k in names})
+
+
+def estimator_file_params(flat: dict):
+    """
+    Load the estimator parameters and the frame parameters of an ``attitude_estimator`` file.
+
+    :param flat: the file's flat parameters (dotted names, node.* and the rest, are left to
+        their own loaders).
+    :return: (:class:`auv_attitude.core.estimators.EstimatorParams`, :class:`FrameParams`).
+    :raises ConfigError: naming the offending parameter.
+    """
+    from auv_attitude.core.estimators import load_estimator_params
+    rest, frames = split_frames(flat)
+    return load_estimator_params(rest), from_mapping(FrameParams, frames)

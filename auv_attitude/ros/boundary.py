@@ -1,0 +1,129 @@
+# Copyright 2026 The auv_attitude authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+What ``attitude_estimator`` does with one input message, without the rclpy node around it.
+
+The live node (:mod:`auv_attitude.nodes.attitude_estimator`) and the offline replay
+(:mod:`auv_attitude.replay`) both run an :class:`EstimatorBoundary`, so a message gives the
+same estimate and the same output messages on either path:
+
+1. :func:`auv_attitude.ros.estimates.body_sample` reads the message and turns it into the
+   body frame (``mount_rpy_deg``);
+2. :class:`auv_attitude.core.stream.StreamEstimator` checks, counts and estimates (with
+   ``constant_dt`` when set);
+3. :func:`auv_attitude.ros.estimates.estimate_messages` builds the outputs in
+   ``world_frame``, with the orientation covariance of the estimator's state.
+
+The start-up yaw (``start_yaw``): ``zero`` starts the published yaw at 0 in ``world_frame``,
+as imu_tools does without a magnetometer (ENU: facing east); ``init_yaw_deg`` starts at the
+heading given there (NED yaw, clockwise from north: a launcher knows its tube's);
+``auto`` (the default) takes ``init_yaw_deg`` in ``init_mode: launcher`` and ``zero`` in
+``init_mode: accel_window``.  Roll and pitch never depend on it; yaw is unobservable to
+these estimators and follows the gyro from there.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from auv_attitude.core import estimators, frames as fr
+from auv_attitude.core.input_guard import GuardParams, SensorRange
+from auv_attitude.core.stream import StreamEstimator, StreamResult
+from auv_attitude.ros import estimates
+from auv_attitude.ros.node_params import FrameParams
+import numpy as np
+
+
+def start_params(params: estimators.EstimatorParams,
+                 frames: FrameParams) -> estimators.EstimatorParams:
+    """
+    Return the estimator parameters with the start-up yaw of ``start_yaw`` (module docstring).
+
+    :param params: the estimator parameters as given.
+    :param frames: the node's frame parameters.
+    :return: ``params``, or a copy whose ``init_yaw_deg`` gives a yaw of 0 in ``world_frame``.
+    """
+    zero = (frames.start_yaw == 'zero'
+            or (frames.start_yaw == 'auto' and params.init_mode == 'accel_window'))
+    if not zero:
+        return params
+    return dataclasses.replace(params, init_yaw_deg=fr.ZERO_YAW_HEADING_DEG[frames.world_frame])
+
+
+def fixed_covariance(res: StreamResult) -> np.ndarray:
+    """
+    Return the orientation covariance of an estimate, rad^2 about the ENU axes.
+
+    :param res: the estimate.
+    :return: (9,) row-major.
+    """
+    cov = np.zeros(9)
+    cov[[0, 4, 8]] = [0.01 ** 2, 0.01 ** 2, 1.0]
+    return cov
+
+
+class EstimatorBoundary:
+    """One estimator between input messages and output messages (the module docstring)."""
+
+    def __init__(self, params: estimators.EstimatorParams, guard: GuardParams,
+                 sensor: SensorRange | None, frames: FrameParams):
+        """
+        Check the frame parameters and start the estimator.
+
+        :param params: estimator parameters (``start_yaw`` applied here).
+        :param guard: input-check thresholds.
+        :param sensor: the IMU's full-scale ranges (None: the defaults).
+        :param frames: the frame and output parameters.
+        :raises ConfigError: on frame parameters that do not go together.
+        """
+        self.frames = frames
+        self.out = estimates.OutputFrames.of(frames, params.method)
+        self.stream = StreamEstimator(start_params(params, frames), guard, sensor,
+                                      constant_dt=frames.constant_dt)
+
+    @property
+    def params(self) -> estimators.EstimatorParams:
+        """Return the estimator parameters in use (with the start-up yaw)."""
+        return self.stream.params
+
+    def set_params(self, params: estimators.EstimatorParams) -> None:
+        """Use new (validated) estimator parameters from the next sample on."""
+        self.stream.set_params(start_params(params, self.frames))
+
+    def read(self, msg):
+        """
+        Read an input message (turned into the body frame, in place).
+
+        :return: (t_ns, f_flu, omega_flu) in the body frame.
+        :raises AttributeError, TypeError, ValueError, OverflowError: an unreadable message
+            (counted as ``nonfinite``, as a NaN sample is).
+        """
+        try:
+            return estimates.body_sample(msg, self.out)
+        except (AttributeError, TypeError, ValueError, OverflowError):
+            self.stream.count_unreadable()
+            raise
+
+    def messages(self, msg, res: StreamResult, topics=None) -> dict:
+        """
+        Build the output messages of an estimate of ``msg`` (:func:`estimates.estimate_messages`).
+
+        :param msg: the message :meth:`read` read.
+        :param res: its estimate.
+        :param topics: the keys to build, or None for all.
+        """
+        cov = fixed_covariance(res) if res.valid else None
+        return estimates.estimate_messages(msg, res, self.out, cov, topics)
