@@ -15,25 +15,22 @@
 """
 The ``attitude_estimator`` node: launch-phase attitude from a raw IMU topic.
 
-Subscribes ``imu/data_raw`` (sensor_msgs/Imu, FLU body, REP 145) and runs one estimator of
+Subscribes ``imu/data_raw`` (sensor_msgs/Imu, FLU, REP 145) and runs one estimator of
 :mod:`auv_attitude.core.estimators` (parameter ``method``) sample by sample, with dt from the
-header stamps.  Publishes, with the input's stamp:
+header stamps (or ``constant_dt``), through :class:`auv_attitude.ros.boundary.EstimatorBoundary`
+(the offline replay runs the same): the IMU turned into the body frame (``mount_rpy_deg``),
+the start-up yaw (``start_yaw``), the outputs in ``world_frame``.  Publishes, with the input's
+stamp, what :mod:`auv_attitude.ros.estimates` builds: ``imu/data``, ``attitude/rpy``,
+``attitude/weights``, ``attitude/pose``, ``imu/gyro_bias`` (``improved``) and, with
+``publish_tf`` where tf2_msgs is importable, ``/tf`` (without tf2_msgs: one warning at start).
 
-* ``imu/data`` (sensor_msgs/Imu): the input message with ``orientation`` (body FLU in the
-  world ENU, xyzw) and ``orientation_covariance`` filled (diagonal, rad^2, about the world
-  axes; yaw has a large variance because nothing observes it).  While there is no estimate
-  (initialising from an accelerometer window) ``orientation_covariance[0] = -1``.  An input
-  covariance that is not finite is passed on as unknown (``[0] = -1``), never as NaN.
-* ``attitude/rpy`` (geometry_msgs/Vector3Stamped): roll, pitch, yaw in rad, REP 103
-  (roll about x forward, pitch about y left, yaw about z up from east).
-* ``attitude/weights`` (geometry_msgs/Vector3Stamped): x = W_accel, y = W_gyro
-  (x + y = 1), z = maneuver state (0 initialising, 1 high maneuver, 2 blending, 3 stable).
-* ``attitude/pose`` (geometry_msgs/PoseStamped): the orientation as a pose at the origin, so
-  trajectory tools read the estimate.
-* ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): counters of accepted and rejected
-  samples (see :mod:`auv_attitude.core.input_guard`), resets, the samples ``missing`` from
-  the stamps (input dropped or never sent) against the ``expected_rate``, method and state.
-  The same counters are logged once more when the node ends.
+``/diagnostics`` (diagnostic_msgs/DiagnosticArray) carries two statuses named by the node's
+fully qualified name: ``attitude estimator``, the counters of accepted and rejected samples
+(see :mod:`auv_attitude.core.input_guard`), resets, the samples ``missing`` from the stamps
+against the ``expected_rate``, method and state; and ``<input topic> topic status``, the
+input rate and stamp-delay checks of :mod:`auv_attitude.core.topic_status`
+(``node.rate_tolerance``, ``node.min_stamp_delay``, ``node.max_stamp_delay``).  The counters
+are logged once more when the node ends.
 
 Bad input never reaches the output as NaN: the guard skips non-finite samples and samples
 beyond the sensor's full scale (``imu.gyro_range``, ``imu.accel_range``), zero-norm, repeated
