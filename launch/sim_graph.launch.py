@@ -41,7 +41,10 @@ def _nodes(context):
                if m.strip()]
     nodes = [Node(package='auv_attitude', executable='attitude_estimator',
                   name='attitude_estimator', namespace=m,
-                  parameters=[LaunchConfiguration('estimator_params_file'), {'method': m}],
+                  # on launch_sim's /clock, so the stamp-delay check reads sim time; one /tf
+                  # child frame per method, so they do not fight over one
+                  parameters=[LaunchConfiguration('estimator_params_file'), {
+                      'method': m, 'use_sim_time': True, 'base_frame': f'{m}/imu_link'}],
                   remappings=[(graph.ESTIMATOR_INPUT.name, graph.ESTIMATOR_INPUT.absolute())],
                   output='screen') for m in methods]
     nodes.append(Node(

@@ -14,6 +14,8 @@
         namespace="$(var method)" output="screen">
     <param from="$(find-pkg-share auv_attitude)/config/attitude_estimator.yaml"/>
     <param name="method" value="$(var method)"/>
+    <param name="use_sim_time" value="true"/>
+    <param name="base_frame" value="$(var method)/imu_link"/>
     <remap from="imu/data_raw" to="/imu/data_raw"/>
   </node>
   <node pkg="auv_attitude" exec="attitude_evaluator" name="attitude_evaluator" output="screen">

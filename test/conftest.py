@@ -17,7 +17,9 @@ Shared test set-up: every test session talks on its own ROS domain; a private rc
 
 Node and pipeline tests publish real topics; two test sessions on one machine (or a test
 session next to a robot's graph) would otherwise hear each other.  An explicit
-``ROS_DOMAIN_ID`` in the environment is kept.
+``ROS_DOMAIN_ID`` in the environment is the base; without one the session draws it.  With
+pytest-xdist (``make test`` runs ``-n``), worker ``gwK`` talks on the base + K, so parallel
+workers never hear each other either.
 """
 
 import os
@@ -25,7 +27,15 @@ import random
 
 import pytest
 
-os.environ.setdefault('ROS_DOMAIN_ID', str(random.Random(os.getpid()).randint(1, 100)))
+#: The session's base domain, drawn (or taken from ROS_DOMAIN_ID) once in the controller and
+#: inherited by the xdist workers.
+_BASE = 'AUV_ATTITUDE_TEST_DOMAIN_BASE'
+if _BASE not in os.environ:
+    os.environ[_BASE] = os.environ.get('ROS_DOMAIN_ID') or str(
+        random.Random(os.getpid()).randint(1, 100))
+_worker = os.environ.get('PYTEST_XDIST_WORKER', '')
+os.environ['ROS_DOMAIN_ID'] = str(int(os.environ[_BASE]) +
+                                  (int(_worker[2:]) + 1 if _worker.startswith('gw') else 0))
 
 
 def pytest_sessionstart(session):
