@@ -558,29 +558,38 @@ def build_parser() -> argparse.ArgumentParser:
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     from auv_attitude import __version__
     parser.add_argument('--version', action='version', version=f'auv-attitude {__version__}')
-    sub = parser.add_subparsers(dest='command', required=True)
+    sub = parser.add_subparsers(dest='command', required=True,
+                                help='the subcommand to run (required)')
 
     run = sub.add_parser('run', help='the main job: the whole graph on a simulated launch',
                          description='Run launch_sim, one attitude_estimator per method, the '
                                      'attitude_evaluator and the bag_recorder as ROS processes; '
                                      "print the RMS table in the shape of the paper's Table 2; "
                                      'leave the bag, the report and the logs in a run folder.')
-    run.add_argument('--config', type=Path, help='launch_sim parameter file')
-    run.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
+    run.add_argument('--config', type=Path,
+                     help='launch_sim parameter file (default: the shipped '
+                          'config/launch_sim.yaml)')
+    run.add_argument('--config-estimator', type=Path,
+                     help='attitude_estimator parameter file (default: the shipped '
+                          'config/attitude_estimator.yaml)')
     run.add_argument('--methods', default=','.join(METHODS),
                      help='comma-separated estimators, one process each (default: all five)')
-    run.add_argument('--seed', type=_SEED, default=0, help='seed of the sensor-error draws')
-    run.add_argument('--duration', type=float, help='simulated time, s (default: the config)')
+    run.add_argument('--seed', type=_SEED, default=0,
+                     help='seed of the sensor-error draws (default 0)')
+    run.add_argument('--duration', type=float,
+                     help='simulated time, s (default: scenario.duration of the config, '
+                          '20 s)')
     run.add_argument('--real-time-factor', type=_NONNEGATIVE, default=0.0,
                      help='0 = as fast as possible (default), 1 = real time')
     run.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
                      help='rosbag2 storage of the recording (default mcap)')
-    run.add_argument('--no-plots', action='store_true', help='no PNGs in the report')
+    run.add_argument('--no-plots', action='store_true',
+                     help='write no PNGs into the report (default: PNGs written)')
     run.add_argument('--runs-dir', type=Path, default=DEFAULT_RUNS_DIR,
                      help='folder for run folders (default runs/)')
     run.add_argument('--name', help='name of the run folder (default run-<date>-<time>)')
     run.add_argument('--timeout', type=_SECONDS, default=600.0,
-                     help='give up after this many s')
+                     help='give up after this many s (default 600)')
     run.set_defaults(func=cmd_run)
 
     rp = sub.add_parser('replay', help='replay a bag offline through the estimator, or live',
@@ -590,50 +599,74 @@ def build_parser() -> argparse.ArgumentParser:
                                     'with /clock for a running graph, or with --with-graph '
                                     'start estimators, evaluator and recorder as `run` does.')
     rp.add_argument('bag', type=Path, help='rosbag2 bag (directory, .mcap or .db3)')
-    rp.add_argument('--live', action='store_true', help='publish into the ROS graph')
-    rp.add_argument('--imu-topic', default=graph.IMU_RAW.absolute(), help='IMU topic in the bag')
+    rp.add_argument('--live', action='store_true',
+                    help='publish into the ROS graph (default: offline)')
+    rp.add_argument('--imu-topic', default=graph.IMU_RAW.absolute(),
+                    help=f'IMU topic in the bag (default {graph.IMU_RAW.absolute()})')
     rp.add_argument('--truth-topic', default=graph.TRUTH_POSE.absolute(),
-                    help="ground truth in the bag ('' : none)")
+                    help="ground truth in the bag ('' : none; default "
+                         f'{graph.TRUTH_POSE.absolute()})')
     rp.add_argument('--allow-incomplete', action='store_true',
-                    help='accept a bag marked incomplete (a killed recording)')
-    rp.add_argument('--out', type=Path, help='output folder (default runs/replay-<date>)')
+                    help='accept a bag marked incomplete (a killed recording; default: '
+                         'refused)')
+    rp.add_argument('--out', type=Path,
+                    help='output folder (default RUNS_DIR/replay-<date>-<time>)')
     rp.add_argument('--force', action='store_true',
-                    help='replace an existing --out that holds an earlier replay output')
-    rp.add_argument('--runs-dir', type=Path, default=DEFAULT_RUNS_DIR)
-    rp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
-    rp.add_argument('--no-plots', action='store_true', help='no PNGs in the report')
-    rp.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
+                    help='replace an existing --out that holds an earlier replay output '
+                         '(default: an existing --out is refused)')
+    rp.add_argument('--runs-dir', type=Path, default=DEFAULT_RUNS_DIR,
+                    help='folder of the output folder when --out is not given (default runs/)')
+    rp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                    help='rosbag2 storage of the output bag (default mcap)')
+    rp.add_argument('--no-plots', action='store_true',
+                    help='write no PNGs into the report (default: PNGs written)')
+    rp.add_argument('--config-estimator', type=Path,
+                    help='attitude_estimator parameter file (default: the shipped '
+                         'config/attitude_estimator.yaml)')
     off = rp.add_argument_group('offline')
-    off.add_argument('--method', help="estimator method (default: the config's)")
+    off.add_argument('--method',
+                     help="estimator method (default: the config's, weighted as shipped)")
     off.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
                      help='override an estimator parameter (repeatable), e.g. '
-                          '-p weighted_norm_threshold=0.05')
-    off.add_argument('--namespace', help='publish the estimates under /NAMESPACE/ in the bag')
+                          '-p weighted_norm_threshold=0.05 (default: none)')
+    off.add_argument('--namespace',
+                     help='publish the estimates under /NAMESPACE/ in the bag (default: no '
+                          'namespace)')
     off.add_argument('--tolerance', type=_NONNEGATIVE, default=0.0,
                      help='stamp-matching tolerance of the evaluation, s (default exact)')
     live = rp.add_argument_group('live')
     live.add_argument('--rate', type=_NONNEGATIVE, default=1.0,
                       help='real-time factor: 1 = recorded pace (default), 0 = as fast as '
                            'possible')
-    live.add_argument('--topic', default=graph.IMU_RAW.name, help='publish the IMU stream here')
+    live.add_argument('--topic', default=graph.IMU_RAW.name,
+                      help=f'publish the IMU stream here (default {graph.IMU_RAW.name})')
     live.add_argument('--wait-for-subscribers', type=_integer(0, 100), default=0,
-                      help='start when this many subscribers listen on --topic')
+                      help='start when this many subscribers listen on --topic (default 0: '
+                           'at once)')
     live.add_argument('--with-graph', action='store_true',
-                      help='also run estimators, evaluator and recorder (as `run`)')
+                      help='also run estimators, evaluator and recorder (as `run`; default: '
+                           'the bag player only)')
     live.add_argument('--methods', default=','.join(METHODS),
-                      help='with --with-graph: estimators to run')
+                      help='with --with-graph: comma-separated estimators to run (default: '
+                           'all five)')
     rp.add_argument('--timeout', type=_SECONDS, default=600.0,
-                    help='give up after this many s')
+                    help='give up after this many s (default 600)')
     rp.set_defaults(func=cmd_replay)
 
     plot = sub.add_parser('plot', help="PNGs of the paper's Figures 2-4")
-    plot.add_argument('--out', default='runs/plots', help='output folder')
+    plot.add_argument('--out', default='runs/plots', help='output folder (default runs/plots)')
     plot.add_argument('--force', action='store_true',
-                      help='write into an existing, non-empty --out (its figures replaced)')
-    plot.add_argument('--runs', type=_POSITIVE, default=10, help='runs with sensor errors drawn')
-    plot.add_argument('--seed', type=_SEED, default=0)
-    plot.add_argument('--rate-hz', type=_SECONDS, default=100.0)
-    plot.add_argument('--config', type=Path, help='launch_sim parameter file')
+                      help='write into an existing, non-empty --out (its figures replaced; '
+                           'default: refused)')
+    plot.add_argument('--runs', type=_POSITIVE, default=10,
+                      help='runs with sensor errors drawn (default 10)')
+    plot.add_argument('--seed', type=_SEED, default=0,
+                      help='seed of the sensor-error draws (default 0)')
+    plot.add_argument('--rate-hz', type=_SECONDS, default=100.0,
+                      help='IMU rate, Hz (default 100)')
+    plot.add_argument('--config', type=Path,
+                      help='launch_sim parameter file (default: the shipped '
+                           'config/launch_sim.yaml)')
     plot.set_defaults(func=cmd_plot)
 
     mc = sub.add_parser('montecarlo', help="N launches, all estimators, the paper's Table 2",
@@ -648,16 +681,21 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument('--duration', type=float,
                     help='simulated time, s (default: scenario.duration of the config, 20 s)')
     mc.add_argument('--disperse', action='store_true',
-                    help='also draw launch dispersions per run (scenario.sigma_*)')
-    mc.add_argument('--json', type=Path, help='write the summary as JSON here')
-    mc.add_argument('--plots', type=Path, help="write the paper's Figures 5-10 as PNGs here")
+                    help='also draw launch dispersions per run (scenario.sigma_*; default: '
+                         'one nominal launch)')
+    mc.add_argument('--json', type=Path,
+                    help='write the summary as JSON here (default: none written)')
+    mc.add_argument('--plots', type=Path,
+                    help="write the paper's Figures 5-10 as PNGs here (default: none)")
     mc.add_argument('--export', type=Path,
-                    help='write the runs as .npz (FLU/ENU IMU and truth, Euler deg) here')
+                    help='write the runs as .npz (FLU/ENU IMU and truth, Euler deg) here '
+                         '(default: none)')
     mc.add_argument('--force', action='store_true',
                     help='overwrite existing --json / --export files and write into an '
-                         'existing, non-empty --plots folder')
+                         'existing, non-empty --plots folder (default: refused)')
     mc.add_argument('--budget', action='store_true',
-                    help='also measure the error budget (one IMU error term at a time)')
+                    help='also measure the error budget (one IMU error term at a time; '
+                         'default: not measured)')
     mc.add_argument('--budget-runs', type=_POSITIVE,
                     help='with --budget: runs per budget case (default --runs)')
     mc.add_argument('--noise-reading', choices=('both', 'per_sample', 'per_run', 'config'),
@@ -675,16 +713,27 @@ def build_parser() -> argparse.ArgumentParser:
     mc.set_defaults(func=cmd_montecarlo)
 
     bench = sub.add_parser('bench', help='time the estimators; speed-up over a Python loop')
-    bench.add_argument('--runs', type=_POSITIVE, default=500, help='runs (default 500)')
+    bench.add_argument('--runs', type=_POSITIVE, default=500,
+                       help='runs of the batched estimators (default 500)')
     bench.add_argument('--ref-runs', type=_POSITIVE, default=5,
                        help='runs of the plain-loop reference, scaled per sample (default 5)')
-    bench.add_argument('--seed', type=_SEED, default=0)
-    bench.add_argument('--rate-hz', type=_SECONDS, default=100.0)
-    bench.add_argument('--duration', type=float, help='simulated time, s (default 20 s)')
-    bench.add_argument('--json', type=Path, help='also write the numbers as JSON here')
-    bench.add_argument('--force', action='store_true', help='overwrite an existing --json')
-    bench.add_argument('--config-sim', type=Path, help='launch_sim parameter file')
-    bench.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
+    bench.add_argument('--seed', type=_SEED, default=0,
+                       help='seed of all draws (default 0)')
+    bench.add_argument('--rate-hz', type=_SECONDS, default=100.0,
+                       help='IMU rate, Hz (default 100)')
+    bench.add_argument('--duration', type=float,
+                       help='simulated time, s (default: scenario.duration of the config, '
+                            '20 s)')
+    bench.add_argument('--json', type=Path,
+                       help='also write the numbers as JSON here (default: none)')
+    bench.add_argument('--force', action='store_true',
+                       help='overwrite an existing --json (default: refused)')
+    bench.add_argument('--config-sim', type=Path,
+                       help='launch_sim parameter file (default: the shipped '
+                            'config/launch_sim.yaml)')
+    bench.add_argument('--config-estimator', type=Path,
+                       help='attitude_estimator parameter file (default: the shipped '
+                            'config/attitude_estimator.yaml)')
     bench.set_defaults(func=cmd_bench)
 
     imp = sub.add_parser('import', help='a real IMU log (BROAD HDF5 or CSV) as a bag',
@@ -697,16 +746,23 @@ def build_parser() -> argparse.ArgumentParser:
                                      '(rad/s), accel_x..z (m/s^2), optional q_w..q_z (body -> '
                                      'ENU), pos_x..z (m), movement (0/1); see '
                                      'auv_attitude/imu_log.py.')
-    imp.add_argument('file', type=Path, help='BROAD trial (.hdf5/.h5) or CSV (.csv)')
-    imp.add_argument('--out', type=Path, required=True, help='bag directory to create (must '
-                                                             'not exist)')
-    imp.add_argument('--start', type=float, help='keep samples from this time, s (an excerpt)')
-    imp.add_argument('--end', type=float, help='keep samples before this time, s')
-    imp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    imp.add_argument('file', type=Path,
+                     help='BROAD trial (.hdf5/.h5) or CSV (.csv) to read (required)')
+    imp.add_argument('--out', type=Path, required=True,
+                     help='bag directory to create (required; must not exist)')
+    imp.add_argument('--start', type=float,
+                     help='keep samples from this time, s (an excerpt; default: from the '
+                          'first sample)')
+    imp.add_argument('--end', type=float,
+                     help='keep samples before this time, s (default: to the last sample)')
+    imp.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                     help='rosbag2 storage of the bag (default mcap)')
     imp.add_argument('--gyro-stddev', type=_NONNEGATIVE, default=0.0,
-                     help='per-sample gyro noise, rad/s, for the covariance (0: unknown)')
+                     help='per-sample gyro noise, rad/s, for the covariance (default 0: '
+                          'unknown)')
     imp.add_argument('--accel-stddev', type=_NONNEGATIVE, default=0.0,
-                     help='per-sample accelerometer noise, m/s^2 (0: unknown)')
+                     help='per-sample accelerometer noise, m/s^2, for the covariance '
+                          '(default 0: unknown)')
     imp.set_defaults(func=cmd_import)
 
     rc = sub.add_parser('recover', help='a killed or incomplete recording as a finished bag',
@@ -715,9 +771,10 @@ def build_parser() -> argparse.ArgumentParser:
                                     'into a new bag that rosbags, the mcap readers and ros2 bag '
                                     'open; it is marked incomplete and says what was recovered. '
                                     'The recording itself is not changed.')
-    rc.add_argument('bag', type=Path, help='the recording (a .partial directory or a bag)')
-    rc.add_argument('--out', type=Path, required=True, help='bag directory to create (must '
-                                                            'not exist)')
+    rc.add_argument('bag', type=Path,
+                    help='the recording (a .partial directory or a bag; required)')
+    rc.add_argument('--out', type=Path, required=True,
+                    help='bag directory to create (required; must not exist)')
     rc.add_argument('--storage', choices=('mcap', 'sqlite3'),
                     help="storage of the new bag (default: the recording's)")
     rc.set_defaults(func=cmd_recover)
@@ -731,15 +788,22 @@ def build_parser() -> argparse.ArgumentParser:
                                     'write OUT/results.md, OUT/results.json and a bar chart '
                                     'per trial.')
     rd.add_argument('trials', type=Path, nargs='+',
-                    help='BROAD HDF5 files, CSVs or bags made by import')
-    rd.add_argument('--out', type=Path, required=True, help='output folder (must not exist)')
+                    help='BROAD HDF5 files, CSVs or bags made by import (one or more, '
+                         'required)')
+    rd.add_argument('--out', type=Path, required=True,
+                    help='output folder (required; must not exist)')
     rd.add_argument('--methods', default=','.join(METHODS),
                     help='comma-separated package methods (default: all)')
     rd.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
-                    help='override an estimator parameter for every method (repeatable)')
-    rd.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
-    rd.add_argument('--no-peers', action='store_true', help="only the package's methods")
-    rd.add_argument('--no-plots', action='store_true', help='no bar charts')
+                    help='override an estimator parameter for every method (repeatable; '
+                         'default: none)')
+    rd.add_argument('--config-estimator', type=Path,
+                    help='attitude_estimator parameter file (default: the shipped '
+                         'config/attitude_estimator.yaml)')
+    rd.add_argument('--no-peers', action='store_true',
+                    help="only the package's methods (default: also the installed peers)")
+    rd.add_argument('--no-plots', action='store_true',
+                    help='write no bar charts (default: one per trial)')
     rd.set_defaults(func=cmd_realdata)
     return parser
 
