@@ -37,7 +37,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from auv_attitude.core import estimators, kernel
+from auv_attitude.core import attitude_covariance, estimators, kernel
 from auv_attitude.core.input_guard import GAP, GuardParams, InputGuard, RESET, SensorRange, SKIP
 import numpy as np
 
@@ -46,6 +46,7 @@ _O_WGYRO = kernel.OUTPUT_SLOTS['w_gyro'].start
 _O_MAN = kernel.OUTPUT_SLOTS['maneuver'].start
 _O_VALID = kernel.OUTPUT_SLOTS['valid'].start
 _O_Q = kernel.OUTPUT_SLOTS['q_ned_frd'].start
+_S_WLAST = kernel.STATE_SLOTS['omega_last'].start
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
@@ -92,6 +93,9 @@ class StreamEstimator:
         self._out = np.empty(kernel.N_OUT)
         self._pose = np.empty(7)
         kernel.reset(self._p, self._s)
+        self._cov = np.empty(attitude_covariance.N_MEMORY)  # the covariance model's memory
+        self._cov_out = np.empty(9)
+        attitude_covariance.reset(self._p, self._cov, self.active.init_mode == 'accel_window')
         self.produced = 0
 
     @property
@@ -151,6 +155,18 @@ class StreamEstimator:
         self.active = dataclasses.replace(params, init_mode=self.active.init_mode)
         self._p = kernel.pack_params(self.active)
 
+    def orientation_covariance(self) -> np.ndarray:
+        """
+        Return the orientation covariance of the last sample processed (REP 145's Imu field).
+
+        From the estimator's own state (:mod:`auv_attitude.core.attitude_covariance`): rad^2,
+        row-major (9,), about the world ENU axes, finite and positive definite.
+
+        :return: (9,) rad^2.
+        """
+        attitude_covariance.covariance(self._p, self._s, self._cov, self._cov_out)
+        return self._cov_out.copy()
+
     def count_unreadable(self) -> None:
         """Count a sample that could not even be read (a malformed message)."""
         self.guard.counts['nonfinite'] += 1
@@ -184,6 +200,8 @@ class StreamEstimator:
                            else dataclasses.replace(self.params, init_mode='accel_window'))
             self._p = kernel.pack_params(self.active)
             kernel.reset(self._p, self._s)
+            attitude_covariance.reset(self._p, self._cov, self.active.init_mode == 'accel_window')
+        lx, ly, lz = self._s[_S_WLAST:_S_WLAST + 3].tolist()  # the previous rate, FRD
         # The kernel's step for one run; FLU -> FRD is (x, -y, -z).
         out = self._out
         kernel.step(self._p, self._s, float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2]),
@@ -199,8 +217,13 @@ class StreamEstimator:
             # report no estimate (no NaN may reach a message).
             self.guard.counts['resets'] += 1
             kernel.reset(self._p, self._s)
+            attitude_covariance.reset(self._p, self._cov, self.active.init_mode == 'accel_window')
             valid, w_accel, w_gyro = False, 0.0, 1.0
             maneuver = estimators.MANEUVER_INIT
+        attitude_covariance.update(self._p, self._s, self._cov, valid, w_accel, float(f_flu[0]),
+                                   float(f_flu[1]), float(f_flu[2]), float(omega_flu[0]),
+                                   float(omega_flu[1]), float(omega_flu[2]), lx, -ly, -lz,
+                                   0.0 if dt is None else float(dt))
         self._valid = valid
         self.produced += 1
         if valid:
