@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 #
 # make run   - the main job (installs what it needs on first use)
-# make test  - every test: colcon build + colcon test (unit, node, pipeline, lint)
+# make test  - every test: colcon build + colcon test (unit, node, pipeline, lint), on three
+#              pytest-xdist workers (most tests wait on node processes), one ROS domain each
 
 VENV := .venv
 PY := $(VENV)/bin/python
@@ -29,7 +30,7 @@ build: venv
 test: build
 	@$(COLCON) --log-base log test --base-paths . $(COLCON_DIRS) \
 	  --event-handlers console_direct+ summary+ --return-code-on-test-failure \
-	  --pytest-args -ra --durations=10; rc=$$?; \
+	  --pytest-args -ra --durations=10 -n 3 --dist loadfile; rc=$$?; \
 	$(COLCON) test-result --test-result-base build --verbose; exit $$rc
 
 clean:

@@ -384,3 +384,16 @@ def test_replay_without_tf_writes_none(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert graph.TF.name not in bags.bag_info(out / 'bag').topics
     shutil.rmtree(out)
+
+
+def test_the_published_covariance_comes_from_the_filter_state(replayed):
+    """improved's orientation_covariance: larger in the launch transient than when steady."""
+    imu = [bags.deserialize(raw, graph.IMU_TYPE)
+           for _, _, _, raw in bags.read_raw(replayed / 'bag', [graph.ESTIMATE_IMU.absolute()])]
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in imu])
+    cov = np.array([m.orientation_covariance for m in imu])
+    assert np.all(np.isfinite(cov)) and np.all(cov[:, [0, 4, 8]] > 0.0)
+    tilt = np.sqrt(cov[:, 0] + cov[:, 4])
+    assert np.median(tilt[(t > 1.0) & (t < 4.0)]) > 1.5 * np.median(tilt[t > 10.0])
+    # yaw, unobserved, is the least known: as known as roll at the launcher, then growing
+    assert np.all(cov[:, 8] >= cov[:, 0] * (1 - 1e-3)) and cov[-1, 8] > 10.0 * cov[-1, 0]

@@ -25,7 +25,8 @@ same estimate and the same output messages on either path:
 2. :class:`auv_attitude.core.stream.StreamEstimator` checks, counts and estimates (with
    ``constant_dt`` when set);
 3. :func:`auv_attitude.ros.estimates.estimate_messages` builds the outputs in
-   ``world_frame``, with the orientation covariance of the estimator's state.
+   ``world_frame``, with the orientation covariance of the estimator's state
+   (:meth:`auv_attitude.core.stream.StreamEstimator.orientation_covariance`).
 
 The start-up yaw (``start_yaw``): ``zero`` starts the published yaw at 0 in ``world_frame``,
 as imu_tools does without a magnetometer (ENU: facing east); ``init_yaw_deg`` starts at the
@@ -44,7 +45,6 @@ from auv_attitude.core.input_guard import GuardParams, SensorRange
 from auv_attitude.core.stream import StreamEstimator, StreamResult
 from auv_attitude.ros import estimates
 from auv_attitude.ros.node_params import FrameParams
-import numpy as np
 
 
 def start_params(params: estimators.EstimatorParams,
@@ -61,18 +61,6 @@ def start_params(params: estimators.EstimatorParams,
     if not zero:
         return params
     return dataclasses.replace(params, init_yaw_deg=fr.ZERO_YAW_HEADING_DEG[frames.world_frame])
-
-
-def fixed_covariance(res: StreamResult) -> np.ndarray:
-    """
-    Return the orientation covariance of an estimate, rad^2 about the ENU axes.
-
-    :param res: the estimate.
-    :return: (9,) row-major.
-    """
-    cov = np.zeros(9)
-    cov[[0, 4, 8]] = [0.01 ** 2, 0.01 ** 2, 1.0]
-    return cov
 
 
 class EstimatorBoundary:
@@ -125,5 +113,5 @@ class EstimatorBoundary:
         :param res: its estimate.
         :param topics: the keys to build, or None for all.
         """
-        cov = fixed_covariance(res) if res.valid else None
+        cov = self.stream.orientation_covariance() if res.valid else None
         return estimates.estimate_messages(msg, res, self.out, cov, topics)
