@@ -27,6 +27,7 @@ import time
 from auv_attitude.core import estimators, frames
 from auv_attitude.core.dataset import LaunchConfig, make_launch_data
 from auv_attitude.core.params import load_parameter_file
+from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.ros import convert
 from diagnostic_msgs.msg import DiagnosticArray
@@ -123,7 +124,10 @@ def test_live_node_equals_the_batch_core(stream, method):
     first = out['imu/data'][0]
     assert first.header.frame_id == 'imu_link'
     assert convert.stamp_to_ns(first.header.stamp) == t_ns[0]
-    assert first.orientation_covariance[0] == pytest.approx(1e-4)
+    ref = StreamEstimator(node.params, node.stream.guard.params)  # the state's covariance
+    ref.process(int(t_ns[0]), f[0], w[0])
+    np.testing.assert_allclose(first.orientation_covariance, ref.orientation_covariance(),
+                               rtol=1e-12)
     assert first.linear_acceleration.z == pytest.approx(f[0, 2])
 
 

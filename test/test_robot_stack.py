@@ -387,7 +387,7 @@ def test_replay_without_tf_writes_none(tmp_path):
 
 
 def test_the_published_covariance_comes_from_the_filter_state(replayed):
-    """improved's orientation_covariance: larger in the launch transient than when steady."""
+    """Check improved's covariance: larger in the launch transient than when steady."""
     imu = [bags.deserialize(raw, graph.IMU_TYPE)
            for _, _, _, raw in bags.read_raw(replayed / 'bag', [graph.ESTIMATE_IMU.absolute()])]
     t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in imu])

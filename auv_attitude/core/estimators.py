@@ -607,6 +607,13 @@ def warm_kernel() -> float:
     kernel.sigmoid_weight(0.0, 0.0, 1.0)
     kernel.rate_weight(0.0, 1.0)
     kernel.wrap(0.0)
+    # The per-message path, with the orientation covariance model (its own compiled code).
+    from auv_attitude.core.input_guard import GuardParams
+    from auv_attitude.core.stream import StreamEstimator
+    stream = StreamEstimator(EstimatorParams(method='improved'), GuardParams())
+    for k in range(2):
+        stream.process(k * 10_000_000, np.array([0.0, 0.0, 9.8]), np.zeros(3))
+        stream.orientation_covariance()
     return time.perf_counter() - t0
 
 
