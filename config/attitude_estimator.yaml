@@ -79,6 +79,11 @@ attitude_estimator:
       #                           # ('<topic>=<n>'; default none, empty lists cannot be written)
       wait_timeout: 30.0          # s, subscribe anyway after waiting this long
       max_batch: 100              # messages, most queued inputs handled per executor wake-up
+      # low_latency: each input handled when it arrives; low_cpu: a thread wakes every
+      # node.period and handles what is queued as CDR bytes (same outputs, less CPU, half a
+      # period more latency on average; node.depth must hold one period of input)
+      input_mode: low_latency     # '', low_latency | low_cpu
+      period: 0.002               # s, low_cpu wake-up period
     # Input checks (auv_attitude/core/input_guard.py, GuardParams)
     input:
       max_gap: 0.5                # s, a longer stamp gap is bridged or resets (see gap_tilt_tolerance)

@@ -55,11 +55,19 @@ publisher (replay, the pipeline).  Publishers are reliable with a depth of
 ``max(100, node.depth)``.  Each callback also handles what else is already queued, up to
 ``node.max_batch`` messages, so a node that falls behind catches up instead of paying one
 executor wake-up per message.
+
+Input modes (``node.input_mode``): ``low_latency`` (the default) handles each message when it
+arrives, as above; ``low_cpu`` (:mod:`auv_attitude.ros.periodic`) wakes every ``node.period``
+(2 ms) in a thread of its own and handles what is queued as CDR bytes, for a fraction of the
+CPU and half a period more latency on average (``docs/BENCHMARKS.md``).  Both publish the same
+messages for the same input, and count, warn and report alike; ``node.depth`` must hold one
+period of input.
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 
 from auv_attitude.core import estimators
 from auv_attitude.core.input_guard import GuardParams, SensorRange
@@ -70,6 +78,7 @@ from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_un
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.estimates import estimate_messages
 from auv_attitude.ros.node_params import EstimatorNodeParams
+from auv_attitude.ros.periodic import PeriodicInput
 from auv_attitude.ros.qos import input_qos, output_qos
 from auv_attitude.ros.queued import handle_queued
 from auv_attitude.ros.waits import parse_wait_for, SubscriberWait
@@ -103,6 +112,9 @@ class AttitudeEstimator(NamedRefusals, Node):
         self.stream = StreamEstimator(params, guard, sensor)
         self.estimated = 0  # estimates made (published to the outputs that have subscribers)
         self.last_result = None
+        #: Held while the low_cpu input thread handles a batch (see auv_attitude.ros.periodic).
+        self.lock = threading.Lock()
+        self.input = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         np_ = self.node_params
@@ -120,6 +132,8 @@ class AttitudeEstimator(NamedRefusals, Node):
             f'gyro_integration={p.gyro_integration}, launcher attitude '
             f'({p.init_roll_deg:g}, {p.init_pitch_deg:g}, {p.init_yaw_deg:g}) deg, '
             f'input QoS {np_.reliability}/{np_.depth}, node.max_batch {np_.max_batch}, '
+            f'input mode {np_.input_mode}'
+            f'{f" (period {np_.period * 1e3:g} ms)" if np_.input_mode == "low_cpu" else ""}, '
             f'max_gap {guard.max_gap:g} s, expected rate '
             f'{f"{guard.expected_rate:g} Hz" if guard.expected_rate else "learned"}, ranges '
             f'{sensor.gyro_range:g} deg/s, {sensor.accel_range:g} g')
@@ -129,8 +143,14 @@ class AttitudeEstimator(NamedRefusals, Node):
         if self.sub is not None or not self._wait.ready(self.get_logger(), 'subscribing'):
             return
         self._wait_timer.cancel()
+        np_ = self.node_params
+        if np_.input_mode == 'low_cpu':
+            self.input = PeriodicInput(self, graph.ESTIMATOR_INPUT.name, input_qos(np_),
+                                       period=np_.period, max_batch=np_.max_batch)
+            self.sub = self.input.sub
+            return
         self.sub = self.create_subscription(Imu, graph.ESTIMATOR_INPUT.name, self._on_imu,
-                                            input_qos(self.node_params))
+                                            input_qos(np_))
 
     @property
     def params(self) -> estimators.EstimatorParams:
@@ -148,7 +168,8 @@ class AttitudeEstimator(NamedRefusals, Node):
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
         self.est_flat = flat
-        self.stream.set_params(new)
+        with self.lock:
+            self.stream.set_params(new)
         self.get_logger().info('estimator parameters updated: ' +
                                ', '.join(f'{p.name}={p.value}' for p in params))
         return SetParametersResult(successful=True)
@@ -161,23 +182,38 @@ class AttitudeEstimator(NamedRefusals, Node):
     def _on_imu(self, msg: Imu) -> None:
         """Handle the message the executor took and what else is queued (node.max_batch)."""
         topics = self.listened()  # once per batch
-        handle_queued(self.sub, msg, lambda m: self._handle(m, topics),
+        handle_queued(self.sub, msg, lambda m: self.handle_message(m, topics),
                       self.node_params.max_batch)
 
-    def _handle(self, msg: Imu, topics: frozenset) -> None:
+    def handle_message(self, msg: Imu, topics: frozenset) -> None:
+        """Estimate one input message and publish its outputs (those in ``topics``)."""
         try:
             t_ns, f_flu, w_flu = convert.imu_arrays(msg)
         except (AttributeError, TypeError, ValueError, OverflowError) as err:
-            self.stream.count_unreadable()
-            self.get_logger().warning(f'unreadable Imu message: {err}',
-                                      throttle_duration_sec=5.0)
+            self.unreadable(err)
             return
+        res = self.estimate(t_ns, f_flu, w_flu)
+        if res is not None:
+            for name, out in estimate_messages(msg, res, self.node_params, topics).items():
+                self.pubs[name].publish(out)
+
+    def unreadable(self, err: Exception) -> None:
+        """Count and warn about an input message that could not be read."""
+        self.stream.count_unreadable()
+        self.get_logger().warning(f'unreadable Imu message: {err}', throttle_duration_sec=5.0)
+
+    def estimate(self, t_ns: int, f_flu, w_flu):
+        """
+        Feed one sample to the estimator, warning about skips, resets and bridged gaps.
+
+        :return: the StreamResult, or None when the sample was skipped (counted).
+        """
         res = self.stream.process(t_ns, f_flu, w_flu)
         if res is None:
             self.get_logger().warning(
                 f'skipped an IMU sample (stamp {t_ns / 1e9:.6f} s); counters '
                 f'{self.stream.rejects()}', throttle_duration_sec=5.0)
-            return
+            return None
         if res.reset is not None:
             self.get_logger().warning(
                 f'estimator reset at stamp {t_ns / 1e9:.6f} s ('
@@ -189,12 +225,15 @@ class AttitudeEstimator(NamedRefusals, Node):
                 '(at rest after it, the accelerometer agrees with the estimate); counters '
                 f'{self.stream.rejects()}, missing {self.stream.missing}',
                 throttle_duration_sec=1.0)
-        for name, out in estimate_messages(msg, res, self.node_params, topics).items():
-            self.pubs[name].publish(out)
         self.estimated += 1
         self.last_result = res
+        return res
 
     def _publish_diagnostics(self) -> None:
+        with self.lock:
+            self._publish_diagnostics_locked()
+
+    def _publish_diagnostics_locked(self) -> None:
         status = DiagnosticStatus()
         status.name = graph.status_name(self.get_fully_qualified_name(), STATUS_WHAT)
         status.hardware_id = self.params.method
@@ -224,6 +263,10 @@ class AttitudeEstimator(NamedRefusals, Node):
 
     def summary(self) -> str:
         """Return the node's closing report: what was estimated and the input counters."""
+        with self.lock:
+            return self._summary_locked()
+
+    def _summary_locked(self) -> str:
         valid = None if self.last_result is None else self.last_result.valid
         return (f'attitude_estimator: {self.estimated} estimates ({self.params.method}), last '
                 f'valid={valid}; input {self.stream.input_report()}')
@@ -232,6 +275,8 @@ class AttitudeEstimator(NamedRefusals, Node):
         """Log the closing report (the input counters, missing samples), then destroy."""
         if not getattr(self, '_reported', False):
             self._reported = True
+            if getattr(self, 'input', None) is not None:
+                self.input.stop()
             if self.context.ok():
                 self.get_logger().info(self.summary())
             else:  # after Ctrl-C: /rosout is gone, and rclpy would say so on every line

@@ -31,6 +31,8 @@ from auv_attitude.ros import graph
 
 #: Longest frame id accepted (a frame id is a short name; a megabyte one is a mistake).
 FRAME_ID_MAX = 256
+#: ``attitude_estimator``'s ``node.input_mode`` values (:mod:`auv_attitude.ros.periodic`).
+INPUT_MODES = ('low_latency', 'low_cpu')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,6 +70,15 @@ class EstimatorNodeParams(InputParams):
                     "'<topic>=<n>' (e.g. 'imu/data=2'), so no subscriber misses an estimate")
     wait_timeout: float = param(30.0, unit='s', low=0.0, high=3600.0,
                                 description='Subscribe anyway after waiting this long')
+    input_mode: str = param(
+        'low_latency', unit='', choices=INPUT_MODES,
+        description='low_latency: each imu/data_raw message is handled when it arrives; '
+                    'low_cpu: a thread wakes every node.period and handles what is queued, '
+                    'as CDR bytes (same outputs, a fraction of the CPU)')
+    period: float = param(
+        0.002, unit='s', low=0.0002, high=0.1,
+        description='input_mode low_cpu: wake-up period; node.depth must hold the messages '
+                    'of one period')
 
 
 @dataclasses.dataclass(frozen=True)
