@@ -142,6 +142,21 @@ def test_node_commands_use_the_same_qos_for_relay_and_estimator():
         bench_nodes.node_argv('kalman', namespace='/b')
 
 
+def test_an_input_mode_case_runs_the_estimator_with_that_mode_and_period():
+    """Check '<method>:low_cpu': the estimator's command with node.input_mode and node.period."""
+    plain = bench_nodes.node_argv('improved', namespace='/b', period=0.004)
+    low = bench_nodes.node_argv(bench_nodes.node_name('improved', 'low_cpu'), namespace='/b',
+                                period=0.004)
+    assert bench_nodes.node_name('improved', 'low_latency') == 'improved'
+    assert not any('input_mode' in a or 'node.period' in a for a in plain)
+    assert low == plain + ['-p', 'node.input_mode:=low_cpu', '-p', 'node.period:=0.004']
+    variant = bench_nodes.node_argv('gyro+cand:low_cpu', namespace='/b',
+                                    variants={'cand': ['x', 'y']})
+    assert variant[:2] == ['x', 'y'] and variant[-2:] == ['-p', 'node.input_mode:=low_cpu']
+    with pytest.raises(ValueError, match='input mode'):
+        bench_nodes.node_argv('improved:fast', namespace='/b')
+
+
 @pytest.mark.parametrize('frame', ['imu_link', 'bench_warmup', ''])
 def test_the_receiver_reads_the_header_from_the_serialised_message(frame):
     """Check cdr_header against rclpy's serialisation of an Imu (stamp and frame_id)."""

@@ -30,6 +30,9 @@ their own so other ROS processes on the machine cannot cross the streams:
   relay (``node.max_batch:=1``, one message per callback), the rclpy ceiling the ratios are
   taken against; ``relay_batched`` (``--batched-relay``) is the relay with the estimator's
   batched taking (:mod:`auv_attitude.ros.queued`), the ceiling of that design;
+  ``<method>:low_cpu`` (``--input-modes low_latency,low_cpu``) is the estimator with
+  ``node.input_mode:=low_cpu`` (:mod:`auv_attitude.ros.periodic`; ``--period`` sets
+  ``node.period``), beside the default low-latency mode;
 * a **receiver** (``python -m auv_attitude.bench.bench_nodes receiver``) that records the stamp and
   the arrival wall time of every ``imu/data`` message.  The estimator builds and publishes
   only the outputs that have a subscriber; with ``--listen-all`` the receiver also subscribes
@@ -78,6 +81,7 @@ import time
 
 from auv_attitude.core.estimators import METHODS, STANDARD_GRAVITY as G
 from auv_attitude.ros import convert, graph
+from auv_attitude.ros.node_params import INPUT_MODES
 from auv_attitude.ros.qos import latched_qos
 from auv_attitude.runner import config_file, node_command, ProcessGroup
 import numpy as np
@@ -500,17 +504,31 @@ class CaseResult:
     trace: dict | None = None
 
 
+def node_name(method: str, input_mode: str = INPUT_MODES[0]) -> str:
+    """
+    Return the name of an estimator case: the method, with ``:<input mode>`` unless the default.
+
+    :param method: estimator method, or ``'<method>+<variant>'``.
+    :param input_mode: the node's ``node.input_mode``.
+    :return: e.g. ``'improved'`` or ``'improved:low_cpu'``.
+    """
+    return method if input_mode == INPUT_MODES[0] else f'{method}:{input_mode}'
+
+
 def node_argv(node: str, *, namespace: str, depth: int = NODE_DEPTH,
-              variants: dict[str, list[str]] | None = None) -> list[str]:
+              variants: dict[str, list[str]] | None = None,
+              period: float | None = None) -> list[str]:
     """
     Return the command of the node under test.
 
     :param node: ``'relay'``, ``'relay_batched'``, an estimator method (``'weighted'`` ...), or
-        ``'<method>+<variant>'``: the method run by the command of that variant.
+        ``'<method>+<variant>'``: the method run by the command of that variant; either
+        followed by ``':<input mode>'`` for another ``node.input_mode`` (:func:`node_name`).
     :param namespace: ROS namespace of the case.
     :param depth: subscription depth (``node.depth``), messages.
     :param variants: {variant name: argv prefix} of candidate builds of the estimator (for
         before/after comparisons in one run); the ROS arguments are appended.
+    :param period: ``node.period`` of a low_cpu case, s (None: the shipped default).
     :return: argv.
     """
     qos = ['-p', 'node.reliability:=reliable', '-p', f'node.depth:={int(depth)}',
@@ -518,6 +536,13 @@ def node_argv(node: str, *, namespace: str, depth: int = NODE_DEPTH,
     if node in RELAYS:
         return ([sys.executable, '-m', 'auv_attitude.bench.imu_relay', '--ros-args'] + qos
                 + RELAYS[node])
+    node, _, mode = node.partition(':')
+    if mode and mode not in INPUT_MODES:
+        raise ValueError(f'unknown input mode {mode!r}: {", ".join(INPUT_MODES)}')
+    if mode and mode != INPUT_MODES[0]:
+        qos += ['-p', f'node.input_mode:={mode}']
+        if period is not None:
+            qos += ['-p', f'node.period:={float(period)!r}']
     method, _, variant = node.partition('+')
     if method not in METHODS:
         raise ValueError(f'unknown node {node!r}: {", ".join(RELAYS)} or one of '
@@ -547,7 +572,8 @@ def _loadavg() -> str:
 def run_case(node: str, rate_hz: float, samples: int, *, log_dir: Path,
              max_lag_ms: float = 50.0, seed: int = 0, timeout: float | None = None,
              keep_samples: bool = False, listen_all: bool = False,
-             variants: dict[str, list[str]] | None = None) -> CaseResult:
+             variants: dict[str, list[str]] | None = None,
+             period: float | None = None) -> CaseResult:
     """
     Run one case: publisher -> node -> receiver, with the node's CPU and memory sampled.
 
@@ -561,12 +587,13 @@ def run_case(node: str, rate_hz: float, samples: int, *, log_dir: Path,
     :param keep_samples: also attach the CPU/RSS samples (``result.trace``, at most 2000).
     :param listen_all: the receiver also subscribes to :data:`OTHER_OUTPUTS`.
     :param variants: see :func:`node_argv`.
+    :param period: see :func:`node_argv`.
     :return: the result; ``error`` set when a process failed or the case timed out.
     """
     log_dir = Path(log_dir)
     log_dir.mkdir(parents=True, exist_ok=True)
     result = CaseResult(node=node, rate_hz=float(rate_hz), samples=int(samples))
-    tag = node.replace('+', '_')
+    tag = node.replace('+', '_').replace(':', '_')
     namespace = f'/bench_{os.getpid()}_{tag}_{int(rate_hz)}_{int(time.time() * 1e3) % 10 ** 7}'
     pub_out, rx_out = log_dir / 'publisher.json', log_dir / 'receiver.npz'
     for stale in (pub_out, rx_out):
@@ -576,7 +603,8 @@ def run_case(node: str, rate_hz: float, samples: int, *, log_dir: Path,
     trace_t, trace_cpu, trace_rss, others = [], [], [], []
     load_before = _loadavg()
     with ProcessGroup(log_dir) as group:
-        proc = group.start('node', node_argv(node, namespace=namespace, variants=variants))
+        proc = group.start('node', node_argv(node, namespace=namespace, variants=variants,
+                                             period=period))
         group.start('receiver', _self_command(
             'receiver', '--expect', str(samples), '--out', str(rx_out), '--namespace', namespace,
             *(['--listen-all'] if listen_all else [])))
@@ -667,7 +695,8 @@ def _cpu_of(*pids: int) -> tuple[float, ...]:
 def run_sweep(rates, seconds: float, methods, *, log_dir: Path, max_lag_ms: float = 50.0,
               repeats: int = 1, progress=None, batched_relay: bool = False,
               listen_all: bool = False,
-              variants: dict[str, list[str]] | None = None) -> list[CaseResult]:
+              variants: dict[str, list[str]] | None = None,
+              input_modes=(INPUT_MODES[0],), period: float | None = None) -> list[CaseResult]:
     """
     Run the relay and each estimator method at every rate, alternately (one run, side by side).
 
@@ -685,19 +714,22 @@ def run_sweep(rates, seconds: float, methods, *, log_dir: Path, max_lag_ms: floa
     :param batched_relay: also run ``relay_batched``.
     :param listen_all: see :func:`run_case`.
     :param variants: see :func:`node_argv`.
+    :param input_modes: the ``node.input_mode`` values each method (and variant) runs in.
+    :param period: see :func:`node_argv`.
     :return: one result per case, in the order run.
     """
     results = []
     nodes = [RELAY] + ([RELAY_BATCHED] if batched_relay else [])
     for m in methods:
-        nodes += [m] + [f'{m}+{v}' for v in (variants or {})]
+        nodes += [node_name(name, mode) for name in [m] + [f'{m}+{v}' for v in (variants or {})]
+                  for mode in input_modes]
     for i, rate in enumerate(rates):
         for rep in range(repeats):
             order = nodes if (i + rep) % 2 == 0 else nodes[::-1]
             for node in order:
                 samples = max(2, int(round(rate * seconds)))
                 res = run_case(node, rate, samples, max_lag_ms=max_lag_ms, variants=variants,
-                               listen_all=listen_all,
+                               listen_all=listen_all, period=period,
                                log_dir=Path(log_dir) / f'{node}_{int(rate)}Hz_{rep}')
                 res.repeat = rep
                 results.append(res)
@@ -708,8 +740,8 @@ def run_sweep(rates, seconds: float, methods, *, log_dir: Path, max_lag_ms: floa
 
 def _case_line(r: CaseResult) -> str:
     if r.error:
-        return f'{r.node:>13} {r.rate_hz:7.0f} Hz  ERROR {r.error.splitlines()[0]}'
-    return (f'{r.node:>13} {r.rate_hz:7.0f} Hz  sent {r.sent:7d} lost {r.lost:6d} '
+        return f'{r.node:>16} {r.rate_hz:7.0f} Hz  ERROR {r.error.splitlines()[0]}'
+    return (f'{r.node:>16} {r.rate_hz:7.0f} Hz  sent {r.sent:7d} lost {r.lost:6d} '
             f'dup {r.duplicates:4d}  p50 {r.latency_p50_ms:7.2f} ms  p99 '
             f'{r.latency_p99_ms:8.2f} ms  lag {r.tail_lag_ms:8.2f} ms  '
             f'cpu {r.cpu_us_per_msg:6.1f} us/msg  {"ok" if r.sustained else "NOT sustained"}')
@@ -777,16 +809,16 @@ def format_table(cases: list[CaseResult], summary: dict | None = None) -> str:
     :return: the text.
     """
     summary = summary or summarize(cases)
-    head = (f'{"node":>13} {"rate":>6} {"rep":>3} {"pub Hz":>7} {"sent":>7} {"lost":>6} '
+    head = (f'{"node":>16} {"rate":>6} {"rep":>3} {"pub Hz":>7} {"sent":>7} {"lost":>6} '
             f'{"dup":>4} {"p50 ms":>7} {"p99 ms":>8} {"lag ms":>8} {"cpu us":>7} {"cpu":>5} '
             f'{"rss MB":>7}  verdict')
     lines = [head, '-' * len(head)]
     for c in cases:
         if c.error:
-            lines.append(f'{c.node:>13} {c.rate_hz:6.0f}  ERROR {c.error.splitlines()[0]}')
+            lines.append(f'{c.node:>16} {c.rate_hz:6.0f}  ERROR {c.error.splitlines()[0]}')
             continue
         lines.append(
-            f'{c.node:>13} {c.rate_hz:6.0f} {c.repeat:3d} {c.pub_rate_hz:7.0f} {c.sent:7d} '
+            f'{c.node:>16} {c.rate_hz:6.0f} {c.repeat:3d} {c.pub_rate_hz:7.0f} {c.sent:7d} '
             f'{c.lost:6d} '
             f'{c.duplicates:4d} {c.latency_p50_ms:7.2f} {c.latency_p99_ms:8.2f} '
             f'{c.tail_lag_ms:8.2f} {c.cpu_us_per_msg:7.1f} {c.cpu_util:5.2f} '
@@ -813,13 +845,13 @@ def format_long(long: list[CaseResult]) -> str:
     :param long: results of the long cases.
     :return: the text.
     """
-    lines = [f'{"node":>13} {"rate":>6} {"sent":>8} {"lost":>6} {"p50 ms":>7} {"p99 ms":>8} '
+    lines = [f'{"node":>16} {"rate":>6} {"sent":>8} {"lost":>6} {"p50 ms":>7} {"p99 ms":>8} '
              f'{"cpu us":>7} {"RSS start":>9} {"middle":>7} {"end":>7} {"kB/100k":>8}']
     for c in long:
         if c.error:
-            lines.append(f'{c.node:>13} {c.rate_hz:6.0f}  ERROR {c.error.splitlines()[0]}')
+            lines.append(f'{c.node:>16} {c.rate_hz:6.0f}  ERROR {c.error.splitlines()[0]}')
             continue
-        lines.append(f'{c.node:>13} {c.rate_hz:6.0f} {c.sent:8d} {c.lost:6d} '
+        lines.append(f'{c.node:>16} {c.rate_hz:6.0f} {c.sent:8d} {c.lost:6d} '
                      f'{c.latency_p50_ms:7.2f} {c.latency_p99_ms:8.2f} {c.cpu_us_per_msg:7.1f} '
                      f'{c.rss_start_mb:9.1f} {c.rss_middle_mb:7.1f} {c.rss_end_mb:7.1f} '
                      f'{c.slope_kb_per_100k:8.1f}')
@@ -838,6 +870,14 @@ def _names(text: str) -> list[str]:
     return names
 
 
+def _modes(text: str) -> list[str]:
+    modes = [v.strip() for v in text.split(',') if v.strip()]
+    for m in modes:
+        if m not in INPUT_MODES:
+            raise argparse.ArgumentTypeError(f'unknown input mode {m!r}: {", ".join(INPUT_MODES)}')
+    return modes
+
+
 def _bench_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog='python -m auv_attitude.bench.bench_nodes',
@@ -848,6 +888,12 @@ def _bench_parser() -> argparse.ArgumentParser:
     p.add_argument('--seconds', type=float, default=4.0, help='stream length per case, s')
     p.add_argument('--methods', type=_names, default=['weighted'],
                    help='comma-separated estimator methods (the relay always runs too)')
+    p.add_argument('--input-modes', type=_modes, default=[INPUT_MODES[0]],
+                   help='comma-separated node.input_mode values each method runs in '
+                        f'({", ".join(INPUT_MODES)}; default {INPUT_MODES[0]}); a method in a '
+                        'mode other than the default is named <method>:<mode>')
+    p.add_argument('--period', type=float, default=None,
+                   help='node.period of the low_cpu cases, s (default: the shipped one)')
     p.add_argument('--repeats', type=int, default=1, help='cases per node and rate')
     p.add_argument('--long', type=int, default=0, metavar='N',
                    help='also stream N samples to each node for CPU and memory (0: skip)')
@@ -938,7 +984,7 @@ def main(argv: list[str] | None = None) -> int:
         cases = run_sweep(args.rates, args.seconds, args.methods, log_dir=log_dir / 'sweep',
                           max_lag_ms=args.max_lag_ms, repeats=args.repeats, progress=say,
                           batched_relay=args.batched_relay, listen_all=args.listen_all,
-                          variants=variants)
+                          variants=variants, input_modes=args.input_modes, period=args.period)
         summary = summarize(cases)
         if cases:
             print(format_table(cases, summary), flush=True)
@@ -947,13 +993,15 @@ def main(argv: list[str] | None = None) -> int:
             best = [r for r in summary['highest_sustained_hz'].values() if r > 0]
             rate = args.long_rate or min([2000.0] + best)
             nodes = (args.long_nodes.split(',') if args.long_nodes
-                     else [RELAY] + list(args.methods))
+                     else [RELAY] + [node_name(m, mode) for m in args.methods
+                                     for mode in args.input_modes])
             for node in nodes:
                 say(f'bench_nodes: long stream, {node}, {args.long} samples at {rate:g} Hz '
                     f'(~{args.long / rate / 60:.1f} min)')
                 res = run_case(node, rate, args.long, max_lag_ms=args.max_lag_ms,
                                log_dir=log_dir / f'long_{node}', keep_samples=True,
-                               listen_all=args.listen_all, variants=variants)
+                               listen_all=args.listen_all, variants=variants,
+                               period=args.period)
                 long.append(res)
                 say(_case_line(res))
             print('\nlong stream (CPU per message, resident memory)\n' + format_long(long),
@@ -965,6 +1013,7 @@ def main(argv: list[str] | None = None) -> int:
                            'methods': args.methods, 'repeats': args.repeats,
                            'max_lag_ms': args.max_lag_ms, 'node_depth': NODE_DEPTH,
                            'long': args.long, 'variants': variants,
+                           'input_modes': args.input_modes, 'period': args.period,
                            'batched_relay': args.batched_relay,
                            'listen_all': args.listen_all},
                 'cases': [dataclasses.asdict(c) for c in cases], 'summary': summary,

@@ -109,7 +109,7 @@ class PeriodicInput:
         self._thread.start()
 
     def stop(self) -> None:
-        """Stop the thread and wait for it (what is still queued is not handled)."""
+        """Stop the thread and wait for it, at most a period (what is queued is not handled)."""
         self._stop.set()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join()
@@ -122,7 +122,9 @@ class PeriodicInput:
                 delay = due - time.monotonic()
                 if delay < -self.period:  # late by more than a period: no burst to catch up
                     due -= delay
-                if self._stop.wait(max(delay, 0.0)):
+                if delay > 0.0:
+                    time.sleep(delay)  # cheaper than an Event's timed wait
+                if self._stop.is_set():
                     return
                 self.wakeups += 1
                 self.take_and_handle()
