@@ -218,13 +218,15 @@ def test_driver_runs_end_to_end_at_a_low_rate(tmp_path):
     proc = subprocess.run(
         [sys.executable, '-m', 'auv_attitude.bench.bench_nodes', '--rates', '100',
          '--seconds', '1', '--methods', 'weighted', '--batched-relay', '--listen-all',
+         '--input-modes', 'low_latency,low_cpu',
          '--json', str(out), '--log-dir', str(tmp_path / 'logs')],
         cwd=ROOT, capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert 'highest sustained rate' in proc.stdout
     data = json.loads(out.read_text())
     cases = data['cases']
-    assert [c['node'] for c in cases] == ['relay', 'relay_batched', 'weighted']
+    assert [c['node'] for c in cases] == ['relay', 'relay_batched', 'weighted',
+                                          'weighted:low_cpu']
     for c in cases:
         assert c['error'] is None
         assert c['sent'] == c['samples'] == 100
@@ -234,10 +236,11 @@ def test_driver_runs_end_to_end_at_a_low_rate(tmp_path):
         assert c['cpu_us_per_msg'] > 0.0 and c['rss_end_mb'] > 10.0
         assert isinstance(c['sustained'], bool)  # also needs the pace: timing, not asserted
     # --listen-all: the estimator published its three other outputs too (warm-up included);
-    # the relays have none.
-    assert [c['other_received'] >= 300 for c in cases] == [False, False, True]
+    # the relays have none.  The low_cpu estimator (a real process) publishes all four too.
+    assert [c['other_received'] >= 300 for c in cases] == [False, False, True, True]
     summary = data['summary']
-    assert set(summary['highest_sustained_hz']) == {'relay', 'relay_batched', 'weighted'}
+    assert set(summary['highest_sustained_hz']) == {'relay', 'relay_batched', 'weighted',
+                                                    'weighted:low_cpu'}
     assert set(summary['highest_sustained_hz'].values()) <= {0.0, 100.0}
     assert set(summary['methods']['weighted']['per_rate']) == {'100'}
     for role in ('node', 'publisher', 'receiver'):

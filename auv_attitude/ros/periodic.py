@@ -29,7 +29,8 @@ the node checked), and so does turning a message into a Python object and back. 
 that sleeps between periods wakes for a fraction of that, and the bytes path skips both
 conversions.  The price is latency: a message waits for the next wake-up, half a period on
 average.  The queue (``node.depth``) must hold the messages of one period at the input rate, or
-the oldest are dropped (counted under ``missing``).
+the oldest are dropped (counted under ``missing``, and a wake-up that finds the queue full
+warns, throttled).
 
 A message :func:`~auv_attitude.ros.cdr.decode_imu` leaves alone (big-endian, an unusual
 ``frame_id``) is deserialised by rclpy and handled as in the ``low_latency`` mode; one that
@@ -158,7 +159,14 @@ class PeriodicInput:
                     self.handle_batch(batch)
                 handled += len(batch)
             if len(batch) < self.max_batch:
-                return handled
+                break
+        depth = self.node.node_params.depth
+        if handled >= depth:
+            self.node.get_logger().warning(
+                f'the input queue was full at a wake-up ({handled} messages, node.depth '
+                f'{depth}): older messages may have been dropped (counted under missing); '
+                'raise node.depth or lower node.period', throttle_duration_sec=5.0)
+        return handled
 
     def handle_batch(self, batch: list) -> None:
         """
