@@ -17,8 +17,8 @@ The CPU of one periodic wake-up: an rclpy timer on the executor against a sleepi
 Why the estimator's ``low_cpu`` input mode (:mod:`auv_attitude.ros.periodic`) wakes in a
 thread of its own rather than on an rclpy timer: both wake every ``--period`` for
 ``--seconds`` and do nothing else; the figure is the process's CPU time per wake-up.  The
-timer runs on a SingleThreadedExecutor with the node the estimator is, so the wait set holds
-what the estimator's holds (its parameter services, a diagnostics timer); the thread calls
+timer runs on a SingleThreadedExecutor with a node whose wait set holds what the estimator's
+holds (rclpy's parameter services, a 1 s timer, an Imu subscription); the thread calls
 ``time.sleep`` as the input thread does.  Usage::
 
     python -m auv_attitude.bench.wakeups --period 0.002 --seconds 5
@@ -35,22 +35,27 @@ import time
 
 def timer_wakeups(period: float, seconds: float) -> tuple[int, float]:
     """
-    Wake on an rclpy timer of the estimator node (low_latency mode, in a namespace of its own,
-    where no IMU message comes).
+    Wake on an rclpy timer of a node whose wait set is the estimator's.
+
+    The node has rclpy's parameter services, a 1 s timer (the estimator's diagnostics) and an
+    Imu subscription in a namespace of its own, where no message comes.
 
     :param period: timer period, s.
     :param seconds: how long, s.
     :return: (wake-ups, process CPU seconds).
     """
-    from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
+    from auv_attitude.ros import graph
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import Imu
 
     context = rclpy.context.Context()
     rclpy.init(context=context)
     try:
-        node = AttitudeEstimator(context=context,
-                                 cli_args=['--ros-args', '-r', f'__ns:=/wakeups_{os.getpid()}'])
+        node = rclpy.create_node('wakeups', namespace=f'/wakeups_{os.getpid()}',
+                                 context=context)
+        node.create_subscription(Imu, graph.ESTIMATOR_INPUT.name, lambda _: None, 5)
+        node.create_timer(1.0, lambda: None)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         ticks = [0]
