@@ -99,7 +99,7 @@ class PeriodicInput:
         self.max_batch = int(max_batch)
         self.sub = node.create_subscription(Imu, topic, _never_called, qos,
                                             callback_group=NotWaited(), raw=True)
-        #: Wake-ups and messages taken so far (the benchmark's and the tests' view).
+        #: Wake-ups and messages taken so far (what the tests look at).
         self.wakeups = 0
         self.taken = 0
         self._frame_tails: dict = {}
@@ -124,7 +124,7 @@ class PeriodicInput:
                 if delay < -self.period:  # late by more than a period: no burst to catch up
                     due -= delay
                 if delay > 0.0:
-                    time.sleep(delay)  # cheaper than an Event's timed wait
+                    time.sleep(delay)  # its cost: auv_attitude/bench/wakeups.py
                 if self._stop.is_set():
                     return
                 self.wakeups += 1
