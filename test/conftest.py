@@ -40,8 +40,8 @@ os.environ['ROS_DOMAIN_ID'] = str(int(os.environ[_BASE]) +
 
 def pytest_sessionstart(session):
     """Compile the estimator kernel once, before tests start node processes that load it."""
-    from auv_attitude.core import estimators
-    estimators.warm_kernel()
+    from auv_attitude.core import stream
+    stream.warm()
 
 
 @pytest.fixture(scope='module')

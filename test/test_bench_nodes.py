@@ -142,6 +142,21 @@ def test_node_commands_use_the_same_qos_for_relay_and_estimator():
         bench_nodes.node_argv('kalman', namespace='/b')
 
 
+def test_an_input_mode_case_runs_the_estimator_with_that_mode_and_period():
+    """Check '<method>:low_cpu': the estimator's command with node.input_mode and node.period."""
+    plain = bench_nodes.node_argv('improved', namespace='/b', period=0.004)
+    low = bench_nodes.node_argv(bench_nodes.node_name('improved', 'low_cpu'), namespace='/b',
+                                period=0.004)
+    assert bench_nodes.node_name('improved', 'low_latency') == 'improved'
+    assert not any('input_mode' in a or 'node.period' in a for a in plain)
+    assert low == plain + ['-p', 'node.input_mode:=low_cpu', '-p', 'node.period:=0.004']
+    variant = bench_nodes.node_argv('gyro+cand:low_cpu', namespace='/b',
+                                    variants={'cand': ['x', 'y']})
+    assert variant[:2] == ['x', 'y'] and variant[-2:] == ['-p', 'node.input_mode:=low_cpu']
+    with pytest.raises(ValueError, match='input mode'):
+        bench_nodes.node_argv('improved:fast', namespace='/b')
+
+
 @pytest.mark.parametrize('frame', ['imu_link', 'bench_warmup', ''])
 def test_the_receiver_reads_the_header_from_the_serialised_message(frame):
     """Check cdr_header against rclpy's serialisation of an Imu (stamp and frame_id)."""
@@ -203,13 +218,15 @@ def test_driver_runs_end_to_end_at_a_low_rate(tmp_path):
     proc = subprocess.run(
         [sys.executable, '-m', 'auv_attitude.bench.bench_nodes', '--rates', '100',
          '--seconds', '1', '--methods', 'weighted', '--batched-relay', '--listen-all',
+         '--input-modes', 'low_latency,low_cpu',
          '--json', str(out), '--log-dir', str(tmp_path / 'logs')],
         cwd=ROOT, capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert 'highest sustained rate' in proc.stdout
     data = json.loads(out.read_text())
     cases = data['cases']
-    assert [c['node'] for c in cases] == ['relay', 'relay_batched', 'weighted']
+    assert [c['node'] for c in cases] == ['relay', 'relay_batched', 'weighted',
+                                          'weighted:low_cpu']
     for c in cases:
         assert c['error'] is None
         assert c['sent'] == c['samples'] == 100
@@ -219,10 +236,11 @@ def test_driver_runs_end_to_end_at_a_low_rate(tmp_path):
         assert c['cpu_us_per_msg'] > 0.0 and c['rss_end_mb'] > 10.0
         assert isinstance(c['sustained'], bool)  # also needs the pace: timing, not asserted
     # --listen-all: the estimator published its three other outputs too (warm-up included);
-    # the relays have none.
-    assert [c['other_received'] >= 300 for c in cases] == [False, False, True]
+    # the relays have none.  The low_cpu estimator (a real process) publishes all four too.
+    assert [c['other_received'] >= 300 for c in cases] == [False, False, True, True]
     summary = data['summary']
-    assert set(summary['highest_sustained_hz']) == {'relay', 'relay_batched', 'weighted'}
+    assert set(summary['highest_sustained_hz']) == {'relay', 'relay_batched', 'weighted',
+                                                    'weighted:low_cpu'}
     assert set(summary['highest_sustained_hz'].values()) <= {0.0, 100.0}
     assert set(summary['methods']['weighted']['per_rate']) == {'100'}
     for role in ('node', 'publisher', 'receiver'):

@@ -248,3 +248,27 @@ class StreamEstimator:
                             w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset,
                             bridged=bridged,
                             gyro_bias_flu=np.array([bias[0], -bias[1], -bias[2]]))
+
+
+def warm() -> float:
+    """
+    Compile (or load from numba's cache) everything a node calls per message.
+
+    :func:`auv_attitude.core.estimators.warm_kernel`, then this module's path with the
+    orientation covariance model (compiled code of its own).  The Makefile and the test
+    session call this once, so that the node processes a run starts do not all compile.
+
+    :return: seconds it took.
+    """
+    import time
+    t0 = time.perf_counter()
+    estimators.warm_kernel()
+    stream = StreamEstimator(estimators.EstimatorParams(method='improved'), GuardParams())
+    for k in range(2):
+        stream.process(k * 10_000_000, np.array([0.0, 0.0, 9.8]), np.zeros(3))
+        stream.orientation_covariance()
+    return time.perf_counter() - t0
+
+
+if __name__ == '__main__':
+    print(f'auv_attitude: estimator kernel ready in {warm():.1f} s')

@@ -52,11 +52,19 @@ publisher (replay, the pipeline).  Publishers are reliable with a depth of
 ``max(100, node.depth)``.  Each callback also handles what else is already queued, up to
 ``node.max_batch`` messages, so a node that falls behind catches up instead of paying one
 executor wake-up per message.
+
+Input modes (``node.input_mode``): ``low_latency`` (the default) handles each message when it
+arrives, as above; ``low_cpu`` (:mod:`auv_attitude.ros.periodic`) wakes every ``node.period``
+(2 ms) in a thread of its own and handles what is queued as CDR bytes, for a fraction of the
+CPU and half a period more latency on average (``docs/BENCHMARKS.md``).  Both publish the same
+messages for the same input, and count, warn and report alike; ``node.depth`` must hold one
+period of input.
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 
 from auv_attitude.core import estimators
 from auv_attitude.core.input_guard import GuardParams, SensorRange
@@ -68,6 +76,7 @@ from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_un
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.estimates import TF
 from auv_attitude.ros.node_params import EstimatorNodeParams, FrameParams, IMU_TOOLS_ONLY
+from auv_attitude.ros.periodic import PeriodicInput
 from auv_attitude.ros.qos import input_qos, output_qos
 from auv_attitude.ros.queued import handle_queued
 from auv_attitude.ros.waits import parse_wait_for, SubscriberWait
@@ -106,7 +115,11 @@ class AttitudeEstimator(NamedRefusals, Node):
         self.input_status = TopicStatus(np_.rate_tolerance, np_.min_stamp_delay,
                                         np_.max_stamp_delay)
         self.estimated = 0  # estimates made (published to the outputs that have subscribers)
+        self.batch_now_ns = 0  # the node clock when the batch being handled had arrived
         self.last_result = None
+        #: Held while the low_cpu input thread handles a batch (see auv_attitude.ros.periodic).
+        self.lock = threading.Lock()
+        self.input = None
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         self.pubs = {t.name: self.create_publisher(t.msg_class(), t.name, output_qos(np_))
@@ -133,6 +146,8 @@ class AttitudeEstimator(NamedRefusals, Node):
             f'gyro_integration={p.gyro_integration}, launcher attitude '
             f'({p.init_roll_deg:g}, {p.init_pitch_deg:g}, {p.init_yaw_deg:g}) deg, '
             f'input QoS {np_.reliability}/{np_.depth}, node.max_batch {np_.max_batch}, '
+            f'input mode {np_.input_mode}'
+            f'{f" (period {np_.period * 1e3:g} ms)" if np_.input_mode == "low_cpu" else ""}, '
             f'max_gap {guard.max_gap:g} s, expected rate '
             f'{f"{guard.expected_rate:g} Hz" if guard.expected_rate else "learned"}, ranges '
             f'{sensor.gyro_range:g} deg/s, {sensor.accel_range:g} g; world_frame '
@@ -146,8 +161,14 @@ class AttitudeEstimator(NamedRefusals, Node):
         if self.sub is not None or not self._wait.ready(self.get_logger(), 'subscribing'):
             return
         self._wait_timer.cancel()
+        np_ = self.node_params
+        if np_.input_mode == 'low_cpu':
+            self.input = PeriodicInput(self, graph.ESTIMATOR_INPUT.name, input_qos(np_),
+                                       period=np_.period, max_batch=np_.max_batch)
+            self.sub = self.input.sub
+            return
         self.sub = self.create_subscription(Imu, graph.ESTIMATOR_INPUT.name, self._on_imu,
-                                            input_qos(self.node_params))
+                                            input_qos(np_))
 
     @property
     def params(self) -> estimators.EstimatorParams:
@@ -165,13 +186,20 @@ class AttitudeEstimator(NamedRefusals, Node):
         except ConfigError as err:
             return SetParametersResult(successful=False, reason=str(err))
         self.est_flat = flat
-        self.boundary.set_params(new)
+        with self.lock:
+            self.boundary.set_params(new)
         self.get_logger().info('estimator parameters updated: ' +
                                ', '.join(f'{p.name}={p.value}' for p in params))
         return SetParametersResult(successful=True)
 
     def listened(self) -> frozenset:
-        """Return the output topics that have a subscriber now (only those are built)."""
+        """
+        Return the outputs that have a subscriber now (only those are built).
+
+        Both input modes call it once per batch, when every message of the batch has arrived:
+        it also notes the node clock then, the arrival time of the stamp-delay check.
+        """
+        self.batch_now_ns = self.get_clock().now().nanoseconds
         topics = [name for name, pub in self.pubs.items() if pub.get_subscription_count() > 0]
         if self.pub_tf is not None and self.pub_tf.get_subscription_count() > 0:
             topics.append(TF)
@@ -180,24 +208,47 @@ class AttitudeEstimator(NamedRefusals, Node):
     def _on_imu(self, msg: Imu) -> None:
         """Handle the message the executor took and what else is queued (node.max_batch)."""
         topics = self.listened()  # once per batch
-        now_ns = self.get_clock().now().nanoseconds  # every message of the batch has arrived
-        handle_queued(self.sub, msg, lambda m: self._handle(m, topics, now_ns),
+        handle_queued(self.sub, msg, lambda m: self.handle_message(m, topics),
                       self.node_params.max_batch)
 
-    def _handle(self, msg: Imu, topics: frozenset, now_ns: int) -> None:
+    def handle_message(self, msg: Imu, topics: frozenset) -> None:
+        """Estimate one input message and publish its outputs (those in ``topics``)."""
         try:
             t_ns, f_flu, w_flu = self.boundary.read(msg)
         except (AttributeError, TypeError, ValueError, OverflowError) as err:
-            self.get_logger().warning(f'unreadable Imu message: {err}',
-                                      throttle_duration_sec=5.0)
+            self.unreadable(err, counted=True)
             return
-        self.input_status.tick(now_ns, t_ns)
+        res = self.estimate(t_ns, f_flu, w_flu)
+        if res is not None:
+            for name, out in self.boundary.messages(msg, res, topics).items():
+                self.publish(name, out)
+
+    def publish(self, name: str, out) -> None:
+        """Publish one output message (``/tf``: wrapped in a tf2_msgs/TFMessage)."""
+        if name == TF:
+            self.pub_tf.publish(self.tf_message(transforms=[out]))
+        else:
+            self.pubs[name].publish(out)
+
+    def unreadable(self, err: Exception, counted: bool = False) -> None:
+        """Count (unless ``counted`` already) and warn about an unreadable input message."""
+        if not counted:
+            self.stream.count_unreadable()
+        self.get_logger().warning(f'unreadable Imu message: {err}', throttle_duration_sec=5.0)
+
+    def estimate(self, t_ns: int, f_flu, w_flu):
+        """
+        Feed one sample to the estimator, warning about skips, resets and bridged gaps.
+
+        :return: the StreamResult, or None when the sample was skipped (counted).
+        """
+        self.input_status.tick(self.batch_now_ns, t_ns)
         res = self.stream.process(t_ns, f_flu, w_flu)
         if res is None:
             self.get_logger().warning(
                 f'skipped an IMU sample (stamp {t_ns / 1e9:.6f} s); counters '
                 f'{self.stream.rejects()}', throttle_duration_sec=5.0)
-            return
+            return None
         if res.reset is not None:
             self.get_logger().warning(
                 f'estimator reset at stamp {t_ns / 1e9:.6f} s ('
@@ -209,15 +260,15 @@ class AttitudeEstimator(NamedRefusals, Node):
                 '(at rest after it, the accelerometer agrees with the estimate); counters '
                 f'{self.stream.rejects()}, missing {self.stream.missing}',
                 throttle_duration_sec=1.0)
-        for name, out in self.boundary.messages(msg, res, topics).items():
-            if name == TF:
-                self.pub_tf.publish(self.tf_message(transforms=[out]))
-            else:
-                self.pubs[name].publish(out)
         self.estimated += 1
         self.last_result = res
+        return res
 
     def _publish_diagnostics(self) -> None:
+        with self.lock:
+            self._publish_diagnostics_locked()
+
+    def _publish_diagnostics_locked(self) -> None:
         status = DiagnosticStatus()
         status.name = graph.status_name(self.get_fully_qualified_name(), STATUS_WHAT)
         status.hardware_id = self.params.method
@@ -256,6 +307,10 @@ class AttitudeEstimator(NamedRefusals, Node):
 
     def summary(self) -> str:
         """Return the node's closing report: what was estimated and the input counters."""
+        with self.lock:
+            return self._summary_locked()
+
+    def _summary_locked(self) -> str:
         valid = None if self.last_result is None else self.last_result.valid
         return (f'attitude_estimator: {self.estimated} estimates ({self.params.method}), last '
                 f'valid={valid}; input {self.stream.input_report()}')
@@ -264,6 +319,8 @@ class AttitudeEstimator(NamedRefusals, Node):
         """Log the closing report (the input counters, missing samples), then destroy."""
         if not getattr(self, '_reported', False):
             self._reported = True
+            if getattr(self, 'input', None) is not None:
+                self.input.stop()
             if self.context.ok():
                 self.get_logger().info(self.summary())
             else:  # after Ctrl-C: /rosout is gone, and rclpy would say so on every line

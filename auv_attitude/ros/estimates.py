@@ -40,11 +40,16 @@ frame" is ``base_frame``, or the input's ``frame_id`` when that is ''):
 
 ``attitude/rpy``, ``attitude/pose``, ``imu/gyro_bias`` and ``/tf`` are built only when the
 estimate is valid.
+
+What goes into each output is decided once, by :func:`estimate_values`: the messages here and
+the CDR bytes of the node's ``low_cpu`` input mode (:mod:`auv_attitude.ros.cdr`) are both
+written from its values.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from auv_attitude.core import frames as fr
 from auv_attitude.core.params import ConfigError
@@ -64,6 +69,10 @@ TF = graph.TF.name
 ALL_OUTPUTS = graph.ESTIMATOR_OUTPUT_NAMES | {TF}
 #: The methods whose state holds a gyro-bias estimate (core/kernel.py's ``bias`` slot).
 BIAS_METHODS = ('improved',)
+#: The input covariances that ``imu/data`` passes on (as unknown when one is not finite).
+PASSED_COVARIANCES = ('angular_velocity_covariance', 'linear_acceleration_covariance')
+#: The Imu definition's "covariance unknown": all zeros.
+UNKNOWN_COVARIANCE = (0.0,) * 9
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,10 +116,10 @@ def body_sample(msg: Imu, out: OutputFrames) -> tuple[int, np.ndarray, np.ndarra
     """
     Read an input message and turn it into the outputs' frame, in place.
 
-    With ``mount_rpy_deg`` the rates, the accelerations and their covariances are turned into
-    the body frame (a rigid mount: the lever arm's centripetal and tangential accelerations
-    are not modelled; the estimators treat them as disturbances) and ``frame_id`` becomes
-    ``base_frame``; a covariance that is not finite becomes all zeros ("unknown").
+    With ``mount_rpy_deg`` the rates and the accelerations are turned into the body frame (a
+    rigid mount: the lever arm's centripetal and tangential accelerations are not modelled;
+    the estimators treat them as disturbances; their covariances are turned by
+    :func:`estimate_values`); with ``base_frame`` the ``frame_id`` becomes it.
 
     :param msg: the input sensor_msgs/Imu (modified in place).
     :param out: the node's :class:`OutputFrames`.
@@ -125,19 +134,81 @@ def body_sample(msg: Imu, out: OutputFrames) -> tuple[int, np.ndarray, np.ndarra
         convert.set_vector3(msg.angular_velocity, w)
     if out.base_frame:
         msg.header.frame_id = out.base_frame
-    for name in ('linear_acceleration_covariance', 'angular_velocity_covariance'):
-        setattr(msg, name, _input_covariance(getattr(msg, name), out.q_mount))
     return t_ns, f, w
 
 
-def _input_covariance(cov, q_mount) -> np.ndarray:
-    """Return an input covariance in the outputs' frame; all zeros (unknown) when not finite."""
-    cov = np.asarray(cov, dtype=float)
-    if not np.all(np.isfinite(cov)):
-        return np.zeros(9)  # the Imu definition: all zeros = covariance unknown
-    if q_mount is None or cov[0] == -1.0:
-        return cov
-    return fr.rotate_covariance(q_mount, cov)
+def orientation_covariance(res, out: OutputFrames, covariance) -> np.ndarray:
+    """
+    Return the ``orientation_covariance`` of an estimate (9,), row-major, rad^2.
+
+    :param res: the :class:`auv_attitude.core.stream.StreamResult` of the sample.
+    :param out: the node's :class:`OutputFrames`.
+    :param covariance: (9,) the estimator's covariance about the ENU axes (used when
+        ``orientation_stddev`` is 0).
+    :return: about the ``world_frame`` axes; ``[0] = -1`` while there is no estimate.
+    """
+    if not res.valid:
+        cov = np.zeros(9)
+        cov[0] = -1.0  # REP 145: no orientation estimate
+    elif out.orientation_stddev > 0.0:
+        cov = np.zeros(9)
+        cov[[0, 4, 8]] = out.orientation_stddev ** 2
+    else:
+        cov = np.asarray(covariance, dtype=float)
+        if out.world_frame != 'enu':
+            cov = fr.rotate_covariance(out.q_world, cov)
+    return cov
+
+
+def _passed_covariances(covariances: dict, q_mount) -> dict:
+    """Return the input covariances to replace: unknown when not finite, turned by a mount."""
+    replaced = {}
+    for name in PASSED_COVARIANCES:
+        cov = covariances[name]
+        if not all(map(math.isfinite, cov)):
+            replaced[name] = UNKNOWN_COVARIANCE
+        elif q_mount is not None and cov[0] != -1.0:
+            replaced[name] = tuple(fr.rotate_covariance(q_mount, cov))
+    return replaced
+
+
+def estimate_values(res, out: OutputFrames, covariance, topics, covariances,
+                    frame_id: str) -> dict:
+    """
+    Return what goes into each output of one estimate, as plain values.
+
+    :param res: the :class:`auv_attitude.core.stream.StreamResult` of the sample.
+    :param out: the node's :class:`OutputFrames`.
+    :param covariance: (9,) the estimator's orientation covariance (ENU), or None when not
+        valid.
+    :param topics: the keys to fill (a container of names of :data:`ALL_OUTPUTS`).
+    :param covariances: {name in :data:`PASSED_COVARIANCES`: the input's 9 values}.
+    :param frame_id: the outputs' frame (the input's, or ``base_frame``).
+    :return: {key: values}, of the requested keys: ``imu/data``: (orientation xyzw,
+        orientation_covariance (9,), {input covariance name: its replacement});
+        ``attitude/weights``, ``attitude/rpy`` and ``imu/gyro_bias``: (x, y, z);
+        ``attitude/pose``: (frame_id, orientation xyzw); ``/tf``: (parent, child,
+        orientation xyzw).  All but ``imu/data`` and ``attitude/weights`` only when the
+        estimate is valid.
+    """
+    q = fr.q_enu_flu_to_world(res.q_enu_flu, out.world_frame)
+    values = {}
+    if IMU in topics:
+        values[IMU] = (q, orientation_covariance(res, out, covariance),
+                       _passed_covariances(covariances, out.q_mount))
+    if WEIGHTS in topics:
+        values[WEIGHTS] = (res.w_accel, res.w_gyro, float(res.maneuver))
+    if not res.valid:
+        return values
+    if RPY in topics:
+        values[RPY] = tuple(res.euler_enu if out.world_frame == 'enu' else fr.quat_to_euler(q))
+    if POSE in topics:
+        values[POSE] = (out.fixed_frame, q)
+    if out.bias and GYRO_BIAS in topics:
+        values[GYRO_BIAS] = tuple(res.gyro_bias_flu)
+    if out.publish_tf and TF in topics:
+        values[TF] = (out.fixed_frame, frame_id, q)
+    return values
 
 
 def estimate_messages(msg: Imu, res, out: OutputFrames, covariance=None,
@@ -156,46 +227,47 @@ def estimate_messages(msg: Imu, res, out: OutputFrames, covariance=None,
     :return: {relative topic (or ``/tf``): message}, of the requested keys.
     """
     wanted = ALL_OUTPUTS if topics is None else topics
-    q = fr.q_enu_flu_to_world(res.q_enu_flu, out.world_frame)
-    if not res.valid:
-        cov = np.zeros(9)
-        cov[0] = -1.0  # REP 145: no orientation estimate
-    elif out.orientation_stddev > 0.0:
-        cov = np.zeros(9)
-        cov[[0, 4, 8]] = out.orientation_stddev ** 2
-    else:
-        cov = np.asarray(covariance, dtype=float)
-        if out.world_frame != 'enu':
-            cov = fr.rotate_covariance(out.q_world, cov)
-    convert.set_quaternion(msg.orientation, q)
-    msg.orientation_covariance = cov
-    result = {IMU: msg} if IMU in wanted else {}
-    if WEIGHTS in wanted:
-        weights = result[WEIGHTS] = Vector3Stamped()
-        weights.header = msg.header
-        convert.set_vector3(weights.vector, (res.w_accel, res.w_gyro, res.maneuver))
-    if not res.valid:
-        return result
-    if RPY in wanted:
-        rpy = result[RPY] = Vector3Stamped()
-        rpy.header = msg.header
-        convert.set_vector3(rpy.vector, res.euler_enu if out.world_frame == 'enu'
-                            else fr.quat_to_euler(q))
-    if POSE in wanted:
+    values = estimate_values(res, out, covariance, wanted,
+                             {name: getattr(msg, name) for name in PASSED_COVARIANCES},
+                             msg.header.frame_id)
+    result = {}
+    if IMU in values:
+        q, cov, replaced = values[IMU]
+        convert.set_quaternion(msg.orientation, q)
+        msg.orientation_covariance = cov
+        for name, value in replaced.items():
+            setattr(msg, name, value)
+        result[IMU] = msg
+    for name in (WEIGHTS, RPY, GYRO_BIAS):
+        if name in values:
+            vec = result[name] = Vector3Stamped()
+            vec.header = msg.header
+            convert.set_vector3(vec.vector, values[name])
+    if POSE in values:
+        frame_id, q = values[POSE]
         pose = result[POSE] = PoseStamped()
         # The input's stamp verbatim: re-normalised through ns, a stamp with nanosec >= 1e9
         # near the end of the int32 seconds would not fit sec any more.
         pose.header.stamp = msg.header.stamp
-        pose.header.frame_id = out.fixed_frame
+        pose.header.frame_id = frame_id
         convert.set_quaternion(pose.pose.orientation, q)
-    if out.bias and GYRO_BIAS in wanted:
-        bias = result[GYRO_BIAS] = Vector3Stamped()
-        bias.header = msg.header
-        convert.set_vector3(bias.vector, res.gyro_bias_flu)
-    if out.publish_tf and TF in wanted:
-        tf = result[TF] = TransformStamped()
-        tf.header.stamp = msg.header.stamp
-        tf.header.frame_id = out.fixed_frame
-        tf.child_frame_id = msg.header.frame_id
-        convert.set_quaternion(tf.transform.rotation, q)
+    if TF in values:
+        result[TF] = transform(msg.header.stamp, *values[TF])
     return result
+
+
+def transform(stamp, parent: str, child: str, q) -> TransformStamped:
+    """
+    Return the ``/tf`` transform of an estimate: a rotation, no translation.
+
+    :param stamp: builtin_interfaces/Time of the estimate.
+    :param parent: ``fixed_frame``.
+    :param child: the outputs' frame.
+    :param q: (4,) xyzw orientation.
+    """
+    tf = TransformStamped()
+    tf.header.stamp = stamp
+    tf.header.frame_id = parent
+    tf.child_frame_id = child
+    convert.set_quaternion(tf.transform.rotation, q)
+    return tf
