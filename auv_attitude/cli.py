@@ -20,6 +20,7 @@ The ``auv-attitude`` command.
 ``auv-attitude plot``       PNGs of the paper's Figures 2-4 (truth, accelerometer, gyro)
 ``auv-attitude montecarlo`` N launches, all five estimators, the paper's Table 2 and Figs. 5-10
 ``auv-attitude bench``      time of the batched estimators and speed-up over a plain Python loop
+``auv-attitude sweep``      IMU selection study: error against each sensor-error term, on Dask
 ``auv-attitude import``     a real IMU log (BROAD HDF5 or CSV) as a bag that replay reads
 ``auv-attitude realdata``   every method and public peers scored on real recordings, BROAD's way
 ``auv-attitude recover``    a killed recording copied into a finished bag (marked incomplete)
@@ -552,6 +553,68 @@ def cmd_realdata(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    """Run a sweep of sensor-error scalings and estimator parameters; tables, crossings, plots."""
+    import shlex
+    from auv_attitude import sweep_runner
+    from auv_attitude.core import montecarlo, sweep
+    sim_path, _ = _launch_config(args.config_sim)
+    flat = load_parameter_file(sim_path, 'launch_sim')
+    est_path, params = _estimator_params(args.config_estimator)
+    given = sweep_runner.load_sweep_file(args.sweep) if args.sweep is not None else {}
+    axes = dict(given.get('axes', {}))
+    for item in args.axis:
+        name, text = sweep.parse_assignment(item)
+        axes[name] = sweep.axis_values(name, text)
+    cells = list(given.get('cells', [])) + [sweep_runner.parse_cell(c) for c in args.cell]
+    spec = sweep_runner.SweepSpec(axes=axes, cells=cells,
+                                  design=args.design or given.get('design')
+                                  or ('cells' if cells else 'grid'))
+    for key in ('runs', 'seed', 'rate_hz', 'duration', 'threshold', 'disperse'):
+        value = getattr(args, key)
+        if value is not None or key in given:
+            setattr(spec, key, value if value is not None else given[key])
+    if args.methods is not None or 'methods' in given:
+        spec.methods = sweep_runner.check_methods(
+            args.methods.split(',') if args.methods is not None else given['methods'])
+    if spec.duration is not None:
+        flat['scenario.duration'] = float(spec.duration)
+    if args.scheduler is not None and args.workers is not None:
+        raise OutputError('--workers and --scheduler are both given; --workers sizes a local '
+                          'cluster, --scheduler uses an existing one: give one')
+    workers = len(os.sched_getaffinity(0)) if args.workers is None else args.workers
+    inputs = input_paths(sim_path, est_path, args.sweep)
+    reused = sweep_runner.check_out(args.out, inputs)
+    tasks, base = sweep_runner.make_tasks(spec, flat, params)
+    samples = _samples(tasks[0].config, spec.rate_hz)
+    per_cell = montecarlo.memory_estimate(spec.runs, samples, methods=spec.methods)
+    _check_memory(per_cell * (max(workers, 1) if args.scheduler is None else 1),
+                  f'sweep --runs {spec.runs} ({samples} samples per run, '
+                  f'{len(spec.methods)} methods, {max(workers, 1)} cell(s) at once)')
+    say = _progress('sweep')
+    say(f'{args.out}{" (an earlier sweep: its cells are reused)" if reused else ""}: '
+        f'{len(tasks)} cells, design {spec.design}, axes {", ".join(tasks[0].cell)}')
+    result = sweep_runner.run_sweep(tasks, args.out, workers=workers, scheduler=args.scheduler,
+                                    say=say)
+    words = ['sweep', '--out', str(args.out)]
+    words += ['--sweep', str(args.sweep)] if args.sweep is not None else []
+    words += [w for a in args.axis for w in ('--axis', a)]
+    words += [w for c in args.cell for w in ('--cell', c)]
+    for key in ('design', 'runs', 'seed', 'rate_hz', 'duration', 'threshold', 'methods',
+                'workers', 'scheduler', 'config_sim', 'config_estimator'):
+        if getattr(args, key) is not None:
+            words += ['--' + key.replace('_', '-'), str(getattr(args, key))]
+    words += ['--disperse'] * bool(args.disperse) + ['--no-plots'] * args.no_plots
+    written = sweep_runner.write_outputs(
+        args.out, spec, tasks, base, result, command='auv-attitude ' + shlex.join(words),
+        config_files={'launch_sim': str(sim_path), 'attitude_estimator': str(est_path)},
+        plots=not args.no_plots)
+    print(sweep_runner.format_crossings(written['crossings']), flush=True)
+    say(f'done: {result["computed"]} cells computed, {result["cached"]} cached, in '
+        f'{result["wall_s"]:.1f} s ({result["scheduler"]}); tables in {args.out}')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of the command."""
     parser = _Parser(prog='auv-attitude', description=__doc__,
@@ -686,6 +749,60 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument('--config-sim', type=Path, help='launch_sim parameter file')
     bench.add_argument('--config-estimator', type=Path, help='attitude_estimator parameter file')
     bench.set_defaults(func=cmd_bench)
+
+    sw = sub.add_parser('sweep', help='IMU selection study: a grid of sensor-error scalings, '
+                                      'each a Monte Carlo of every estimator, on Dask',
+                        description='Run a seeded Monte Carlo (the same seed in every cell) '
+                                    'of every estimator in each cell of a grid or list over '
+                                    'IMU error-term scales (1 = Table 1), the reading of the '
+                                    'random noise and estimator or launch_sim parameters; '
+                                    'cells run on a Dask LocalCluster (or an existing '
+                                    'cluster) and are cached in OUT/cells, so a rerun resumes. '
+                                    'Writes OUT/results.csv/.json (one row per cell and '
+                                    'method), OUT/crossings.csv/.json (where each method '
+                                    'crosses --threshold) and OUT/plots. See docs/SWEEP.md.')
+    sw.add_argument('--out', type=Path, required=True,
+                    help='output folder: new, empty, or an earlier sweep output (resumed)')
+    sw.add_argument('--sweep', type=Path, metavar='FILE',
+                    help='YAML sweep file (axes, design, cells, runs, seed, ...; see '
+                         'auv_attitude/sweep_runner.py); the options below add to it or '
+                         'override it')
+    sw.add_argument('--axis', action='append', default=[], metavar='NAME=VALUES',
+                    help='an axis (repeatable): an error term (gyro_bias, gyro_scale_factor, '
+                         'gyro_misalignment, gyro_noise, accel_*; a scale, 1 = Table 1), '
+                         'imu_scale (all eight terms), noise_reading (per_run, per_sample), '
+                         'est.<estimator parameter> or sim.<section>.<name>; VALUES comma-'
+                         'separated or lin:START:STOP:COUNT / log:START:STOP:COUNT')
+    sw.add_argument('--cell', action='append', default=[], metavar="'NAME=VALUE ...'",
+                    help='one cell (repeatable), e.g. --cell "gyro_bias=2 gyro_noise=0.5"; '
+                         'axes it does not name stay at their baseline')
+    sw.add_argument('--design', choices=('grid', 'oneway', 'cells'),
+                    help='grid: every combination of the axes (default); oneway: each axis '
+                         'alone, the others at baseline; cells: the --cell list')
+    sw.add_argument('--runs', type=_POSITIVE, help='runs per cell (default 500)')
+    sw.add_argument('--seed', type=_SEED, help='seed of every cell (default 1)')
+    sw.add_argument('--rate-hz', type=_SECONDS, help='IMU rate, Hz (default 100)')
+    sw.add_argument('--duration', type=_SECONDS,
+                    help='simulated time, s (default: scenario.duration of the config, 20 s)')
+    sw.add_argument('--disperse', action='store_const', const=True,
+                    help='also draw launch dispersions per run (scenario.sigma_*)')
+    sw.add_argument('--methods', help='comma-separated methods (default the five; '
+                                      'weighted_eq8 may be added)')
+    sw.add_argument('--threshold', type=_SECONDS,
+                    help='error, deg, whose crossing is reported and plotted (default 1)')
+    sw.add_argument('--workers', type=_integer(0, 256),
+                    help='worker processes of the local Dask cluster, one thread each '
+                         '(default: the CPUs this process may use); 0 = in this process, '
+                         'no Dask')
+    sw.add_argument('--scheduler', metavar='ADDRESS',
+                    help='address of a running Dask scheduler (e.g. tcp://host:8786) to use '
+                         'instead of a local cluster')
+    sw.add_argument('--no-plots', action='store_true', help='no PNGs')
+    sw.add_argument('--config-sim', type=Path,
+                    help='launch_sim parameter file (default: the shipped one)')
+    sw.add_argument('--config-estimator', type=Path,
+                    help='attitude_estimator parameter file (default: the shipped one)')
+    sw.set_defaults(func=cmd_sweep)
 
     imp = sub.add_parser('import', help='a real IMU log (BROAD HDF5 or CSV) as a bag',
                          description='Write FILE as a rosbag2 bag that replay reads: '
