@@ -289,7 +289,7 @@ def _run_dask(tasks, done: Callable[[dict], None], *, workers: int, scheduler: s
         else:
             cluster = stack.enter_context(LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=logging.ERROR))
+                dashboard_address=':0', silence_logs=logging.ERROR))  # no fixed port
             client = stack.enter_context(Client(cluster))
             where = f'LocalCluster {workers} worker process(es), 1 thread each'
         # Each worker loads the compiled kernel from the on-disk cache the parent warmed.
