@@ -19,11 +19,13 @@ Figures of a sweep (:mod:`auv_attitude.sweep_runner`): error against each axis, 
 one line per method, the baseline (Table 1's point for a scale) marked, the threshold drawn.
 ``tolerance_<a>_<b>.png`` (two numeric axes crossed in a grid): for each value of ``b``, the
 value of ``a`` at which each method's RMS tilt crosses the threshold; arrows mark a method that
-stays below it over the whole grid (up) or is above it everywhere (down).
+stays below it over the whole grid (up) or is above it everywhere (down).  ``map_<a>_<b>.png``:
+one panel per method, RMS tilt in every cell of the grid with the threshold's contours.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -121,13 +123,15 @@ def figure_tolerance(rows, cross, a: str, b: str, axes: Sequence[str], base: Map
     top, bottom = grid[-1] * 1.25, grid[0] / 1.25
     for k, m in enumerate(methods):
         pts = sorted((c[b], c) for c in lines if c['method'] == m)
+        # Methods off the grid at the same value are drawn side by side, not on top.
+        shift = 1.0 + 0.03 * (k - (len(methods) - 1) / 2.0) if _positive(xs) else 1.0
         line = ax.plot([x for x, c in pts if c['status'] == 'crossed'],
                        [c['crossing'] for x, c in pts if c['status'] == 'crossed'],
                        marker='o', markersize=4, label=m)[0]
         for x, c in pts:
             if c['status'] in ('beyond_grid', 'below_grid'):
                 up = c['status'] == 'beyond_grid'
-                ax.plot([x], [top if up else bottom], marker='^' if up else 'v',
+                ax.plot([x * shift], [top if up else bottom], marker='^' if up else 'v',
                         color=line.get_color(), linestyle='none', markersize=7)
     ax.plot([base.get(b, 1.0)], [base.get(a, 1.0)], marker='*', color='k', markersize=12,
             linestyle='none', label='Table 1')
@@ -145,6 +149,75 @@ def figure_tolerance(rows, cross, a: str, b: str, axes: Sequence[str], base: Map
     ax.grid(True, which='both', alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def figure_map(rows, a: str, b: str, axes: Sequence[str], base: Mapping[str, Any], path: Path,
+               *, threshold: float = 1.0) -> Path | None:
+    """
+    Write one panel per method: RMS tilt over the grid of ``a`` (y) x ``b`` (x), with contours.
+
+    Each cell shows its RMS tilt; the solid line is RMS tilt = threshold, the dashed line the
+    larger of RMS roll and pitch = threshold; the star is the baseline (Table 1's point).
+
+    :param rows: the tidy rows.
+    :param a: the axis drawn upwards.
+    :param b: the axis drawn across.
+    :param axes: the sweep's axes.
+    :param base: {axis: baseline value}.
+    :param path: the PNG.
+    :param threshold: deg.
+    :return: the path, or None when the grid of a x b is not complete (2 x 2 at least).
+    """
+    import numpy as np
+    sel = [r for r in rows if all(r[o] == base.get(o) for o in axes if o not in (a, b))]
+    ya, xb = sorted({r[a] for r in sel}), sorted({r[b] for r in sel})
+    methods = list(dict.fromkeys(r['method'] for r in sel))
+    if len(ya) < 2 or len(xb) < 2:
+        return None
+    grids = {}
+    for col in ('tilt_rms', 'max_roll_pitch_rms'):
+        for m in methods:
+            z = np.full((len(ya), len(xb)), np.nan)
+            for r in sel:
+                if r['method'] == m and r[col] is not None:
+                    z[ya.index(r[a]), xb.index(r[b])] = r[col]
+            grids[col, m] = z
+    if any(np.isnan(z).all() for z in grids.values()):
+        return None
+    fig, panels = plt.subplots(1, len(methods), figsize=(2.6 * len(methods) + 1.2, 3.4),
+                               sharey=True, squeeze=False)
+    fig.subplots_adjust(left=0.06, right=0.93, bottom=0.16, top=0.84, wspace=0.06)
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    # Bands in units of the threshold: greens below it, reds above.
+    bands = [0.0, 0.5, 0.8, 1.0, 1.25, 2.0, 5.0, 1e9]
+    colours = ListedColormap(['#1a9850', '#66bd63', '#d9ef8b', '#fee08b', '#fdae61',
+                              '#f46d43', '#d73027'])
+    norm = BoundaryNorm([b * threshold for b in bands], colours.N)
+    for ax, m in zip(panels[0], methods):
+        z = grids['tilt_rms', m]
+        image = ax.imshow(z, origin='lower', cmap=colours, norm=norm, aspect='auto')
+        for i in range(len(ya)):
+            for j in range(len(xb)):
+                if np.isfinite(z[i, j]):
+                    ax.text(j, i, f'{z[i, j]:.2g}', ha='center', va='center', fontsize=6)
+        for col, style in (('tilt_rms', '-'), ('max_roll_pitch_rms', '--')):
+            g = grids[col, m]
+            if np.nanmin(g) < threshold < np.nanmax(g):
+                ax.contour(g, levels=[threshold], colors='k', linestyles=style, linewidths=1.3)
+        if base.get(a) in ya and base.get(b) in xb:
+            ax.plot(xb.index(base[b]), ya.index(base[a]), marker='*', markersize=16,
+                    markerfacecolor='none', markeredgecolor='b', linestyle='none')
+        ax.set_xticks(range(len(xb)), [f'{v:g}' for v in xb], fontsize=7)
+        ax.set_yticks(range(len(ya)), [f'{v:g}' for v in ya], fontsize=7)
+        ax.set_title(m, fontsize=9)
+        ax.set_xlabel(_label(b), fontsize=7)
+    panels[0][0].set_ylabel(_label(a), fontsize=8)
+    fig.suptitle(f'RMS tilt [deg] per cell; solid: tilt = {threshold:g} deg, dashed: max(roll, '
+                 f'pitch) = {threshold:g} deg; star: Table 1', fontsize=9)
+    bar = fig.colorbar(image, cax=fig.add_axes([0.945, 0.16, 0.012, 0.68]))
+    bar.set_ticks([b * threshold for b in bands[1:-1]])
+    bar.set_label('deg', fontsize=7)
     return save_figure(fig, path)
 
 
@@ -171,4 +244,6 @@ def sweep_figures(rows, cross, axes: Sequence[str], base: Mapping[str, Any], fol
                                             folder / f'tolerance_{a}_{b}.png'))
             written.append(figure_tolerance(rows, cross, b, a, axes, base,
                                             folder / f'tolerance_{b}_{a}.png'))
+            written.append(figure_map(rows, a, b, axes, base, folder / f'map_{a}_{b}.png',
+                                      threshold=threshold))
     return [p for p in written if p is not None]

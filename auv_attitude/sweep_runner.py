@@ -409,6 +409,14 @@ def write_outputs(out: Path, spec: SweepSpec, tasks: Sequence[sweep.CellTask],
                write_csv(cross, out / 'crossings.csv'),
                write_json({'axes': axes, 'threshold': spec.threshold, 'crossings': cross},
                           out / 'crossings.json')]
+    try:  # the runs of earlier sweeps into this folder are kept (resumes, reruns)
+        history = json.loads((out / 'sweep.json').read_text(encoding='utf-8'))['history']
+    except (OSError, ValueError, KeyError, TypeError):
+        history = []
+    this_run = {k: result[k] for k in ('computed', 'cached', 'wall_s', 'cell_s', 'workers',
+                                       'scheduler')}
+    history = (history if isinstance(history, list) else []) + [
+        {'finished': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()), **this_run}]
     manifest = {'kind': KIND, 'version': __version__, 'code_digest': sweep.code_digest(),
                 'command': command, 'config_files': dict(config_files),
                 'design': spec.design, 'axes': {a: list(v) for a, v in spec.axes.items()},
@@ -417,8 +425,7 @@ def write_outputs(out: Path, spec: SweepSpec, tasks: Sequence[sweep.CellTask],
                 'disperse': spec.disperse, 'methods': list(spec.methods),
                 'threshold': spec.threshold,
                 'cells': [{'key': t.key, **t.cell} for t in tasks],
-                'last_run': {k: result[k] for k in ('computed', 'cached', 'wall_s', 'cell_s',
-                                                    'workers', 'scheduler')}}
+                'last_run': this_run, 'history': history}
     written.append(write_json(manifest, out / 'sweep.json'))
     if plots:
         from auv_attitude import sweep_plots
@@ -441,7 +448,9 @@ def format_crossings(cross: Sequence[Mapping[str, Any]], metric: str = 'tilt_rms
     methods = list(dict.fromkeys(c['method'] for c in lines))
     axes = list(dict.fromkeys(c['axis'] for c in lines))
     thr = lines[0]['threshold']
-    head = f'{metric} = {thr:g} deg at (other axes at baseline)'
+    head = (f'value of each axis at which {metric} reaches {thr:g} deg, the other axes at '
+            'baseline (below grid: above it at the smallest value; beyond grid: below it '
+            'over the whole axis)')
     width = max(14, *(len(m) + 2 for m in methods))
     text = [head, 'axis'.ljust(20) + ''.join(m.rjust(width) for m in methods)]
     for a in axes:

@@ -158,7 +158,8 @@ def test_the_same_numbers_on_a_two_worker_local_cluster_as_in_this_process(tmp_p
     gyro = {(r['gyro_bias'], r['noise_reading']): r['tilt_rms'] for r in serial
             if r['method'] == 'gyro'}
     assert gyro[8.0, 'per_run'] != gyro[1.0, 'per_run']
-    assert all(r['runs'] == 3 and r['tilt_run_p95'] >= r['tilt_run_p50'] for r in serial)
+    assert all(r['runs'] == 3 and r['tilt_run_p95'] >= r['tilt_run_p50'] and
+               r['max_roll_pitch_rms'] == max(r['roll_rms'], r['pitch_rms']) for r in serial)
 
 
 def test_an_interrupted_sweep_resumes_and_a_rerun_computes_nothing(tmp_path, capsys):
@@ -184,6 +185,8 @@ def test_an_interrupted_sweep_resumes_and_a_rerun_computes_nothing(tmp_path, cap
     assert _rows(out) == full
     assert _run(capsys, *common, '--axis', 'gyro_bias=0.5,1,2,4')[0] == 0
     assert (_last_run(out)['computed'], _last_run(out)['cached']) == (0, 4)
+    history = json.loads((out / 'sweep.json').read_text())['history']
+    assert [(h['computed'], h['cached']) for h in history] == [(2, 0), (2, 2), (1, 3), (0, 4)]
     assert 'tilt_rms = 1 deg' in stdout and 'gyro_bias' in stdout
 
 

@@ -433,6 +433,7 @@ def tidy_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
     Columns: ``cell`` (index), ``key``, the axes, ``method``, ``runs``, ``seed``,
     ``<error>_rms`` (roll, pitch, tilt; all runs and samples), ``<error>_rms_<phase>``,
+    ``max_roll_pitch_rms`` (the larger of roll and pitch: the paper's criterion is each axis),
     ``<error>_run_p50`` / ``_p95`` (percentiles across runs of the per-run RMS) and
     ``invalid_samples``; deg, None where there is no valid sample.
 
@@ -449,6 +450,8 @@ def tidy_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             for e in ERRORS:
                 for ph in metrics.PHASES:
                     row[f'{e}_rms_{ph}'] = _finite(r['phases'][ph][e])
+            rp = (row['roll_rms'], row['pitch_rms'])
+            row['max_roll_pitch_rms'] = None if None in rp else max(rp)
             for e in ERRORS:
                 per_run = np.array([np.nan if v is None else v for v in r['per_run'][e]])
                 for p in PERCENTILES:
@@ -495,8 +498,9 @@ def crossing(xs: Sequence[float], ys: Sequence[float | None], threshold: float, 
 
 
 def crossings(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], *,
-              threshold: float = 1.0, metrics_: Iterable[str] = ('tilt_rms', 'roll_rms',
-                                                                 'pitch_rms'),
+              threshold: float = 1.0,
+              metrics_: Iterable[str] = ('tilt_rms', 'max_roll_pitch_rms', 'roll_rms',
+                                         'pitch_rms'),
               base: Mapping[str, Any] | None = None) -> list[dict[str, Any]]:
     """
     Return, along each numeric axis, where each method's metric crosses the threshold.
