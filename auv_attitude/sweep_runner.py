@@ -66,6 +66,8 @@ ENTRIES = ('sweep.json', 'cells', 'results.csv', 'results.json', 'crossings.csv'
            'crossings.json', 'plots')
 #: The manifest's ``kind``: how a folder is recognised as a sweep's output.
 KIND = 'auv-attitude sweep'
+#: Seconds to wait for the scheduler given by ``--scheduler``.
+SCHEDULER_TIMEOUT_S = 10.0
 FILE_KEYS = ('design', 'axes', 'cells', 'runs', 'seed', 'rate_hz', 'duration', 'disperse',
              'methods', 'threshold')
 
@@ -284,7 +286,12 @@ def _run_dask(tasks, done: Callable[[dict], None], *, workers: int, scheduler: s
     from dask.distributed import as_completed, Client, LocalCluster
     with contextlib.ExitStack() as stack:
         if scheduler:
-            client = stack.enter_context(Client(scheduler, timeout=30))
+            try:
+                client = stack.enter_context(Client(scheduler, timeout=SCHEDULER_TIMEOUT_S))
+            except (OSError, ValueError, TimeoutError) as err:
+                raise ConfigError(f'--scheduler {shown(scheduler)}: cannot connect within '
+                                  f'{SCHEDULER_TIMEOUT_S:g} s ({" ".join(str(err).split())[:200]})'
+                                  ) from None
             where = scheduler
         else:
             cluster = stack.enter_context(LocalCluster(
@@ -344,6 +351,9 @@ def run_sweep(tasks: Sequence[sweep.CellTask], out: Path, *, workers: int,
 
     info = {'workers': 0, 'scheduler': 'none (all cached)'}
     if todo:
+        if not (out / 'sweep.json').exists():  # marks the folder as a sweep's before any cell
+            write_json({'kind': KIND, 'version': __version__, 'status': 'started',
+                        'history': []}, out / 'sweep.json')
         (out / 'cells').mkdir(parents=True, exist_ok=True)
         estimators.warm_kernel()  # compile once here, into the cache the workers load
         if workers == 0 and not scheduler:

@@ -187,7 +187,30 @@ def test_an_interrupted_sweep_resumes_and_a_rerun_computes_nothing(tmp_path, cap
     assert (_last_run(out)['computed'], _last_run(out)['cached']) == (0, 4)
     history = json.loads((out / 'sweep.json').read_text())['history']
     assert [(h['computed'], h['cached']) for h in history] == [(2, 0), (2, 2), (1, 3), (0, 4)]
-    assert 'tilt_rms = 1 deg' in stdout and 'gyro_bias' in stdout
+    assert 'tilt_rms reaches 1 deg' in stdout and 'gyro_bias' in stdout
+
+
+def test_a_sweep_stopped_by_ctrl_c_resumes_from_its_finished_cells(tmp_path, capsys,
+                                                                  monkeypatch):
+    """Check an interrupted sweep (Ctrl-C after its first cell): the rerun computes the rest."""
+    out = tmp_path / 'sw'
+    args = ('--out', out, '--workers', '0', '--methods', 'gyro', '--axis', 'gyro_bias=1,2,4',
+            *SHORT)
+    real, calls = sweep.run_cell, []
+
+    def first_then_ctrl_c(task):
+        calls.append(task.cell)
+        if len(calls) > 1:
+            raise KeyboardInterrupt
+        return real(task)
+
+    monkeypatch.setattr(sweep, 'run_cell', first_then_ctrl_c)
+    assert _run(capsys, *args)[0] == 130
+    assert len(os.listdir(out / 'cells')) == 1 and not (out / 'results.json').exists()
+    monkeypatch.setattr(sweep, 'run_cell', real)
+    assert _run(capsys, *args)[0] == 0
+    assert (_last_run(out)['computed'], _last_run(out)['cached']) == (2, 1)
+    assert [r['gyro_bias'] for r in _rows(out)] == [1.0, 2.0, 4.0]
 
 
 @pytest.mark.parametrize('args, words', [
