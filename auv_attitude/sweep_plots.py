@@ -54,6 +54,16 @@ def _positive(values) -> bool:
     return all(v > 0 for v in values)
 
 
+def _plain_ticks(ax, xs=None) -> None:
+    """Label a log axis in plain numbers (the grid's values on x), without minor labels."""
+    from matplotlib.ticker import NullFormatter, StrMethodFormatter
+    if xs is not None:
+        ax.set_xticks(list(xs), [f'{v:g}' for v in xs])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.yaxis.set_major_formatter(StrMethodFormatter('{x:g}'))
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
 def figure_axis(rows, axis: str, axes: Sequence[str], base: Mapping[str, Any], path: Path, *,
                 threshold: float = 1.0) -> Path | None:
     """
@@ -87,6 +97,7 @@ def figure_axis(rows, axis: str, axes: Sequence[str], base: Mapping[str, Any], p
         if _positive(xs):
             ax.set_xscale('log')
         ax.set_yscale('log')
+        _plain_ticks(ax, xs if _positive(xs) else None)
         ax.set_title(f'{title} [deg]')
         ax.set_xlabel(_label(axis))
         ax.grid(True, which='both', alpha=0.3)
@@ -140,6 +151,7 @@ def figure_tolerance(rows, cross, a: str, b: str, axes: Sequence[str], base: Map
     if grid[0] > 0:
         ax.set_yscale('log')
         ax.set_ylim(bottom / 1.25, top * 1.25)
+        _plain_ticks(ax, xs if _positive(xs) else None)
     ax.set_xlabel(_label(b))
     ax.set_ylabel(f'{a} scale at {metric.replace("_", " ")} = {lines[0]["threshold"]:g} deg')
     ax.set_title(f'{a} each method tolerates ({metric.split("_")[0]} '
