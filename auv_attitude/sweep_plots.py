@@ -25,7 +25,6 @@ one panel per method, RMS tilt in every cell of the grid with the threshold's co
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 

@@ -190,8 +190,7 @@ def test_an_interrupted_sweep_resumes_and_a_rerun_computes_nothing(tmp_path, cap
     assert 'tilt_rms reaches 1 deg' in stdout and 'gyro_bias' in stdout
 
 
-def test_a_sweep_stopped_by_ctrl_c_resumes_from_its_finished_cells(tmp_path, capsys,
-                                                                  monkeypatch):
+def test_a_sweep_stopped_by_ctrl_c_resumes_from_its_done_cells(tmp_path, capsys, monkeypatch):
     """Check an interrupted sweep (Ctrl-C after its first cell): the rerun computes the rest."""
     out = tmp_path / 'sw'
     args = ('--out', out, '--workers', '0', '--methods', 'gyro', '--axis', 'gyro_bias=1,2,4',
