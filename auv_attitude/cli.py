@@ -767,16 +767,17 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument('--sweep', type=Path, metavar='FILE',
                     help='YAML sweep file (axes, design, cells, runs, seed, ...; see '
                          'auv_attitude/sweep_runner.py); the options below add to it or '
-                         'override it')
+                         'override it (default: none, the sweep is the options)')
     sw.add_argument('--axis', action='append', default=[], metavar='NAME=VALUES',
                     help='an axis (repeatable): an error term (gyro_bias, gyro_scale_factor, '
                          'gyro_misalignment, gyro_noise, accel_*; a scale, 1 = Table 1), '
                          'imu_scale (all eight terms), noise_reading (per_run, per_sample), '
                          'est.<estimator parameter> or sim.<section>.<name>; VALUES comma-'
-                         'separated or lin:START:STOP:COUNT / log:START:STOP:COUNT')
+                         'separated or lin:START:STOP:COUNT / log:START:STOP:COUNT (default: '
+                         "none besides the sweep file's)")
     sw.add_argument('--cell', action='append', default=[], metavar="'NAME=VALUE ...'",
                     help='one cell (repeatable), e.g. --cell "gyro_bias=2 gyro_noise=0.5"; '
-                         'axes it does not name stay at their baseline')
+                         'axes it does not name stay at their baseline (default: none)')
     sw.add_argument('--design', choices=('grid', 'oneway', 'cells'),
                     help='grid: every combination of the axes (default); oneway: each axis '
                          'alone, the others at baseline; cells: the --cell list')
@@ -786,7 +787,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument('--duration', type=_SECONDS,
                     help='simulated time, s (default: scenario.duration of the config, 20 s)')
     sw.add_argument('--disperse', action='store_const', const=True,
-                    help='also draw launch dispersions per run (scenario.sigma_*)')
+                    help='also draw launch dispersions per run (scenario.sigma_*; default: '
+                         "one nominal launch, or the sweep file's disperse)")
     sw.add_argument('--methods', help='comma-separated methods (default the five; '
                                       'weighted_eq8 may be added)')
     sw.add_argument('--threshold', type=_SECONDS,
@@ -797,8 +799,9 @@ def build_parser() -> argparse.ArgumentParser:
                          'no Dask')
     sw.add_argument('--scheduler', metavar='ADDRESS',
                     help='address of a running Dask scheduler (e.g. tcp://host:8786) to use '
-                         'instead of a local cluster')
-    sw.add_argument('--no-plots', action='store_true', help='no PNGs')
+                         'instead of a local cluster (default: none, a local cluster)')
+    sw.add_argument('--no-plots', action='store_true',
+                    help='write no PNGs into OUT/plots (default: PNGs written)')
     sw.add_argument('--config-sim', type=Path,
                     help='launch_sim parameter file (default: the shipped one)')
     sw.add_argument('--config-estimator', type=Path,
