@@ -178,7 +178,8 @@ def figure_map(rows, a: str, b: str, axes: Sequence[str], base: Mapping[str, Any
     :param base: {axis: baseline value}.
     :param path: the PNG.
     :param threshold: deg.
-    :return: the path, or None when the grid of a x b is not complete (2 x 2 at least).
+    :return: the path, or None when the grid of a x b is not complete (2 x 2 at least, every
+        cell with a value).
     """
     import numpy as np
     sel = [r for r in rows if all(r[o] == base.get(o) for o in axes if o not in (a, b))]
@@ -194,7 +195,7 @@ def figure_map(rows, a: str, b: str, axes: Sequence[str], base: Mapping[str, Any
                 if r['method'] == m and r[col] is not None:
                     z[ya.index(r[a]), xb.index(r[b])] = r[col]
             grids[col, m] = z
-    if any(np.isnan(z).all() for z in grids.values()):
+    if any(np.isnan(z).any() for z in grids.values()):  # not a full grid (e.g. oneway)
         return None
     fig, panels = plt.subplots(1, len(methods), figsize=(2.6 * len(methods) + 1.2, 3.4),
                                sharey=True, squeeze=False)

@@ -420,9 +420,10 @@ def write_outputs(out: Path, spec: SweepSpec, tasks: Sequence[sweep.CellTask],
                write_json({'axes': axes, 'threshold': spec.threshold, 'crossings': cross},
                           out / 'crossings.json')]
     try:  # the runs of earlier sweeps into this folder are kept (resumes, reruns)
-        history = json.loads((out / 'sweep.json').read_text(encoding='utf-8'))['history']
-    except (OSError, ValueError, KeyError, TypeError):
-        history = []
+        earlier = json.loads((out / 'sweep.json').read_text(encoding='utf-8'))
+        history, old_plots = earlier.get('history', []), earlier.get('plots', [])
+    except (OSError, ValueError, AttributeError):
+        history, old_plots = [], []
     this_run = {k: result[k] for k in ('computed', 'cached', 'wall_s', 'cell_s', 'workers',
                                        'scheduler')}
     history = (history if isinstance(history, list) else []) + [
@@ -436,11 +437,20 @@ def write_outputs(out: Path, spec: SweepSpec, tasks: Sequence[sweep.CellTask],
                 'threshold': spec.threshold,
                 'cells': [{'key': t.key, **t.cell} for t in tasks],
                 'last_run': this_run, 'history': history}
-    written.append(write_json(manifest, out / 'sweep.json'))
+    figures = []
     if plots:
         from auv_attitude import sweep_plots
-        written += sweep_plots.sweep_figures(rows, cross, axes, base, out / 'plots',
-                                             threshold=spec.threshold)
+        figures = sweep_plots.sweep_figures(rows, cross, axes, base, out / 'plots',
+                                            threshold=spec.threshold)
+    # Figures an earlier sweep into this folder wrote and this one does not are removed (only
+    # names that the earlier manifest lists: nothing else in the folder is touched).
+    names = [p.name for p in figures]
+    for name in old_plots if isinstance(old_plots, list) else []:
+        stale = out / 'plots' / str(name)
+        if str(name) not in names and '/' not in str(name) and stale.is_file():
+            stale.unlink()
+    manifest['plots'] = names
+    written += figures + [write_json(manifest, out / 'sweep.json')]
     return {'rows': rows, 'crossings': cross, 'written': written}
 
 
@@ -462,7 +472,8 @@ def format_crossings(cross: Sequence[Mapping[str, Any]], metric: str = 'tilt_rms
             'baseline (below grid: above it at the smallest value; beyond grid: below it '
             'over the whole axis)')
     width = max(14, *(len(m) + 2 for m in methods))
-    text = [head, 'axis'.ljust(20) + ''.join(m.rjust(width) for m in methods)]
+    first = max(20, *(len(a) + 2 for a in axes))
+    text = [head, 'axis'.ljust(first) + ''.join(m.rjust(width) for m in methods)]
     for a in axes:
         cells = []
         for m in methods:
@@ -473,5 +484,5 @@ def format_crossings(cross: Sequence[Mapping[str, Any]], metric: str = 'tilt_rms
                 cells.append(f'{c["crossing"]:.3g}')
             else:
                 cells.append(c['status'].replace('_', ' '))
-        text.append(a.ljust(20) + ''.join(s.rjust(width) for s in cells))
+        text.append(a.ljust(first) + ''.join(s.rjust(width) for s in cells))
     return '\n'.join(text)

@@ -24,6 +24,8 @@ import dataclasses
 import json
 import os
 from pathlib import Path
+import subprocess
+import sys
 
 from auv_attitude import __version__, cli, sweep_runner
 from auv_attitude.core import estimators, sweep
@@ -31,6 +33,7 @@ from auv_attitude.core.params import ConfigError, load_parameter_file
 from auv_attitude.runner import config_file
 import pytest
 
+ROOT = Path(__file__).resolve().parents[1]
 SHORT = ('--runs', '3', '--duration', '2', '--no-plots')
 TABLE1_GYRO_BIAS = 80.0  # deg/h, config/launch_sim.yaml
 
@@ -149,9 +152,13 @@ def test_the_same_numbers_on_a_two_worker_local_cluster_as_in_this_process(tmp_p
             '--methods', 'gyro,weighted,improved', *SHORT)
     code, out, err = _run(capsys, '--out', tmp_path / 'serial', '--workers', '0', *args)
     assert code == 0, err
-    code, out, err = _run(capsys, '--out', tmp_path / 'dask', '--workers', '2', *args)
-    assert code == 0, err
-    assert 'LocalCluster 2 worker' in err and _last_run(tmp_path / 'dask')['workers'] == 2
+    # The cluster runs in a child process, as a user runs it (and no Dask thread is left here).
+    done = subprocess.run([sys.executable, '-m', 'auv_attitude.cli', 'sweep', '--out',
+                           str(tmp_path / 'dask'), '--workers', '2', *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert 'LocalCluster 2 worker' in done.stderr
+    assert _last_run(tmp_path / 'dask')['workers'] == 2
     serial, dask = _rows(tmp_path / 'serial'), _rows(tmp_path / 'dask')
     assert len(serial) == 4 * 3 and serial == dask
     # The cells differ (the sweep is not comparing a constant): gyro bias x8 moves gyro's RMS.
@@ -254,8 +261,24 @@ def test_out_is_never_a_folder_of_the_users_and_a_sweep_file_is_checked(tmp_path
 
 def test_the_shipped_sweep_file_is_valid():
     """Check config/sweep_gyro.yaml: its axes include Table 1's point and make 40+ cells."""
-    path = Path(__file__).resolve().parents[1] / 'config' / 'sweep_gyro.yaml'
+    path = ROOT / 'config' / 'sweep_gyro.yaml'
     given = sweep_runner.load_sweep_file(path)
     cells = sweep.expand(given['axes'], design=given['design'])
     assert len(cells) >= 40 and given['runs'] >= 500
     assert all(1.0 in v for v in given['axes'].values())
+
+
+def test_figures_are_written_and_an_earlier_sweeps_stale_ones_removed(tmp_path, capsys):
+    """Check the PNGs of a 2 x 2 grid, then a 1-axis rerun: only the figures it writes stay."""
+    out = tmp_path / 'sw'
+    common = ('--out', out, '--workers', '0', '--methods', 'gyro,weighted', '--runs', '2',
+              '--duration', '1')
+    assert _run(capsys, *common, '--axis', 'gyro_bias=1,4', '--axis', 'gyro_noise=1,2')[0] == 0
+    plots = out / 'plots'
+    assert sorted(os.listdir(plots)) == [
+        'gyro_bias.png', 'gyro_noise.png', 'map_gyro_bias_gyro_noise.png',
+        'tolerance_gyro_bias_gyro_noise.png', 'tolerance_gyro_noise_gyro_bias.png']
+    assert all((plots / p).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' for p in os.listdir(plots))
+    (plots / 'mine.png').write_bytes(b'not ours')
+    assert _run(capsys, *common, '--axis', 'gyro_bias=1,4')[0] == 0
+    assert sorted(os.listdir(plots)) == ['gyro_bias.png', 'mine.png']
