@@ -42,8 +42,10 @@ The roll, pitch and yaw autopilot (pole placement as in MSS, propeller-torque fe
 conditional-integration anti-windup, pitch/yaw commands de-rotated by roll) is switched on at
 ``ScenarioParams.autopilot_enable_time``; before that the fins are held at zero.
 
-All runs are integrated together: the state has a trailing run axis inside the integrator and
-the outputs a leading run axis ``(R, S, ...)``.  One fixed-step RK4 step advances every run.
+The integration is compiled by numba (on-disk cache; ``NUMBA_DISABLE_JIT=1`` runs the same
+source as plain Python): :func:`_fly` advances each run with fixed-step RK4 in scalar
+arithmetic, one run after the other (the runs are independent), and writes the outputs with a
+leading run axis ``(R, S, ...)``.
 """
 
 from __future__ import annotations
@@ -54,6 +56,7 @@ from typing import Any, Mapping
 
 from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError, from_mapping, param, validate
+import numba
 import numpy as np
 
 DEG = math.pi / 180.0  # rad per degree
@@ -480,16 +483,33 @@ _F_FIN_SQ = 127   # e_i^2 per fin (induced drag / kf), 4 rows
 _NF = 131
 
 
+# Scalar coefficients of the compiled step (_Plant.coef), by index.
+_COEF = ('wake1', 't0', 't1', 'tmin', 'q0', 'q1', 'qmin', 'inv_tn', 'spin_h', 'tan_stall',
+         'inv_tf', 'fin_rate', 'fin_max', 'kf', 'rf', 'xf', 's_prop', 'n_max', 'cover')
+(_C_WAKE1, _C_T0, _C_T1, _C_TMIN, _C_Q0, _C_Q1, _C_QMIN, _C_INV_TN, _C_SPIN_H, _C_TAN_STALL,
+ _C_INV_TF, _C_FIN_RATE, _C_FIN_MAX, _C_KF, _C_RF, _C_XF, _C_S_PROP, _C_N_MAX,
+ _C_COVER) = range(len(_COEF))
+# Autopilot vector: Kp, Kd, Ki (roll, pitch, yaw), integral enable rad (3), feed-forward gain,
+# integral limit, lowest scheduling speed, pitch and yaw references rad, update period s.
+_G_KP, _G_KD, _G_KI, _G_I_ENABLE = 0, 3, 6, 9
+_G_FF, _G_I_LIMIT, _G_U_MIN, _G_THETA_REF, _G_PSI_REF, _G_DT = range(12, 18)
+_N_G = 18
+# Scenario vector: step s, launch depth m, motor start, fin deployment and autopilot times s.
+_SC_DT, _SC_DEPTH, _SC_MOTOR, _SC_FINS, _SC_AUTOPILOT = range(5)
+_N_SC = 5
+
+
 class _Plant:
     """
-    Precomputed coefficients and the state derivative; the state is (NX, R).
+    Precomputed coefficients of the state derivative :func:`_deriv` (state (NX,) of one run).
 
     The generalised force is linear in a feature vector: the products ``z_a z_b`` of velocity,
     rate and quaternion components (Coriolis, hull lift, restoring and quaternion kinematics
     are all bilinear in them), ``nu |nu|``, ``nu`` and a few nonlinear rows (propeller,
     cover, cross-flow strips, fins).  The term table in ``__init__`` writes each physical term
-    once; ``deriv`` then needs one matrix product ``A @ features`` with
-    ``A = [M^-1 C; kinematics]``, which keeps the per-step numpy call count small.
+    once; the derivative is then one product ``A @ features`` with
+    ``A = [M^-1 C; kinematics]`` (``a_mat``), taken over its non-zero entries (``products``,
+    with the cross-flow sums and the fin inflow); ``coef`` holds the scalar coefficients.
     """
 
     NX = 15  # u v w p q r | qx qy qz qw | n | fin0..fin3
@@ -510,10 +530,8 @@ class _Plant:
         dx = vp.length / ns
         xs = -0.5 * vp.length + dx * (np.arange(ns) + 0.5)
         cf = -0.5 * rho * vp.crossflow_drag_coefficient * vp.diameter * dx
-        self.kf = 0.5 * rho * vp.fin_area * vp.fin_lift_slope
-        self.rf = vp.fin_radius
-        self.xf = vp.fin_x
-        kf, rf, xf = self.kf, self.rf, self.xf
+        kf = 0.5 * rho * vp.fin_area * vp.fin_lift_slope
+        rf, xf = vp.fin_radius, vp.fin_x
         s_prop = float(vp.prop_handedness)
         spin_h = TWO_PI * vp.prop_rotor_inertia  # rotor angular momentum per rev/s
 
@@ -597,14 +615,13 @@ class _Plant:
             for a, b, k in terms:
                 i, j = sorted((_ZI[a], _ZI[b]))
                 kin[row, 10 * i + j] += 0.5 * k
-        self.minv = np.linalg.inv(mmat)
-        self.a_mat = np.concatenate([self.minv @ c, kin])  # (10, NF)
+        minv = np.linalg.inv(mmat)
+        a_mat = np.concatenate([minv @ c, kin])  # (10, NF)
         # Cross-flow: local (v + x r, w - x q) per strip; sums [1, x] per component.
-        self.xs2 = np.stack([xs, -xs])[:, :, None]  # (2, Ns, 1)
+        xs2 = np.stack([xs, -xs])  # (2, Ns)
         cross = np.zeros((4, 2 * ns))
         cross[0, :ns], cross[1, :ns] = 1.0, xs
         cross[2, ns:], cross[3, ns:] = 1.0, xs
-        self.cross_sum = cross
         # Fin local normal inflow w_n = cos g (v + x_f r) + sin g (w - x_f q) + r_f p.
         wn = np.zeros((4, 6))
         wn[:, 1] = _FIN_COS
@@ -612,170 +629,308 @@ class _Plant:
         wn[:, 2] = _FIN_SIN
         wn[:, 4] = -xf * _FIN_SIN
         wn[:, 3] = rf
-        self.fin_inflow = wn
-        self.fin_cos = _FIN_COS[:, None]
-        self.fin_sin = _FIN_SIN[:, None]
-        self.fin_max = vp.fin_max_angle_deg * DEG
-        self.fin_rate = vp.fin_max_rate_deg * DEG
-        self.inv_tf = 1.0 / vp.fin_time_constant
-        self.tan_stall = math.tan(vp.fin_stall_angle_deg * DEG)
         d = vp.prop_diameter
-        self.t0 = rho * d ** 4 * vp.prop_kt0
-        self.t1 = rho * d ** 3 * (vp.prop_kt_jmax - vp.prop_kt0) / vp.prop_jmax
-        self.tmin = rho * d ** 4 * vp.prop_kt_min
-        self.q0 = rho * d ** 5 * vp.prop_kq0
-        self.q1 = rho * d ** 4 * (vp.prop_kq_jmax - vp.prop_kq0) / vp.prop_jmax
-        self.qmin = rho * d ** 5 * vp.prop_kq_min
-        self.wake1 = 1.0 - vp.prop_wake_fraction
-        self.inv_tn = 1.0 / vp.prop_time_constant
-        self.s_prop = s_prop
-        self.spin_h = spin_h
-        self.n_max = vp.prop_max_rps
-        self.cover = -0.5 * rho * vp.cover_drag_coefficient * vp.cover_area
-        self._feat: np.ndarray | None = None
-
-    def prop_torque(self, n: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """
-        Return the hydrodynamic propeller torque (before any dispersion scale).
-
-        :param n: (R,) rev/s, n >= 0.
-        :param u: (R,) surge speed m/s.
-        :return: (R,) N m, resisting a propeller that spins about +x.
-        """
-        nn = n * np.abs(n)
-        q = self.q0 * nn + self.q1 * self.wake1 * u * np.abs(n)
-        return np.maximum(q, self.qmin * nn)
-
-    def deriv(self, x: np.ndarray, inp: tuple) -> np.ndarray:
-        """
-        Return the state derivative.
-
-        :param x: (NX, R) state: body velocity m/s and rate rad/s (FRD), q_ned_frd xyzw,
-            propeller rev/s, fin angles rad.
-        :param inp: inputs held over the step (n_cmd, fin_on, cover_coef (R,),
-            cover_moment (2, R) N m, torque_scale (R,), fin_cmd (4, R) rad).
-        :return: (NX, R) derivative.
-        """
-        n_cmd, fin_on, cover_coef, cover_moment, torque_scale, fin_cmd = inp
-        runs = x.shape[1]
-        feat = self._feat
-        if feat is None or feat.shape[1] != runs:
-            feat = self._feat = np.zeros((_NF, runs))
-        z = x[:10]
-        nu = x[:6]
-        np.multiply(z[:, None, :], z[None, :, :], out=feat[:100].reshape(10, 10, runs))
-        nu_abs = np.abs(nu)
-        np.multiply(nu, nu_abs, out=feat[_F_SQ:_F_SQ + 6])
-        feat[_F_LIN:_F_LIN + 6] = nu
-        u = x[0]
-        uabs = nu_abs[0]
-        # Propeller (Fossen's linearised K_T(J), K_Q(J) written with n and V_a, clamped).
-        n = x[10]
-        nabs = np.abs(n)
-        nn = n * nabs
-        va_n = (self.wake1 * nabs) * u
-        np.maximum(self.t0 * nn + self.t1 * va_n, self.tmin * nn, out=feat[_F_THRUST])
-        n_dot = (n_cmd - n) * self.inv_tn
-        feat[_F_TORQUE] = (np.maximum(self.q0 * nn + self.q1 * va_n, self.qmin * nn)
-                           * torque_scale + self.spin_h * n_dot)
-        np.multiply(n, x[4:6], out=feat[_F_GYRO:_F_GYRO + 2])
-        # Tail cover.
-        np.multiply(cover_coef, feat[_F_SQ], out=feat[_F_COVER])
-        feat[_F_COVER_M:_F_COVER_M + 2] = cover_moment
-        # Cross-flow strips.
-        vw = x[1:3, None, :] + self.xs2 * x[5:3:-1, None, :]
-        speed = np.sqrt(vw[0] * vw[0] + vw[1] * vw[1])
-        np.matmul(self.cross_sum, (vw * speed).reshape(-1, runs),
-                  out=feat[_F_CROSS:_F_CROSS + 4])
-        # Fins (stowed: no force).
-        fins = x[11:]
-        if fin_on:
-            cap = self.tan_stall * uabs
-            e = np.minimum(np.maximum(u * fins - self.fin_inflow @ nu, -cap), cap)
-            np.multiply(uabs, e, out=feat[_F_FIN:_F_FIN + 4])
-            np.multiply(e, e, out=feat[_F_FIN_SQ:_F_FIN_SQ + 4])
-        else:
-            feat[_F_FIN:] = 0.0
-        dx = np.empty_like(x)
-        np.matmul(self.a_mat, feat, out=dx[:10])
-        dx[10] = n_dot
-        dx[11:] = np.minimum(np.maximum((fin_cmd - fins) * self.inv_tf, -self.fin_rate),
-                             self.fin_rate)
-        return dx
+        coef = np.empty(len(_COEF))
+        coef[_C_WAKE1] = 1.0 - vp.prop_wake_fraction
+        coef[_C_T0] = rho * d ** 4 * vp.prop_kt0
+        coef[_C_T1] = rho * d ** 3 * (vp.prop_kt_jmax - vp.prop_kt0) / vp.prop_jmax
+        coef[_C_TMIN] = rho * d ** 4 * vp.prop_kt_min
+        coef[_C_Q0] = rho * d ** 5 * vp.prop_kq0
+        coef[_C_Q1] = rho * d ** 4 * (vp.prop_kq_jmax - vp.prop_kq0) / vp.prop_jmax
+        coef[_C_QMIN] = rho * d ** 5 * vp.prop_kq_min
+        coef[_C_INV_TN] = 1.0 / vp.prop_time_constant
+        coef[_C_SPIN_H] = spin_h
+        coef[_C_TAN_STALL] = math.tan(vp.fin_stall_angle_deg * DEG)
+        coef[_C_INV_TF] = 1.0 / vp.fin_time_constant
+        coef[_C_FIN_RATE] = vp.fin_max_rate_deg * DEG
+        coef[_C_FIN_MAX] = vp.fin_max_angle_deg * DEG
+        coef[_C_KF], coef[_C_RF], coef[_C_XF] = kf, rf, xf
+        coef[_C_S_PROP] = s_prop
+        coef[_C_N_MAX] = vp.prop_max_rps
+        coef[_C_COVER] = -0.5 * rho * vp.cover_drag_coefficient * vp.cover_area
+        self.coef = coef
+        self.a_mat = a_mat
+        # The three products of the step in compressed sparse rows, summed in column order.
+        self.products = _csr(a_mat) + _csr(cross) + _csr(wn)
+        self.xs2 = xs2
+        self.fin_sin = _FIN_SIN.copy()
+        self.fin_cos = _FIN_COS.copy()
 
 
-def _rotate_to_ned(x: np.ndarray) -> np.ndarray:
+def _csr(mat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
-    Rotate the body velocity of the state into NED.
+    Return a matrix in compressed sparse rows: row starts, column indices, values.
 
-    :param x: (NX, R) state.
-    :return: (3, R) velocity m/s, NED.
+    :param mat: (m, n) float64.
+    :return: (m + 1,) int64 row pointers, (nnz,) int64 columns, (nnz,) float64 values.
     """
+    rows, cols = np.nonzero(mat)
+    ptr = np.searchsorted(rows, np.arange(mat.shape[0] + 1)).astype(np.int64)
+    return ptr, cols.astype(np.int64), np.ascontiguousarray(mat[rows, cols], dtype=float)
+
+
+# --- the compiled integration: one run at a time, scalar arithmetic ---------------------------
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+@_jit
+def _csr_dot(ptr, col, val, v, out, o0):
+    """Write ``out[o0 + i] = sum_k val[k] * v[col[k]]`` over row i of a CSR matrix."""
+    for i in range(ptr.size - 1):
+        acc = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            acc += val[k] * v[col[k]]
+        out[o0 + i] = acc
+
+
+@_jit
+def _prop_torque(c, n, u):
+    """Return the hydrodynamic propeller torque N m (before any dispersion scale)."""
+    nn = n * abs(n)
+    q = c[_C_Q0] * nn + c[_C_Q1] * c[_C_WAKE1] * u * abs(n)
+    return max(q, c[_C_QMIN] * nn)
+
+
+@_jit
+def _deriv(c, prod, xs2, x, n_cmd, fin_on, cover_coef, cover_m0, cover_m1, torque_scale,
+           fin_cmd, feat, scratch, dx):
+    """
+    Write the state derivative of one run into ``dx``.
+
+    :param c: (len(_COEF),) plant coefficients.
+    :param prod: the three CSR products of :class:`_Plant` (A, cross-flow sums, fin inflow).
+    :param xs2: (2, Ns) strip positions x and -x, m.
+    :param x: (NX,) state: body velocity m/s and rate rad/s (FRD), q_ned_frd xyzw,
+        propeller rev/s, fin angles rad.
+    :param n_cmd: commanded propeller speed rev/s; ``fin_on`` fins deployed; ``cover_coef``
+        cover drag coefficient; ``cover_m0``, ``cover_m1`` cover moment N m (pitch, yaw);
+        ``torque_scale`` propeller torque dispersion; ``fin_cmd`` (4,) rad; all held over
+        the step.
+    :param feat: (NF,) feature work vector; ``scratch`` (2 Ns,) work vector.
+    :param dx: (NX,) written with the derivative.
+    """
+    a_ptr, a_col, a_val, s_ptr, s_col, s_val, f_ptr, f_col, f_val = prod
+    for i in range(10):
+        for j in range(10):
+            feat[10 * i + j] = x[i] * x[j]
+    for i in range(6):
+        feat[_F_SQ + i] = x[i] * abs(x[i])
+        feat[_F_LIN + i] = x[i]
+    u = x[0]
+    uabs = abs(u)
+    # Propeller (Fossen's linearised K_T(J), K_Q(J) written with n and V_a, clamped).
+    n = x[10]
+    nabs = abs(n)
+    nn = n * nabs
+    va_n = (c[_C_WAKE1] * nabs) * u
+    feat[_F_THRUST] = max(c[_C_T0] * nn + c[_C_T1] * va_n, c[_C_TMIN] * nn)
+    n_dot = (n_cmd - n) * c[_C_INV_TN]
+    feat[_F_TORQUE] = (max(c[_C_Q0] * nn + c[_C_Q1] * va_n, c[_C_QMIN] * nn) * torque_scale
+                       + c[_C_SPIN_H] * n_dot)
+    feat[_F_GYRO] = n * x[4]
+    feat[_F_GYRO + 1] = n * x[5]
+    # Tail cover.
+    feat[_F_COVER] = cover_coef * feat[_F_SQ]
+    feat[_F_COVER_M] = cover_m0
+    feat[_F_COVER_M + 1] = cover_m1
+    # Cross-flow strips: local (v + x r, w - x q) times the local cross-flow speed.
+    ns = xs2.shape[1]
+    for k in range(ns):
+        vw0 = x[1] + xs2[0, k] * x[5]
+        vw1 = x[2] + xs2[1, k] * x[4]
+        speed = math.sqrt(vw0 * vw0 + vw1 * vw1)
+        scratch[k] = vw0 * speed
+        scratch[ns + k] = vw1 * speed
+    _csr_dot(s_ptr, s_col, s_val, scratch, feat, _F_CROSS)
+    # Fins (stowed: no force).
+    if fin_on:
+        cap = c[_C_TAN_STALL] * uabs
+        _csr_dot(f_ptr, f_col, f_val, x, scratch, 0)
+        for i in range(4):
+            e = min(max(u * x[11 + i] - scratch[i], -cap), cap)
+            feat[_F_FIN + i] = uabs * e
+            feat[_F_FIN_SQ + i] = e * e
+    else:
+        for i in range(_F_FIN, _NF):
+            feat[i] = 0.0
+    _csr_dot(a_ptr, a_col, a_val, feat, dx, 0)
+    dx[10] = n_dot
+    rate = c[_C_FIN_RATE]
+    for i in range(4):
+        dx[11 + i] = min(max((fin_cmd[i] - x[11 + i]) * c[_C_INV_TF], -rate), rate)
+
+
+@_jit
+def _wrap(a):
+    """Wrap an angle to [-pi, pi) (as :func:`auv_attitude.core.frames.wrap_angle`)."""
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@_jit
+def _autopilot(c, g, fin_sin, fin_cos, x, integ, fin_cmd):
+    """
+    Write the fin commands of one run into ``fin_cmd`` and advance its integrators.
+
+    Roll/pitch/yaw PID on the true state with propeller-torque feed-forward, pitch and yaw
+    de-rotated by roll, conditional-integration anti-windup, fin mixing and limits.
+
+    :param c: plant coefficients; ``g`` (len(_AP),) autopilot gains and limits.
+    :param fin_sin: (4,) sin of the fin roll positions; ``fin_cos`` (4,) their cos.
+    :param x: (NX,) state at the start of the step.
+    :param integ: (3,) integrator states rad s, updated.
+    :param fin_cmd: (4,) written with the fin angle commands rad, within the fin limit.
+    """
+    u, p, q, r = x[0], x[3], x[4], x[5]
+    ex, ey, ez, ew = x[6], x[7], x[8], x[9]
+    phi = math.atan2(2.0 * (ew * ex + ey * ez), 1.0 - 2.0 * (ex * ex + ey * ey))
+    err0 = _wrap(phi)
+    err1 = math.asin(min(max(2.0 * (ew * ey - ez * ex), -1.0), 1.0))
+    err1 -= g[_G_THETA_REF]
+    err2 = _wrap(math.atan2(2.0 * (ew * ez + ex * ey), 1.0 - 2.0 * (ey * ey + ez * ez))
+                 - g[_G_PSI_REF])
+    cphi, sphi = math.cos(phi), math.sin(phi)
+    # Rates about the roll axis and the de-rotated (level-frame) pitch and yaw axes.
+    err = (err0, err1, err2)
+    rate = (p, q * cphi - r * sphi, q * sphi + r * cphi)
+    tau0 = -(g[_G_KP] * err0 + g[_G_KD] * rate[0] + g[_G_KI] * integ[0])
+    tau1 = -(g[_G_KP + 1] * err1 + g[_G_KD + 1] * rate[1] + g[_G_KI + 1] * integ[1])
+    tau2 = -(g[_G_KP + 2] * err2 + g[_G_KD + 2] * rate[2] + g[_G_KI + 2] * integ[2])
+    tau0 += g[_G_FF] * c[_C_S_PROP] * _prop_torque(c, x[10], u)
+    # Moments per rad of the virtual aileron, elevator and rudder at this speed.
+    us = max(u, g[_G_U_MIN])
+    per_rad = c[_C_KF] * (us * us)
+    d_a = tau0 / (4.0 * c[_C_RF] * per_rad)
+    d_e = (cphi * tau1 + sphi * tau2) / (-2.0 * c[_C_XF] * per_rad)
+    d_r = (cphi * tau2 - sphi * tau1) / (2.0 * c[_C_XF] * per_rad)
+    lim = c[_C_FIN_MAX]
+    free = True
+    for i in range(4):
+        cmd = d_a + fin_sin[i] * d_e + fin_cos[i] * d_r
+        fin_cmd[i] = min(max(cmd, -lim), lim)
+        free = free and fin_cmd[i] == cmd
+    # Conditional integration: only small errors, and not while any fin saturates.
+    for i in range(3):
+        if abs(err[i]) < g[_G_I_ENABLE + i] and free:
+            integ[i] += err[i] * g[_G_DT]
+        integ[i] = min(max(integ[i], -g[_G_I_LIMIT]), g[_G_I_LIMIT])
+
+
+@_jit
+def _to_ned(x, out):
+    """Write the body velocity of the state ``x`` rotated into NED (m/s) into ``out`` (3,)."""
     u, v, w, ex, ey, ez, ew = x[0], x[1], x[2], x[6], x[7], x[8], x[9]
     tx = 2.0 * (ey * w - ez * v)
     ty = 2.0 * (ez * u - ex * w)
     tz = 2.0 * (ex * v - ey * u)
-    return np.stack([u + ew * tx + ey * tz - ez * ty,
-                     v + ew * ty + ez * tx - ex * tz,
-                     w + ew * tz + ex * ty - ey * tx])
+    out[0] = u + ew * tx + ey * tz - ez * ty
+    out[1] = v + ew * ty + ez * tx - ex * tz
+    out[2] = w + ew * tz + ex * ty - ey * tx
 
 
-class _Autopilot:
-    """Roll/pitch/yaw PID with feed-forward, anti-windup and fin mixing (state (3, R))."""
+@_jit
+def _fly(c, g, prod, xs2, fin_sin, fin_cos, sc, steps, per, ap_per, x0, t_cover, t_cover_end,
+         cover_moment, torque_scale, states, derivs, p_ned):
+    """
+    Integrate every run with fixed-step RK4 and write the samples, in place.
 
-    def __init__(self, vp: VehicleParams, ap: AutopilotParams, plant: _Plant,
-                 ref: tuple[float, float], dt: float, runs: int) -> None:
-        gains = autopilot_gains(vp, ap)
-        self.kp, self.kd, self.ki = (gains[:, i][:, None] for i in range(3))
-        self.ff = ap.torque_feedforward_gain
-        self.i_enable = np.array([ap.roll_integral_enable_deg, ap.pitch_yaw_integral_enable_deg,
-                                  ap.pitch_yaw_integral_enable_deg])[:, None] * DEG
-        self.i_limit = ap.integral_limit
-        self.u_min = ap.min_schedule_speed
-        self.theta_ref, self.psi_ref = ref
-        self.plant = plant
-        self.dt = dt
-        self.integ = np.zeros((3, runs))
-        self._err = np.zeros((3, runs))
-        self._rate = np.zeros((3, runs))
+    :param c: plant coefficients; ``g`` autopilot gains; ``prod``, ``xs2``, ``fin_sin``,
+        ``fin_cos`` as :func:`_deriv` and :func:`_autopilot` take them.
+    :param sc: (len(_SC),) scenario times and step.
+    :param steps: dynamics steps; ``per`` steps per sample; ``ap_per`` steps per autopilot
+        update.
+    :param x0: (R, NX) initial states.
+    :param t_cover: (R,) start and ``t_cover_end`` (R,) end of the cover separation, s.
+    :param cover_moment: (R, 2) cover moment N m (pitch, yaw); ``torque_scale`` (R,).
+    :param states: (R, S, NX) written with the state at each sample.
+    :param derivs: (R, S, 6) written with the velocity and rate derivatives at each sample.
+    :param p_ned: (R, S, 3) written with the position m, NED (trapezoidal rule).
+    """
+    nx = x0.shape[1]
+    dt = sc[_SC_DT]
+    half = 0.5 * dt
+    # A tiny tolerance so that event times on the step grid switch on that step.
+    eps = 1e-9 * dt
+    k1, k2, k3, k4 = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
+    xt = np.empty(nx)
+    feat = np.zeros(_NF)
+    scratch = np.empty(2 * xs2.shape[1])
+    fin_cmd = np.empty(4)
+    integ = np.empty(3)
+    pos = np.empty(3)
+    vel = np.empty(3)
+    vel_next = np.empty(3)
+    for run in range(x0.shape[0]):
+        x = x0[run].copy()
+        fin_cmd[:] = 0.0
+        integ[:] = 0.0
+        pos[0], pos[1], pos[2] = 0.0, 0.0, sc[_SC_DEPTH]
+        _to_ned(x, vel)
+        for k in range(steps + 1):
+            t = k * dt + eps
+            n_cmd = c[_C_N_MAX] if t >= sc[_SC_MOTOR] else 0.0
+            fin_on = t >= sc[_SC_FINS]
+            cover_coef, cm0, cm1 = 0.0, 0.0, 0.0
+            if t >= t_cover[run] and t < t_cover_end[run]:
+                cover_coef = c[_C_COVER]
+                cm0, cm1 = cover_moment[run, 0], cover_moment[run, 1]
+            if k % ap_per == 0 and t >= sc[_SC_AUTOPILOT]:
+                _autopilot(c, g, fin_sin, fin_cos, x, integ, fin_cmd)
+            ts = torque_scale[run]
+            _deriv(c, prod, xs2, x, n_cmd, fin_on, cover_coef, cm0, cm1, ts, fin_cmd, feat,
+                   scratch, k1)
+            if k % per == 0:
+                j = k // per
+                states[run, j, :] = x
+                derivs[run, j, :] = k1[:6]
+                p_ned[run, j, :] = pos
+            if k == steps:
+                break
+            for i in range(nx):
+                xt[i] = x[i] + half * k1[i]
+            _deriv(c, prod, xs2, xt, n_cmd, fin_on, cover_coef, cm0, cm1, ts, fin_cmd, feat,
+                   scratch, k2)
+            for i in range(nx):
+                xt[i] = x[i] + half * k2[i]
+            _deriv(c, prod, xs2, xt, n_cmd, fin_on, cover_coef, cm0, cm1, ts, fin_cmd, feat,
+                   scratch, k3)
+            for i in range(nx):
+                xt[i] = x[i] + dt * k3[i]
+            _deriv(c, prod, xs2, xt, n_cmd, fin_on, cover_coef, cm0, cm1, ts, fin_cmd, feat,
+                   scratch, k4)
+            for i in range(nx):
+                x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+            norm = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
+            for i in range(6, 10):
+                x[i] /= norm
+            _to_ned(x, vel_next)
+            for i in range(3):
+                pos[i] = pos[i] + half * (vel[i] + vel_next[i])
+                vel[i] = vel_next[i]
 
-    def command(self, x: np.ndarray) -> np.ndarray:
-        """
-        Return the fin commands and advance the integrators by one step.
 
-        :param x: (NX, R) state at the start of the step.
-        :return: (4, R) fin angle commands rad, within the fin limit.
-        """
-        pl = self.plant
-        u, p, q, r, ex, ey, ez, ew = x[0], x[3], x[4], x[5], x[6], x[7], x[8], x[9]
-        err, rate = self._err, self._rate
-        phi = np.arctan2(2.0 * (ew * ex + ey * ez), 1.0 - 2.0 * (ex * ex + ey * ey))
-        err[0] = frames.wrap_angle(phi)
-        err[1] = np.arcsin(np.minimum(np.maximum(2.0 * (ew * ey - ez * ex), -1.0), 1.0))
-        err[1] -= self.theta_ref
-        err[2] = frames.wrap_angle(
-            np.arctan2(2.0 * (ew * ez + ex * ey), 1.0 - 2.0 * (ey * ey + ez * ez))
-            - self.psi_ref)
-        cphi, sphi = np.cos(phi), np.sin(phi)
-        # Rates about the roll axis and the de-rotated (level-frame) pitch and yaw axes.
-        rate[0] = p
-        rate[1] = q * cphi - r * sphi
-        rate[2] = q * sphi + r * cphi
-        tau = -(self.kp * err + self.kd * rate + self.ki * self.integ)
-        tau[0] += self.ff * pl.s_prop * pl.prop_torque(x[10], u)
-        # Moments per rad of the virtual aileron, elevator and rudder at this speed.
-        per_rad = pl.kf * np.maximum(u, self.u_min) ** 2
-        d_a = tau[0] / (4.0 * pl.rf * per_rad)
-        d_e = (cphi * tau[1] + sphi * tau[2]) / (-2.0 * pl.xf * per_rad)
-        d_r = (cphi * tau[2] - sphi * tau[1]) / (2.0 * pl.xf * per_rad)
-        cmd = d_a + pl.fin_sin * d_e + pl.fin_cos * d_r
-        limited = np.minimum(np.maximum(cmd, -pl.fin_max), pl.fin_max)
-        # Conditional integration: only small errors, and not while any fin saturates.
-        active = (np.abs(err) < self.i_enable) & np.all(limited == cmd, axis=0)
-        self.integ += active * (err * self.dt)
-        np.minimum(np.maximum(self.integ, -self.i_limit, out=self.integ), self.i_limit,
-                   out=self.integ)
-        return limited
+def _autopilot_vector(vp: VehicleParams, ap: AutopilotParams, ref: tuple[float, float],
+                      dt: float) -> np.ndarray:
+    """
+    Return the autopilot vector of :func:`_autopilot` (layout ``_G_*``).
+
+    :param vp: vehicle parameters (for the gains).
+    :param ap: autopilot parameters.
+    :param ref: pitch and yaw references, rad.
+    :param dt: autopilot update period, s.
+    :return: (_N_G,) float64.
+    """
+    g = np.empty(_N_G)
+    gains = autopilot_gains(vp, ap)
+    g[_G_KP:_G_KP + 3], g[_G_KD:_G_KD + 3], g[_G_KI:_G_KI + 3] = gains.T
+    g[_G_I_ENABLE:_G_I_ENABLE + 3] = np.array([ap.roll_integral_enable_deg,
+                                               ap.pitch_yaw_integral_enable_deg,
+                                               ap.pitch_yaw_integral_enable_deg]) * DEG
+    g[_G_FF], g[_G_I_LIMIT] = ap.torque_feedforward_gain, ap.integral_limit
+    g[_G_U_MIN], (g[_G_THETA_REF], g[_G_PSI_REF]), g[_G_DT] = ap.min_schedule_speed, ref, dt
+    return g
+
+
 
 
 def _steps_per_period(name: str, rate_hz: Any, dt: float) -> int:
@@ -904,66 +1059,33 @@ def simulate(vehicle: VehicleParams, scenario: ScenarioParams, autopilot: Autopi
 
     tube = np.array([scenario.tube_roll_deg, scenario.tube_pitch_deg, scenario.tube_yaw_deg])
     q0 = frames.euler_to_quat(tube * DEG)
-    x = np.zeros((_Plant.NX, runs))
-    x[0] = init['launch_speed']
-    x[3] = init['tipoff_roll_rate']
-    x[4] = init['tipoff_pitch_rate']
-    x[5] = init['tipoff_yaw_rate']
-    x[6:10] = q0[:, None]
+    x0 = np.zeros((runs, _Plant.NX))
+    x0[:, 0] = init['launch_speed']
+    x0[:, 3] = init['tipoff_roll_rate']
+    x0[:, 4] = init['tipoff_pitch_rate']
+    x0[:, 5] = init['tipoff_yaw_rate']
+    x0[:, 6:10] = q0
     theta_ref = tube[1] * DEG if autopilot.hold_tube_attitude else 0.0
-    ap = _Autopilot(vehicle, autopilot, plant, (theta_ref, tube[2] * DEG), ap_per * dt, runs)
-    fin_cmd = np.zeros((4, runs))
+    gains = _autopilot_vector(vehicle, autopilot, (theta_ref, tube[2] * DEG), ap_per * dt)
+    sc = np.empty(_N_SC)
+    sc[_SC_DT], sc[_SC_DEPTH] = dt, scenario.launch_depth
+    sc[_SC_MOTOR], sc[_SC_FINS] = scenario.motor_start_time, scenario.fin_deploy_time
+    sc[_SC_AUTOPILOT] = scenario.autopilot_enable_time
 
     t_cover = init['cover_time']
     t_cover_end = t_cover + scenario.cover_separation_duration
     cover_len = max(scenario.cover_separation_duration, dt)
-    cover_moment = np.stack([init['cover_impulse_pitch'], init['cover_impulse_yaw']]) / cover_len
-    torque_scale = init['prop_torque_scale']
-    zero_cover = (np.zeros(runs), np.zeros((2, runs)))
+    cover_moment = np.stack([init['cover_impulse_pitch'], init['cover_impulse_yaw']],
+                            axis=-1) / cover_len
 
     n_s = count + 1
-    xs_out = np.empty((n_s, _Plant.NX, runs))
-    dx_out = np.empty((n_s, 6, runs))
-    pos_out = np.empty((n_s, 3, runs))
-    pos = np.zeros((3, runs))
-    pos[2] = scenario.launch_depth
-    vel_ned = _rotate_to_ned(x)
-    half = 0.5 * dt
-    # A tiny tolerance so that event times on the step grid switch on that step.
-    eps = 1e-9 * dt
+    states = np.empty((runs, n_s, _Plant.NX))
+    derivs = np.empty((runs, n_s, 6))
+    p_ned = np.empty((runs, n_s, 3))
+    _fly(plant.coef, gains, plant.products, plant.xs2, plant.fin_sin, plant.fin_cos, sc, steps,
+         per, ap_per, x0, t_cover, t_cover_end, cover_moment, init['prop_torque_scale'],
+         states, derivs, p_ned)
 
-    def inputs(k: int) -> tuple:
-        nonlocal fin_cmd
-        t = k * dt + eps
-        n_cmd = plant.n_max if t >= scenario.motor_start_time else 0.0
-        fin_on = t >= scenario.fin_deploy_time
-        on = (t >= t_cover) & (t < t_cover_end)
-        cover = (plant.cover * on, cover_moment * on) if on.any() else zero_cover
-        if k % ap_per == 0 and t >= scenario.autopilot_enable_time:
-            fin_cmd = ap.command(x)
-        return (n_cmd, fin_on) + cover + (torque_scale, fin_cmd)
-
-    for k in range(steps + 1):
-        inp = inputs(k)
-        k1 = plant.deriv(x, inp)
-        if k % per == 0:
-            j = k // per
-            xs_out[j] = x
-            dx_out[j] = k1[:6]
-            pos_out[j] = pos
-        if k == steps:
-            break
-        k2 = plant.deriv(x + half * k1, inp)
-        k3 = plant.deriv(x + half * k2, inp)
-        k4 = plant.deriv(x + dt * k3, inp)
-        x = x + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        x[6:10] /= np.sqrt((x[6:10] * x[6:10]).sum(axis=0))
-        vel_next = _rotate_to_ned(x)
-        pos = pos + half * (vel_ned + vel_next)
-        vel_ned = vel_next
-
-    states = np.moveaxis(xs_out, -1, 0)  # (R, S, NX)
-    derivs = np.moveaxis(dx_out, -1, 0)  # (R, S, 6)
     q_ned_frd = states[..., 6:10] / np.linalg.norm(states[..., 6:10], axis=-1, keepdims=True)
     v_frd = states[..., 0:3]
     omega = states[..., 3:6]
@@ -982,6 +1104,6 @@ def simulate(vehicle: VehicleParams, scenario: ScenarioParams, autopilot: Autopi
         euler=frames.quat_to_euler(q_ned_frd), v_frd=np.ascontiguousarray(v_frd),
         v_dot_frd=np.ascontiguousarray(v_dot), omega_frd=np.ascontiguousarray(omega),
         omega_dot_frd=np.ascontiguousarray(derivs[..., 3:6]), f_frd=f_frd,
-        p_ned=np.moveaxis(pos_out, -1, 0), rps=np.ascontiguousarray(states[..., 10]),
+        p_ned=p_ned, rps=np.ascontiguousarray(states[..., 10]),
         fins=np.ascontiguousarray(states[..., 11:15]), events=events, launch=init,
         rate_hz=float(rate_hz), gravity=vehicle.gravity)
