@@ -33,7 +33,8 @@ section 3 gives the reasons for the default.
 The datasheet figures are kept in the datasheet's own units in :class:`ImuSpec`
 and converted to SI once, in :func:`spec_si`.  Arrays carry a leading run axis
 ``R`` and a sample axis ``S``: ``(R, S, 3)``.  Random generators are always
-passed in explicitly.  See ``docs/IMU_MODEL.md`` for the conventions and the
+passed in explicitly.  The per-sample loop of :func:`measure_counted` is compiled
+by numba (on-disk cache).  See ``docs/IMU_MODEL.md`` for the conventions and the
 error budget.
 """
 
@@ -45,6 +46,7 @@ from typing import Any, Mapping, NamedTuple
 
 from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError, from_mapping, param, validate
+import numba
 import numpy as np
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, the conventional value of 1 g
@@ -503,18 +505,20 @@ def measure_counted(spec: ImuSpec, errors: ImuErrors, f_true_frd: np.ndarray,
     :return: measured specific force and rate, (R, S, 3) FRD, and the per-run
         counts of clipped samples.
     """
-    f_meas = _apply(errors.accel_matrix(), errors.accel_bias, errors.accel_noise_sigma,
-                    errors.accel_noise_reading, f_true_frd, errors.runs, rng, 'f_true_frd')
-    omega_meas = _apply(errors.gyro_matrix(), errors.gyro_bias, errors.gyro_noise_sigma,
-                        errors.gyro_noise_reading, omega_true_frd, errors.runs, rng,
-                        'omega_true_frd')
     runs = errors.runs
-    accel_clipped = np.zeros(runs, dtype=int)
-    gyro_clipped = np.zeros(runs, dtype=int)
-    if spec.clip_to_range:
-        si = spec_si(spec)
-        f_meas, accel_clipped = _clip(f_meas, si.accel_range)
-        omega_meas, gyro_clipped = _clip(omega_meas, si.gyro_range)
+    si = spec_si(spec)
+    f_true = _true_signal(f_true_frd, runs, 'f_true_frd')
+    omega_true = _true_signal(omega_true_frd, runs, 'omega_true_frd')
+    # One buffer of unit normals, filled for the accelerometer, then for the gyro.
+    unit = np.empty((runs,) + f_true.shape[1:])
+    f_meas, accel_clipped = _apply(errors.accel_matrix(), errors.accel_bias,
+                                   errors.accel_noise_sigma, errors.accel_noise_reading,
+                                   f_true, unit, rng, spec.clip_to_range, si.accel_range)
+    if omega_true.shape[1:] != unit.shape[1:]:
+        unit = np.empty((runs,) + omega_true.shape[1:])
+    omega_meas, gyro_clipped = _apply(errors.gyro_matrix(), errors.gyro_bias,
+                                      errors.gyro_noise_sigma, errors.gyro_noise_reading,
+                                      omega_true, unit, rng, spec.clip_to_range, si.gyro_range)
     return Measurement(f_meas, omega_meas, accel_clipped, gyro_clipped)
 
 
@@ -537,22 +541,66 @@ def measure(spec: ImuSpec, errors: ImuErrors, f_true_frd: np.ndarray,
     return out.f_meas_frd, out.omega_meas_frd
 
 
-def _apply(matrix: np.ndarray, bias: np.ndarray, sigma: np.ndarray, reading: str,
-           x: np.ndarray, runs: int, rng: np.random.Generator, name: str) -> np.ndarray:
+def _true_signal(x: np.ndarray, runs: int, name: str) -> np.ndarray:
+    """Return a true signal as a float64 (R, S, 3) or (1, S, 3) array, checked."""
     x = np.asarray(x, dtype=float)
     if x.ndim != 3 or x.shape[-1] != 3 or x.shape[0] not in (1, runs):
         raise ValueError(f'{name} must have shape ({runs}, S, 3) or (1, S, 3), got {x.shape}')
+    if x.shape[0] > 1 and x.strides[0] == 0:  # one signal broadcast to every run
+        x = x[:1]
+    return np.ascontiguousarray(x)
+
+
+def _apply(matrix: np.ndarray, bias: np.ndarray, sigma: np.ndarray, reading: str,
+           x: np.ndarray, unit: np.ndarray, rng: np.random.Generator, clip: bool,
+           limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return one sensor's measurements and per-run clip counts (see :func:`measure_counted`).
+
+    :param matrix: (R, 3, 3) S + M; ``bias`` (R, 3); ``sigma`` (3,) noise 1-sigma.
+    :param reading: 'per_sample' or 'per_run'.
+    :param x: (R, S, 3) or (1, S, 3) true signal.
+    :param unit: (R, S, 3) work buffer, filled with unit normals from ``rng``.
+    :param rng: seeded numpy Generator.
+    :param clip: saturate at ``limit`` (full-scale range, the signal's unit).
+    :return: (R, S, 3) measurements and (R,) counts of samples with any axis at full scale.
+    """
     if reading not in NOISE_READING_CHOICES:
         raise ValueError(f'noise reading must be one of {", ".join(NOISE_READING_CHOICES)}, '
                          f'got {reading!r}')
-    x = np.broadcast_to(x, (runs,) + x.shape[1:])
-    unit = rng.standard_normal(x.shape)  # drawn whole under both readings (same stream use)
-    if reading == 'per_run' and x.shape[1] > 0:
-        unit = np.broadcast_to(unit[:, :1, :], x.shape)
-    noise = unit * sigma
-    return x + np.einsum('rij,rsj->rsi', matrix, x) + bias[:, None, :] + noise
+    rng.standard_normal(out=unit)  # drawn whole under both readings (same stream use)
+    out = np.empty(unit.shape)
+    clipped = np.zeros(unit.shape[0], dtype=np.int64)
+    _measure(np.ascontiguousarray(matrix, dtype=float), np.ascontiguousarray(bias, dtype=float),
+             np.ascontiguousarray(sigma, dtype=float), reading == 'per_run',
+             x, unit, bool(clip), float(limit), out, clipped)
+    return out, clipped.astype(int)
 
 
-def _clip(y: np.ndarray, limit: float) -> tuple[np.ndarray, np.ndarray]:
-    hit = np.abs(y) >= limit
-    return np.clip(y, -limit, limit), np.count_nonzero(hit.any(axis=-1), axis=-1)
+@numba.njit(cache=True, nogil=True)
+def _measure(matrix, bias, sigma, per_run, x, unit, clip, limit, out, clipped):
+    """
+    Write ``y = x + (S + M) x + b + sigma * z`` (then the range clip) into ``out``, compiled.
+
+    ``(S + M) x`` is summed over the axes in the order x, z, y: the order numpy's einsum gave
+    (the vectorised version this replaces), so the measurements are the same to the bit.
+    Under 'per_run' every sample of a run takes the run's first unit normal.  ``clipped[r]``
+    counts the samples of run r with any axis at or beyond ``limit`` before the clip.
+    """
+    shared = x.shape[0] == 1
+    for r in range(out.shape[0]):
+        xr = x[0] if shared else x[r]
+        for k in range(out.shape[1]):
+            kz = 0 if per_run else k
+            x0, x1, x2 = xr[k, 0], xr[k, 1], xr[k, 2]
+            hit = False
+            for i in range(3):
+                m = (matrix[r, i, 0] * x0 + matrix[r, i, 2] * x2) + matrix[r, i, 1] * x1
+                y = xr[k, i] + m + bias[r, i] + unit[r, kz, i] * sigma[i]
+                if clip:
+                    if abs(y) >= limit:
+                        hit = True
+                    y = min(max(y, -limit), limit)
+                out[r, k, i] = y
+            if hit:
+                clipped[r] += 1

@@ -110,9 +110,9 @@ class MonteCarloResult:
 #: Bytes per (run, sample) held by the launch data a Monte Carlo keeps: ``f_meas`` and
 #: ``omega_meas``, (R, S, 3) float64 each (the truth is broadcast from one launch).
 _DATA_HELD = 2 * 3 * 8
-#: ... and at the peak of drawing them (the error and noise draws of the IMU model alive at
-#: once with the measurements).
-_DATA_PEAK = 120
+#: ... and at the peak of drawing them (the IMU model's buffer of unit normals, (R, S, 3)
+#: float64, alive with both measurements).
+_DATA_PEAK = 3 * 3 * 8
 #: Bytes per (run, sample) held per method: the kernel's output rows (N_OUT float64, which
 #: every field of the BatchOutput views), ``maneuver`` (int64) and ``valid`` (bool) copies,
 #: and the (3,) float64 Euler error.
