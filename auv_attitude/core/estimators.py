@@ -480,15 +480,16 @@ def _sample_dt(t: np.ndarray, runs: int) -> np.ndarray:
 
 
 def _advance(params: EstimatorParams, state: State, f: np.ndarray, w: np.ndarray,
-             dts: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+             dts: np.ndarray, valid: np.ndarray, parallel: bool = False
+             ) -> tuple[np.ndarray, np.ndarray]:
     """Run the kernel on copies; return (final state rows, output rows (R, S, N_OUT))."""
     runs, samples = f.shape[:2]
     s = np.array(state.data, dtype=float, order='C', copy=True)
     out = np.empty((runs, samples, kernel.N_OUT))
-    kernel.run_batch(kernel.pack_params(params), s, np.ascontiguousarray(f, dtype=float),
-                     np.ascontiguousarray(w, dtype=float),
-                     np.ascontiguousarray(dts, dtype=float),
-                     np.ascontiguousarray(valid, dtype=np.bool_), out)
+    loop = kernel.run_batch_parallel if parallel and runs > 1 else kernel.run_batch
+    loop(kernel.pack_params(params), s, np.ascontiguousarray(f, dtype=float),
+         np.ascontiguousarray(w, dtype=float), np.ascontiguousarray(dts, dtype=float),
+         np.ascontiguousarray(valid, dtype=np.bool_), out)
     return s, out
 
 
@@ -519,9 +520,14 @@ def step(params: EstimatorParams, state: State, f_frd: np.ndarray, omega_frd: np
 
 
 def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np.ndarray, *,
-        valid_input: np.ndarray | None = None, state: State | None = None) -> BatchOutput:
+        valid_input: np.ndarray | None = None, state: State | None = None,
+        parallel: bool = False) -> BatchOutput:
     """
     Run the estimator over S samples of R runs (:func:`kernel.run_batch`, compiled).
+
+    With ``parallel`` the runs are spread over numba's threads
+    (:func:`kernel.run_batch_parallel`; ``NUMBA_NUM_THREADS`` caps them): the same numbers
+    to the bit, in less wall time on a machine with idle cores.
 
     :param params: estimator parameters.
     :param f_frd: (R, S, 3) specific force m/s^2, FRD body.
@@ -529,6 +535,7 @@ def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np
     :param t: (S,) or (R, S) sample times s (the first sample gets dt = 0).
     :param valid_input: optional (R, S) bool mask of usable samples.
     :param state: optional initial state (default :func:`init_state`).
+    :param parallel: spread the runs over threads (one thread if False).
     :return: stacked outputs, every field (R, S, ...), and the final state.
     """
     f = np.asarray(f_frd, dtype=float)
@@ -543,7 +550,7 @@ def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np
              np.broadcast_to(np.asarray(valid_input, dtype=bool), (runs, samples)))
     if state is None:
         state = init_state(params, runs)
-    s, out = _advance(params, state, f, w, dts, valid)
+    s, out = _advance(params, state, f, w, dts, valid, parallel)
     return BatchOutput(t=np.asarray(t, dtype=float), state=State(s), **_unpack(out))
 
 
@@ -580,11 +587,13 @@ def run_reference(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndar
 
 def warm_kernel() -> float:
     """
-    Compile (or load from numba's on-disk cache) every kernel entry point called from Python.
+    Compile (or load from numba's on-disk cache) every compiled entry point called from Python.
 
-    The first call in a fresh checkout or install compiles for tens of seconds; afterwards
-    each process loads the cached machine code.  The Makefile and the test session call this
-    once, so that the node processes a run starts do not all compile at once.
+    Those of the estimator kernel, and the simulation's (:func:`vehicle.simulate` and the IMU
+    model's measurement loop, on a tiny launch).  The first call in a fresh checkout or install
+    compiles for tens of seconds; afterwards each process loads the cached machine code.  The
+    Makefile and the test session call this once, so that the node processes a run starts do
+    not all compile at once.
 
     :return: seconds it took.
     """
@@ -595,8 +604,9 @@ def warm_kernel() -> float:
     out = np.zeros((1, 1, kernel.N_OUT))
     kernel.reset(p, s[0])
     kernel.step(p, s[0], 0.0, 0.0, -9.8, 0.0, 0.0, 0.0, 0.01, True, out[0, 0])
-    kernel.run_batch(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)),
-                     np.ones((1, 1), dtype=np.bool_), out)
+    for loop in (kernel.run_batch, kernel.run_batch_parallel):
+        loop(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)),
+             np.ones((1, 1), dtype=np.bool_), out)
     kernel.qunit(*kernel.qmul(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0))
     kernel.enu_pose(out[0, 0], np.zeros(7))
     kernel.quat_to_euler(0.0, 0.0, 0.0, 1.0)
@@ -607,6 +617,10 @@ def warm_kernel() -> float:
     kernel.sigmoid_weight(0.0, 0.0, 1.0)
     kernel.rate_weight(0.0, 1.0)
     kernel.wrap(0.0)
+    from auv_attitude.core import dataset, imu_model, vehicle
+    config = dataset.LaunchConfig(vehicle.VehicleParams(), vehicle.ScenarioParams(duration=0.01),
+                                  vehicle.AutopilotParams(), imu_model.ImuSpec())
+    dataset.make_launch_data(config, rate_hz=100.0, runs=1, seed=0)
     return time.perf_counter() - t0
 
 

@@ -18,8 +18,10 @@ The one implementation of every estimator: a compiled step of one run by one sam
 :func:`step` advances the filter of ONE run by ONE IMU sample, in scalar arithmetic compiled
 by numba.  Everything else calls it: :func:`run_batch` loops it over runs and samples inside
 compiled code (the Monte Carlo, R = 500), and :class:`auv_attitude.core.stream.StreamEstimator`
-calls it once per message (the live node and the offline replay, R = 1).  So the paper's logic
-and ours are written once, and the batched and the streaming estimates are the same numbers.
+calls it once per message (the live node and the offline replay, R = 1);
+:func:`run_batch_parallel` is the same loop with the runs spread over threads.  So the
+paper's logic and ours are written once, and the batched and the streaming estimates are the
+same numbers.
 
 The interface is flat float64 arrays, so that a call costs about a microsecond:
 
@@ -143,7 +145,9 @@ N_KF = 9
 #: improved_accel_lp_time, turned with every correction, and accel_lp_age (s) its age since
 #: the last reset; misalignment (rad, FRD) the accelerometer
 #: misalignment estimate and cov (N_KF x N_KF, row-major) the error covariance of
-#: ``improved``.
+#: ``improved``.  Last, kf_dx, kf_h and kf_ph are the work vectors of one step's Kalman
+#: update (error state, measurement row, P h): they carry nothing from one sample to the
+#: next, and keep the per-sample step free of heap allocations.
 STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
                        ('norm_lp', 1), ('hold', 1), ('omega_last', 3), ('has_omega', 1),
                        ('initialised', 1), ('init_time', 1), ('init_sum', 3),
@@ -151,7 +155,8 @@ STATE_SLOTS = _layout((('q_ned_frd', 4), ('euler', 3), ('x_i', 2), ('bias', 3),
                        ('rest_gyro_lp', 3), ('rest_accel_lp', 3), ('rest_time', 1),
                        ('init_gyro_sum', 3), ('g_ref', 1), ('misalignment', 3),
                        ('accel_world_lp', 3), ('accel_dev_lp', 1),
-                       ('accel_inertial_lp', 6), ('accel_lp_age', 1), ('cov', N_KF * N_KF)))
+                       ('accel_inertial_lp', 6), ('accel_lp_age', 1), ('cov', N_KF * N_KF),
+                       ('kf_dx', N_KF), ('kf_h', N_KF), ('kf_ph', N_KF)))
 N_STATE = max(s.stop for s in STATE_SLOTS.values())
 _S = {name: slot.start for name, slot in STATE_SLOTS.items()}
 _S_Q, _S_E, _S_XI, _S_BIAS = _S['q_ned_frd'], _S['euler'], _S['x_i'], _S['bias']
@@ -164,6 +169,7 @@ _S_ADEV, _S_AWLP = _S['accel_dev_lp'], _S['accel_world_lp']
 _S_ILP, _S_LAGE = _S['accel_inertial_lp'], _S['accel_lp_age']
 _S_IGSUM, _S_GREF, _S_MU, _S_P = (_S['init_gyro_sum'], _S['g_ref'], _S['misalignment'],
                                   _S['cov'])
+_S_DX, _S_H, _S_PH = _S['kf_dx'], _S['kf_h'], _S['kf_ph']
 
 #: Output row of one sample: euler (rad; yaw gyro-propagated), q_ned_frd (xyzw), euler_accel
 #: (accelerometer roll, pitch rad), w_accel, w_gyro (sum 1), maneuver (class code), valid
@@ -349,31 +355,60 @@ def _kf_reset(p, s, sig_att, sig_bias):
 
 
 @_jit
+def _kf_gain_row(s, dx, i, k, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8):
+    """Add ``k * innov`` to dx[i]; subtract ``k * (a0, ..., a8)`` from covariance row i."""
+    dx[i] += k * innov
+    row = _S_P + i * N_KF
+    s[row] -= k * a0
+    s[row + 1] -= k * a1
+    s[row + 2] -= k * a2
+    s[row + 3] -= k * a3
+    s[row + 4] -= k * a4
+    s[row + 5] -= k * a5
+    s[row + 6] -= k * a6
+    s[row + 7] -= k * a7
+    s[row + 8] -= k * a8
+
+
+@_jit
 def _kf_scalar_update(s, h, resid, var, dx, gate):
     """
     One scalar measurement ``resid = h . dx_true + noise(var)`` into the error state dx.
 
-    Returns False (and changes nothing) when the innovation exceeds ``gate`` sigmas.
+    Returns False (and changes nothing) when the innovation exceeds ``gate`` sigmas.  The
+    products P h are summed over the non-zero entries of h in column order, into nine
+    locals (a0..a8 = P h), so that the compiled step keeps them in registers.
     """
-    ph = np.empty(N_KF)
-    for i in range(N_KF):
-        acc = 0.0
-        for j in range(N_KF):
-            if h[j] != 0.0:
-                acc += s[_S_P + i * N_KF + j] * h[j]
-        ph[i] = acc
-    sv = var
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
+    for j in range(N_KF):
+        hj = h[j]
+        if hj != 0.0:
+            c = _S_P + j
+            a0 += s[c] * hj
+            a1 += s[c + N_KF] * hj
+            a2 += s[c + 2 * N_KF] * hj
+            a3 += s[c + 3 * N_KF] * hj
+            a4 += s[c + 4 * N_KF] * hj
+            a5 += s[c + 5 * N_KF] * hj
+            a6 += s[c + 6 * N_KF] * hj
+            a7 += s[c + 7 * N_KF] * hj
+            a8 += s[c + 8 * N_KF] * hj
+    sv = (var + h[0] * a0 + h[1] * a1 + h[2] * a2 + h[3] * a3 + h[4] * a4 + h[5] * a5
+          + h[6] * a6 + h[7] * a7 + h[8] * a8)
     innov = resid
     for j in range(N_KF):
-        sv += h[j] * ph[j]
         innov -= h[j] * dx[j]
     if not (sv > 0.0) or innov * innov > gate * gate * sv:
         return False
-    for i in range(N_KF):
-        k = ph[i] / sv
-        dx[i] += k * innov
-        for j in range(N_KF):
-            s[_S_P + i * N_KF + j] -= k * ph[j]
+    _kf_gain_row(s, dx, 0, a0 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
+    _kf_gain_row(s, dx, 1, a1 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
+    _kf_gain_row(s, dx, 2, a2 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
+    _kf_gain_row(s, dx, 3, a3 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
+    _kf_gain_row(s, dx, 4, a4 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
+    _kf_gain_row(s, dx, 5, a5 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
+    _kf_gain_row(s, dx, 6, a6 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
+    _kf_gain_row(s, dx, 7, a7 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
+    _kf_gain_row(s, dx, 8, a8 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
     return True
 
 
@@ -457,8 +492,11 @@ def _improved(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, rest):
     else:
         hold = max(s[_S_HOLD] - dt, 0.0)
 
-    dx = np.zeros(N_KF)
-    h = np.zeros(N_KF)
+    dx = s[_S_DX:_S_DX + N_KF]
+    h = s[_S_H:_S_H + N_KF]
+    for i in range(N_KF):
+        dx[i] = 0.0
+        h[i] = 0.0
     trust = 0.0
     if ok_f and dt > 0.0:
         u = p[_P_I_SPEED]
@@ -686,7 +724,7 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
     else:
         e_gate = norm_error
     w_paper = 0.0
-    if ok_f:
+    if ok_f and method == _WEIGHTED:  # the weight only 'weighted' uses
         w_paper = (sigmoid_weight(e_gate, p[_P_W_NORM], p[_P_W_WIDTH])
                    * rate_weight(rate, p[_P_W_RATE]))
 
@@ -829,6 +867,23 @@ def run_batch(p, s, f, w, dts, valid, out):
     """
     runs, samples = f.shape[0], f.shape[1]
     for r in range(runs):
+        sr = s[r]
+        for k in range(samples):
+            step(p, sr, f[r, k, 0], f[r, k, 1], f[r, k, 2], w[r, k, 0], w[r, k, 1],
+                 w[r, k, 2], dts[r, k], valid[r, k], out[r, k])
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def run_batch_parallel(p, s, f, w, dts, valid, out):
+    """
+    Run :func:`step` as :func:`run_batch` does, the runs spread over numba's threads.
+
+    The runs are independent and each is the same sequence of :func:`step` calls, so the
+    outputs are those of :func:`run_batch` to the bit, whatever the number of threads.
+    Same arguments as :func:`run_batch`.
+    """
+    runs, samples = f.shape[0], f.shape[1]
+    for r in numba.prange(runs):
         sr = s[r]
         for k in range(samples):
             step(p, sr, f[r, k, 0], f[r, k, 1], f[r, k, 2], w[r, k, 0], w[r, k, 1],
