@@ -931,8 +931,6 @@ def _autopilot_vector(vp: VehicleParams, ap: AutopilotParams, ref: tuple[float, 
     return g
 
 
-
-
 def _steps_per_period(name: str, rate_hz: Any, dt: float) -> int:
     """
     Return the number of dynamics steps in one period of a rate.
