@@ -443,7 +443,7 @@ def cmd_montecarlo(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    """Time the batched estimators and their speed-up over the plain Python loop."""
+    """Time the Monte Carlo end to end, each estimator on one thread and all, beside vqf."""
     from auv_attitude import montecarlo_report
     from auv_attitude.core import montecarlo
     sim_path, config = _launch_config(args.config_sim)
@@ -453,9 +453,9 @@ def cmd_bench(args) -> int:
         check_output('--json', args.json, kind='file', inputs=input_paths(sim_path, est_path),
                      force=args.force)
     samples = _samples(config, args.rate_hz)
-    # One method's output at a time, the next allocated before the last is freed: two alive.
+    # The Monte Carlo of the five methods is held while each is run again on one thread.
     _check_memory(montecarlo.memory_estimate(args.runs, samples,
-                                             methods=montecarlo.DEFAULT_METHODS[:2]),
+                                             methods=montecarlo.DEFAULT_METHODS[:6]),
                   f'bench --runs {args.runs} ({samples} samples per run)')
     bench = montecarlo.benchmark(config, params, runs=args.runs, seed=args.seed,
                                  rate_hz=args.rate_hz, ref_runs=args.ref_runs,

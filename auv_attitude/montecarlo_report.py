@@ -196,24 +196,43 @@ def format_benchmark(bench: Mapping[str, Any]) -> str:
     :return: multi-line text.
     """
     n, s = bench['runs'], bench['samples']
+    methods = bench['methods']
+    peer = bench['vqf']
     lines = [
         f'Benchmark: {n} runs x {bench["duration_s"]:g} s x {bench["rate_hz"]:g} Hz '
         f'({s} samples per run, {n * s:,} samples per estimator)',
-        f'  launch data (vehicle + IMU model): {bench["data_s"]:.2f} s',
-        f'  all {len(bench["methods"])} estimators, batched run(): '
-        f'{bench["estimators_s"]:.2f} s; total wall time {bench["total_s"]:.2f} s',
+        f'  compiled code loaded (numba cache): {bench["load_s"]:.2f} s',
+        f'  Table 2 end to end (run_montecarlo, {len(methods)} estimators, '
+        f'{bench["threads"]} threads): {bench["table2_s"]:.2f} s = launch data (vehicle + IMU '
+        f'model) {bench["data_s"]:.2f} s + estimators {bench["estimators_s"]:.2f} s + scoring',
+        f'  the same estimators on one thread: {bench["estimators_1thread_s"]:.2f} s; '
+        f'total wall time {bench["total_s"]:.2f} s',
         f'  reference = estimators.run_reference (plain per-sample Python loop), timed on '
-        f'{bench["ref_runs"]} run(s) and scaled per sample to {n} runs',
-        f'{"method":15}{"run [s]":>9}{"samples/s":>13}{"ref [s]":>9}{"ref scaled [s]":>16}'
-        f'{"ref samples/s":>15}{"speed-up":>10}{"max|diff| deg":>15}',
+        f'{bench["ref_runs"]} run(s) and scaled per sample to {n} runs; vqf = the vqf '
+        f"package's VQF.updateBatch, one thread, same samples",
+        f'{"method":15}{"threads [s]":>12}{"samples/s":>13}{"1 thread [s]":>13}'
+        f'{"samples/s":>13}{"vs vqf":>8}{"same":>6}{"ref samples/s":>15}{"speed-up":>10}'
+        f'{"max|diff| deg":>15}',
     ]
-    for m, e in bench['methods'].items():
+    vqf_rate = peer.get('samples_per_s')
+    for m, e in methods.items():
         if e['ref_s'] is None:
-            ref = f'{"-":>9}{"-":>16}{"-":>15}{"-":>10}{"(unsupported)":>15}'
+            ref = f'{"-":>15}{"-":>10}{"(unsupported)":>15}'
         else:
-            ref = (f'{e["ref_s"]:9.2f}{e["ref_s_scaled"]:16.1f}{e["ref_samples_per_s"]:15,.0f}'
-                   f'{e["speedup"]:9.1f}x{e["ref_max_abs_diff_deg"]:15.2e}')
-        lines.append(f'{m:15}{e["run_s"]:9.2f}{e["samples_per_s"]:13,.0f}' + ref)
+            ref = (f'{e["ref_samples_per_s"]:15,.0f}{e["speedup"]:9.1f}x'
+                   f'{e["ref_max_abs_diff_deg"]:15.2e}')
+        ratio = (f'{e["samples_per_s_1thread"] / vqf_rate:7.2f}x' if vqf_rate
+                 else f'{"-":>8}')
+        lines.append(f'{m:15}{e["run_s"]:12.2f}{e["samples_per_s"]:13,.0f}'
+                     f'{e["run_1thread_s"]:13.2f}{e["samples_per_s_1thread"]:13,.0f}{ratio}'
+                     f'{"yes" if e["threads_identical"] else "NO":>6}' + ref)
+    if vqf_rate:
+        lines.append(f'{"vqf":15}{"-":>12}{"-":>13}{peer["run_s"]:13.2f}{vqf_rate:13,.0f}'
+                     f'{1.0:7.2f}x')
+    else:
+        lines.append(f'{"vqf":15}{peer["unavailable"]}')
+    lines.append('  same = the threaded outputs equal the one-thread outputs to the bit; '
+                 'vs vqf = one-thread samples/s over vqf\'s')
     lines.append('  one measurement on a shared 2-core machine: compare ratios, not digits')
     return '\n'.join(lines)
 

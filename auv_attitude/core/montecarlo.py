@@ -35,7 +35,9 @@ sets both sensors to one reading, so the same Monte Carlo can be run under each.
 Nothing here is tuned to the paper's Table 2 (:data:`auv_attitude.core.paper.PAPER_TABLE2`,
 for comparison only).  :func:`error_budget` re-runs the Monte Carlo with one IMU error term at a
 time, which says which term produces how much of each figure; :func:`benchmark` times the
-batched estimators.  Everything here computes and returns data: the text tables, the JSON
+Monte Carlo end to end and each estimator on one thread and on all, beside the ``vqf``
+package's filter.  The estimators spread the runs over numba's threads by default
+(``parallel``): the runs are independent, so the numbers are the same to the bit.  Everything here computes and returns data: the text tables, the JSON
 summary and the .npz export are made from it by :mod:`auv_attitude.montecarlo_report`.
 """
 
@@ -240,7 +242,7 @@ def _say(progress: Progress | None, text: str) -> None:
 
 def run_estimators(data: dataset.LaunchData,
                    params: Mapping[str, estimators.EstimatorParams], *,
-                   progress: Progress | None = None
+                   progress: Progress | None = None, parallel: bool = True
                    ) -> tuple[dict, dict, dict, dict, dict]:
     """
     Run every method on the same data and score it.
@@ -248,12 +250,13 @@ def run_estimators(data: dataset.LaunchData,
     :param data: the launches (NED/FRD).
     :param params: {name: parameters}, run in this order.
     :param progress: optional callable receiving one line of text per method.
+    :param parallel: spread the runs over numba's threads (the same numbers either way).
     :return: (outputs, errors_deg, tables, invalid_samples, timings) keyed by method.
     """
     outputs, errs, tables, invalid, timings = {}, {}, {}, {}, {}
     for i, (m, p) in enumerate(params.items()):
         t0 = time.perf_counter()
-        out = estimators.run(p, data.f_meas, data.omega_meas, data.t)
+        out = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=parallel)
         timings[m] = time.perf_counter() - t0
         outputs[m] = out
         errs[m] = errors_deg(out, data.euler)
@@ -269,7 +272,8 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                    | Mapping[str, estimators.EstimatorParams], *,
                    runs: int, seed: int, rate_hz: float, disperse: bool = False,
                    methods: Sequence[str] = DEFAULT_METHODS,
-                   progress: Progress | None = None) -> MonteCarloResult:
+                   progress: Progress | None = None, parallel: bool = True
+                   ) -> MonteCarloResult:
     """
     Simulate ``runs`` launches and run every method on the same draws.
 
@@ -281,6 +285,8 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
     :param disperse: also draw launch dispersions per run (else one nominal launch).
     :param methods: methods and variants to run (default all five, then the variants).
     :param progress: optional callable receiving lines of progress text.
+    :param parallel: spread each estimator's runs over numba's threads (``NUMBA_NUM_THREADS``
+        caps them; the same numbers to the bit either way).
     :return: the result.
     """
     if int(runs) < 1:
@@ -295,7 +301,8 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                                     seed=int(seed), disperse=disperse)
     t_data = time.perf_counter() - t0
     _say(progress, f'launch data: {data.t.size} samples x {runs} runs in {t_data:.2f} s')
-    outputs, errs, tables, invalid, timings = run_estimators(data, plist, progress=progress)
+    outputs, errs, tables, invalid, timings = run_estimators(data, plist, progress=progress,
+                                                             parallel=parallel)
     return MonteCarloResult(t=data.t, data=data, outputs=outputs, errors_deg=errs, tables=tables,
                             invalid_samples=invalid, timings={'data': t_data, **timings},
                             params=plist, runs=int(runs), seed=int(seed),
@@ -309,7 +316,7 @@ def error_budget(launch_config: dataset.LaunchConfig,
                  | Mapping[str, estimators.EstimatorParams], *,
                  runs: int, seed: int, rate_hz: float, disperse: bool = False,
                  methods: Sequence[str] = DEFAULT_METHODS, terms: Sequence[str] = ERROR_TERMS,
-                 progress: Progress | None = None) -> dict[str, Any]:
+                 progress: Progress | None = None, parallel: bool = True) -> dict[str, Any]:
     """
     Measure how much of each RMS figure each IMU error term produces.
 
@@ -331,6 +338,7 @@ def error_budget(launch_config: dataset.LaunchConfig,
     :param methods: methods to score.
     :param terms: error terms to isolate (fields of ImuSpec).
     :param progress: optional callable receiving lines of progress text.
+    :param parallel: spread each estimator's runs over numba's threads.
     :return: {'runs', 'seed', 'rate_hz', 'terms', 'gyro_noise_reading',
         'accel_noise_reading', 'rms_deg': {case: {method: {roll, pitch}}},
         'rss_of_terms': {method: {roll, pitch}}} with cases 'none', each term and 'all'.
@@ -350,7 +358,7 @@ def error_budget(launch_config: dataset.LaunchConfig,
                                         disperse=disperse)
         rms_deg[name] = {}
         for m, p in plist.items():
-            out = estimators.run(p, data.f_meas, data.omega_meas, data.t)
+            out = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=parallel)
             err = errors_deg(out, data.euler)
             rms_deg[name][m] = {a: float(metrics.rms(err[..., k]))
                                 for k, a in enumerate(metrics.AXES)}
@@ -365,6 +373,31 @@ def error_budget(launch_config: dataset.LaunchConfig,
             'rss_of_terms': rss}
 
 
+def _vqf_rate(data: dataset.LaunchData, rate_hz: float) -> dict[str, Any]:
+    """
+    Time the ``vqf`` package's compiled filter (6D, online) on the same samples.
+
+    One ``VQF(1 / rate_hz).updateBatch`` per run, one thread, on the samples turned to FLU
+    (the frame vqf's z-up convention expects; the cost does not depend on it).
+
+    :param data: the launches.
+    :param rate_hz: IMU rate, Hz.
+    :return: {'run_s', 'samples_per_s'} or {'unavailable': reason}.
+    """
+    try:
+        import vqf
+    except ImportError as err:
+        return {'unavailable': f'vqf not installed ({err})'}
+    flu = np.array([1.0, -1.0, -1.0])
+    gyr = np.ascontiguousarray(data.omega_meas * flu)
+    acc = np.ascontiguousarray(data.f_meas * flu)
+    t0 = time.perf_counter()
+    for r in range(gyr.shape[0]):
+        vqf.VQF(1.0 / rate_hz).updateBatch(gyr[r], acc[r])
+    run_s = time.perf_counter() - t0
+    return {'run_s': run_s, 'samples_per_s': gyr.shape[0] * gyr.shape[1] / run_s}
+
+
 def benchmark(launch_config: dataset.LaunchConfig,
               estimator_params: estimators.EstimatorParams
               | Mapping[str, estimators.EstimatorParams], *,
@@ -372,12 +405,19 @@ def benchmark(launch_config: dataset.LaunchConfig,
               methods: Sequence[str] = estimators.METHODS,
               progress: Progress | None = None) -> dict[str, Any]:
     """
-    Time the batched estimators against the plain per-sample Python loop.
+    Time the Monte Carlo end to end, each estimator on one thread and on all, and peers.
 
-    :func:`estimators.run` is timed on all ``runs``; :func:`estimators.run_reference` (where it
-    supports the method) on the first ``ref_runs`` runs only, scaled per sample to ``runs``
-    runs.  The agreement of the two on those runs is reported too.  Timings are one
-    measurement on a shared machine: read the ratios, not the digits.
+    First the compiled code is loaded (``load_s``: numba's on-disk cache, or a compilation
+    in a fresh checkout).  Then :func:`run_montecarlo` runs ``methods`` on ``runs`` launches
+    as ``auv-attitude montecarlo`` does (``table2_s``, wall time: the launch data, the
+    estimators with the runs spread over numba's threads, and the scoring; ``data_s`` and
+    each method's ``run_s`` are its parts).  On the same data each method is timed again on
+    one thread (``run_1thread_s``; its outputs must equal the threaded ones to the bit,
+    ``threads_identical``), and :func:`estimators.run_reference` (the per-sample Python
+    loop of a live node, where it supports the method) on the first ``ref_runs`` runs,
+    scaled per sample to ``runs`` runs.  ``vqf`` times the ``vqf`` package's compiled filter
+    on the same samples, one thread.  Timings are one measurement on a shared machine: read
+    the ratios, not the digits.
 
     :param launch_config: vehicle, scenario, autopilot and IMU.
     :param estimator_params: base parameters or {method: params}.
@@ -387,25 +427,39 @@ def benchmark(launch_config: dataset.LaunchConfig,
     :param ref_runs: runs of the reference timing (<= runs).
     :param methods: methods to time.
     :param progress: optional callable receiving lines of progress text.
-    :return: dict with runs, samples, duration_s, rate_hz, ref_runs, data_s, total_s and
-        methods {method: {run_s, samples_per_s, ref_s, ref_s_scaled, speedup,
-        ref_max_abs_diff_deg}} (reference keys None where unsupported).
+    :return: dict with runs, samples, duration_s, rate_hz, ref_runs, threads, load_s,
+        table2_s, data_s, estimators_s, estimators_1thread_s, total_s, vqf and methods
+        {method: {run_s, samples_per_s, run_1thread_s, samples_per_s_1thread,
+        threads_identical, ref_s, ref_s_scaled, speedup, ref_max_abs_diff_deg}} (reference
+        keys None where unsupported).
     """
+    import numba
     plist = params_by_method(estimator_params, methods)
     ref_runs = max(1, min(int(ref_runs), int(runs)))
     t_start = time.perf_counter()
-    data = dataset.make_launch_data(launch_config, rate_hz=rate_hz, runs=int(runs),
-                                    seed=int(seed))
-    data_s = time.perf_counter() - t_start
-    _say(progress, f'launch data: {runs} runs x {data.t.size} samples in {data_s:.2f} s')
+    estimators.warm_kernel()
+    load_s = time.perf_counter() - t_start
+    _say(progress, f'compiled code loaded in {load_s:.2f} s')
+    t0 = time.perf_counter()
+    result = run_montecarlo(launch_config, plist, runs=int(runs), seed=int(seed),
+                            rate_hz=rate_hz, methods=tuple(plist), progress=progress)
+    table2_s = time.perf_counter() - t0
+    data = result.data
     samples = int(data.t.size)
     res = {}
     for m, p in plist.items():
+        run_s = result.timings[m]
         t0 = time.perf_counter()
-        out = estimators.run(p, data.f_meas, data.omega_meas, data.t)
-        run_s = time.perf_counter() - t0
-        entry = {'run_s': run_s, 'samples_per_s': runs * samples / run_s, 'ref_s': None,
-                 'ref_s_scaled': None, 'speedup': None, 'ref_max_abs_diff_deg': None}
+        one = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=False)
+        one_s = time.perf_counter() - t0
+        out = result.outputs[m]
+        identical = all(np.array_equal(getattr(one, k), getattr(out, k), equal_nan=True)
+                        for k in ('euler', 'q_ned_frd', 'valid', 'maneuver', 'bias'))
+        del one
+        entry = {'run_s': run_s, 'samples_per_s': runs * samples / run_s,
+                 'run_1thread_s': one_s, 'samples_per_s_1thread': runs * samples / one_s,
+                 'threads_identical': identical, 'ref_s': None, 'ref_s_scaled': None,
+                 'speedup': None, 'ref_max_abs_diff_deg': None}
         try:
             t0 = time.perf_counter()
             ref = estimators.run_reference(p, data.f_meas[:ref_runs], data.omega_meas[:ref_runs],
@@ -420,10 +474,16 @@ def benchmark(launch_config: dataset.LaunchConfig,
                          ref_samples_per_s=ref_runs * samples / ref_s,
                          ref_max_abs_diff_deg=float(np.max(np.abs(diff))))
         res[m] = entry
-        _say(progress, f'bench {m}: run {run_s:.2f} s'
+        _say(progress, f'bench {m}: one thread {one_s:.2f} s'
                        + (f', reference {entry["ref_s"]:.2f} s on {ref_runs} runs'
                           if entry['ref_s'] is not None else ''))
+    peer = _vqf_rate(data, rate_hz)
+    _say(progress, 'bench vqf: ' + (f'{peer["run_s"]:.2f} s' if 'run_s' in peer
+                                    else peer['unavailable']))
     return {'runs': int(runs), 'samples': samples, 'duration_s': float(data.t[-1] - data.t[0]),
-            'rate_hz': float(rate_hz), 'ref_runs': ref_runs, 'data_s': data_s,
+            'rate_hz': float(rate_hz), 'ref_runs': ref_runs,
+            'threads': int(numba.get_num_threads()), 'load_s': load_s, 'table2_s': table2_s,
+            'data_s': result.timings['data'],
             'estimators_s': sum(e['run_s'] for e in res.values()),
-            'total_s': time.perf_counter() - t_start, 'methods': res}
+            'estimators_1thread_s': sum(e['run_1thread_s'] for e in res.values()),
+            'total_s': time.perf_counter() - t_start, 'vqf': peer, 'methods': res}
