@@ -89,6 +89,26 @@ def test_reference_loop_equals_batch_and_runs_are_independent():
     assert not np.array_equal(batch.euler[0], batch.euler[1])
 
 
+@pytest.mark.parametrize('method', est.METHODS)
+def test_the_threaded_batch_loop_equals_the_serial_one(method):
+    """The runs spread over threads give the serial loop's outputs and states, bit for bit."""
+    t, f, omega = _launch_like(400)
+    runs = 9
+    rng = np.random.default_rng(2)
+    f9 = f[None] + rng.normal(0.0, 0.05, (runs,) + f.shape)
+    w9 = omega[None] + rng.normal(0.0, 0.01, (runs,) + omega.shape)
+    f9[3, 40:50] = np.nan  # bad input in one run
+    valid = np.ones((runs, t.size), dtype=bool)
+    valid[5, 100:120] = False
+    params = est.EstimatorParams(method=method)
+    one = est.run(params, f9, w9, t, valid_input=valid)
+    many = est.run(params, f9, w9, t, valid_input=valid, parallel=True)
+    for name in ('euler', 'q_ned_frd', 'euler_accel', 'w_accel', 'maneuver', 'valid',
+                 'norm_error', 'bias'):
+        assert getattr(one, name).tobytes() == getattr(many, name).tobytes(), name
+    assert one.state.data.tobytes() == many.state.data.tobytes()
+
+
 def test_state_views_follow_the_kernel_layout():
     """Each named state field reads its own slots; launcher mode starts initialised."""
     p = est.EstimatorParams(init_roll_deg=30.0, init_pitch_deg=-10.0, init_yaw_deg=45.0)

@@ -114,6 +114,41 @@ def test_same_seed_is_bit_identical(result: montecarlo.MonteCarloResult,
     assert np.array_equal(c['euler_true_deg'], a['euler_true_deg'])  # launch is not dispersed
 
 
+def test_one_thread_gives_the_threaded_numbers_to_the_bit(
+        result: montecarlo.MonteCarloResult, config: LaunchConfig,
+        base: est.EstimatorParams) -> None:
+    """Check: the runs spread over threads give exactly the one-thread Monte Carlo."""
+    one = montecarlo.run_montecarlo(config, base, runs=RUNS, seed=SEED, rate_hz=RATE_HZ,
+                                    parallel=False)
+    a, b = montecarlo_report.export_arrays(result), montecarlo_report.export_arrays(one)
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k].tobytes() == b[k].tobytes(), k
+    for m in result.methods:
+        assert result.outputs[m].state.data.tobytes() == one.outputs[m].state.data.tobytes()
+    assert result.tables == one.tables
+
+
+def test_benchmark_times_every_method_and_the_vqf_peer(config: LaunchConfig,
+                                                      base: est.EstimatorParams) -> None:
+    """Check the benchmark on a tiny Monte Carlo: every figure there, threads agree, vqf."""
+    bench = montecarlo.benchmark(_config(1.0), base, runs=4, seed=SEED, rate_hz=RATE_HZ,
+                                 ref_runs=2)
+    assert bench['runs'] == 4 and bench['samples'] == 101 and bench['threads'] >= 1
+    assert set(bench['methods']) == set(est.METHODS)
+    assert bench['table2_s'] >= bench['data_s'] + bench['estimators_s'] > 0.0
+    assert bench['estimators_1thread_s'] == pytest.approx(
+        sum(e['run_1thread_s'] for e in bench['methods'].values()))
+    for m, e in bench['methods'].items():
+        assert e['threads_identical'], m
+        assert e['samples_per_s'] == pytest.approx(4 * 101 / e['run_s'])
+        assert e['samples_per_s_1thread'] == pytest.approx(4 * 101 / e['run_1thread_s'])
+        assert e['ref_max_abs_diff_deg'] == 0.0, m
+    assert bench['vqf']['samples_per_s'] == pytest.approx(4 * 101 / bench['vqf']['run_s'])
+    text = montecarlo_report.format_benchmark(bench)
+    assert 'Table 2 end to end' in text and '\nvqf ' in text and ' NO ' not in text
+
+
 def test_npz_shapes_and_frames(result: montecarlo.MonteCarloResult,
                                exported: dict[str, np.ndarray]) -> None:
     """Check: the export has the documented shapes and the ROS FLU/ENU frames."""

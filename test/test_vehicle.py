@@ -319,6 +319,17 @@ def test_identical_runs_in_a_batch_are_identical():
     assert np.allclose(many.q_ned_frd, one.q_ned_frd, rtol=0.0, atol=1e-12)
 
 
+def test_each_run_of_a_batch_is_flown_alone_to_the_bit():
+    """Check: a run's samples do not depend on the other runs of its batch."""
+    vp, ap = vehicle.VehicleParams(), vehicle.AutopilotParams()
+    sc = vehicle.ScenarioParams(duration=2.0)
+    batch = vehicle.simulate(vp, sc, ap, runs=3, rng=np.random.default_rng(4), disperse=True)
+    alone = vehicle.simulate(vp, sc, ap, runs=1, rng=np.random.default_rng(4), disperse=True)
+    assert not np.array_equal(batch.q_ned_frd[0], batch.q_ned_frd[1])
+    for name in ('q_ned_frd', 'v_frd', 'omega_frd', 'v_dot_frd', 'f_frd', 'p_ned', 'fins'):
+        assert getattr(batch, name)[0].tobytes() == getattr(alone, name)[0].tobytes(), name
+
+
 def test_dispersions_are_reproducible_and_change_the_trajectory():
     """Check seeded dispersions: same seed identical, and they change the motion."""
     sc = vehicle.ScenarioParams(duration=3.0)
