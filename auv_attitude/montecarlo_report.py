@@ -204,7 +204,8 @@ def format_benchmark(bench: Mapping[str, Any]) -> str:
         f'  compiled code loaded (numba cache): {bench["load_s"]:.2f} s',
         f'  Table 2 end to end (run_montecarlo, {len(methods)} estimators, '
         f'{bench["threads"]} threads): {bench["table2_s"]:.2f} s = launch data (vehicle + IMU '
-        f'model) {bench["data_s"]:.2f} s + estimators {bench["estimators_s"]:.2f} s + scoring',
+        f'model) {bench["data_s"]:.2f} s + estimators {bench["estimators_s"]:.2f} s + scoring; '
+        f'CPU time {bench["table2_cpu_s"]:.2f} s',
         f'  the same estimators on one thread: {bench["estimators_1thread_s"]:.2f} s; '
         f'total wall time {bench["total_s"]:.2f} s',
         f'  reference = estimators.run_reference (plain per-sample Python loop), timed on '

@@ -443,7 +443,8 @@ def benchmark(launch_config: dataset.LaunchConfig,
     :param methods: methods to time.
     :param progress: optional callable receiving lines of progress text.
     :return: dict with runs, samples, duration_s, rate_hz, ref_runs, threads, load_s,
-        table2_s, data_s, estimators_s, estimators_1thread_s, total_s, vqf and methods
+        table2_s, table2_cpu_s (CPU time of all threads), data_s, estimators_s,
+        estimators_1thread_s, total_s, vqf and methods
         {method: {run_s, samples_per_s, run_1thread_s, samples_per_s_1thread,
         threads_identical, ref_s, ref_s_scaled, speedup, ref_max_abs_diff_deg}} (reference
         keys None where unsupported).
@@ -455,12 +456,15 @@ def benchmark(launch_config: dataset.LaunchConfig,
     estimators.warm_kernel()
     load_s = time.perf_counter() - t_start
     _say(progress, f'compiled code loaded in {load_s:.2f} s')
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     result = run_montecarlo(launch_config, plist, runs=int(runs), seed=int(seed),
                             rate_hz=rate_hz, methods=tuple(plist), progress=progress)
-    table2_s = time.perf_counter() - t0
+    table2_s, table2_cpu_s = time.perf_counter() - t0, time.process_time() - c0
     data = result.data
     samples = int(data.t.size)
+    # Touch (and free) one output's worth of memory first: the one-thread rows then time the
+    # estimator, not the first use of memory pages the process (or the machine) never used.
+    np.ones((int(runs), samples, kernel.N_OUT))
     res = {}
     for m, p in plist.items():
         run_s = result.timings[m]
@@ -498,6 +502,7 @@ def benchmark(launch_config: dataset.LaunchConfig,
     return {'runs': int(runs), 'samples': samples, 'duration_s': float(data.t[-1] - data.t[0]),
             'rate_hz': float(rate_hz), 'ref_runs': ref_runs,
             'threads': int(numba.get_num_threads()), 'load_s': load_s, 'table2_s': table2_s,
+            'table2_cpu_s': table2_cpu_s,
             'data_s': result.timings['data'],
             'estimators_s': sum(e['run_s'] for e in res.values()),
             'estimators_1thread_s': sum(e['run_1thread_s'] for e in res.values()),
