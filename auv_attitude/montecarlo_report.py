@@ -233,7 +233,7 @@ def format_benchmark(bench: Mapping[str, Any]) -> str:
     else:
         lines.append(f'{"vqf":15}{peer["unavailable"]}')
     lines.append('  same = the threaded outputs equal the one-thread outputs to the bit; '
-                 'vs vqf = one-thread samples/s over vqf\'s')
+                 "vs vqf = one-thread samples/s over vqf's")
     lines.append('  one measurement on a shared 2-core machine: compare ratios, not digits')
     return '\n'.join(lines)
 

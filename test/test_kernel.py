@@ -14,6 +14,7 @@
 
 """The one estimator kernel: batched runs and the per-sample stream give the same numbers."""
 
+from concurrent.futures import ThreadPoolExecutor
 import itertools
 import math
 
@@ -107,6 +108,19 @@ def test_the_threaded_batch_loop_equals_the_serial_one(method):
                  'norm_error', 'bias'):
         assert getattr(one, name).tobytes() == getattr(many, name).tobytes(), name
     assert one.state.data.tobytes() == many.state.data.tobytes()
+
+
+def test_threaded_runs_launched_from_two_python_threads_at_once_agree():
+    """Two Python threads asking for the threaded loop at once: no abort, the same numbers."""
+    t, f, omega = _launch_like(300)
+    f8 = np.repeat(f[None], 8, axis=0)
+    w8 = np.repeat(omega[None], 8, axis=0)
+    params = est.EstimatorParams(method='improved')
+    serial = est.run(params, f8, w8, t).euler
+    with ThreadPoolExecutor(2) as pool:
+        jobs = [pool.submit(est.run, params, f8, w8, t, parallel=True) for _ in range(6)]
+        for job in jobs:
+            assert job.result().euler.tobytes() == serial.tobytes()
 
 
 def test_state_views_follow_the_kernel_layout():

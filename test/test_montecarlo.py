@@ -129,8 +129,7 @@ def test_one_thread_gives_the_threaded_numbers_to_the_bit(
     assert result.tables == one.tables
 
 
-def test_benchmark_times_every_method_and_the_vqf_peer(config: LaunchConfig,
-                                                      base: est.EstimatorParams) -> None:
+def test_benchmark_times_every_method_and_the_vqf_peer(base: est.EstimatorParams) -> None:
     """Check the benchmark on a tiny Monte Carlo: every figure there, threads agree, vqf."""
     bench = montecarlo.benchmark(_config(1.0), base, runs=4, seed=SEED, rate_hz=RATE_HZ,
                                  ref_runs=2)

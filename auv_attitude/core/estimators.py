@@ -94,6 +94,7 @@ good rate; a non-finite, masked or near-zero specific force gives no acceleromet
 from __future__ import annotations
 
 import dataclasses
+import threading
 from typing import Any, Mapping
 
 from auv_attitude.core import kernel
@@ -479,6 +480,9 @@ def _sample_dt(t: np.ndarray, runs: int) -> np.ndarray:
     return np.diff(t, axis=1, prepend=t[:, :1])
 
 
+_PARALLEL = threading.Lock()
+
+
 def _advance(params: EstimatorParams, state: State, f: np.ndarray, w: np.ndarray,
              dts: np.ndarray, valid: np.ndarray, parallel: bool = False
              ) -> tuple[np.ndarray, np.ndarray]:
@@ -486,10 +490,19 @@ def _advance(params: EstimatorParams, state: State, f: np.ndarray, w: np.ndarray
     runs, samples = f.shape[:2]
     s = np.array(state.data, dtype=float, order='C', copy=True)
     out = np.empty((runs, samples, kernel.N_OUT))
-    loop = kernel.run_batch_parallel if parallel and runs > 1 else kernel.run_batch
-    loop(kernel.pack_params(params), s, np.ascontiguousarray(f, dtype=float),
-         np.ascontiguousarray(w, dtype=float), np.ascontiguousarray(dts, dtype=float),
-         np.ascontiguousarray(valid, dtype=np.bool_), out)
+    args = (kernel.pack_params(params), s, np.ascontiguousarray(f, dtype=float),
+            np.ascontiguousarray(w, dtype=float), np.ascontiguousarray(dts, dtype=float),
+            np.ascontiguousarray(valid, dtype=np.bool_), out)
+    # numba's workqueue threading layer (its fallback without OpenMP or TBB) is not
+    # thread-safe: one threaded launch at a time, a concurrent caller (say, a thread of a
+    # worker pool) takes the serial loop, which gives the same numbers.
+    if parallel and runs > 1 and _PARALLEL.acquire(blocking=False):
+        try:
+            kernel.run_batch_parallel(*args)
+        finally:
+            _PARALLEL.release()
+    else:
+        kernel.run_batch(*args)
     return s, out
 
 

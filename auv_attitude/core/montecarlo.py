@@ -37,8 +37,9 @@ for comparison only).  :func:`error_budget` re-runs the Monte Carlo with one IMU
 time, which says which term produces how much of each figure; :func:`benchmark` times the
 Monte Carlo end to end and each estimator on one thread and on all, beside the ``vqf``
 package's filter.  The estimators spread the runs over numba's threads by default
-(``parallel``): the runs are independent, so the numbers are the same to the bit.  Everything here computes and returns data: the text tables, the JSON
-summary and the .npz export are made from it by :mod:`auv_attitude.montecarlo_report`.
+(``parallel``): the runs are independent, so the numbers are the same to the bit.
+Everything here computes and returns data: the text tables, the JSON summary and the .npz
+export are made from it by :mod:`auv_attitude.montecarlo_report`.
 """
 
 from __future__ import annotations
