@@ -18,7 +18,7 @@ from concurrent.futures import ThreadPoolExecutor
 import itertools
 import math
 
-from auv_attitude.core import estimators as est, frames, kernel
+from auv_attitude.core import estimators as est, frames, kernel, metrics
 from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.stream import StreamEstimator
 import numpy as np
@@ -121,6 +121,21 @@ def test_threaded_runs_launched_from_two_python_threads_at_once_agree():
         jobs = [pool.submit(est.run, params, f8, w8, t, parallel=True) for _ in range(6)]
         for job in jobs:
             assert job.result().euler.tobytes() == serial.tobytes()
+
+
+def test_the_compiled_euler_errors_are_the_metric_to_the_bit():
+    """kernel.euler_errors_deg gives metrics.euler_error_deg's bits, NaN where not valid."""
+    rng = np.random.default_rng(6)
+    e = rng.uniform(-7.0, 7.0, (5, 300, 3))
+    truth = rng.uniform(-4.0, 4.0, (1, 300, 3))
+    e[0, :3] = [[math.pi, -math.pi, 0.0], [1e-300, -0.0, 2 * math.pi], [3 * math.pi, 0.0, 1.0]]
+    truth[0, :3] = [[-math.pi, math.pi, -0.0], [0.0, 0.0, 0.0], [0.0, math.pi, 1.0]]
+    valid = rng.random((5, 300)) > 0.05
+    full = np.broadcast_to(truth, e.shape)
+    want = np.where(valid[..., None], metrics.euler_error_deg(e, full), np.nan)
+    got = np.empty(e.shape)
+    kernel.euler_errors_deg(e, full, valid, got)
+    assert np.isnan(got).any() and got.tobytes() == want.tobytes()
 
 
 def test_state_views_follow_the_kernel_layout():

@@ -630,6 +630,8 @@ def warm_kernel() -> float:
     kernel.sigmoid_weight(0.0, 0.0, 1.0)
     kernel.rate_weight(0.0, 1.0)
     kernel.wrap(0.0)
+    kernel.euler_errors_deg(np.zeros((1, 1, 3)), np.zeros((1, 1, 3)),
+                            np.ones((1, 1), dtype=np.bool_), np.empty((1, 1, 3)))
     from auv_attitude.core import dataset, imu_model, vehicle
     config = dataset.LaunchConfig(vehicle.VehicleParams(), vehicle.ScenarioParams(duration=0.01),
                                   vehicle.AutopilotParams(), imu_model.ImuSpec())

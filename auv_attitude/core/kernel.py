@@ -320,6 +320,26 @@ def enu_pose(out, pose):
     pose[4], pose[5], pose[6] = quat_to_euler(x, y, z, w)
 
 
+@_jit
+def euler_errors_deg(est, true, valid, out):
+    """
+    Write wrapped Euler errors in degrees into ``out``, NaN where a sample is not valid.
+
+    :func:`auv_attitude.core.metrics.euler_error_deg` (the definition) compiled:
+    ``degrees(wrap(est - true))`` in the same operations, so the same numbers to the bit.
+
+    :param est: (R, S, 3) estimated roll, pitch, yaw rad.
+    :param true: (R, S, 3) true roll, pitch, yaw rad (a broadcast view is fine).
+    :param valid: (R, S) bool.
+    :param out: (R, S, 3) written, deg in [-180, 180) or NaN.
+    """
+    for r in range(est.shape[0]):
+        for k in range(est.shape[1]):
+            for i in range(3):
+                out[r, k, i] = (math.degrees(wrap(est[r, k, i] - true[r, k, i]))
+                                if valid[r, k] else _NAN)
+
+
 # --- the step ------------------------------------------------------------------------------------
 
 @_jit

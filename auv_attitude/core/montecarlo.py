@@ -218,30 +218,21 @@ def rms_at_end(result: MonteCarloResult) -> dict[str, dict[str, float]]:
     return out
 
 
-#: Bytes of wrapped-error temporaries :func:`errors_deg` works on at a time.
-_CHUNK_BYTES = 1 << 20
-
-
 def errors_deg(output: estimators.BatchOutput, euler_true: np.ndarray) -> np.ndarray:
     """
     Return the wrapped Euler errors of an output, NaN where the output is not valid.
 
-    Computed a few runs at a time (about :data:`_CHUNK_BYTES` of temporaries), so that the
-    temporaries stay small and are reused instead of faulting in fresh memory for each one.
+    :func:`metrics.euler_error_deg` per sample, compiled (:func:`kernel.euler_errors_deg`,
+    the same numbers to the bit) so that no full-size temporaries are made.
 
     :param output: estimator output, euler (R, S, 3) rad, valid (R, S).
     :param euler_true: (R, S, 3) true roll, pitch, yaw rad.
     :return: (R, S, 3) deg, estimate minus truth wrapped to [-180, 180).
     """
-    est = np.asarray(output.euler)
-    true = np.broadcast_to(euler_true, est.shape)
-    valid = np.asarray(output.valid, dtype=bool)[..., None]
+    est = np.asarray(output.euler, dtype=float)
     err = np.empty(est.shape)
-    step = max(1, _CHUNK_BYTES // max(1, est[:1].nbytes))
-    for a in range(0, est.shape[0], step):
-        b = a + step
-        np.copyto(err[a:b], metrics.euler_error_deg(est[a:b], true[a:b]))
-        np.copyto(err[a:b], np.nan, where=~valid[a:b])
+    kernel.euler_errors_deg(est, np.broadcast_to(np.asarray(euler_true, dtype=float), est.shape),
+                            np.asarray(output.valid, dtype=np.bool_), err)
     return err
 
 
