@@ -206,7 +206,8 @@ def format_benchmark(bench: Mapping[str, Any]) -> str:
         f'{bench["threads"]} threads): {bench["table2_s"]:.2f} s = launch data (vehicle + IMU '
         f'model) {bench["data_s"]:.2f} s + estimators {bench["estimators_s"]:.2f} s + scoring; '
         f'CPU time {bench["table2_cpu_s"]:.2f} s',
-        f'  the same estimators on one thread: {bench["estimators_1thread_s"]:.2f} s; '
+        f'  the same estimators on one thread ({bench["runs_per_call_1thread"]} runs per call): '
+        f'{bench["estimators_1thread_s"]:.2f} s; '
         f'total wall time {bench["total_s"]:.2f} s',
         f'  reference = estimators.run_reference (plain per-sample Python loop), timed on '
         f'{bench["ref_runs"]} run(s) and scaled per sample to {n} runs; vqf = the vqf '

@@ -405,6 +405,12 @@ def _vqf_rate(data: dataset.LaunchData, rate_hz: float) -> dict[str, Any]:
     return {'run_s': run_s, 'samples_per_s': gyr.shape[0] * gyr.shape[1] / run_s}
 
 
+#: Runs per call of the benchmark's one-thread timing: its output rows then reuse memory the
+#: process already has, as a peer filter's per-run outputs do, instead of timing the first use
+#: of fresh memory (slow on these VMs).
+_BENCH_CHUNK = 50
+
+
 def benchmark(launch_config: dataset.LaunchConfig,
               estimator_params: estimators.EstimatorParams
               | Mapping[str, estimators.EstimatorParams], *,
@@ -419,9 +425,10 @@ def benchmark(launch_config: dataset.LaunchConfig,
     as ``auv-attitude montecarlo`` does (``table2_s``, wall time: the launch data, the
     estimators with the runs spread over numba's threads, and the scoring; ``data_s`` and
     each method's ``run_s`` are its parts).  On the same data each method is timed again on
-    one thread (``run_1thread_s``; its outputs must equal the threaded ones to the bit,
-    ``threads_identical``), and :func:`estimators.run_reference` (the per-sample Python
-    loop of a live node, where it supports the method) on the first ``ref_runs`` runs,
+    one thread, :data:`_BENCH_CHUNK` runs per call (``run_1thread_s``; its outputs must equal
+    the threaded ones to the bit, ``threads_identical``), and
+    :func:`estimators.run_reference` (the per-sample Python loop of a live node, where it
+    supports the method) on the first ``ref_runs`` runs,
     scaled per sample to ``runs`` runs.  ``vqf`` times the ``vqf`` package's compiled filter
     on the same samples, one thread.  Timings are one measurement on a shared machine: read
     the ratios, not the digits.
@@ -435,8 +442,8 @@ def benchmark(launch_config: dataset.LaunchConfig,
     :param methods: methods to time.
     :param progress: optional callable receiving lines of progress text.
     :return: dict with runs, samples, duration_s, rate_hz, ref_runs, threads, load_s,
-        table2_s, table2_cpu_s (CPU time of all threads), data_s, estimators_s,
-        estimators_1thread_s, total_s, vqf and methods
+        table2_s, table2_cpu_s (CPU time of all threads), runs_per_call_1thread, data_s,
+        estimators_s, estimators_1thread_s, total_s, vqf and methods
         {method: {run_s, samples_per_s, run_1thread_s, samples_per_s_1thread,
         threads_identical, ref_s, ref_s_scaled, speedup, ref_max_abs_diff_deg}} (reference
         keys None where unsupported).
@@ -454,19 +461,21 @@ def benchmark(launch_config: dataset.LaunchConfig,
     table2_s, table2_cpu_s = time.perf_counter() - t0, time.process_time() - c0
     data = result.data
     samples = int(data.t.size)
-    # Touch (and free) one output's worth of memory first: the one-thread rows then time the
-    # estimator, not the first use of memory pages the process (or the machine) never used.
-    np.ones((int(runs), samples, kernel.N_OUT))
     res = {}
     for m, p in plist.items():
         run_s = result.timings[m]
-        t0 = time.perf_counter()
-        one = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=False)
-        one_s = time.perf_counter() - t0
         out = result.outputs[m]
-        identical = all(np.array_equal(getattr(one, k), getattr(out, k), equal_nan=True)
-                        for k in ('euler', 'q_ned_frd', 'valid', 'maneuver', 'bias'))
-        del one
+        one_s, identical = 0.0, True
+        for a in range(0, int(runs), _BENCH_CHUNK):
+            b = a + _BENCH_CHUNK
+            t0 = time.perf_counter()
+            one = estimators.run(p, data.f_meas[a:b], data.omega_meas[a:b], data.t,
+                                 parallel=False)
+            one_s += time.perf_counter() - t0
+            identical = identical and all(
+                np.array_equal(getattr(one, k), getattr(out, k)[a:b], equal_nan=True)
+                for k in ('euler', 'q_ned_frd', 'valid', 'maneuver', 'bias'))
+            del one
         entry = {'run_s': run_s, 'samples_per_s': runs * samples / run_s,
                  'run_1thread_s': one_s, 'samples_per_s_1thread': runs * samples / one_s,
                  'threads_identical': identical, 'ref_s': None, 'ref_s_scaled': None,
@@ -494,7 +503,7 @@ def benchmark(launch_config: dataset.LaunchConfig,
     return {'runs': int(runs), 'samples': samples, 'duration_s': float(data.t[-1] - data.t[0]),
             'rate_hz': float(rate_hz), 'ref_runs': ref_runs,
             'threads': int(numba.get_num_threads()), 'load_s': load_s, 'table2_s': table2_s,
-            'table2_cpu_s': table2_cpu_s,
+            'table2_cpu_s': table2_cpu_s, 'runs_per_call_1thread': _BENCH_CHUNK,
             'data_s': result.timings['data'],
             'estimators_s': sum(e['run_s'] for e in res.values()),
             'estimators_1thread_s': sum(e['run_1thread_s'] for e in res.values()),
