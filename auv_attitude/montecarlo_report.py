@@ -203,17 +203,18 @@ def format_benchmark(bench: Mapping[str, Any]) -> str:
         f'Benchmark: {n} runs x {bench["duration_s"]:g} s x {bench["rate_hz"]:g} Hz '
         f'({s} samples per run, {n * s:,} samples per estimator)',
         f'  compiled code loaded (numba cache): {bench["load_s"]:.2f} s',
-        f'  Table 2 end to end (run_montecarlo, {len(methods)} estimators, one thread): '
+        f'  Table 2 end to end (run_montecarlo, {len(methods)} estimators, '
+        f'{bench["threads"]} threads): '
         f'{bench["table2_s"]:.2f} s = launch data (vehicle + IMU model) {bench["data_s"]:.2f} s'
         f' + estimators {bench["estimators_s"]:.2f} s + scoring; CPU time '
         f'{bench["table2_cpu_s"]:.2f} s',
-        f'  the same estimators on {bench["threads"]} threads: '
-        f'{bench["estimators_threads_s"]:.2f} s; on one thread, {chunk} runs per call: '
+        f'  the same estimators on one thread: {bench["estimators_serial_s"]:.2f} s; '
+        f'on one thread, {chunk} runs per call: '
         f'{bench["estimators_1thread_s"]:.2f} s; total wall time {bench["total_s"]:.2f} s',
         f'  reference = estimators.run_reference (plain per-sample Python loop), timed on '
         f'{bench["ref_runs"]} run(s) and scaled per sample to {n} runs; vqf = the vqf '
         f"package's VQF.updateBatch, one thread, one run per call, same samples",
-        f'{"method":15}{"Table 2 [s]":>12}{"threads [s]":>12}{f"{chunk}/call [s]":>13}'
+        f'{"method":15}{"Table 2 [s]":>12}{"1 thread [s]":>13}{f"{chunk}/call [s]":>13}'
         f'{"samples/s":>13}{"vs vqf":>8}{"same":>6}{"ref samples/s":>15}{"speed-up":>10}'
         f'{"max|diff| deg":>15}',
     ]
@@ -226,16 +227,16 @@ def format_benchmark(bench: Mapping[str, Any]) -> str:
                    f'{e["ref_max_abs_diff_deg"]:15.2e}')
         ratio = (f'{e["samples_per_s_1thread"] / vqf_rate:7.2f}x' if vqf_rate
                  else f'{"-":>8}')
-        lines.append(f'{m:15}{e["run_s"]:12.2f}{e["run_threads_s"]:12.2f}'
+        lines.append(f'{m:15}{e["run_s"]:12.2f}{e["run_serial_s"]:13.2f}'
                      f'{e["run_1thread_s"]:13.2f}{e["samples_per_s_1thread"]:13,.0f}{ratio}'
                      f'{"yes" if e["threads_identical"] else "NO":>6}' + ref)
     if vqf_rate:
-        lines.append(f'{"vqf":15}{"-":>12}{"-":>12}{peer["run_s"]:13.2f}{vqf_rate:13,.0f}'
+        lines.append(f'{"vqf":15}{"-":>12}{"-":>13}{peer["run_s"]:13.2f}{vqf_rate:13,.0f}'
                      f'{1.0:7.2f}x')
     else:
         lines.append(f'{"vqf":15}{peer["unavailable"]}')
     lines.append(f'  samples/s and vs vqf: the one-thread {chunk}-runs-per-call timing; same = '
-                 'the threaded and the one-thread outputs equal the Table 2 ones to the bit')
+                 'the one-thread outputs equal the threaded Table 2 ones to the bit')
     lines.append('  one measurement on a shared 2-core machine: compare ratios, not digits')
     return '\n'.join(lines)
 

@@ -117,9 +117,9 @@ def test_same_seed_is_bit_identical(result: montecarlo.MonteCarloResult,
 def test_one_thread_gives_the_threaded_numbers_to_the_bit(
         result: montecarlo.MonteCarloResult, config: LaunchConfig,
         base: est.EstimatorParams) -> None:
-    """Check: the runs spread over threads give exactly the (default) one-thread Monte Carlo."""
+    """Check: the runs spread over threads (the default) give exactly one thread's numbers."""
     one = montecarlo.run_montecarlo(config, base, runs=RUNS, seed=SEED, rate_hz=RATE_HZ,
-                                    parallel=True)
+                                    parallel=False)
     a, b = montecarlo_report.export_arrays(result), montecarlo_report.export_arrays(one)
     assert a.keys() == b.keys()
     for k in a:
@@ -138,13 +138,13 @@ def test_benchmark_times_every_method_and_the_vqf_peer(base: est.EstimatorParams
     assert bench['table2_s'] >= bench['data_s'] + bench['estimators_s'] > 0.0
     assert bench['estimators_1thread_s'] == pytest.approx(
         sum(e['run_1thread_s'] for e in bench['methods'].values()))
-    assert bench['estimators_threads_s'] == pytest.approx(
-        sum(e['run_threads_s'] for e in bench['methods'].values()))
+    assert bench['estimators_serial_s'] == pytest.approx(
+        sum(e['run_serial_s'] for e in bench['methods'].values()))
     for m, e in bench['methods'].items():
         assert e['threads_identical'], m
         assert e['samples_per_s'] == pytest.approx(4 * 101 / e['run_s'])
         assert e['samples_per_s_1thread'] == pytest.approx(4 * 101 / e['run_1thread_s'])
-        assert e['samples_per_s_threads'] == pytest.approx(4 * 101 / e['run_threads_s'])
+        assert e['samples_per_s_serial'] == pytest.approx(4 * 101 / e['run_serial_s'])
         assert e['ref_max_abs_diff_deg'] == 0.0, m
     assert bench['vqf']['samples_per_s'] == pytest.approx(4 * 101 / bench['vqf']['run_s'])
     text = montecarlo_report.format_benchmark(bench)

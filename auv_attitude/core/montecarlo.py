@@ -36,10 +36,8 @@ Nothing here is tuned to the paper's Table 2 (:data:`auv_attitude.core.paper.PAP
 for comparison only).  :func:`error_budget` re-runs the Monte Carlo with one IMU error term at a
 time, which says which term produces how much of each figure; :func:`benchmark` times the
 Monte Carlo end to end and each estimator on one thread and on all, beside the ``vqf``
-package's filter.  ``parallel`` spreads each estimator's runs over numba's threads: the runs
-are independent, so the numbers are the same to the bit.  It is off by default: on the
-shared 2-core machines here the threaded loop was slower than one thread in every benchmark
-run (docs/BENCHMARKS.md, issue 15).
+package's filter.  ``parallel`` (the default) spreads each estimator's runs over numba's
+threads: the runs are independent, so the numbers are the same to the bit.
 Everything here computes and returns data: the text tables, the JSON summary and the .npz
 export are made from it by :mod:`auv_attitude.montecarlo_report`.
 """
@@ -251,7 +249,7 @@ def _say(progress: Progress | None, text: str) -> None:
 
 def run_estimators(data: dataset.LaunchData,
                    params: Mapping[str, estimators.EstimatorParams], *,
-                   progress: Progress | None = None, parallel: bool = False
+                   progress: Progress | None = None, parallel: bool = True
                    ) -> tuple[dict, dict, dict, dict, dict]:
     """
     Run every method on the same data and score it.
@@ -281,7 +279,7 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                    | Mapping[str, estimators.EstimatorParams], *,
                    runs: int, seed: int, rate_hz: float, disperse: bool = False,
                    methods: Sequence[str] = DEFAULT_METHODS,
-                   progress: Progress | None = None, parallel: bool = False
+                   progress: Progress | None = None, parallel: bool = True
                    ) -> MonteCarloResult:
     """
     Simulate ``runs`` launches and run every method on the same draws.
@@ -295,7 +293,7 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
     :param methods: methods and variants to run (default all five, then the variants).
     :param progress: optional callable receiving lines of progress text.
     :param parallel: spread each estimator's runs over numba's threads (``NUMBA_NUM_THREADS``
-        caps them; the same numbers to the bit either way; off by default, see the module).
+        caps them; the same numbers to the bit either way).
     :return: the result.
     """
     if int(runs) < 1:
@@ -325,7 +323,7 @@ def error_budget(launch_config: dataset.LaunchConfig,
                  | Mapping[str, estimators.EstimatorParams], *,
                  runs: int, seed: int, rate_hz: float, disperse: bool = False,
                  methods: Sequence[str] = DEFAULT_METHODS, terms: Sequence[str] = ERROR_TERMS,
-                 progress: Progress | None = None, parallel: bool = False) -> dict[str, Any]:
+                 progress: Progress | None = None, parallel: bool = True) -> dict[str, Any]:
     """
     Measure how much of each RMS figure each IMU error term produces.
 
@@ -425,11 +423,11 @@ def benchmark(launch_config: dataset.LaunchConfig,
     First the compiled code is loaded (``load_s``: numba's on-disk cache, or a compilation
     in a fresh checkout).  Then :func:`run_montecarlo` runs ``methods`` on ``runs`` launches
     as ``auv-attitude montecarlo`` does (``table2_s``, wall time, and ``table2_cpu_s``: the
-    launch data, the estimators on one thread, and the scoring; ``data_s`` and each method's
-    ``run_s`` are its parts).  On the same data each method is timed again with the runs
-    spread over numba's threads (``run_threads_s``) and on one thread, :data:`_BENCH_CHUNK`
-    runs per call (``run_1thread_s``); both must give the Monte Carlo's outputs to the bit
-    (``threads_identical``), and
+    launch data, the estimators with the runs spread over numba's threads, and the scoring;
+    ``data_s`` and each method's ``run_s`` are its parts).  On the same data each method is
+    timed again on one thread, all runs in one call (``run_serial_s``) and
+    :data:`_BENCH_CHUNK` runs per call (``run_1thread_s``); both must give the Monte Carlo's
+    outputs to the bit (``threads_identical``), and
     :func:`estimators.run_reference` (the per-sample Python loop of a live node, where it
     supports the method) on the first ``ref_runs`` runs,
     scaled per sample to ``runs`` runs.  ``vqf`` times the ``vqf`` package's compiled filter
@@ -446,8 +444,8 @@ def benchmark(launch_config: dataset.LaunchConfig,
     :param progress: optional callable receiving lines of progress text.
     :return: dict with runs, samples, duration_s, rate_hz, ref_runs, threads, load_s,
         table2_s, table2_cpu_s (CPU time of all threads), runs_per_call_1thread, data_s,
-        estimators_s, estimators_threads_s, estimators_1thread_s, total_s, vqf and methods
-        {method: {run_s, samples_per_s, run_threads_s, samples_per_s_threads, run_1thread_s,
+        estimators_s, estimators_serial_s, estimators_1thread_s, total_s, vqf and methods
+        {method: {run_s, samples_per_s, run_serial_s, samples_per_s_serial, run_1thread_s,
         samples_per_s_1thread,
         threads_identical, ref_s, ref_s_scaled, speedup, ref_max_abs_diff_deg}} (reference
         keys None where unsupported).
@@ -471,23 +469,24 @@ def benchmark(launch_config: dataset.LaunchConfig,
         run_s = result.timings[m]
         out = result.outputs[m]
         t0 = time.perf_counter()
-        many = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=True)
-        threads_s = time.perf_counter() - t0
-        identical = all(np.array_equal(getattr(many, k), getattr(out, k), equal_nan=True)
+        serial = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=False)
+        serial_s = time.perf_counter() - t0
+        identical = all(np.array_equal(getattr(serial, k), getattr(out, k), equal_nan=True)
                         for k in keys)
-        del many
+        del serial
         one_s = 0.0
         for a in range(0, int(runs), _BENCH_CHUNK):
             b = a + _BENCH_CHUNK
             t0 = time.perf_counter()
-            one = estimators.run(p, data.f_meas[a:b], data.omega_meas[a:b], data.t)
+            one = estimators.run(p, data.f_meas[a:b], data.omega_meas[a:b], data.t,
+                                 parallel=False)
             one_s += time.perf_counter() - t0
             identical = identical and all(
                 np.array_equal(getattr(one, k), getattr(out, k)[a:b], equal_nan=True)
                 for k in keys)
             del one
         entry = {'run_s': run_s, 'samples_per_s': runs * samples / run_s,
-                 'run_threads_s': threads_s, 'samples_per_s_threads': runs * samples / threads_s,
+                 'run_serial_s': serial_s, 'samples_per_s_serial': runs * samples / serial_s,
                  'run_1thread_s': one_s, 'samples_per_s_1thread': runs * samples / one_s,
                  'threads_identical': identical, 'ref_s': None, 'ref_s_scaled': None,
                  'speedup': None, 'ref_max_abs_diff_deg': None}
@@ -505,7 +504,8 @@ def benchmark(launch_config: dataset.LaunchConfig,
                          ref_samples_per_s=ref_runs * samples / ref_s,
                          ref_max_abs_diff_deg=float(np.max(np.abs(diff))))
         res[m] = entry
-        _say(progress, f'bench {m}: threads {threads_s:.2f} s, one thread {one_s:.2f} s'
+        _say(progress, f'bench {m}: one thread {serial_s:.2f} s, {_BENCH_CHUNK} runs per call '
+                       f'{one_s:.2f} s'
                        + (f', reference {entry["ref_s"]:.2f} s on {ref_runs} runs'
                           if entry['ref_s'] is not None else ''))
     peer = _vqf_rate(data, rate_hz)
@@ -517,6 +517,6 @@ def benchmark(launch_config: dataset.LaunchConfig,
             'table2_cpu_s': table2_cpu_s, 'runs_per_call_1thread': _BENCH_CHUNK,
             'data_s': result.timings['data'],
             'estimators_s': sum(e['run_s'] for e in res.values()),
-            'estimators_threads_s': sum(e['run_threads_s'] for e in res.values()),
+            'estimators_serial_s': sum(e['run_serial_s'] for e in res.values()),
             'estimators_1thread_s': sum(e['run_1thread_s'] for e in res.values()),
             'total_s': time.perf_counter() - t_start, 'vqf': peer, 'methods': res}
