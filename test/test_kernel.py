@@ -14,10 +14,11 @@
 
 """The one estimator kernel: batched runs and the per-sample stream give the same numbers."""
 
+from concurrent.futures import ThreadPoolExecutor
 import itertools
 import math
 
-from auv_attitude.core import estimators as est, frames, kernel
+from auv_attitude.core import estimators as est, frames, kernel, metrics
 from auv_attitude.core.input_guard import GuardParams
 from auv_attitude.core.stream import StreamEstimator
 import numpy as np
@@ -87,6 +88,54 @@ def test_reference_loop_equals_batch_and_runs_are_independent():
     np.testing.assert_array_equal(est.run_reference(params, f2, w2, t), batch.euler)
     np.testing.assert_array_equal(batch.euler[0], batch.euler[2])
     assert not np.array_equal(batch.euler[0], batch.euler[1])
+
+
+@pytest.mark.parametrize('method', est.METHODS)
+def test_the_threaded_batch_loop_equals_the_serial_one(method):
+    """The runs spread over threads give the serial loop's outputs and states, bit for bit."""
+    t, f, omega = _launch_like(400)
+    runs = 9
+    rng = np.random.default_rng(2)
+    f9 = f[None] + rng.normal(0.0, 0.05, (runs,) + f.shape)
+    w9 = omega[None] + rng.normal(0.0, 0.01, (runs,) + omega.shape)
+    f9[3, 40:50] = np.nan  # bad input in one run
+    valid = np.ones((runs, t.size), dtype=bool)
+    valid[5, 100:120] = False
+    params = est.EstimatorParams(method=method)
+    one = est.run(params, f9, w9, t, valid_input=valid)
+    many = est.run(params, f9, w9, t, valid_input=valid, parallel=True)
+    for name in ('euler', 'q_ned_frd', 'euler_accel', 'w_accel', 'maneuver', 'valid',
+                 'norm_error', 'bias'):
+        assert getattr(one, name).tobytes() == getattr(many, name).tobytes(), name
+    assert one.state.data.tobytes() == many.state.data.tobytes()
+
+
+def test_threaded_runs_launched_from_two_python_threads_at_once_agree():
+    """Two Python threads asking for the threaded loop at once: no abort, the same numbers."""
+    t, f, omega = _launch_like(300)
+    f8 = np.repeat(f[None], 8, axis=0)
+    w8 = np.repeat(omega[None], 8, axis=0)
+    params = est.EstimatorParams(method='improved')
+    serial = est.run(params, f8, w8, t).euler
+    with ThreadPoolExecutor(2) as pool:
+        jobs = [pool.submit(est.run, params, f8, w8, t, parallel=True) for _ in range(6)]
+        for job in jobs:
+            assert job.result().euler.tobytes() == serial.tobytes()
+
+
+def test_the_compiled_euler_errors_are_the_metric_to_the_bit():
+    """kernel.euler_errors_deg gives metrics.euler_error_deg's bits, NaN where not valid."""
+    rng = np.random.default_rng(6)
+    e = rng.uniform(-7.0, 7.0, (5, 300, 3))
+    truth = rng.uniform(-4.0, 4.0, (1, 300, 3))
+    e[0, :3] = [[math.pi, -math.pi, 0.0], [1e-300, -0.0, 2 * math.pi], [3 * math.pi, 0.0, 1.0]]
+    truth[0, :3] = [[-math.pi, math.pi, -0.0], [0.0, 0.0, 0.0], [0.0, math.pi, 1.0]]
+    valid = rng.random((5, 300)) > 0.05
+    full = np.broadcast_to(truth, e.shape)
+    want = np.where(valid[..., None], metrics.euler_error_deg(e, full), np.nan)
+    got = np.empty(e.shape)
+    kernel.euler_errors_deg(e, full, valid, got)
+    assert np.isnan(got).any() and got.tobytes() == want.tobytes()
 
 
 def test_state_views_follow_the_kernel_layout():
