@@ -396,9 +396,11 @@ def run_cell(task: CellTask) -> dict[str, Any]:
         (None where a method has no valid sample).
     """
     t0 = time.perf_counter()
+    # One thread per cell: the sweep spreads cells over the workers (the Monte Carlo's own
+    # thread pool would only oversubscribe their cores; the numbers are the same either way).
     res = montecarlo.run_montecarlo(task.config, task.params, runs=task.runs, seed=task.seed,
                                     rate_hz=task.rate_hz, disperse=task.disperse,
-                                    methods=task.methods)
+                                    methods=task.methods, parallel=False)
     t = res.t
     methods = {}
     for m in res.methods:
