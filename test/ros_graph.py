@@ -12,12 +12,31 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""A node under test and a probe node on a fresh private rclpy context, torn down after."""
+"""A node under test and a probe node on a private rclpy context; a simulated IMU stream."""
 
 import contextlib
+import dataclasses
+from pathlib import Path
 
+from auv_attitude.core import frames
+from auv_attitude.core.dataset import LaunchConfig, make_launch_data
+from auv_attitude.core.params import load_parameter_file
+import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+
+
+def simulated_stream(duration: float = 3.0, seed: int = 11):
+    """Return the first seconds of one simulated launch: stamps (ns), f and omega in FLU."""
+    flat = load_parameter_file(CONFIG / 'launch_sim.yaml', 'launch_sim')
+    config = LaunchConfig.from_flat(flat)
+    config = dataclasses.replace(config, scenario=dataclasses.replace(config.scenario,
+                                                                      duration=duration))
+    data = make_launch_data(config, rate_hz=100.0, runs=1, seed=seed)
+    t_ns = np.round(data.t * 1e9).astype(np.int64)
+    return t_ns, frames.frd_to_flu(data.f_meas[0]), frames.frd_to_flu(data.omega_meas[0])
 
 
 @contextlib.contextmanager

@@ -20,13 +20,10 @@ on a private context; its outputs must equal the batch core's on the same sample
 input must be counted, never published as NaN.
 """
 
-import dataclasses
 from pathlib import Path
 import time
 
 from auv_attitude.core import estimators, frames
-from auv_attitude.core.dataset import LaunchConfig, make_launch_data
-from auv_attitude.core.params import load_parameter_file
 from auv_attitude.core.stream import StreamEstimator
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.ros import convert
@@ -37,7 +34,7 @@ import pytest
 import rclpy
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from ros_graph import private_graph
+from ros_graph import private_graph, simulated_stream
 from sensor_msgs.msg import Imu
 
 pytestmark = pytest.mark.ros
@@ -48,13 +45,7 @@ LOSSLESS = {'node.reliability': 'reliable', 'node.depth': 5000}
 @pytest.fixture(scope='module')
 def stream():
     """Return 3 s of one simulated launch: stamps (ns), f and omega in FLU."""
-    flat = load_parameter_file(CONFIG / 'launch_sim.yaml', 'launch_sim')
-    config = LaunchConfig.from_flat(flat)
-    config = dataclasses.replace(config, scenario=dataclasses.replace(config.scenario,
-                                                                      duration=3.0))
-    data = make_launch_data(config, rate_hz=100.0, runs=1, seed=11)
-    t_ns = np.round(data.t * 1e9).astype(np.int64)
-    return t_ns, frames.frd_to_flu(data.f_meas[0]), frames.frd_to_flu(data.omega_meas[0])
+    return simulated_stream()
 
 
 def graph(overrides):

@@ -26,16 +26,12 @@ The estimator's two input modes (``node.input_mode``): low_latency and low_cpu.
 * A wrong ``node.input_mode`` or ``node.period`` is refused at start, in one line.
 """
 
-import dataclasses
 from pathlib import Path
 import struct
 import subprocess
 import sys
 import time
 
-from auv_attitude.core import frames
-from auv_attitude.core.dataset import LaunchConfig, make_launch_data
-from auv_attitude.core.params import load_parameter_file
 from auv_attitude.core.stream import StreamResult
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.ros import cdr, convert, estimates, graph
@@ -46,7 +42,7 @@ import pytest
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
-from ros_graph import private_graph
+from ros_graph import private_graph, simulated_stream
 from sensor_msgs.msg import Imu
 
 pytestmark = pytest.mark.ros
@@ -90,13 +86,7 @@ def canonical(raw: bytes) -> bytes:
 @pytest.fixture(scope='module')
 def stream():
     """Return 3 s of one simulated launch: stamps (ns), f and omega in FLU."""
-    flat = load_parameter_file(CONFIG / 'launch_sim.yaml', 'launch_sim')
-    config = LaunchConfig.from_flat(flat)
-    config = dataclasses.replace(config, scenario=dataclasses.replace(config.scenario,
-                                                                      duration=3.0))
-    data = make_launch_data(config, rate_hz=100.0, runs=1, seed=11)
-    t_ns = np.round(data.t * 1e9).astype(np.int64)
-    return t_ns, frames.frd_to_flu(data.f_meas[0]), frames.frd_to_flu(data.omega_meas[0])
+    return simulated_stream()
 
 
 # ---------------------------------------------------------------------------------------------
