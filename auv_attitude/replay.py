@@ -70,7 +70,8 @@ def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardP
         try:
             t_ns, f_flu, w_flu = boundary.read(msg)
         except (AttributeError, TypeError, ValueError, OverflowError):
-            continue  # counted by read
+            boundary.stream.count_unreadable()
+            continue
         res = boundary.stream.process(t_ns, f_flu, w_flu)
         if res is not None:
             outputs.append((t_bag, boundary.messages(msg, res)))

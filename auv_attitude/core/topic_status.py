@@ -12,7 +12,6 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-
 """
 Input-rate and stamp-delay checks in the shape ``diagnostic_updater`` users read (no ROS).
 

@@ -216,7 +216,7 @@ class AttitudeEstimator(NamedRefusals, Node):
         try:
             t_ns, f_flu, w_flu = self.boundary.read(msg)
         except (AttributeError, TypeError, ValueError, OverflowError) as err:
-            self.unreadable(err, counted=True)
+            self.unreadable(err)
             return
         res = self.estimate(t_ns, f_flu, w_flu)
         if res is not None:
@@ -230,10 +230,9 @@ class AttitudeEstimator(NamedRefusals, Node):
         else:
             self.pubs[name].publish(out)
 
-    def unreadable(self, err: Exception, counted: bool = False) -> None:
-        """Count (unless ``counted`` already) and warn about an unreadable input message."""
-        if not counted:
-            self.stream.count_unreadable()
+    def unreadable(self, err: Exception) -> None:
+        """Count and warn about an input message that could not be read."""
+        self.stream.count_unreadable()
         self.get_logger().warning(f'unreadable Imu message: {err}', throttle_duration_sec=5.0)
 
     def estimate(self, t_ns: int, f_flu, w_flu):

@@ -12,7 +12,6 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-
 """
 What ``attitude_estimator`` does with one input message, without the rclpy node around it.
 
@@ -97,13 +96,21 @@ class EstimatorBoundary:
 
         :return: (t_ns, f_flu, omega_flu) in the body frame.
         :raises AttributeError, TypeError, ValueError, OverflowError: an unreadable message
-            (counted as ``nonfinite``, as a NaN sample is).
+            (the caller counts it: ``stream.count_unreadable``).
         """
-        try:
-            return estimates.body_sample(msg, self.out)
-        except (AttributeError, TypeError, ValueError, OverflowError):
-            self.stream.count_unreadable()
-            raise
+        return estimates.body_sample(msg, self.out)
+
+    def covariance(self, res: StreamResult, topics=None):
+        """
+        Return the estimator's orientation covariance for ``imu/data``, when it is built.
+
+        :param res: the estimate of the last sample processed.
+        :param topics: the keys to build, or None for all.
+        :return: (9,) rad^2 about the ENU axes, or None (not valid, or no ``imu/data``).
+        """
+        if not res.valid or (topics is not None and estimates.IMU not in topics):
+            return None
+        return self.stream.orientation_covariance()
 
     def messages(self, msg, res: StreamResult, topics=None) -> dict:
         """
@@ -113,5 +120,5 @@ class EstimatorBoundary:
         :param res: its estimate.
         :param topics: the keys to build, or None for all.
         """
-        cov = self.stream.orientation_covariance() if res.valid else None
-        return estimates.estimate_messages(msg, res, self.out, cov, topics)
+        return estimates.estimate_messages(msg, res, self.out, self.covariance(res, topics),
+                                           topics)

@@ -191,8 +191,8 @@ class PeriodicInput:
             res = node.estimate(msg.t_ns, msg.f_flu, msg.omega_flu)
             if res is None:
                 continue
-            cov = node.stream.orientation_covariance() if res.valid else None
-            values = estimate_values(res, out, cov, topics, msg.covariances(), '')
+            values = estimate_values(res, out, node.boundary.covariance(res, topics), topics,
+                                     msg.covariances(), '')
             for name, data in cdr.estimate_bytes(msg, values, self._frame_tails).items():
                 pubs[name].publish(data)
 
