@@ -15,7 +15,7 @@ export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 
 venv:
 	@bash tools/setup_env.sh
-	@$(PY) -m auv_attitude.core.stream
+	@$(PY) -m auv_attitude.core
 
 run: venv
 	@$(PY) -m auv_attitude.cli run

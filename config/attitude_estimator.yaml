@@ -1,5 +1,5 @@
-# Parameters of the attitude estimator (auv_attitude/core/estimators.py, EstimatorParams).
-# Flat names: load with auv_attitude.core.estimators.load_estimator_params(flat).
+# Parameters of the attitude estimator (auv_attitude/core/estimation/estimators.py, EstimatorParams).
+# Flat names: load with auv_attitude.core.estimation.estimators.load_estimator_params(flat).
 # Frames: body FRD, world NED, Euler ZYX (the paper's roll, pitch nose-up, yaw).
 # Defaults here are identical to the dataclass defaults (test_estimators.py checks it).
 attitude_estimator:
@@ -21,7 +21,7 @@ attitude_estimator:
     init_norm_threshold: 0.01     # '', accel_window: max |norm(low-passed f) - g| / g; design
     init_rate_threshold: 0.05     # rad/s, accel_window: max norm(low-passed omega); design
     # Complementary filter, eq. 7 (no gating).  Least-squares output-error fit:
-    #   auv_attitude.core.tuning.design_complementary_gains(
+    #   auv_attitude.core.analysis.tuning.design_complementary_gains(
     #       LaunchConfig.from_flat(load_parameter_file('config/launch_sim.yaml', 'launch_sim')),
     #       runs_train=100, runs_val=500, seed=100, rate_hz=100.0)
     #   (training seed 100, validation seed 101, window 0-20 s, zeta >= 0.5, other
@@ -42,7 +42,7 @@ attitude_estimator:
     maneuver_gyro_below: 0.1      # '', accel weight below which a sample is 'high maneuver'
     maneuver_accel_above: 0.9     # '', accel weight above which a sample is 'stable'
     # Improved: error-state Kalman filter of attitude, gyro bias and accelerometer
-    # misalignment (core/kernel.py).  Sensor figures default to the paper's Table 1.
+    # misalignment (core/estimation/kernel.py).  Sensor figures default to the paper's Table 1.
     improved_gyro_noise: 4.4e-4   # rad/s/sqrt(Hz), gyro noise density; Table 1 0.25 deg/s at 100 Hz
     improved_gyro_bias_sigma: 0.0044  # rad/s, 1-sigma bias at a launcher start; Table 1 0.25 deg/s per run
     improved_gyro_bias_walk: 2.5e-4 # rad/s/sqrt(s), bias random walk; 0.1 deg/s * sqrt(2 / 100 s), vqf's
@@ -97,7 +97,7 @@ attitude_estimator:
       # period more latency on average; node.depth must hold one period of input)
       input_mode: low_latency     # '', low_latency | low_cpu
       period: 0.002               # s, low_cpu wake-up period
-    # Input checks (auv_attitude/core/input_guard.py, GuardParams)
+    # Input checks (auv_attitude/core/estimation/input_guard.py, GuardParams)
     input:
       max_gap: 0.5                # s, a longer stamp gap is bridged or resets (see gap_tilt_tolerance)
       reset_jump: 1.0             # s, a larger backwards jump is a restart (launcher attitude)
@@ -108,7 +108,7 @@ attitude_estimator:
       # After a gap: at rest, and the accelerometer tilt within this of the estimate -> the
       # estimate goes on (bridged, stays valid); else re-initialise from a stable accel window.
       gap_tilt_tolerance: 3.0     # deg, 0 = always re-initialise; design
-    # Sensor full scale (auv_attitude/core/input_guard.py, SensorRange): a sample with an axis
+    # Sensor full scale (auv_attitude/core/estimation/input_guard.py, SensorRange): a sample with an axis
     # beyond it is no reading (skipped, counted as gyro_over_range / accel_over_range).
     # Datasheet units, as launch_sim's imu.gyro_range / imu.accel_range.
     imu:

@@ -1,29 +1,20 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """The orientation covariance follows the estimator's state and brackets the actual errors."""
 
 import dataclasses
 import math
 
+from auv_attitude.apps.runner import config_file
 from auv_attitude.bench import covariance_check
-from auv_attitude.core import attitude_covariance, dataset, estimators, metrics, montecarlo
-from auv_attitude.core.input_guard import GuardParams
+from auv_attitude.core.analysis import metrics, montecarlo
+from auv_attitude.core.estimation import attitude_covariance, estimators
+from auv_attitude.core.estimation.input_guard import GuardParams
+from auv_attitude.core.estimation.stream import StreamEstimator
 from auv_attitude.core.params import load_parameter_file
-from auv_attitude.core.stream import StreamEstimator
+from auv_attitude.core.simulation import dataset
 from auv_attitude.ros.node_params import estimator_file_params
-from auv_attitude.runner import config_file
 import numpy as np
 import pytest
 

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Tests of the ``attitude_evaluator`` node, in process on a private context and as a process.
@@ -28,10 +17,10 @@ import sys
 import time
 import uuid
 
-from auv_attitude import report
 from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError
 from auv_attitude.nodes.attitude_evaluator import AttitudeEvaluator, stream_name
+from auv_attitude.report import evaluation_report as report
 from auv_attitude.ros import convert, graph
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Vector3Stamped

@@ -1,21 +1,10 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Tests of the ``bag_recorder`` node.
 
-Real processes (:class:`auv_attitude.runner.ProcessGroup`): the recorder next to a short
+Real processes (:class:`auv_attitude.apps.runner.ProcessGroup`): the recorder next to a short
 ``launch_sim``, stopped by SIGINT after the end (complete bag), SIGINT before the end (closed,
 marked incomplete) and SIGKILL (``.partial`` readable with ``allow_incomplete``).  In-process
 (private context): refused configurations, an incompatible publisher, and the Jazzy type hashes
@@ -32,10 +21,10 @@ import sys
 import time
 
 from auv_attitude import bags
+from auv_attitude.apps.runner import config_file, node_command, ProcessGroup
 from auv_attitude.core.params import ConfigError
 from auv_attitude.nodes.bag_recorder import BagRecorder
 from auv_attitude.ros import convert, node_params
-from auv_attitude.runner import config_file, node_command, ProcessGroup
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 import pytest

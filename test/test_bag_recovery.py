@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Tests of killed recordings, flushing, failing storage, and recovery into finished bags.
@@ -54,8 +43,8 @@ def header(k: int) -> bytes:
 
 
 CHILD = r"""
-import sys, time
 from auv_attitude import bags
+import sys, time
 sys.path.insert(0, sys.argv[4])
 from test_bag_recovery import header
 w = bags.BagWriter(sys.argv[1], storage=sys.argv[2], flush_every=10, flush_period=3600.0)
@@ -225,8 +214,8 @@ def file_size_limit(nbytes: int):
 
 
 FAILING_CHILD = r"""
-import sys
 from auv_attitude import bags
+import sys
 sys.path.insert(0, sys.argv[3])
 from test_bag_recovery import header
 w = bags.BagWriter(sys.argv[1], storage=sys.argv[2], flush_every=10, flush_period=3600.0)

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Tests of :mod:`auv_attitude.bags` on real files: round trips, metadata, kills and bad bags.
@@ -257,11 +246,11 @@ def test_an_exception_inside_with_closes_the_bag_marked_incomplete(tmp_path, sto
 
 
 CHILD = r"""
-import sys, time
 from auv_attitude import bags
 from auv_attitude.ros import convert
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Imu
+import sys, time
 w = bags.BagWriter(sys.argv[1], storage=sys.argv[2], flush_every=10, flush_period=3600.0)
 w.add_topic('/imu', 'sensor_msgs/msg/Imu')
 for k in range(int(sys.argv[3])):

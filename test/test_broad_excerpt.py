@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The shipped real-data excerpt (bags/broad_02_excerpt, BROAD trial 02, CC BY 4.0) replayed.
@@ -26,8 +15,10 @@ path: its estimates equal the replay's bit for bit.
 import json
 from pathlib import Path
 
-from auv_attitude import bags, cli, imu_log, realdata
-from auv_attitude.core import broad_metrics
+from auv_attitude import bags
+from auv_attitude.apps import imu_log, realdata
+from auv_attitude.cli import command as cli
+from auv_attitude.core.analysis import broad_metrics
 from auv_attitude.ros import convert, graph
 import numpy as np
 import pytest

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The refusals of ``auv-attitude``: output paths and arguments, checked before any work.
@@ -29,7 +18,7 @@ import subprocess
 import sys
 
 from auv_attitude import bags
-from auv_attitude.core import montecarlo
+from auv_attitude.core.analysis import montecarlo
 import pytest
 from rosbags.rosbag2 import Reader
 
@@ -178,7 +167,7 @@ def test_a_monte_carlo_too_big_for_the_memory_is_refused_with_the_estimate():
 
 def test_the_memory_estimate_is_what_a_monte_carlo_holds():
     """Check the estimate against the bytes of the arrays a real (small) Monte Carlo keeps."""
-    from auv_attitude.cli import _launch_config, _with_duration
+    from auv_attitude.cli.command import _launch_config, _with_duration
     from auv_attitude.core.params import load_parameter_file
     from auv_attitude.ros.node_params import estimator_file_params
     _, config = _launch_config(None)
@@ -212,8 +201,8 @@ def test_refusals_stay_short_and_name_what_they_refuse(tmp_path):
 
 
 KILLED = r"""
-import os, sys
 from auv_attitude import bags
+import os, sys
 w = bags.BagWriter(sys.argv[2], flush_every=100)
 w.add_topic('/imu/data_raw', 'sensor_msgs/msg/Imu')
 for _, _, t, raw in bags.read_raw(sys.argv[1], ['/imu/data_raw']):

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The shipped parameter files and the configuration dataclasses must agree.
@@ -23,9 +12,10 @@ defaults, the code defaults and what a node loads can never drift apart.
 import dataclasses
 from pathlib import Path
 
-from auv_attitude.core import estimators, imu_model, vehicle
-from auv_attitude.core.input_guard import GuardParams, SensorRange
+from auv_attitude.core.estimation import estimators
+from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
+from auv_attitude.core.simulation import imu_model, vehicle
 from auv_attitude.ros.node_params import EstimatorNodeParams, EvaluatorParams, FrameParams
 from auv_attitude.ros.node_params import LaunchSimParams
 from auv_attitude.ros.node_params import PacingParams, RecorderParams

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """Tests of the attitude estimators on analytic cases and seeded synthetic launches."""
 
@@ -20,8 +9,8 @@ import dataclasses
 import math
 from pathlib import Path
 
-from auv_attitude.core import estimators as est
 from auv_attitude.core import frames
+from auv_attitude.core.estimation import estimators as est
 from auv_attitude.core.params import ConfigError, load_parameter_file
 from auv_attitude.ros.node_params import estimator_file_params, split_frames
 import numpy as np
@@ -434,7 +423,7 @@ def test_launcher_mode_starts_at_launcher_attitude() -> None:
 @pytest.mark.parametrize('reading', ['per_sample', 'per_run'])
 def test_improved_beats_weighted_on_simulated_launch(reading: str) -> None:
     """Check: improved beats weighted under both readings of Table 1's noise."""
-    dataset = pytest.importorskip('auv_attitude.core.dataset')
+    dataset = pytest.importorskip('auv_attitude.core.simulation.dataset')
     sim = load_parameter_file(LAUNCH_CONFIG, 'launch_sim')
     sim.update({'imu.gyro_noise_reading': reading, 'imu.accel_noise_reading': reading})
     config = dataset.LaunchConfig.from_flat(sim)

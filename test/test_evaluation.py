@@ -1,23 +1,13 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """Tests of the stamp matching, the scoring of one estimate stream and the report files."""
 
 import json
 
-from auv_attitude import report
-from auv_attitude.core import evaluation, frames, metrics
+from auv_attitude.core import frames
+from auv_attitude.core.analysis import evaluation, metrics
+from auv_attitude.report import evaluation_report as report
 import numpy as np
 import pytest
 
@@ -353,7 +343,7 @@ def test_uncovered_truth_samples_are_grouped_into_gaps():
 
 def test_a_report_of_a_run_stopped_early_says_so():
     """Check the WARNING of a run that never saw its end marker."""
-    from auv_attitude import report
+    from auv_attitude.report import evaluation_report as report
     t = np.arange(10) * 10_000_000
     q = np.tile([0.0, 0.0, 0.0, 1.0], (10, 1))
     ev = evaluation.evaluate('w', t, q, np.ones(10, bool), t, q, tolerance_ns=0)

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Faults with the real processes: an estimator killed mid-run and restarted.
@@ -28,9 +17,9 @@ test_bag_recorder_node.py), a pipeline node dying and Ctrl-C (test_pipeline.py).
 import json
 import time
 
-from auv_attitude import pipeline
+from auv_attitude.apps import pipeline
+from auv_attitude.apps.runner import config_file, node_command, ProcessGroup
 from auv_attitude.ros.probe import Endpoint, GraphProbe
-from auv_attitude.runner import config_file, node_command, ProcessGroup
 from geometry_msgs.msg import PoseStamped
 import pytest
 import yaml

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The pipeline's start-up by the graph: the probe sees endpoints by node, the wait names the missing.
@@ -23,10 +12,10 @@ from pathlib import Path
 import sys
 import time
 
-from auv_attitude import pipeline
+from auv_attitude.apps import pipeline
+from auv_attitude.apps.runner import ProcessGroup
 from auv_attitude.ros import graph
 from auv_attitude.ros.probe import Endpoint, GraphProbe
-from auv_attitude.runner import ProcessGroup
 import pytest
 import rclpy
 from std_msgs.msg import Header

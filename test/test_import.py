@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 ``auv-attitude import``: BROAD-shaped HDF5 and CSV files made here, round trip and bad files.
@@ -21,7 +10,9 @@ set.  The bag is read back with rclpy: every field must equal the file's value b
 
 from pathlib import Path
 
-from auv_attitude import bags, cli, imu_log
+from auv_attitude import bags
+from auv_attitude.apps import imu_log
+from auv_attitude.cli import command as cli
 from auv_attitude.ros import convert, graph
 from geometry_msgs.msg import PoseStamped
 import h5py

@@ -1,18 +1,7 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
-"""Tests of the IMU error model (auv_attitude.core.imu_model)."""
+"""Tests of the IMU error model (auv_attitude.core.simulation.imu_model)."""
 
 from __future__ import annotations
 
@@ -21,11 +10,12 @@ import hashlib
 import math
 from pathlib import Path
 
-from auv_attitude.core import frames, imu_model
-from auv_attitude.core.imu_model import (
+from auv_attitude.core import frames
+from auv_attitude.core.params import ConfigError, describe, load_parameter_file
+from auv_attitude.core.simulation import imu_model
+from auv_attitude.core.simulation.imu_model import (
     draw_errors, ImuErrors, ImuSpec, lever_arm_specific_force, load_imu_spec, measure,
     measure_counted, noise_covariance, noise_sigma, random_walk, spec_si, white_noise_sigma)
-from auv_attitude.core.params import ConfigError, describe, load_parameter_file
 import numpy as np
 import pytest
 

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Prove the installed layout the way ``ros2 run auv_attitude <exe>`` finds it.
@@ -65,8 +54,8 @@ def test_colcon_identifies_an_ament_python_package():
 def test_ament_index_and_lib_layout(workspace):
     result = _bash(workspace, """
         python3 - <<'PY'
-        import os
         from ament_index_python.packages import get_package_prefix, get_package_share_directory
+        import os
         prefix = get_package_prefix('auv_attitude')
         for exe in ('launch_sim', 'attitude_estimator', 'attitude_evaluator', 'bag_recorder',
                     'bag_player', 'auv-attitude'):

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 In-process tests of the ``launch_sim`` node.
@@ -22,7 +11,7 @@ ends; the probe checks counts, stamps, frames, units and covariances.
 from pathlib import Path
 import time
 
-from auv_attitude.core import imu_model
+from auv_attitude.core.simulation import imu_model
 from auv_attitude.nodes.launch_sim import LaunchSim
 from auv_attitude.ros import convert, graph
 from geometry_msgs.msg import PoseStamped
@@ -237,8 +226,8 @@ class _FullWriter:
 
 def test_a_full_writer_history_is_waited_for_counted_and_bounded(monkeypatch):
     """Check PacedPublisher.send: back-pressure retried and counted; other errors propagate."""
-    from types import SimpleNamespace
     from auv_attitude.ros import pacing
+    from types import SimpleNamespace
     node = SimpleNamespace(stalls=0)
     writer = _FullWriter(full=3)
     pacing.PacedPublisher.send(node, writer, 'sample')

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The package's layers, checked on its source: who may import whom, and where graph names live.
@@ -21,6 +10,9 @@ imports resolved to module names, and the rules of the layout checked:
 1. no import cycle inside the package;
 2. ``auv_attitude.core`` imports neither rclpy, a ROS message package nor rosbags;
 3. no module outside ``auv_attitude.nodes`` imports a node module;
+5. the layers, in the README's order: a module imports only modules of its own layer or of the
+   layers before it (:data:`LAYERS`), and inside the core the shared modules (frames, params)
+   come before estimation and simulation, which never import each other, and analysis last;
 4. each topic name of :mod:`auv_attitude.ros.graph` and the end-marker format appear as a string
    literal in exactly one module: the graph's.  A literal counts when it is code, a string
    without whitespace (a name, a remap ``'imu/data_raw:=...'``, a ``'<topic>=<n>'`` entry, a
@@ -39,6 +31,15 @@ PACKAGE = Path(__file__).resolve().parents[1] / 'auv_attitude'
 ROS_PACKAGES = ('rclpy', 'rosbags', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs',
                 'std_srvs', 'sensor_msgs', 'geometry_msgs', 'nav_msgs', 'diagnostic_msgs',
                 'rosgraph_msgs', 'ament_index_python')
+
+
+#: The layers in order (the README's table): each may import only itself and those before it.
+LAYERS = ('auv_attitude.core', 'auv_attitude.report', 'auv_attitude.bags', 'auv_attitude.ros',
+          'auv_attitude.nodes', 'auv_attitude.apps', 'auv_attitude.cli', 'auv_attitude.bench')
+#: Inside the core: rank of each part (a part imports only parts of a lower or equal rank, and
+#: the two parts of rank 1 never import each other).
+CORE_PARTS = {'frames': 0, 'params': 0, 'estimation': 1, 'simulation': 1, 'analysis': 2,
+              '__main__': 3}
 
 
 def _module_name(path: Path) -> str:
@@ -142,6 +143,75 @@ def test_only_nodes_import_node_modules():
            for name, deps in _internal_graph().items()
            if not name.startswith('auv_attitude.nodes')}
     assert not {k: v for k, v in bad.items() if v}
+
+
+def _layer(module: str) -> int:
+    """Return the index of a module's layer in :data:`LAYERS` (-1: the package's own root)."""
+    for i, layer in enumerate(LAYERS):
+        if module == layer or module.startswith(layer + '.'):
+            return i
+    assert module == 'auv_attitude', f'{module} is in no layer of the README'
+    return -1
+
+
+def _layer_violations(edges: dict) -> list:
+    """Return (importer, imported) pairs that import a later layer."""
+    return sorted((a, b) for a, deps in edges.items() for b in deps if _layer(b) > _layer(a))
+
+
+def _core_part(module: str) -> str | None:
+    parts = module.split('.')
+    return parts[2] if len(parts) > 2 and parts[1] == 'core' else None
+
+
+def _core_violations(edges: dict) -> list:
+    """Return core imports against :data:`CORE_PARTS`."""
+    bad = []
+    for a, deps in edges.items():
+        pa = _core_part(a)
+        if pa is None:
+            continue
+        for b in deps:
+            pb = _core_part(b)
+            if pb is None or pb == pa:
+                continue
+            if CORE_PARTS[pb] >= CORE_PARTS[pa]:  # a later part, or a sibling
+                bad.append((a, b))
+    return sorted(bad)
+
+
+def test_every_module_is_in_a_layer_and_the_layers_are_folders():
+    """Check that the package root holds no loose module and every core part is known."""
+    loose = sorted(m for m in MODULES if m.count('.') == 1 and not any(
+        m == layer for layer in LAYERS))
+    assert loose == [], loose
+    for m in MODULES:
+        _layer(m)
+        part = _core_part(m)
+        assert part is None or part in CORE_PARTS, m
+
+
+def test_each_layer_imports_only_itself_and_the_layers_before_it():
+    """Check rule 5 on the package: no import runs to a later layer."""
+    assert _layer_violations(_internal_graph()) == []
+
+
+def test_the_core_parts_keep_their_order():
+    """Check rule 5 inside the core: shared < estimation, simulation (apart) < analysis."""
+    assert _core_violations(_internal_graph()) == []
+
+
+def test_the_layer_rules_see_a_violation():
+    """Check the rule checkers on made-up edges, so they cannot pass by seeing nothing."""
+    assert _layer_violations({'auv_attitude.nodes.x': {'auv_attitude.apps.y'}}) == [
+        ('auv_attitude.nodes.x', 'auv_attitude.apps.y')]
+    assert _layer_violations({'auv_attitude.apps.y': {'auv_attitude.nodes.x'}}) == []
+    assert _core_violations({'auv_attitude.core.estimation.a': {
+        'auv_attitude.core.simulation.b', 'auv_attitude.core.frames'}}) == [
+        ('auv_attitude.core.estimation.a', 'auv_attitude.core.simulation.b')]
+    assert _core_violations({'auv_attitude.core.frames': {'auv_attitude.core.analysis.m'}})
+    assert _core_violations({'auv_attitude.core.analysis.m': {
+        'auv_attitude.core.estimation.a', 'auv_attitude.core.simulation.b'}}) == []
 
 
 def _literals(tree: ast.AST) -> list:

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """Tests of the Monte Carlo and its report: metric, JSON and NPZ outputs, determinism, CLI."""
 
@@ -22,13 +11,15 @@ from pathlib import Path
 import subprocess
 import sys
 
-from auv_attitude import cli, montecarlo_report
-from auv_attitude.core import estimators as est
-from auv_attitude.core import frames, metrics, montecarlo
-from auv_attitude.core.dataset import LaunchConfig
+from auv_attitude.apps.runner import config_file
+from auv_attitude.cli import command as cli
+from auv_attitude.core import frames
+from auv_attitude.core.analysis import metrics, montecarlo
+from auv_attitude.core.estimation import estimators as est
 from auv_attitude.core.params import load_parameter_file
+from auv_attitude.core.simulation.dataset import LaunchConfig
+from auv_attitude.report import montecarlo_report
 from auv_attitude.ros.node_params import estimator_file_params
-from auv_attitude.runner import config_file
 import numpy as np
 import pytest
 
@@ -413,14 +404,14 @@ def test_cli_noise_reading_both(tmp_path: Path, capsys: pytest.CaptureFixture) -
 
 def test_core_montecarlo_imports_no_report_module() -> None:
     """Check: the numerics import neither report module, and both reports share one Table 2."""
-    code = ('import sys; import auv_attitude.core.montecarlo; '
+    code = ('import sys; import auv_attitude.core.analysis.montecarlo; '
             'print(sorted(m for m in sys.modules if m.startswith("auv_attitude") '
             'and not m.startswith("auv_attitude.core")))')
     out = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True,
                          text=True).stdout
     assert out.strip() == "['auv_attitude']"
-    from auv_attitude import report
-    from auv_attitude.core import paper
+    from auv_attitude.core.analysis import paper
+    from auv_attitude.report import evaluation_report as report
     assert report.PAPER_TABLE2 is paper.PAPER_TABLE2 is montecarlo_report.PAPER_TABLE2
-    assert montecarlo_report.to_json_dict.__module__ == 'auv_attitude.montecarlo_report'
+    assert montecarlo_report.to_json_dict.__module__ == 'auv_attitude.report.montecarlo_report'
     assert not hasattr(montecarlo, 'format_table') and not hasattr(montecarlo, 'PAPER_TABLE2')

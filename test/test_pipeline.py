@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 End-to-end tests of ``auv-attitude run``: the real processes, the real bag, the real report.
@@ -107,7 +96,7 @@ def test_pipeline_bag_is_complete_and_holds_every_topic(pipeline_run):
 
 def test_estimates_missing_from_the_bag_are_reported():
     """Check the pipeline's check of the estimator outputs against the evaluator's count."""
-    from auv_attitude.pipeline import unrecorded_estimates
+    from auv_attitude.apps.pipeline import unrecorded_estimates
     report = {'weighted': {'received': 301}, 'gyro': {'received': 301}}
     bag = {'/weighted/imu/data': 301, '/weighted/attitude/weights': 301,
            '/gyro/imu/data': 301, '/gyro/attitude/weights': 301}
@@ -123,7 +112,7 @@ def test_estimates_missing_from_the_bag_are_reported():
 
 def test_pipeline_estimates_equal_an_offline_replay_of_its_bag(pipeline_run, tmp_path):
     """Check that the live estimator and the offline replay give identical estimates."""
-    from auv_attitude.replay import load_recording
+    from auv_attitude.apps.replay import load_recording
     run_dir, _ = pipeline_run
     out = tmp_path / 'offline'
     result = cli('replay', run_dir / 'bag', '--method', 'weighted', '--namespace', 'weighted',

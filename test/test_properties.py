@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Property-based tests (hypothesis): hostile input never breaks the estimator or the node.
@@ -19,10 +8,11 @@ The samples mix realistic IMU readings (gravity in some tilt plus noise) with hu
 NaN, infinite and zero values, on stamps that step regularly, repeat, jump a little or a lot
 backwards and leap up to 1e18 ns forwards.  Whatever comes in:
 
-* :class:`auv_attitude.core.stream.StreamEstimator` never raises; every estimate is a finite
+* :class:`auv_attitude.core.estimation.stream.StreamEstimator` never raises; every estimate is a
+finite
   unit quaternion with finite Euler angles and weights, or the explicit "no estimate"
   (identity, ``valid`` False); each sample is classified exactly as the rule table of
-  :mod:`auv_attitude.core.input_guard` says (an independent oracle here), so
+  :mod:`auv_attitude.core.estimation.input_guard` says (an independent oracle here), so
   ``accepted + nonfinite + gyro_over_range + accel_over_range + zero_norm + duplicate +
   backwards`` is the number of samples fed; resets are counted within ``accepted``, and
   ``resets + bridged == restart + gap`` (each gap is bridged or resets; the stream's
@@ -43,10 +33,10 @@ from pathlib import Path
 import sys
 import types
 
-from auv_attitude.core import estimators
-from auv_attitude.core import stream as stream_mod
-from auv_attitude.core.input_guard import COUNTERS, GuardParams, SensorRange
-from auv_attitude.core.stream import StreamEstimator
+from auv_attitude.core.estimation import estimators
+from auv_attitude.core.estimation import stream as stream_mod
+from auv_attitude.core.estimation.input_guard import COUNTERS, GuardParams, SensorRange
+from auv_attitude.core.estimation.stream import StreamEstimator
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.ros import convert
 from builtin_interfaces.msg import Time

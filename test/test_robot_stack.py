@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The estimator on a robot stack (issue 13).
@@ -33,10 +22,11 @@ import sys
 import time
 
 from auv_attitude import bags
-from auv_attitude.core import estimators, frames as fr
-from auv_attitude.core.input_guard import GuardParams
+from auv_attitude.core import frames as fr
+from auv_attitude.core.estimation import estimators
+from auv_attitude.core.estimation.input_guard import GuardParams
+from auv_attitude.core.estimation.topic_status import ERROR, OK, TopicStatus, WARN
 from auv_attitude.core.params import ConfigError, load_parameter_file
-from auv_attitude.core.topic_status import ERROR, OK, TopicStatus, WARN
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.boundary import EstimatorBoundary
@@ -343,9 +333,9 @@ def test_the_replayed_bag_carries_tf(replayed):
 
 def test_evo_and_the_mcap_reader_give_the_reports_rotation_rmse(replayed, tmp_path):
     """evo_ape's rotation-angle RMSE of the replayed bag equals our report's, and mcap's."""
+    from geometry_msgs.msg import PoseStamped
     from mcap.reader import make_reader
     from rclpy.serialization import deserialize_message
-    from geometry_msgs.msg import PoseStamped
     report = json.loads((replayed / 'report' / 'report.json').read_text())
     ours = report['evaluations'][0]['table']['rotation']['rms']
     evo = Path(sys.executable).with_name('evo_ape')

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Tests of ``auv-attitude sweep``: axes and cells, keys, crossings, the cache, Dask, refusals.
@@ -27,10 +16,13 @@ from pathlib import Path
 import subprocess
 import sys
 
-from auv_attitude import __version__, cli, sweep_runner
-from auv_attitude.core import estimators, sweep
+from auv_attitude import __version__
+from auv_attitude.apps import sweep_runner
+from auv_attitude.apps.runner import config_file
+from auv_attitude.cli import command as cli
+from auv_attitude.core.analysis import sweep
+from auv_attitude.core.estimation import estimators
 from auv_attitude.core.params import ConfigError, load_parameter_file
-from auv_attitude.runner import config_file
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Tests of the 6-DOF launch simulation: the paper's Figs. 2-4 story and physics sanity checks.
@@ -24,8 +13,9 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from auv_attitude.core import frames, vehicle
+from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError, load_parameter_file
+from auv_attitude.core.simulation import vehicle
 import numpy as np
 import pytest
 

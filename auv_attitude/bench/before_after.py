@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Before/after timings of two source trees, alternated in one run (the figures of issue 10).
@@ -65,10 +54,10 @@ def _env(tree: Path) -> dict:
 def _stream_worker(samples: int, blocks: int) -> dict:
     """Time StreamEstimator.process in this process (the tree is on PYTHONPATH)."""
     t0 = time.perf_counter()
+    from auv_attitude.core.estimation.estimators import EstimatorParams
+    from auv_attitude.core.estimation.input_guard import GuardParams
+    from auv_attitude.core.estimation.stream import StreamEstimator
     import numpy as np
-    from auv_attitude.core.estimators import EstimatorParams
-    from auv_attitude.core.input_guard import GuardParams
-    from auv_attitude.core.stream import StreamEstimator
     t_import = time.perf_counter() - t0
     rng = np.random.default_rng(0)
     n = samples + 1000

@@ -1,21 +1,10 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Node benchmarks: throughput, latency, CPU per message and memory, against a bare relay.
 
-Each case runs three processes (:class:`auv_attitude.runner.ProcessGroup`), in a namespace of
+Each case runs three processes (:class:`auv_attitude.apps.runner.ProcessGroup`), in a namespace of
 their own so other ROS processes on the machine cannot cross the streams:
 
 * a paced **publisher** (``python -m auv_attitude.bench.bench_nodes publisher``) that sends
@@ -79,11 +68,11 @@ import sys
 import tempfile
 import time
 
-from auv_attitude.core.estimators import METHODS, STANDARD_GRAVITY as G
+from auv_attitude.apps.runner import config_file, node_command, ProcessGroup
+from auv_attitude.core.estimation.estimators import METHODS, STANDARD_GRAVITY as G
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.node_params import INPUT_MODES
 from auv_attitude.ros.qos import latched_qos
-from auv_attitude.runner import config_file, node_command, ProcessGroup
 import numpy as np
 
 RELAY = 'relay'

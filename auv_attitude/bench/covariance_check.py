@@ -1,26 +1,18 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 Check the reported orientation covariance against the actual errors of a Monte Carlo.
 
 K simulated launches (the sensor of ``config/launch_sim.yaml``, Table 1's random noise read per
-sample, per run or both) go through :class:`auv_attitude.core.stream.StreamEstimator` sample by
+sample, per run or both) go through :class:`auv_attitude.core.estimation.stream.StreamEstimator`
+sample by
 sample, as the node runs them, for each method; each sample's
-:meth:`~auv_attitude.core.stream.StreamEstimator.orientation_covariance` (world ENU) is turned
+:meth:`~auv_attitude.core.estimation.stream.StreamEstimator.orientation_covariance` (world ENU) is
+turned
 back into the paper's roll and pitch (world NED, ``J^-1 C cov C J^-T`` with the Euler
-Jacobian of the estimate) and compared per phase (:data:`auv_attitude.core.metrics.PHASES`)
+Jacobian of the estimate) and compared per phase
+(:data:`auv_attitude.core.analysis.metrics.PHASES`)
 with the actual wrapped error of the estimate:
 
 * ``err``: RMS of the actual roll (pitch) error, deg, over all runs and valid samples;
@@ -50,11 +42,13 @@ import dataclasses
 import sys
 import time
 
-from auv_attitude.core import attitude_covariance, dataset, estimators, frames, imu_model
-from auv_attitude.core import metrics, montecarlo
-from auv_attitude.core.input_guard import GuardParams
+from auv_attitude.core import frames
+from auv_attitude.core.analysis import metrics, montecarlo
+from auv_attitude.core.estimation import attitude_covariance, estimators
+from auv_attitude.core.estimation.input_guard import GuardParams
+from auv_attitude.core.estimation.stream import StreamEstimator
 from auv_attitude.core.params import load_parameter_file
-from auv_attitude.core.stream import StreamEstimator
+from auv_attitude.core.simulation import dataset, imu_model
 from auv_attitude.ros.node_params import estimator_file_params
 import numpy as np
 
@@ -221,8 +215,8 @@ def run(launch_config: dataset.LaunchConfig, params: estimators.EstimatorParams,
 
 def main(argv: list[str] | None = None) -> int:
     """Run the check and print (and optionally write) the table."""
-    from auv_attitude.outputs import check_output, input_paths, OutputError
-    from auv_attitude.runner import config_file
+    from auv_attitude.apps.outputs import check_output, input_paths, OutputError
+    from auv_attitude.apps.runner import config_file
     ap = argparse.ArgumentParser(prog='python -m auv_attitude.bench.covariance_check',
                                  description=__doc__.split('\n\n')[0].strip())
     ap.add_argument('--runs', type=int, default=100, help='launches per reading (default 100)')

@@ -1,22 +1,12 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The ``attitude_estimator`` node: launch-phase attitude from a raw IMU topic.
 
 Subscribes ``imu/data_raw`` (sensor_msgs/Imu, FLU, REP 145) and runs one estimator of
-:mod:`auv_attitude.core.estimators` (parameter ``method``) sample by sample, with dt from the
+:mod:`auv_attitude.core.estimation.estimators` (parameter ``method``) sample by sample, with dt
+from the
 header stamps (or ``constant_dt``), through :class:`auv_attitude.ros.boundary.EstimatorBoundary`
 (the offline replay runs the same): the IMU turned into the body frame (``mount_rpy_deg``),
 the start-up yaw (``start_yaw``), the outputs in ``world_frame``.  Publishes, with the input's
@@ -26,9 +16,10 @@ stamp, what :mod:`auv_attitude.ros.estimates` builds: ``imu/data``, ``attitude/r
 
 ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) carries two statuses named by the node's
 fully qualified name: ``attitude estimator``, the counters of accepted and rejected samples
-(see :mod:`auv_attitude.core.input_guard`), resets, the samples ``missing`` from the stamps
+(see :mod:`auv_attitude.core.estimation.input_guard`), resets, the samples ``missing`` from the
+stamps
 against the ``expected_rate``, method and state; and ``<input topic> topic status``, the
-input rate and stamp-delay checks of :mod:`auv_attitude.core.topic_status`
+input rate and stamp-delay checks of :mod:`auv_attitude.core.estimation.topic_status`
 (``node.rate_tolerance``, ``node.min_stamp_delay``, ``node.max_stamp_delay``).  The counters
 are logged once more when the node ends.
 
@@ -37,7 +28,8 @@ beyond the sensor's full scale (``imu.gyro_range``, ``imu.accel_range``), zero-n
 and slightly backwards samples, resets on a restarted stream (large backwards jump: the
 launcher attitude again), and on a long gap either goes on (bridged: the sensor is at rest
 after it and agrees with the estimate) or re-initialises from a stable accelerometer window
-(the attitude moved unobserved; see :mod:`auv_attitude.core.stream`); every case is counted
+(the attitude moved unobserved; see :mod:`auv_attitude.core.estimation.stream`); every case is
+counted
 and warned about (throttled).  Every parameter override must name a declared parameter
 (:func:`auv_attitude.ros.declare.refuse_undeclared`).
 
@@ -66,10 +58,10 @@ from __future__ import annotations
 import sys
 import threading
 
-from auv_attitude.core import estimators
-from auv_attitude.core.input_guard import GuardParams, SensorRange
+from auv_attitude.core.estimation import estimators
+from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
+from auv_attitude.core.estimation.topic_status import TopicStatus
 from auv_attitude.core.params import ConfigError, from_mapping
-from auv_attitude.core.topic_status import TopicStatus
 from auv_attitude.ros import graph
 from auv_attitude.ros.boundary import EstimatorBoundary
 from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_undeclared

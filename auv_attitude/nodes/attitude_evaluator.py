@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The ``attitude_evaluator`` node: scores attitude estimates against the ground truth.
@@ -28,7 +17,7 @@ Subscribes (relative names, so a namespace or a remap moves them):
 
 Estimates are matched to the truth on ``header.stamp`` (never on arrival time), exactly or,
 with ``match_tolerance`` > 0, by interpolating between the two truth samples around the stamp,
-and scored by :mod:`auv_attitude.core.evaluation` (the paper's roll phi and pitch theta,
+and scored by :mod:`auv_attitude.core.analysis.evaluation` (the paper's roll phi and pitch theta,
 wrapped errors, tilt error, RMS overall and per phase: the Monte Carlo's metric code).
 
 Publishes, every ``rms_period`` seconds (steady clock, so it runs on with a stopped sim clock):
@@ -43,7 +32,8 @@ once the report exists it is rewritten with the current late counts).
 
 End of run: on the end marker the node waits until every stream has its N messages, or until
 ``drain_timeout`` seconds pass with nothing new, then writes the report to ``report_dir``
-(``report.json``, ``report.md``, PNGs; see :mod:`auv_attitude.report`) and logs the table.  A
+(``report.json``, ``report.md``, PNGs; see :mod:`auv_attitude.report.evaluation_report`) and logs
+the table.  A
 report is also written on the service call and on shutdown (Ctrl-C included) if none was.
 Messages that arrive after the report are counted as ``late`` (a warning), not scored; at
 shutdown the report is rewritten so the late count is in it.  Lost, unmatched and late
@@ -68,9 +58,9 @@ import re
 import sys
 import time
 
-from auv_attitude import report
-from auv_attitude.core import evaluation
+from auv_attitude.core.analysis import evaluation
 from auv_attitude.core.params import ConfigError, from_mapping
+from auv_attitude.report import evaluation_report as report
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_undeclared
 from auv_attitude.ros.entry import run_node
@@ -373,7 +363,7 @@ class AttitudeEvaluator(NamedRefusals, Node):
         """
         Score every stream on what has arrived (the core's evaluate).
 
-        :return: one :class:`auv_attitude.core.evaluation.Evaluation` per stream.
+        :return: one :class:`auv_attitude.core.analysis.evaluation.Evaluation` per stream.
         """
         t_truth = np.asarray(self.truth_t, dtype=np.int64)
         q_truth = np.asarray(self.truth_q, dtype=float).reshape(-1, 4)

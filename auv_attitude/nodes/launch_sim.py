@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The ``launch_sim`` node: a simulated tube launch publishing error-modelled IMU data.
@@ -45,9 +34,10 @@ from __future__ import annotations
 import sys
 import time
 
-from auv_attitude.core import frames, imu_model, vehicle
-from auv_attitude.core.dataset import LaunchConfig, make_launch_data
+from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError, from_mapping
+from auv_attitude.core.simulation import imu_model, vehicle
+from auv_attitude.core.simulation.dataset import LaunchConfig, make_launch_data
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.declare import declare_dataclass, refuse_undeclared
 from auv_attitude.ros.entry import run_node

@@ -1,31 +1,20 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 What ``attitude_estimator`` does with one input message, without the rclpy node around it.
 
 The live node (:mod:`auv_attitude.nodes.attitude_estimator`) and the offline replay
-(:mod:`auv_attitude.replay`) both run an :class:`EstimatorBoundary`, so a message gives the
+(:mod:`auv_attitude.apps.replay`) both run an :class:`EstimatorBoundary`, so a message gives the
 same estimate and the same output messages on either path:
 
 1. :func:`auv_attitude.ros.estimates.body_sample` reads the message and turns it into the
    body frame (``mount_rpy_deg``);
-2. :class:`auv_attitude.core.stream.StreamEstimator` checks, counts and estimates (with
+2. :class:`auv_attitude.core.estimation.stream.StreamEstimator` checks, counts and estimates (with
    ``constant_dt`` when set);
 3. :func:`auv_attitude.ros.estimates.estimate_messages` builds the outputs in
    ``world_frame``, with the orientation covariance of the estimator's state
-   (:meth:`auv_attitude.core.stream.StreamEstimator.orientation_covariance`).
+   (:meth:`auv_attitude.core.estimation.stream.StreamEstimator.orientation_covariance`).
 
 The start-up yaw (``start_yaw``): ``zero`` starts the published yaw at 0 in ``world_frame``,
 as imu_tools does without a magnetometer (ENU: facing east); ``init_yaw_deg`` starts at the
@@ -39,9 +28,10 @@ from __future__ import annotations
 
 import dataclasses
 
-from auv_attitude.core import estimators, frames as fr
-from auv_attitude.core.input_guard import GuardParams, SensorRange
-from auv_attitude.core.stream import StreamEstimator, StreamResult
+from auv_attitude.core import frames as fr
+from auv_attitude.core.estimation import estimators
+from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
+from auv_attitude.core.estimation.stream import StreamEstimator, StreamResult
 from auv_attitude.ros import estimates
 from auv_attitude.ros.node_params import FrameParams
 

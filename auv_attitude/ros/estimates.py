@@ -1,21 +1,10 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The output messages of one estimate: what ``attitude_estimator`` publishes for each sample.
 
-The live node and the offline replay (:mod:`auv_attitude.replay`) build them here, so both
+The live node and the offline replay (:mod:`auv_attitude.apps.replay`) build them here, so both
 give the same messages for the same sample.  Topics and their content
 (:data:`auv_attitude.ros.graph.ESTIMATOR_OUTPUTS`, with the input's stamp; "the outputs'
 frame" is ``base_frame``, or the input's ``frame_id`` when that is ''):
@@ -67,7 +56,7 @@ GYRO_BIAS = graph.ESTIMATE_GYRO_BIAS.name
 TF = graph.TF.name
 #: Every key :func:`estimate_messages` may return.
 ALL_OUTPUTS = graph.ESTIMATOR_OUTPUT_NAMES | {TF}
-#: The methods whose state holds a gyro-bias estimate (core/kernel.py's ``bias`` slot).
+#: The methods whose state holds a gyro-bias estimate (core/estimation/kernel.py's ``bias`` slot).
 BIAS_METHODS = ('improved',)
 #: The input covariances that ``imu/data`` passes on (as unknown when one is not finite).
 PASSED_COVARIANCES = ('angular_velocity_covariance', 'linear_acceleration_covariance')
@@ -141,7 +130,7 @@ def orientation_covariance(res, out: OutputFrames, covariance) -> np.ndarray:
     """
     Return the ``orientation_covariance`` of an estimate (9,), row-major, rad^2.
 
-    :param res: the :class:`auv_attitude.core.stream.StreamResult` of the sample.
+    :param res: the :class:`auv_attitude.core.estimation.stream.StreamResult` of the sample.
     :param out: the node's :class:`OutputFrames`.
     :param covariance: (9,) the estimator's covariance about the ENU axes (used when
         ``orientation_stddev`` is 0).
@@ -177,7 +166,7 @@ def estimate_values(res, out: OutputFrames, covariance, topics, covariances,
     """
     Return what goes into each output of one estimate, as plain values.
 
-    :param res: the :class:`auv_attitude.core.stream.StreamResult` of the sample.
+    :param res: the :class:`auv_attitude.core.estimation.stream.StreamResult` of the sample.
     :param out: the node's :class:`OutputFrames`.
     :param covariance: (9,) the estimator's orientation covariance (ENU), or None when not
         valid.
@@ -218,7 +207,7 @@ def estimate_messages(msg: Imu, res, out: OutputFrames, covariance=None,
 
     :param msg: the input sensor_msgs/Imu, as :func:`body_sample` left it; it becomes
         ``imu/data`` (modified in place).
-    :param res: the :class:`auv_attitude.core.stream.StreamResult` of the sample.
+    :param res: the :class:`auv_attitude.core.estimation.stream.StreamResult` of the sample.
     :param out: the node's :class:`OutputFrames`.
     :param covariance: (9,) row-major orientation covariance of the estimate about the ENU
         axes (rad^2), used when ``orientation_stddev`` is 0.

@@ -1,16 +1,5 @@
 # Copyright 2026 The auv_attitude authors
-#
-# Licensed under the Apache License, Version 2.0 (the "License");
-# you may not use this file except in compliance with the License.
-# You may obtain a copy of the License at
-#
-#     http://www.apache.org/licenses/LICENSE-2.0
-#
-# Unless required by applicable law or agreed to in writing, software
-# distributed under the License is distributed on an "AS IS" BASIS,
-# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
-# See the License for the specific language governing permissions and
-# limitations under the License.
+# SPDX-License-Identifier: Apache-2.0
 
 """
 The parameters of every node, as the core's configuration dataclasses (no rclpy here).
@@ -309,9 +298,10 @@ def estimator_file_params(flat: dict):
 
     :param flat: the file's flat parameters (dotted names, node.* and the rest, are left to
         their own loaders).
-    :return: (:class:`auv_attitude.core.estimators.EstimatorParams`, :class:`FrameParams`).
+    :return: (:class:`auv_attitude.core.estimation.estimators.EstimatorParams`,
+    :class:`FrameParams`).
     :raises ConfigError: naming the offending parameter.
     """
-    from auv_attitude.core.estimators import load_estimator_params
+    from auv_attitude.core.estimation.estimators import load_estimator_params
     rest, frames = split_frames(flat)
     return load_estimator_params(rest), from_mapping(FrameParams, frames)

@@ -1,0 +1,432 @@
+# Copyright 2026 The auv_attitude authors
+# SPDX-License-Identifier: Apache-2.0
+
+"""
+``auv-attitude realdata``: every method scored on real recordings the BROAD way, beside peers.
+
+For each recording (a BROAD HDF5 trial, a CSV or a bag made by ``auv-attitude import``; see
+:mod:`auv_attitude.apps.imu_log`) every method of
+:data:`auv_attitude.core.estimation.estimators.METHODS` runs
+through :class:`auv_attitude.core.estimation.stream.StreamEstimator`, one sample at a time, as
+``auv-attitude replay`` runs it (the shipped ``attitude_estimator.yaml`` plus the overrides given),
+twice:
+
+* ``accel_window``: ``init_mode=accel_window``, the documented way to replay a recording that
+  starts at rest;
+* ``true start``: ``init_mode=launcher`` with the launcher attitude set to the truth of the first
+  sample that has one (the most favourable start the package offers).
+
+Beside them, public filters that start on their own from the first samples, when installed
+(optional dependencies; a missing one is named and skipped): VQF (``vqf``, online 6D with its
+defaults, and its offline variant), Madgwick (``ahrs``, gain 0.033) and Mahony (``ahrs``,
+defaults), and x-io Fusion (``imufusion``, with its gyroscope offset correction).  All estimates
+are sensor -> a z-up world frame; BROAD's inclination error is blind to heading, so each filter's
+own heading reference does not matter.  Scores:
+:func:`auv_attitude.core.analysis.broad_metrics.score`
+(inclination RMSE over the movement samples, heading RMSE beside it).
+
+Output in ``--out``: ``results.json`` (every score and count), ``results.md`` (the tables) and
+``<trial>_inclination.png`` (a bar chart per trial).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import importlib
+import json
+import math
+from pathlib import Path
+import subprocess
+from typing import Callable
+
+from auv_attitude.apps.imu_log import ImuLog, read_log
+from auv_attitude.core.analysis import broad_metrics
+from auv_attitude.core.estimation import estimators
+from auv_attitude.core.estimation.input_guard import GuardParams
+from auv_attitude.core.estimation.stream import StreamEstimator
+from auv_attitude.core.params import from_mapping, load_parameter_file
+import numpy as np
+
+#: The two starts of the package's methods.
+MODE_ACCEL_WINDOW = 'accel_window'
+MODE_TRUE_START = 'true start'
+MODES = (MODE_ACCEL_WINDOW, MODE_TRUE_START)
+
+#: Extra rows: (method, start, overrides, label).  ``trapezoid`` reads each gyro sample as the
+#: rate at its instant (the mean of two samples over the interval), the shipped ``hold`` as
+#: the mean over the interval that ends at it, which is what a MEMS gyro delivers.
+EXTRA_ROWS = (('improved', MODE_ACCEL_WINDOW, {'rate_interpolation': 'trapezoid'},
+               'improved (accel_window, rate_interpolation trapezoid)'),)
+#: Madgwick's gain in the comparison (BROAD's README figures use it).
+MADGWICK_GAIN = 0.033
+#: Fusion settings: the values of x-io's advanced example (gain 0.5, acceleration rejection
+#: 10 deg, rejection timeout 5 s, given to imufusion in samples), a gyroscope range of
+#: 2000 deg/s.
+FUSION_GAIN = 0.5
+FUSION_ACCEL_REJECTION_DEG = 10.0
+FUSION_REJECTION_TIMEOUT_S = 5.0
+FUSION_GYRO_RANGE_DPS = 2000.0
+STANDARD_GRAVITY = 9.80665
+
+
+@dataclasses.dataclass(frozen=True)
+class Peer:
+    """A public filter: its label, the module it needs and a function log -> q (N, 4) xyzw."""
+
+    label: str
+    module: str
+    run: Callable[[ImuLog], np.ndarray]
+
+
+def _rate(log: ImuLog) -> float:
+    if log.rate_hz:
+        return float(log.rate_hz)
+    return 1e9 / float(np.median(np.diff(log.t_ns)))
+
+
+def _xyzw(q_wxyz: np.ndarray) -> np.ndarray:
+    q = np.asarray(q_wxyz, dtype=float)
+    return np.ascontiguousarray(q[:, [1, 2, 3, 0]])
+
+
+def _vqf_online(log: ImuLog) -> np.ndarray:
+    import vqf
+    f = vqf.VQF(1.0 / _rate(log))
+    out = f.updateBatch(np.ascontiguousarray(log.omega_flu), np.ascontiguousarray(log.f_flu))
+    return _xyzw(out['quat6D'])
+
+
+def _vqf_offline(log: ImuLog) -> np.ndarray:
+    import vqf
+    out = vqf.offlineVQF(np.ascontiguousarray(log.omega_flu), np.ascontiguousarray(log.f_flu),
+                         None, 1.0 / _rate(log))
+    return _xyzw(out['quat6D'])
+
+
+def _madgwick(log: ImuLog) -> np.ndarray:
+    from ahrs.filters import Madgwick
+    f = Madgwick(gyr=log.omega_flu, acc=log.f_flu, frequency=_rate(log), gain=MADGWICK_GAIN)
+    return _xyzw(f.Q)
+
+
+def _mahony(log: ImuLog) -> np.ndarray:
+    from ahrs.filters import Mahony
+    f = Mahony(gyr=log.omega_flu, acc=log.f_flu, frequency=_rate(log))
+    return _xyzw(f.Q)
+
+
+def _fusion(log: ImuLog) -> np.ndarray:
+    import imufusion
+    rate = _rate(log)
+    ahrs = imufusion.Ahrs()
+    ahrs.set_settings(imufusion.AhrsSettings(
+        sample_rate=rate, convention=imufusion.CONVENTION_ENU, gain=FUSION_GAIN,
+        gyroscope_range=FUSION_GYRO_RANGE_DPS,
+        acceleration_rejection=FUSION_ACCEL_REJECTION_DEG, magnetic_rejection=0.0,
+        rejection_timeout=round(FUSION_REJECTION_TIMEOUT_S * rate)))
+    bias = imufusion.Bias()
+    bias.set_settings(imufusion.BiasSettings(sample_rate=rate))
+    gyro_dps = np.degrees(log.omega_flu)
+    accel_g = log.f_flu / STANDARD_GRAVITY
+    q = np.empty((len(log), 4))
+    for k in range(len(log)):
+        ahrs.update_no_magnetometer(bias.update(gyro_dps[k]), accel_g[k])
+        q[k] = ahrs.get_quaternion()
+    return _xyzw(q)
+
+
+PEERS = (
+    Peer('VQF', 'vqf', _vqf_online),
+    Peer('VQF offline', 'vqf', _vqf_offline),
+    Peer(f'Madgwick (ahrs, gain {MADGWICK_GAIN:g})', 'ahrs', _madgwick),
+    Peer('Mahony (ahrs)', 'ahrs', _mahony),
+    Peer('Fusion (imufusion)', 'imufusion', _fusion),
+)
+
+
+def missing_peers() -> list[str]:
+    """Return the modules of :data:`PEERS` that cannot be imported."""
+    out = []
+    for module in sorted({p.module for p in PEERS}):
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            out.append(module)
+    return out
+
+
+def estimator_config(method: str, *, mode: str, log: ImuLog, overrides: dict | None = None,
+                     config: Path | None = None) -> tuple[estimators.EstimatorParams,
+                                                          GuardParams]:
+    """
+    Return the parameters ``replay`` would use for a method and start.
+
+    :param method: one of :data:`estimators.METHODS`.
+    :param mode: one of :data:`MODES`.
+    :param log: the recording (its first finite truth sets the ``true start``).
+    :param overrides: flat parameter overrides (as ``replay -p``), applied before the mode's.
+    :param config: attitude_estimator parameter file (default: the shipped one).
+    :return: (estimator parameters, input-guard parameters).
+    :raises ValueError: ``true start`` on a recording without truth.
+    """
+    from auv_attitude.apps.runner import config_file
+    flat = load_parameter_file(config or config_file('attitude_estimator.yaml'),
+                               'attitude_estimator')
+    flat.update(overrides or {})
+    flat['method'] = method
+    if mode == MODE_ACCEL_WINDOW:
+        flat['init_mode'] = 'accel_window'
+    elif mode == MODE_TRUE_START:
+        q = log.q_enu_flu
+        finite = np.flatnonzero(np.all(np.isfinite(q), axis=1)) if q is not None else []
+        if not len(finite):
+            raise ValueError(f'{log.source}: no truth, so no true start')
+        roll, pitch, yaw = broad_metrics.launcher_euler_deg(q[finite[0]])
+        flat.update({'init_mode': 'launcher', 'init_roll_deg': roll, 'init_pitch_deg': pitch,
+                     'init_yaw_deg': yaw})
+    else:
+        raise ValueError(f'mode {mode!r}: expected one of {", ".join(MODES)}')
+    from auv_attitude.ros.node_params import estimator_file_params
+    return (estimator_file_params(flat)[0], from_mapping(GuardParams, flat, prefix='input.'))
+
+
+def run_package(log: ImuLog, params: estimators.EstimatorParams,
+                guard: GuardParams) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Run one method over a recording sample by sample, as ``auv-attitude replay`` does.
+
+    :param log: the recording.
+    :param params: estimator parameters.
+    :param guard: input-check thresholds.
+    :return: (q_enu_flu (N, 4) xyzw, NaN where no estimate; valid (N,) bool).
+    """
+    stream = StreamEstimator(params, guard)
+    n = len(log)
+    q = np.full((n, 4), np.nan)
+    valid = np.zeros(n, dtype=bool)
+    t, f, w = log.t_ns.tolist(), log.f_flu, log.omega_flu
+    for k in range(n):
+        res = stream.process(t[k], f[k], w[k])
+        if res is not None and res.valid:
+            q[k] = res.q_enu_flu
+            valid[k] = True
+    return q, valid
+
+
+def trial_name(path) -> str:
+    """Return the name of a recording: its file or bag directory name without suffix."""
+    path = Path(path)
+    return path.stem if path.suffix.lower() in ('.hdf5', '.h5', '.csv', '.mcap', '.db3') else (
+        path.name)
+
+
+def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None = None,
+                    config: Path | None = None, peers: bool = True,
+                    progress: Callable[[str], None] | None = None) -> dict:
+    """
+    Score every method (both starts) and the installed peers on one recording.
+
+    :param path: BROAD HDF5, CSV or bag (see :func:`auv_attitude.apps.imu_log.read_log`).
+    :param methods: the package's methods to run.
+    :param overrides: estimator parameter overrides (flat names).
+    :param config: attitude_estimator parameter file.
+    :param peers: also run the public filters.
+    :param progress: called with a line of text per estimator.
+    :return: {'trial', 'source', 'info', 'samples', 'rate_hz', 'movement', 'truth_missing',
+        'scores': {label: broad_metrics.score(...)}}.
+    :raises auv_attitude.apps.imu_log.LogError: a bad recording.
+    :raises ValueError: a recording without truth or without a movement mask.
+    """
+    log = read_log(path)
+    if log.q_enu_flu is None:
+        raise ValueError(f'{path}: no truth quaternion: nothing to score against')
+    movement = log.movement if log.movement is not None else np.ones(len(log), dtype=bool)
+    say = progress or (lambda text: None)
+    rows = [(method, mode, {}, f'{method} ({mode})') for mode in MODES for method in methods]
+    rows += [row for row in EXTRA_ROWS if row[0] in methods]
+    scores = {}
+    for method, mode, extra, label in rows:
+        params, guard = estimator_config(method, mode=mode, log=log,
+                                         overrides={**extra, **(overrides or {})},
+                                         config=config)
+        q, valid = run_package(log, params, guard)
+        scores[label] = broad_metrics.score(q, log.q_enu_flu, movement, valid)
+        say(f'{trial_name(path)}: {label}: {_fmt(scores[label])}')
+    if peers:
+        gone = set(missing_peers())
+        for peer in PEERS:
+            if peer.module in gone:
+                continue
+            q = peer.run(log)
+            scores[peer.label] = broad_metrics.score(q, log.q_enu_flu, movement)
+            say(f'{trial_name(path)}: {peer.label}: {_fmt(scores[peer.label])}')
+    return {'trial': trial_name(path), 'source': str(path), 'info': log.info,
+            'samples': len(log), 'rate_hz': _rate(log),
+            'movement': int(movement.sum()), 'movement_mask': log.movement is not None,
+            'truth_missing': log.truth_missing, 'scores': scores}
+
+
+def _fmt(s: dict) -> str:
+    if not s['samples']:
+        return 'no estimate on the movement samples'
+    text = (f'inclination {s["inclination_rmse_deg"]:.2f} deg, heading '
+            f'{s["heading_rmse_deg"]:.2f} deg')
+    if s['missing']:
+        text += f' ({s["missing"]} of {s["movement"] - s["no_truth"]} samples without estimate)'
+    return text
+
+
+def _cell(s: dict, key: str) -> str:
+    if not s['samples']:
+        return 'n/a'
+    value = f'{s[key]:.2f}'
+    return value + '*' if s['missing'] else value
+
+
+def labels_of(results: list) -> list[str]:
+    """Return the estimator labels of a set of results, in first-seen order."""
+    seen = {}
+    for r in results:
+        for label in r['scores']:
+            seen.setdefault(label, None)
+    return list(seen)
+
+
+def mean_score(results: list, label: str, key: str) -> float:
+    """
+    Return the mean of one score over the trials (NaN if any trial lacks it).
+
+    :param results: as returned by :func:`score_recording`.
+    :param label: an estimator label.
+    :param key: e.g. ``'inclination_rmse_deg'``.
+    :return: the mean, deg.
+    """
+    values = [r['scores'].get(label, {}).get(key, math.nan) for r in results]
+    return float(np.mean(values)) if values else math.nan
+
+
+def format_markdown(results: list, *, missing: list | None = None,
+                    command: str = '', commit: str = '') -> str:
+    """
+    Return the tables (inclination RMSE, then heading RMSE) as Markdown.
+
+    :param results: as returned by :func:`score_recording`.
+    :param missing: peer modules that were not installed.
+    :param command: the command that made them.
+    :param commit: the commit they were measured at.
+    :return: Markdown text.
+    """
+    lines = []
+    if command:
+        lines += [f'Command: `{command}`', '']
+    if commit:
+        lines += [f'Measured at commit `{commit}`.', '']
+    names = [r['trial'] for r in results]
+    for key, title in (('inclination_rmse_deg', 'Inclination RMSE over the movement samples, '
+                        "deg (BROAD's score)"),
+                       ('heading_rmse_deg', 'Heading RMSE over the movement samples, deg '
+                        '(6D: heading is unobservable; for reference)')):
+        lines += [f'{title}:', '', '| estimator | ' + ' | '.join(names) + ' | mean |',
+                  '|---|' + '---|' * (len(names) + 1)]
+        for label in labels_of(results):
+            cells = [_cell(r['scores'][label], key) if label in r['scores'] else '-'
+                     for r in results]
+            mean = mean_score(results, label, key)
+            lines.append(f'| {label} | ' + ' | '.join(cells) +
+                         f' | {"n/a" if math.isnan(mean) else f"{mean:.2f}"} |')
+        lines.append('')
+    starred = [(r['trial'], label, s) for r in results for label, s in r['scores'].items()
+               if s['missing'] and s['samples']]
+    if any(not s['samples'] for r in results for s in r['scores'].values()):
+        lines += ['`n/a`: no movement sample had an estimate (the method never initialised).',
+                  '']
+    if starred:
+        lines.append('`*`: some movement samples had no estimate (rejected input or not '
+                     'initialised):')
+        for trial, label, s in starred:
+            lines.append(f'- {trial}, {label}: {s["missing"]} of '
+                         f'{s["movement"] - s["no_truth"]} movement samples without estimate')
+        lines.append('')
+    lines.append('Samples: ' + '; '.join(
+        f'{r["trial"]} {r["samples"]} at {r["rate_hz"]:.3f} Hz, {r["movement"]} movement, '
+        f'{r["truth_missing"]} without truth' for r in results) + '.')
+    if missing:
+        lines += ['', f'Peers not installed (skipped): {", ".join(missing)}.']
+    return '\n'.join(lines) + '\n'
+
+
+def figure_trial(result: dict, path: Path) -> Path:
+    """
+    Write a bar chart of one trial's inclination RMSE per estimator.
+
+    :param result: one entry of :func:`score_recording`.
+    :param path: the PNG to write.
+    :return: the path.
+    """
+    from auv_attitude.report import plots
+    plt = plots.plt
+    labels = list(result['scores'])
+    inc = [result['scores'][k]['inclination_rmse_deg'] for k in labels]
+    colors = ['tab:blue' if k.endswith(f'({MODE_ACCEL_WINDOW})') else 'tab:cyan'
+              if k.endswith(f'({MODE_TRUE_START})') else 'tab:gray' for k in labels]
+    fig, ax = plt.subplots(figsize=(8.0, 0.35 * len(labels) + 1.5))
+    y = np.arange(len(labels))
+    ax.barh(y, [0.0 if math.isnan(v) else v for v in inc], color=colors)
+    ax.set_yticks(y, labels, fontsize=8)
+    ax.invert_yaxis()
+    finite = [v for v in inc if v > 0 and not math.isnan(v)]
+    if finite and max(finite) / min(finite) > 20.0:
+        ax.set_xscale('log')
+    left = ax.get_xlim()[0]
+    for yi, v in zip(y, inc):
+        ax.text(left if math.isnan(v) else v, yi,
+                ' n/a: no estimate' if math.isnan(v) else f' {v:.2f}', va='center',
+                fontsize=8)
+    ax.set_xlabel('inclination RMSE over the movement samples, deg')
+    ax.set_title(f'{result["trial"]}: BROAD score\n(blue: accel_window, cyan: true start, '
+                 'gray: public filters)', fontsize=9)
+    ax.grid(axis='x', alpha=0.4)
+    fig.tight_layout()
+    return plots.save_figure(fig, path)
+
+
+def git_commit(where: Path | None = None) -> str:
+    """Return the checkout's commit (with ``-dirty`` when it has changes), or ''."""
+    where = where or Path(__file__).resolve().parents[2]
+    try:
+        return subprocess.run(['git', 'describe', '--always', '--dirty', '--abbrev=12'],
+                              cwd=where, capture_output=True, text=True, check=True,
+                              timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ''
+
+
+def write_outputs(results: list, out: Path, *, command: str = '',
+                  missing: list | None = None, plots: bool = True) -> list[Path]:
+    """
+    Write ``results.json``, ``results.md`` and a bar chart per trial into ``out``.
+
+    :param results: as returned by :func:`score_recording`.
+    :param out: the folder (created; it must not exist).
+    :param command: the command line, written beside the numbers.
+    :param missing: peer modules that were not installed.
+    :param plots: write the PNGs.
+    :return: the files written.
+    """
+    out = Path(out)
+    out.mkdir(parents=True)
+    commit = git_commit()
+    doc = {'command': command, 'commit': commit,
+           'date': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+           'metric': 'BROAD inclination/heading error of d = q_e * q_o^-1 (world frame), RMS '
+                     'over the movement samples, deg',
+           'missing_peers': missing or [], 'trials': results}
+    written = [out / 'results.json', out / 'results.md']
+    written[0].write_text(json.dumps(doc, indent=2, allow_nan=True) + '\n', encoding='utf-8')
+    written[1].write_text(format_markdown(results, missing=missing, command=command,
+                                          commit=commit), encoding='utf-8')
+    if plots:
+        for r in results:
+            written.append(figure_trial(r, out / f'{r["trial"]}_inclination.png'))
+    return written

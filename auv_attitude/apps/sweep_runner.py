@@ -1,0 +1,481 @@
+# Copyright 2026 The auv_attitude authors
+# SPDX-License-Identifier: Apache-2.0
+
+"""
+Running a sweep: the sweep file, the cell cache, Dask, the tables.
+
+The grid and its cells are :mod:`auv_attitude.core.analysis.sweep`.
+
+``auv-attitude sweep`` reads its axes from the command line and/or a YAML sweep file
+(:func:`load_sweep_file`), makes one :class:`~auv_attitude.core.analysis.sweep.CellTask` per cell
+(:func:`make_tasks`), and computes the cells that its output folder does not hold yet
+(:func:`run_sweep`): in this process (``workers=0``) or on Dask, a ``LocalCluster`` of worker
+processes with one thread each, or an existing cluster given by its scheduler address.  Each
+finished cell is written at once to ``OUT/cells/<key>.json`` (atomically), so an interrupted
+sweep resumes where it stopped and a rerun computes nothing.  The tables
+(``results.csv``/``.json``: one row per cell and method; ``crossings.csv``/``.json``: where
+each method crosses the threshold along each axis) are made from the cell files in cell
+order, so they are the same whatever ran the cells.
+
+A sweep file (every key optional; the command line adds axes and cells and overrides the
+rest)::
+
+    design: grid            # grid | oneway | cells
+    axes:
+      gyro_bias: [0.25, 0.5, 1, 2, 4]
+      gyro_misalignment: log:0.5:8:5
+    cells:                  # with design: cells
+      - {gyro_bias: 2, noise_reading: per_sample}
+    runs: 500
+    seed: 1
+    rate_hz: 100.0
+    duration: 20.0
+    disperse: false
+    methods: [accel, gyro, complementary, weighted, improved]
+    threshold: 1.0
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+from pathlib import Path
+import time
+from typing import Any, Callable, Mapping, Sequence
+
+from auv_attitude import __version__
+from auv_attitude.apps.outputs import check_output, OutputError
+from auv_attitude.core.analysis import montecarlo, sweep
+from auv_attitude.core.analysis import warm as compiled
+from auv_attitude.core.estimation import estimators
+from auv_attitude.core.params import ConfigError, shown
+from auv_attitude.report.montecarlo_report import write_json
+
+#: What a sweep writes in its output folder (and all a folder it reuses may hold).
+ENTRIES = ('sweep.json', 'cells', 'results.csv', 'results.json', 'crossings.csv',
+           'crossings.json', 'plots')
+#: The manifest's ``kind``: how a folder is recognised as a sweep's output.
+KIND = 'auv-attitude sweep'
+#: Seconds to wait for the scheduler given by ``--scheduler``.
+SCHEDULER_TIMEOUT_S = 10.0
+FILE_KEYS = ('design', 'axes', 'cells', 'runs', 'seed', 'rate_hz', 'duration', 'disperse',
+             'methods', 'threshold')
+
+Say = Callable[[str], None]
+
+
+@dataclasses.dataclass
+class SweepSpec:
+    """What to sweep: axes {name: values}, design, cells, and the Monte Carlo settings."""
+
+    axes: dict = dataclasses.field(default_factory=dict)
+    design: str = 'grid'
+    cells: list = dataclasses.field(default_factory=list)
+    runs: int = 500
+    seed: int = 1
+    rate_hz: float = 100.0
+    duration: float | None = None
+    disperse: bool = False
+    methods: tuple = tuple(estimators.METHODS)
+    threshold: float = 1.0
+
+
+def _cell_entry(entry: Any, where: str) -> dict:
+    if not isinstance(entry, Mapping) or not entry:
+        raise ConfigError(f'{where}: a cell is a mapping {{axis: value}}, got {shown(entry)}')
+    out = {}
+    for name, value in entry.items():
+        out[str(name)] = sweep.axis_values(str(name), [value])[0]
+    return out
+
+
+def parse_cell(text: str) -> dict:
+    """
+    Return a cell given on the command line: ``NAME=VALUE`` pairs separated by spaces.
+
+    :param text: e.g. ``'gyro_bias=2 noise_reading=per_sample'``.
+    :return: {axis: value}.
+    :raises ConfigError: for a bad entry.
+    """
+    import yaml
+    cell = {}
+    for item in text.split():
+        name, value = sweep.parse_assignment(item)
+        cell[name] = yaml.safe_load(value)
+    return _cell_entry(cell, f'--cell {shown(text)}')
+
+
+def load_sweep_file(path: Path) -> dict[str, Any]:
+    """
+    Read a YAML sweep file (module docstring) into keyword values of :class:`SweepSpec`.
+
+    :param path: the file.
+    :return: {key: value} for the keys the file sets, axes and cells checked.
+    :raises ConfigError: for a file that cannot be read, an unknown key or a bad value.
+    """
+    import yaml
+    try:
+        tree = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
+    except OSError as err:
+        raise ConfigError(f'cannot read sweep file {path}: {err.strerror}') from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f'sweep file {path} is not valid YAML: '
+                          f'{" ".join(str(err).split())}') from None
+    if not isinstance(tree, Mapping):
+        raise ConfigError(f'sweep file {path}: expected a mapping at the top level')
+    unknown = sorted(set(map(str, tree)) - set(FILE_KEYS))
+    if unknown:
+        raise ConfigError(f'sweep file {path}: unknown key {shown(unknown[0])}; known: '
+                          f'{", ".join(FILE_KEYS)}')
+    out = dict(tree)
+    if 'axes' in out:
+        if not isinstance(out['axes'], Mapping):
+            raise ConfigError(f'sweep file {path}: axes is a mapping {{name: values}}')
+        out['axes'] = {str(n): sweep.axis_values(str(n), v) for n, v in out['axes'].items()}
+    if 'cells' in out:
+        if not isinstance(out['cells'], list):
+            raise ConfigError(f'sweep file {path}: cells is a list of mappings')
+        out['cells'] = [_cell_entry(c, f'sweep file {path}') for c in out['cells']]
+    if isinstance(out.get('methods'), str):
+        out['methods'] = [m.strip() for m in out['methods'].split(',') if m.strip()]
+    for key in ('runs', 'seed', 'rate_hz', 'duration', 'threshold'):
+        if key in out:
+            v = out[key]
+            number = isinstance(v, (int, float)) and not isinstance(v, bool)
+            if key in ('runs', 'seed'):
+                low = 1 if key == 'runs' else 0
+                if not (number and isinstance(v, int) and v >= low):
+                    raise ConfigError(f'sweep file {path}: {key} {shown(v)} is not an integer '
+                                      f'>= {low}')
+            elif not (number and math.isfinite(v) and v > 0):
+                raise ConfigError(f'sweep file {path}: {key} {shown(v)} is not a finite '
+                                  'number > 0')
+    if 'disperse' in out and not isinstance(out['disperse'], bool):
+        raise ConfigError(f'sweep file {path}: disperse is true or false')
+    return out
+
+
+def check_methods(methods: Sequence[str]) -> tuple:
+    """
+    Check the methods of a sweep (the five methods and the Monte Carlo's named variants).
+
+    :param methods: names.
+    :return: the names as a tuple.
+    :raises ConfigError: for none, an unknown or a repeated name.
+    """
+    known = montecarlo.DEFAULT_METHODS
+    methods = tuple(methods)
+    if not methods or len(set(methods)) != len(methods) or any(m not in known for m in methods):
+        raise ConfigError(f'methods {shown(",".join(map(str, methods)))}: expected distinct '
+                          f'names among {", ".join(known)}')
+    return methods
+
+
+def make_tasks(spec: SweepSpec, flat_sim: Mapping[str, Any],
+               params: estimators.EstimatorParams) -> tuple[list, dict]:
+    """
+    Expand the sweep into tasks, every cell validated and keyed, before any work.
+
+    :param spec: the sweep.
+    :param flat_sim: flat launch_sim parameters (the duration override already applied).
+    :param params: base estimator parameters.
+    :return: (tasks in cell order, {axis: baseline value}).
+    :raises ConfigError: for a bad axis, cell or a cell whose configuration is refused.
+    """
+    config, _ = sweep.apply_cell({}, flat_sim, params)
+    names = list(spec.axes) + [n for c in spec.cells for n in c if n not in spec.axes]
+    base = {n: sweep.baseline(n, config, params) for n in names}
+    cells = sweep.expand(spec.axes, design=spec.design, cells=spec.cells, base=base)
+    digest = sweep.code_digest()
+    tasks = []
+    for cell in cells:
+        cfg, par = sweep.apply_cell(cell, flat_sim, params)
+        task = sweep.CellTask(cell=cell, config=cfg, params=par, runs=spec.runs, seed=spec.seed,
+                              rate_hz=spec.rate_hz, disperse=spec.disperse,
+                              methods=tuple(spec.methods))
+        key = sweep.cell_key(task, version=__version__, digest=digest)
+        if any(t.key == key for t in tasks):
+            raise ConfigError(f'cells {describe_key(tasks, key)} and {sweep.describe(cell)} '
+                              'give the same configuration; drop one')
+        tasks.append(dataclasses.replace(task, key=key))
+    return tasks, base
+
+
+def describe_key(tasks: Sequence[sweep.CellTask], key: str) -> str:
+    """Return the description of the task with this key."""
+    return next(sweep.describe(t.cell) for t in tasks if t.key == key)
+
+
+def check_out(out: Path, inputs) -> bool:
+    """
+    Check ``--out``: a new folder, an empty one, or an earlier sweep's output (reused).
+
+    :param out: the folder.
+    :param inputs: the paths the sweep reads.
+    :return: whether it is an earlier sweep's output.
+    :raises OutputError: for anything else (nothing of the user's is ever overwritten).
+    """
+    out = Path(out)
+    if not out.is_dir() or out.is_symlink():
+        check_output('--out', out, kind='folder', inputs=inputs)
+        return False
+    try:
+        entries = sorted(os.listdir(out))
+    except OSError as err:
+        raise OutputError(f'--out {out} cannot be listed ({err.strerror})') from None
+    if not entries:
+        check_output('--out', out, kind='folder', inputs=inputs, may_exist=True)
+        return False
+    other = [e for e in entries if e not in ENTRIES and not e.startswith('.')]
+    try:
+        manifest = json.loads((out / 'sweep.json').read_text(encoding='utf-8'))
+        ours = isinstance(manifest, dict) and manifest.get('kind') == KIND
+    except (OSError, ValueError):
+        ours = False
+    if other or not ours:
+        held = ', '.join(other[:3]) if other else 'no sweep.json of an earlier sweep'
+        raise OutputError(f'--out {out} exists and is not an earlier sweep output ({held}); '
+                          'choose another --out (a sweep reuses only its own folder)')
+    check_output('--out', out, kind='folder', inputs=inputs, may_exist=True)
+    return True
+
+
+def cell_path(out: Path, key: str) -> Path:
+    """Return the cache file of a cell."""
+    return Path(out) / 'cells' / f'{key}.json'
+
+
+def load_cell(out: Path, key: str) -> dict | None:
+    """
+    Return a cached cell record, or None when there is none (or it is unreadable or stale).
+
+    :param out: the sweep folder.
+    :param key: the cell's key.
+    :return: the record or None.
+    """
+    try:
+        rec = json.loads(cell_path(out, key).read_text(encoding='utf-8'))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(rec, dict) or rec.get('key') != key or \
+            rec.get('format') != sweep.CELL_FORMAT or not isinstance(rec.get('methods'), dict):
+        return None
+    return rec
+
+
+def _run_serial(tasks, done: Callable[[dict], None]) -> dict:
+    for task in tasks:
+        done(sweep.run_cell(task))
+    return {'workers': 0, 'scheduler': 'in-process'}
+
+
+def _run_dask(tasks, done: Callable[[dict], None], *, workers: int, scheduler: str | None,
+              say: Say) -> dict:
+    import contextlib
+    from dask.distributed import as_completed, Client, LocalCluster
+    import logging
+    with contextlib.ExitStack() as stack:
+        if scheduler:
+            try:
+                client = stack.enter_context(Client(scheduler, timeout=SCHEDULER_TIMEOUT_S))
+            except (OSError, ValueError, TimeoutError) as err:
+                raise ConfigError(f'--scheduler {shown(scheduler)}: cannot connect within '
+                                  f'{SCHEDULER_TIMEOUT_S:g} s ({" ".join(str(err).split())[:200]})'
+                                  ) from None
+            where = scheduler
+        else:
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True,
+                dashboard_address=':0', silence_logs=logging.ERROR))  # no fixed port
+            client = stack.enter_context(Client(cluster))
+            where = f'LocalCluster {workers} worker process(es), 1 thread each'
+        # Each worker loads the compiled kernel from the on-disk cache the parent warmed.
+        warm = client.run(compiled.warm)
+        n = len(warm)
+        say(f'dask: {where}; {n} worker(s) ready, kernel loaded in '
+            f'{max(warm.values()):.1f} s at most')
+        futures = [client.submit(sweep.run_cell, t, key=f'sweep-cell-{t.key}', pure=False)
+                   for t in tasks]
+        try:
+            for future in as_completed(futures):
+                done(future.result())
+        finally:
+            client.cancel(futures)
+    return {'workers': n, 'scheduler': where}
+
+
+def run_sweep(tasks: Sequence[sweep.CellTask], out: Path, *, workers: int,
+              scheduler: str | None = None, say: Say = print) -> dict[str, Any]:
+    """
+    Compute the cells ``out`` does not hold yet and return every record in cell order.
+
+    :param tasks: :func:`make_tasks`.
+    :param out: the sweep folder (checked by :func:`check_out`).
+    :param workers: 0: in this process; N >= 1: a Dask ``LocalCluster`` of N processes.
+    :param scheduler: address of an existing Dask scheduler (instead of a LocalCluster).
+    :param say: receives one line per event (progress).
+    :return: {records (cell order), computed, cached, wall_s, cell_s (sum of the computed
+        cells' compute times), workers, scheduler}.
+    """
+    out = Path(out)
+    records = {t.key: load_cell(out, t.key) for t in tasks}
+    todo = [t for t in tasks if records[t.key] is None]
+    cached = len(tasks) - len(todo)
+    say(f'{len(tasks)} cells x {tasks[0].runs} runs x {len(tasks[0].methods)} methods: '
+        f'{cached} cached in {out / "cells"}, {len(todo)} to compute')
+    t0 = time.perf_counter()
+    by_key = {t.key: t for t in todo}
+    count = [0, 0.0]
+
+    def done(rec: dict) -> None:
+        write_json(rec, cell_path(out, rec['key']))
+        records[rec['key']] = rec
+        count[0] += 1
+        count[1] += rec['seconds']
+        elapsed = time.perf_counter() - t0
+        left = elapsed / count[0] * (len(todo) - count[0])
+        best = min(rec['methods'].items(), key=lambda kv: kv[1]['rms']['tilt'] or float('inf'))
+        say(f'cell {count[0]}/{len(todo)} [{_bar(count[0], len(todo))}] '
+            f'{sweep.describe(by_key[rec["key"]].cell)}: {rec["seconds"]:.1f} s, lowest tilt '
+            f'RMS {best[0]} {best[1]["rms"]["tilt"]:.3f} deg; ETA {left:.0f} s')
+
+    info = {'workers': 0, 'scheduler': 'none (all cached)'}
+    if todo:
+        if not (out / 'sweep.json').exists():  # marks the folder as a sweep's before any cell
+            write_json({'kind': KIND, 'version': __version__, 'status': 'started',
+                        'history': []}, out / 'sweep.json')
+        (out / 'cells').mkdir(parents=True, exist_ok=True)
+        compiled.warm()  # compile once here, into the cache the workers load
+        if workers == 0 and not scheduler:
+            info = _run_serial(todo, done)
+        else:
+            info = _run_dask(todo, done, workers=workers, scheduler=scheduler, say=say)
+    return {'records': [records[t.key] for t in tasks], 'computed': count[0], 'cached': cached,
+            'wall_s': time.perf_counter() - t0, 'cell_s': count[1], **info}
+
+
+def _bar(done: int, total: int, width: int = 20) -> str:
+    k = round(width * done / max(total, 1))
+    return '#' * k + '.' * (width - k)
+
+
+def write_csv(rows: Sequence[Mapping[str, Any]], path: Path) -> Path:
+    """
+    Write rows as CSV atomically (temporary file, then rename); None is an empty field.
+
+    :param rows: dicts; the columns are the union of their keys in first-seen order.
+    :param path: the file.
+    :return: the path.
+    """
+    path = Path(path)
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    tmp = path.with_name(f'.{path.name}.{os.getpid()}.tmp')
+    try:
+        with open(tmp, 'w', newline='', encoding='utf-8') as fh:
+            w = csv.DictWriter(fh, fieldnames=columns, restval='')
+            w.writeheader()
+            for r in rows:
+                w.writerow({k: ('' if v is None else repr(v) if isinstance(v, float) else v)
+                            for k, v in r.items()})
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def write_outputs(out: Path, spec: SweepSpec, tasks: Sequence[sweep.CellTask],
+                  base: Mapping[str, Any], result: Mapping[str, Any], *, command: str,
+                  config_files: Mapping[str, str], plots: bool = True) -> dict[str, Any]:
+    """
+    Write the tables, the crossings, the manifest and (optionally) the plots.
+
+    :param out: the sweep folder.
+    :param spec: the sweep.
+    :param tasks: its tasks, in cell order.
+    :param base: {axis: baseline value}.
+    :param result: :func:`run_sweep`.
+    :param command: the command line, for the manifest.
+    :param config_files: {'launch_sim': path, 'attitude_estimator': path}.
+    :param plots: also write the PNGs.
+    :return: {rows, crossings, written (paths)}.
+    """
+    out = Path(out)
+    axes = list(tasks[0].cell)
+    rows = sweep.tidy_rows(result['records'])
+    cross = sweep.crossings(rows, axes, threshold=spec.threshold, base=base)
+    written = [write_csv(rows, out / 'results.csv'),
+               write_json({'axes': axes, 'rows': rows}, out / 'results.json'),
+               write_csv(cross, out / 'crossings.csv'),
+               write_json({'axes': axes, 'threshold': spec.threshold, 'crossings': cross},
+                          out / 'crossings.json')]
+    try:  # the runs of earlier sweeps into this folder are kept (resumes, reruns)
+        earlier = json.loads((out / 'sweep.json').read_text(encoding='utf-8'))
+        history, old_plots = earlier.get('history', []), earlier.get('plots', [])
+    except (OSError, ValueError, AttributeError):
+        history, old_plots = [], []
+    this_run = {k: result[k] for k in ('computed', 'cached', 'wall_s', 'cell_s', 'workers',
+                                       'scheduler')}
+    history = (history if isinstance(history, list) else []) + [
+        {'finished': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()), **this_run}]
+    manifest = {'kind': KIND, 'version': __version__, 'code_digest': sweep.code_digest(),
+                'command': command, 'config_files': dict(config_files),
+                'design': spec.design, 'axes': {a: list(v) for a, v in spec.axes.items()},
+                'baseline': dict(base), 'runs': spec.runs, 'seed': spec.seed,
+                'rate_hz': spec.rate_hz, 'duration_override_s': spec.duration,
+                'disperse': spec.disperse, 'methods': list(spec.methods),
+                'threshold': spec.threshold,
+                'cells': [{'key': t.key, **t.cell} for t in tasks],
+                'last_run': this_run, 'history': history}
+    figures = []
+    if plots:
+        from auv_attitude.report import sweep_plots
+        figures = sweep_plots.sweep_figures(rows, cross, axes, base, out / 'plots',
+                                            threshold=spec.threshold)
+    # Figures an earlier sweep into this folder wrote and this one does not are removed (only
+    # names that the earlier manifest lists: nothing else in the folder is touched).
+    names = [p.name for p in figures]
+    for name in old_plots if isinstance(old_plots, list) else []:
+        stale = out / 'plots' / str(name)
+        if str(name) not in names and '/' not in str(name) and stale.is_file():
+            stale.unlink()
+    manifest['plots'] = names
+    written += figures + [write_json(manifest, out / 'sweep.json')]
+    return {'rows': rows, 'crossings': cross, 'written': written}
+
+
+def format_crossings(cross: Sequence[Mapping[str, Any]], metric: str = 'tilt_rms') -> str:
+    """
+    Return the crossings at the baseline as a text table: one line per axis, one column per method.
+
+    :param cross: :func:`auv_attitude.core.analysis.sweep.crossings`.
+    :param metric: the metric shown.
+    :return: the text.
+    """
+    lines = [c for c in cross if c['metric'] == metric and c['at_baseline']]
+    if not lines:
+        return f'no {metric} crossing line at the baseline (no numeric axis with 2+ values)'
+    methods = list(dict.fromkeys(c['method'] for c in lines))
+    axes = list(dict.fromkeys(c['axis'] for c in lines))
+    thr = lines[0]['threshold']
+    head = (f'value of each axis at which {metric} reaches {thr:g} deg, the other axes at '
+            'baseline (below grid: above it at the smallest value; beyond grid: below it '
+            'over the whole axis)')
+    width = max(14, *(len(m) + 2 for m in methods))
+    first = max(20, *(len(a) + 2 for a in axes))
+    text = [head, 'axis'.ljust(first) + ''.join(m.rjust(width) for m in methods)]
+    for a in axes:
+        cells = []
+        for m in methods:
+            c = next((c for c in lines if c['axis'] == a and c['method'] == m), None)
+            if c is None:
+                cells.append('-')
+            elif c['status'] == 'crossed':
+                cells.append(f'{c["crossing"]:.3g}')
+            else:
+                cells.append(c['status'].replace('_', ' '))
+        text.append(a.ljust(first) + ''.join(s.rjust(width) for s in cells))
+    return '\n'.join(text)

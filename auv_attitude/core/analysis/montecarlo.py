@@ -1,0 +1,516 @@
+# Copyright 2026 The auv_attitude authors
+# SPDX-License-Identifier: Apache-2.0
+
+"""
+Monte Carlo of the launch: N runs, every estimator on the same draws (paper sec. 6, Table 2).
+
+One call simulates N launches (sensor errors drawn per run as in the paper; launch dispersions
+optional), runs every estimator over all runs at once (leading axis = run) and scores them with
+:func:`auv_attitude.core.analysis.metrics.rms_table`, the single definition of the metric: the
+square
+root of the mean, over all runs and all samples from 0 to the end, of the squared wrapped error
+in degrees (paper convention: roll phi, pitch theta), plus the same per phase and per run.
+
+Samples where an estimator reports ``valid = False`` (initialising) carry no estimate: their
+errors are NaN, they are left out of every RMS and their number is reported.
+
+Besides the five methods, the Monte Carlo runs named variants (:data:`VARIANTS`): today
+``weighted_eq8``, the ``weighted`` method with ``weighted_gyro='independent'``, the paper's
+eq. 8 read literally (a gyro attitude integrated on its own from t = 0, blended with the
+accelerometer attitude), beside ``weighted`` as configured (fused-state propagation by
+default).  Table 1's random noise can be read per sample (white) or once per run (a constant
+offset, ``ImuSpec.gyro_noise_reading`` / ``accel_noise_reading``); :func:`with_noise_reading`
+sets both sensors to one reading, so the same Monte Carlo can be run under each.
+
+Nothing here is tuned to the paper's Table 2
+(:data:`auv_attitude.core.analysis.paper.PAPER_TABLE2`,
+for comparison only).  :func:`error_budget` re-runs the Monte Carlo with one IMU error term at a
+time, which says which term produces how much of each figure; :func:`benchmark` times the
+Monte Carlo end to end and each estimator on one thread and on all, beside the ``vqf``
+package's filter.  ``parallel`` (the default) spreads each estimator's runs over numba's
+threads: the runs are independent, so the numbers are the same to the bit.
+Everything here computes and returns data: the text tables, the JSON summary and the .npz
+export are made from it by :mod:`auv_attitude.report.montecarlo_report`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any, Callable, Mapping, Sequence
+import warnings
+
+from auv_attitude.core.analysis import metrics
+from auv_attitude.core.estimation import estimators, kernel
+from auv_attitude.core.simulation import dataset, imu_model
+import numpy as np
+
+#: IMU error terms of Table 1, in the order of the error budget.
+ERROR_TERMS = ('accel_bias', 'accel_scale_factor', 'accel_misalignment', 'accel_noise',
+               'gyro_bias', 'gyro_scale_factor', 'gyro_misalignment', 'gyro_noise')
+
+#: Named estimator variants run beside the methods: {name: (method, parameter overrides)}.
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    'weighted_eq8': ('weighted', {'weighted_gyro': 'independent'}),
+}
+#: What the Monte Carlo runs by default: the five methods, then the variants.
+DEFAULT_METHODS = tuple(estimators.METHODS) + tuple(VARIANTS)
+#: The readings of Table 1's random noise (see :mod:`auv_attitude.core.simulation.imu_model`).
+NOISE_READINGS = imu_model.NOISE_READING_CHOICES
+
+Progress = Callable[[str], None]
+
+
+@dataclasses.dataclass(frozen=True)
+class MonteCarloResult:
+    """
+    Outcome of :func:`run_montecarlo`.
+
+    ``t`` (S,) s since IMU power-on; ``data`` the
+    :class:`~auv_attitude.core.simulation.dataset.LaunchData`
+    (NED/FRD, (R, S, ...)); ``outputs`` {method: BatchOutput}; ``errors_deg`` {method:
+    (R, S, 3) wrapped roll, pitch, yaw error deg, NaN where the output is not valid};
+    ``tables`` {method: :func:`metrics.rms_table` dict}; ``invalid_samples`` {method: number of
+    (run, sample) pairs left out}; ``timings`` seconds: 'data' and one per method;
+    ``params`` {method: EstimatorParams}; ``gyro_noise_reading`` and ``accel_noise_reading``
+    the readings of Table 1's random noise the data were drawn with.  Methods are the names
+    run (the five methods and the :data:`VARIANTS`).
+    """
+
+    t: np.ndarray
+    data: dataset.LaunchData
+    outputs: dict[str, estimators.BatchOutput]
+    errors_deg: dict[str, np.ndarray]
+    tables: dict[str, dict]
+    invalid_samples: dict[str, int]
+    timings: dict[str, float]
+    params: dict[str, estimators.EstimatorParams]
+    runs: int
+    seed: int
+    rate_hz: float
+    disperse: bool
+    gyro_noise_reading: str = 'per_sample'
+    accel_noise_reading: str = 'per_sample'
+
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """Return the methods run, in order."""
+        return tuple(self.outputs)
+
+    @property
+    def duration_s(self) -> float:
+        """Return the time span of the samples, s."""
+        return float(self.t[-1] - self.t[0])
+
+
+#: Bytes per (run, sample) held by the launch data a Monte Carlo keeps: ``f_meas`` and
+#: ``omega_meas``, (R, S, 3) float64 each (the truth is broadcast from one launch).
+_DATA_HELD = 2 * 3 * 8
+#: ... and at the peak of drawing them (the IMU model's buffer of unit normals, (R, S, 3)
+#: float64, alive with both measurements).
+_DATA_PEAK = 3 * 3 * 8
+#: Bytes per (run, sample) held per method: the kernel's output rows (N_OUT float64, which
+#: every field of the BatchOutput views), ``maneuver`` (int64) and ``valid`` (bool) copies,
+#: and the (3,) float64 Euler error.
+_PER_METHOD = 8 * kernel.N_OUT + 8 + 1 + 3 * 8
+#: Bytes per (run, sample) alive while one method is scored (the wrapped-error temporaries).
+_SCORING = 2 * 3 * 8
+
+
+def memory_estimate(runs: int, samples: int, *, methods: Sequence[str] = DEFAULT_METHODS,
+                    readings: int = 1, budget_runs: int = 0) -> int:
+    """
+    Estimate the peak memory of :func:`run_montecarlo` (and :func:`error_budget`), bytes.
+
+    The arrays grow with runs x samples; the interpreter and the libraries (a constant of a
+    few hundred MB) are not counted.  ``readings`` results are kept side by side (the CLI's
+    ``--noise-reading both``); the error budget runs one case and one method at a time next
+    to them.  With no ``methods`` it is the memory of the launch data alone (the plots).
+
+    :param runs: runs of the Monte Carlo.
+    :param samples: samples per run (:func:`auv_attitude.core.simulation.vehicle.sample_count`).
+    :param methods: the methods and variants run.
+    :param readings: Monte Carlo results held at once.
+    :param budget_runs: runs per error-budget case (0: no budget).
+    :return: bytes.
+    """
+    held = (_DATA_HELD + len(methods) * _PER_METHOD) * int(runs) * int(samples)
+    transient = max(_DATA_PEAK - _DATA_HELD, _SCORING if methods else 0)
+    budget = (_DATA_PEAK + _PER_METHOD + _SCORING) * int(budget_runs) * int(samples)
+    return int(readings) * held + transient * int(runs) * int(samples) + budget
+
+
+def params_by_method(params: estimators.EstimatorParams
+                     | Mapping[str, estimators.EstimatorParams],
+                     methods: Sequence[str] = estimators.METHODS
+                     ) -> dict[str, estimators.EstimatorParams]:
+    """
+    Return one parameter set per method or variant.
+
+    A variant of :data:`VARIANTS` takes the parameters of its method (from the mapping under
+    its own name if there, else under its method's name) with its overrides applied.
+
+    :param params: a base parameter set (its ``method`` is replaced per method) or a mapping
+        {method: parameters}; a mapping must cover every method.
+    :param methods: the methods (or variant names) wanted.
+    :return: {name: parameters with ``method`` set to the name's method}.
+    :raises ValueError: for an unknown method or a mapping that lacks one.
+    """
+    out = {}
+    for m in methods:
+        method, overrides = VARIANTS.get(m, (m, {}))
+        if method not in estimators.METHODS:
+            raise ValueError(f'unknown method {m!r}; choose from '
+                             f'{", ".join(estimators.METHODS + tuple(VARIANTS))}')
+        if isinstance(params, estimators.EstimatorParams):
+            p = params
+        elif m in params:
+            p = params[m]
+        elif method in params and m in VARIANTS:
+            p = params[method]
+        else:
+            raise ValueError(f'no estimator parameters for method {m!r}')
+        out[m] = dataclasses.replace(p, method=method, **overrides)
+    return out
+
+
+def with_noise_reading(launch_config: dataset.LaunchConfig,
+                       reading: str) -> dataset.LaunchConfig:
+    """
+    Return the configuration with both sensors' random noise read one way.
+
+    :param launch_config: vehicle, scenario, autopilot and IMU.
+    :param reading: 'per_sample' (white noise) or 'per_run' (one offset per run).
+    :return: the same configuration with ``imu.gyro_noise_reading`` and
+        ``imu.accel_noise_reading`` set to ``reading``.
+    :raises ValueError: for an unknown reading.
+    """
+    if reading not in NOISE_READINGS:
+        raise ValueError(f'unknown noise reading {reading!r}; choose from '
+                         f'{", ".join(NOISE_READINGS)}')
+    imu = dataclasses.replace(launch_config.imu, gyro_noise_reading=reading,
+                              accel_noise_reading=reading)
+    return dataclasses.replace(launch_config, imu=imu)
+
+
+def rms_at_end(result: MonteCarloResult) -> dict[str, dict[str, float]]:
+    """
+    Return the RMS across runs of the error at the last sample (the paper's Fig. 6 at 20 s).
+
+    :param result: the Monte Carlo.
+    :return: {method: {'roll', 'pitch'}} deg, RMS over the runs with a valid last sample
+        (NaN if none).
+    """
+    out = {}
+    for m, err in result.errors_deg.items():
+        last = err[:, -1, :]
+        with warnings.catch_warnings():  # no valid run at the end gives an empty-slice warning
+            warnings.simplefilter('ignore', RuntimeWarning)
+            out[m] = {a: float(np.sqrt(np.nanmean(last[:, k] ** 2)))
+                      for k, a in enumerate(metrics.AXES)}
+    return out
+
+
+def errors_deg(output: estimators.BatchOutput, euler_true: np.ndarray) -> np.ndarray:
+    """
+    Return the wrapped Euler errors of an output, NaN where the output is not valid.
+
+    :func:`metrics.euler_error_deg` per sample, compiled (:func:`kernel.euler_errors_deg`,
+    the same numbers to the bit) so that no full-size temporaries are made.
+
+    :param output: estimator output, euler (R, S, 3) rad, valid (R, S).
+    :param euler_true: (R, S, 3) true roll, pitch, yaw rad.
+    :return: (R, S, 3) deg, estimate minus truth wrapped to [-180, 180).
+    """
+    est = np.asarray(output.euler, dtype=float)
+    err = np.empty(est.shape)
+    kernel.euler_errors_deg(est, np.broadcast_to(np.asarray(euler_true, dtype=float), est.shape),
+                            np.asarray(output.valid, dtype=np.bool_), err)
+    return err
+
+
+def _table(t: np.ndarray, err: np.ndarray) -> dict:
+    with warnings.catch_warnings():  # runs that are all NaN give empty-slice warnings
+        warnings.simplefilter('ignore', RuntimeWarning)
+        return metrics.rms_table(t, err)
+
+
+def _say(progress: Progress | None, text: str) -> None:
+    if progress is not None:
+        progress(text)
+
+
+def run_estimators(data: dataset.LaunchData,
+                   params: Mapping[str, estimators.EstimatorParams], *,
+                   progress: Progress | None = None, parallel: bool = True
+                   ) -> tuple[dict, dict, dict, dict, dict]:
+    """
+    Run every method on the same data and score it.
+
+    :param data: the launches (NED/FRD).
+    :param params: {name: parameters}, run in this order.
+    :param progress: optional callable receiving one line of text per method.
+    :param parallel: spread the runs over numba's threads (the same numbers either way).
+    :return: (outputs, errors_deg, tables, invalid_samples, timings) keyed by method.
+    """
+    outputs, errs, tables, invalid, timings = {}, {}, {}, {}, {}
+    for i, (m, p) in enumerate(params.items()):
+        t0 = time.perf_counter()
+        out = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=parallel)
+        timings[m] = time.perf_counter() - t0
+        outputs[m] = out
+        errs[m] = errors_deg(out, data.euler)
+        tables[m] = _table(data.t, errs[m])
+        invalid[m] = int(np.size(out.valid) - np.count_nonzero(out.valid))
+        _say(progress, f'estimator {i + 1}/{len(params)} {m}: {timings[m]:.2f} s, RMS roll '
+                       f'{tables[m]["roll"]["rms"]:.4f} pitch {tables[m]["pitch"]["rms"]:.4f} deg')
+    return outputs, errs, tables, invalid, timings
+
+
+def run_montecarlo(launch_config: dataset.LaunchConfig,
+                   estimator_params: estimators.EstimatorParams
+                   | Mapping[str, estimators.EstimatorParams], *,
+                   runs: int, seed: int, rate_hz: float, disperse: bool = False,
+                   methods: Sequence[str] = DEFAULT_METHODS,
+                   progress: Progress | None = None, parallel: bool = True
+                   ) -> MonteCarloResult:
+    """
+    Simulate ``runs`` launches and run every method on the same draws.
+
+    :param launch_config: vehicle, scenario, autopilot and IMU.
+    :param estimator_params: base parameters (method replaced per method) or {method: params}.
+    :param runs: number of runs N (>= 1).
+    :param seed: seed of every draw; the same seed gives bit-identical results.
+    :param rate_hz: IMU rate, Hz.
+    :param disperse: also draw launch dispersions per run (else one nominal launch).
+    :param methods: methods and variants to run (default all five, then the variants).
+    :param progress: optional callable receiving lines of progress text.
+    :param parallel: spread each estimator's runs over numba's threads (``NUMBA_NUM_THREADS``
+        caps them; the same numbers to the bit either way).
+    :return: the result.
+    """
+    if int(runs) < 1:
+        raise ValueError('runs must be >= 1')
+    plist = params_by_method(estimator_params, methods)
+    imu = launch_config.imu
+    _say(progress, f'simulating {runs} launches at {rate_hz:g} Hz (seed {seed}, '
+                   f'dispersions {"on" if disperse else "off"}, random noise: gyro '
+                   f'{imu.gyro_noise_reading}, accel {imu.accel_noise_reading}) ...')
+    t0 = time.perf_counter()
+    data = dataset.make_launch_data(launch_config, rate_hz=rate_hz, runs=int(runs),
+                                    seed=int(seed), disperse=disperse)
+    t_data = time.perf_counter() - t0
+    _say(progress, f'launch data: {data.t.size} samples x {runs} runs in {t_data:.2f} s')
+    outputs, errs, tables, invalid, timings = run_estimators(data, plist, progress=progress,
+                                                             parallel=parallel)
+    return MonteCarloResult(t=data.t, data=data, outputs=outputs, errors_deg=errs, tables=tables,
+                            invalid_samples=invalid, timings={'data': t_data, **timings},
+                            params=plist, runs=int(runs), seed=int(seed),
+                            rate_hz=float(rate_hz), disperse=bool(disperse),
+                            gyro_noise_reading=imu.gyro_noise_reading,
+                            accel_noise_reading=imu.accel_noise_reading)
+
+
+def error_budget(launch_config: dataset.LaunchConfig,
+                 estimator_params: estimators.EstimatorParams
+                 | Mapping[str, estimators.EstimatorParams], *,
+                 runs: int, seed: int, rate_hz: float, disperse: bool = False,
+                 methods: Sequence[str] = DEFAULT_METHODS, terms: Sequence[str] = ERROR_TERMS,
+                 progress: Progress | None = None, parallel: bool = True) -> dict[str, Any]:
+    """
+    Measure how much of each RMS figure each IMU error term produces.
+
+    Runs the Monte Carlo once with no sensor error (the floor of the method and the
+    trajectory), once per term with only that term of Table 1 on, and once with all of them.
+    The same seed is used throughout, so the trajectory is common and the draws of a term are
+    statistically those of the full run.  With independent terms the squared figures add
+    roughly: ``rss_of_terms`` is ``sqrt(none^2 + sum(term^2 - none^2))``, to compare with
+    ``all``; a large departure flags an interaction between terms.  The readings of the
+    random noise (``imu.gyro_noise_reading``, ``imu.accel_noise_reading``) are kept in every
+    case, so the noise terms are white noise or per-run offsets as configured.
+
+    :param launch_config: vehicle, scenario, autopilot and IMU (the full error spec).
+    :param estimator_params: base parameters or {method: params}.
+    :param runs: number of runs per configuration.
+    :param seed: seed.
+    :param rate_hz: IMU rate, Hz.
+    :param disperse: launch dispersions.
+    :param methods: methods to score.
+    :param terms: error terms to isolate (fields of ImuSpec).
+    :param progress: optional callable receiving lines of progress text.
+    :param parallel: spread each estimator's runs over numba's threads.
+    :return: {'runs', 'seed', 'rate_hz', 'terms', 'gyro_noise_reading',
+        'accel_noise_reading', 'rms_deg': {case: {method: {roll, pitch}}},
+        'rss_of_terms': {method: {roll, pitch}}} with cases 'none', each term and 'all'.
+    """
+    spec = launch_config.imu
+    off = dict.fromkeys(ERROR_TERMS, 0.0)
+    cases = [('none', dataclasses.replace(spec, **off))]
+    for term in terms:
+        cases.append((term, dataclasses.replace(spec, **{**off, term: getattr(spec, term)})))
+    cases.append(('all', spec))
+    plist = params_by_method(estimator_params, methods)
+    rms_deg = {}
+    for i, (name, imu) in enumerate(cases):
+        t0 = time.perf_counter()
+        cfg = dataclasses.replace(launch_config, imu=imu)
+        data = dataset.make_launch_data(cfg, rate_hz=rate_hz, runs=runs, seed=seed,
+                                        disperse=disperse)
+        rms_deg[name] = {}
+        for m, p in plist.items():
+            out = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=parallel)
+            err = errors_deg(out, data.euler)
+            rms_deg[name][m] = {a: float(metrics.rms(err[..., k]))
+                                for k, a in enumerate(metrics.AXES)}
+        _say(progress, f'error budget {i + 1}/{len(cases)} {name}: '
+                       f'{time.perf_counter() - t0:.1f} s')
+    rss = {m: {a: math.sqrt(max(0.0, rms_deg['none'][m][a] ** 2 + sum(
+        rms_deg[term][m][a] ** 2 - rms_deg['none'][m][a] ** 2 for term in terms)))
+        for a in metrics.AXES} for m in plist}
+    return {'runs': int(runs), 'seed': int(seed), 'rate_hz': float(rate_hz),
+            'terms': list(terms), 'gyro_noise_reading': spec.gyro_noise_reading,
+            'accel_noise_reading': spec.accel_noise_reading, 'rms_deg': rms_deg,
+            'rss_of_terms': rss}
+
+
+def _vqf_rate(data: dataset.LaunchData, rate_hz: float) -> dict[str, Any]:
+    """
+    Time the ``vqf`` package's compiled filter (6D, online) on the same samples.
+
+    One ``VQF(1 / rate_hz).updateBatch`` per run, one thread, on the samples turned to FLU
+    (the frame vqf's z-up convention expects; the cost does not depend on it).
+
+    :param data: the launches.
+    :param rate_hz: IMU rate, Hz.
+    :return: {'run_s', 'samples_per_s'} or {'unavailable': reason}.
+    """
+    try:
+        import vqf
+    except ImportError as err:
+        return {'unavailable': f'vqf not installed ({err})'}
+    flu = np.array([1.0, -1.0, -1.0])
+    gyr = np.ascontiguousarray(data.omega_meas * flu)
+    acc = np.ascontiguousarray(data.f_meas * flu)
+    t0 = time.perf_counter()
+    for r in range(gyr.shape[0]):
+        vqf.VQF(1.0 / rate_hz).updateBatch(gyr[r], acc[r])
+    run_s = time.perf_counter() - t0
+    return {'run_s': run_s, 'samples_per_s': gyr.shape[0] * gyr.shape[1] / run_s}
+
+
+#: Runs per call of the benchmark's one-thread timing: its output rows then reuse memory the
+#: process already has, as a peer filter's per-run outputs do, instead of timing the first use
+#: of fresh memory (slow on these VMs).
+_BENCH_CHUNK = 50
+
+
+def benchmark(launch_config: dataset.LaunchConfig,
+              estimator_params: estimators.EstimatorParams
+              | Mapping[str, estimators.EstimatorParams], *,
+              runs: int, seed: int, rate_hz: float, ref_runs: int,
+              methods: Sequence[str] = estimators.METHODS,
+              progress: Progress | None = None) -> dict[str, Any]:
+    """
+    Time the Monte Carlo end to end, each estimator on one thread and on all, and peers.
+
+    First the compiled code is loaded (``load_s``: numba's on-disk cache, or a compilation
+    in a fresh checkout).  Then :func:`run_montecarlo` runs ``methods`` on ``runs`` launches
+    as ``auv-attitude montecarlo`` does (``table2_s``, wall time, and ``table2_cpu_s``: the
+    launch data, the estimators with the runs spread over numba's threads, and the scoring;
+    ``data_s`` and each method's ``run_s`` are its parts).  On the same data each method is
+    timed again on one thread, all runs in one call (``run_serial_s``) and
+    :data:`_BENCH_CHUNK` runs per call (``run_1thread_s``); both must give the Monte Carlo's
+    outputs to the bit (``threads_identical``), and
+    :func:`estimators.run_reference` (the per-sample Python loop of a live node, where it
+    supports the method) on the first ``ref_runs`` runs,
+    scaled per sample to ``runs`` runs.  ``vqf`` times the ``vqf`` package's compiled filter
+    on the same samples, one thread.  Timings are one measurement on a shared machine: read
+    the ratios, not the digits.
+
+    :param launch_config: vehicle, scenario, autopilot and IMU.
+    :param estimator_params: base parameters or {method: params}.
+    :param runs: runs of the batched timing.
+    :param seed: seed.
+    :param rate_hz: IMU rate, Hz.
+    :param ref_runs: runs of the reference timing (<= runs).
+    :param methods: methods to time.
+    :param progress: optional callable receiving lines of progress text.
+    :return: dict with runs, samples, duration_s, rate_hz, ref_runs, threads, load_s,
+        table2_s, table2_cpu_s (CPU time of all threads), runs_per_call_1thread, data_s,
+        estimators_s, estimators_serial_s, estimators_1thread_s, total_s, vqf and methods
+        {method: {run_s, samples_per_s, run_serial_s, samples_per_s_serial, run_1thread_s,
+        samples_per_s_1thread,
+        threads_identical, ref_s, ref_s_scaled, speedup, ref_max_abs_diff_deg}} (reference
+        keys None where unsupported).
+    """
+    import numba
+    plist = params_by_method(estimator_params, methods)
+    ref_runs = max(1, min(int(ref_runs), int(runs)))
+    t_start = time.perf_counter()
+    estimators.warm_kernel()
+    load_s = time.perf_counter() - t_start
+    _say(progress, f'compiled code loaded in {load_s:.2f} s')
+    t0, c0 = time.perf_counter(), time.process_time()
+    result = run_montecarlo(launch_config, plist, runs=int(runs), seed=int(seed),
+                            rate_hz=rate_hz, methods=tuple(plist), progress=progress)
+    table2_s, table2_cpu_s = time.perf_counter() - t0, time.process_time() - c0
+    data = result.data
+    samples = int(data.t.size)
+    res = {}
+    keys = ('euler', 'q_ned_frd', 'valid', 'maneuver', 'bias')
+    for m, p in plist.items():
+        run_s = result.timings[m]
+        out = result.outputs[m]
+        t0 = time.perf_counter()
+        serial = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=False)
+        serial_s = time.perf_counter() - t0
+        identical = all(np.array_equal(getattr(serial, k), getattr(out, k), equal_nan=True)
+                        for k in keys)
+        del serial
+        one_s = 0.0
+        for a in range(0, int(runs), _BENCH_CHUNK):
+            b = a + _BENCH_CHUNK
+            t0 = time.perf_counter()
+            one = estimators.run(p, data.f_meas[a:b], data.omega_meas[a:b], data.t,
+                                 parallel=False)
+            one_s += time.perf_counter() - t0
+            identical = identical and all(
+                np.array_equal(getattr(one, k), getattr(out, k)[a:b], equal_nan=True)
+                for k in keys)
+            del one
+        entry = {'run_s': run_s, 'samples_per_s': runs * samples / run_s,
+                 'run_serial_s': serial_s, 'samples_per_s_serial': runs * samples / serial_s,
+                 'run_1thread_s': one_s, 'samples_per_s_1thread': runs * samples / one_s,
+                 'threads_identical': identical, 'ref_s': None, 'ref_s_scaled': None,
+                 'speedup': None, 'ref_max_abs_diff_deg': None}
+        try:
+            t0 = time.perf_counter()
+            ref = estimators.run_reference(p, data.f_meas[:ref_runs], data.omega_meas[:ref_runs],
+                                           data.t)
+            ref_s = time.perf_counter() - t0
+        except estimators.ConfigError as err:
+            entry['ref_unsupported'] = str(err)
+        else:
+            scaled = ref_s * runs / ref_runs
+            diff = metrics.euler_error_deg(out.euler[:ref_runs, :, :2], ref[..., :2])
+            entry.update(ref_s=ref_s, ref_s_scaled=scaled, speedup=scaled / run_s,
+                         ref_samples_per_s=ref_runs * samples / ref_s,
+                         ref_max_abs_diff_deg=float(np.max(np.abs(diff))))
+        res[m] = entry
+        _say(progress, f'bench {m}: one thread {serial_s:.2f} s, {_BENCH_CHUNK} runs per call '
+                       f'{one_s:.2f} s'
+                       + (f', reference {entry["ref_s"]:.2f} s on {ref_runs} runs'
+                          if entry['ref_s'] is not None else ''))
+    peer = _vqf_rate(data, rate_hz)
+    _say(progress, 'bench vqf: ' + (f'{peer["run_s"]:.2f} s' if 'run_s' in peer
+                                    else peer['unavailable']))
+    return {'runs': int(runs), 'samples': samples, 'duration_s': float(data.t[-1] - data.t[0]),
+            'rate_hz': float(rate_hz), 'ref_runs': ref_runs,
+            'threads': int(numba.get_num_threads()), 'load_s': load_s, 'table2_s': table2_s,
+            'table2_cpu_s': table2_cpu_s, 'runs_per_call_1thread': _BENCH_CHUNK,
+            'data_s': result.timings['data'],
+            'estimators_s': sum(e['run_s'] for e in res.values()),
+            'estimators_serial_s': sum(e['run_serial_s'] for e in res.values()),
+            'estimators_1thread_s': sum(e['run_1thread_s'] for e in res.values()),
+            'total_s': time.perf_counter() - t_start, 'vqf': peer, 'methods': res}
