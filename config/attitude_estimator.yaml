@@ -42,7 +42,7 @@ attitude_estimator:
     maneuver_gyro_below: 0.1      # '', accel weight below which a sample is 'high maneuver'
     maneuver_accel_above: 0.9     # '', accel weight above which a sample is 'stable'
     # Improved: error-state Kalman filter of attitude, gyro bias and accelerometer
-    # misalignment (core/estimation/kernel.py).  Sensor figures default to the paper's Table 1.
+    # misalignment (core/estimation/methods/improved.py).  Sensor figures default to the paper's Table 1.
     improved_gyro_noise: 4.4e-4   # rad/s/sqrt(Hz), gyro noise density; Table 1 0.25 deg/s at 100 Hz
     improved_gyro_bias_sigma: 0.0044  # rad/s, 1-sigma bias at a launcher start; Table 1 0.25 deg/s per run
     improved_gyro_bias_walk: 2.5e-4 # rad/s/sqrt(s), bias random walk; 0.1 deg/s * sqrt(2 / 100 s), vqf's

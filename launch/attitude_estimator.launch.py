@@ -13,6 +13,7 @@ shipped one unless given, and ``method`` overrides the file's.
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
+from auv_attitude.core.estimation.estimators import METHODS
 from auv_attitude.ros import graph
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
@@ -32,7 +33,7 @@ def generate_launch_description():
                               default_value=str(config / 'attitude_estimator.yaml'),
                               description='attitude_estimator parameter file'),
         DeclareLaunchArgument('method', default_value='weighted',
-                              description='accel, gyro, complementary, weighted or improved'),
+                              description='the estimator: ' + ', '.join(METHODS)),
         Node(package='auv_attitude', executable='attitude_estimator',
              name='attitude_estimator', namespace=LaunchConfiguration('namespace'),
              parameters=[LaunchConfiguration('params_file'),

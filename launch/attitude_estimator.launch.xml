@@ -10,7 +10,7 @@
   <arg name="input" default="imu/data_raw" description="the raw IMU topic (sensor_msgs/Imu) to read"/>
   <arg name="params_file" default="$(find-pkg-share auv_attitude)/config/attitude_estimator.yaml"
        description="attitude_estimator parameter file"/>
-  <arg name="method" default="weighted" description="accel, gyro, complementary, weighted or improved"/>
+  <arg name="method" default="weighted" description="the estimator method (the attitude_estimator node lists them in its parameter description)"/>
   <node pkg="auv_attitude" exec="attitude_estimator" name="attitude_estimator"
         namespace="$(var namespace)" output="screen">
     <param from="$(var params_file)"/>

@@ -16,6 +16,7 @@ on the graph itself.
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
+from auv_attitude.core.estimation.estimators import METHODS
 from auv_attitude.ros import graph
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -55,8 +56,8 @@ def _nodes(context):
 def generate_launch_description():
     """Return the simulated graph with its launch arguments."""
     return LaunchDescription([
-        DeclareLaunchArgument('methods', default_value='accel,gyro,complementary,weighted,'
-                              'improved', description='comma-separated estimator methods'),
+        DeclareLaunchArgument('methods', default_value=','.join(METHODS),
+                              description='comma-separated estimator methods'),
         DeclareLaunchArgument('seed', default_value='0', description='sensor-error seed'),
         DeclareLaunchArgument('real_time_factor', default_value='1.0',
                               description='stamp seconds per wall second (0: fast)'),

@@ -46,8 +46,13 @@ def graph(overrides):
         parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()]))
 
 
-def feed(samples, overrides, *, after=None, settle=0.5):
-    """Publish samples into a fresh node; return the node and what came out."""
+def feed(samples, overrides, *, after=None, settle=0.5, expect=None):
+    """
+    Publish samples into a fresh node; return the node and what came out.
+
+    Waits until ``imu/data`` has been quiet for ``settle`` s, or (``expect``) until it holds
+    that many messages: a loaded machine may pause a lossless stream for longer than settle.
+    """
     out = {'imu/data': [], 'attitude/weights': [], '/diagnostics': []}
     with graph(overrides) as (node, probe, executor):
         qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
@@ -72,7 +77,9 @@ def feed(samples, overrides, *, after=None, settle=0.5):
         deadline = time.monotonic() + 20.0
         quiet = time.monotonic()
         count = -1
-        while time.monotonic() < deadline and time.monotonic() - quiet < settle:
+        while time.monotonic() < deadline and (
+                len(out['imu/data']) < expect if expect is not None
+                else time.monotonic() - quiet < settle):
             executor.spin_once(timeout_sec=0.01)
             if len(out['imu/data']) != count:
                 count, quiet = len(out['imu/data']), time.monotonic()
@@ -90,7 +97,7 @@ def _quats(msgs):
 @pytest.mark.parametrize('method', estimators.METHODS)
 def test_live_node_equals_the_batch_core(stream, method):
     t_ns, f, w = stream
-    node, out = feed(zip(t_ns, f, w), {**LOSSLESS, 'method': method})
+    node, out = feed(zip(t_ns, f, w), {**LOSSLESS, 'method': method}, expect=t_ns.size)
     assert len(out['imu/data']) == t_ns.size
     got = _quats(out['imu/data'])
     params = node.params

@@ -9,7 +9,7 @@ import math
 
 from auv_attitude.core import frames
 from auv_attitude.core.analysis import metrics
-from auv_attitude.core.estimation import estimators as est, kernel
+from auv_attitude.core.estimation import common, estimators as est, kernel, registry
 from auv_attitude.core.estimation.input_guard import GuardParams
 from auv_attitude.core.estimation.stream import StreamEstimator
 import numpy as np
@@ -57,7 +57,7 @@ def test_batch_and_stream_give_the_same_estimates_value_for_value(case):
     q_batch = np.empty((t.size, 4))
     pose, out = np.empty(7), np.empty(kernel.N_OUT)
     for k, q in enumerate(batch.q_ned_frd[0]):
-        out[kernel.OUTPUT_SLOTS['q_ned_frd']] = q
+        out[common.OUTPUT_SLOTS['q_ned_frd']] = q
         kernel.enu_pose(out, pose)
         q_batch[k] = pose[:4]
     valid = batch.valid[0]
@@ -148,13 +148,21 @@ def test_parameter_vector_codes_every_choice_and_value():
     """pack_params writes each field at its index, choices as their position."""
     p = est.EstimatorParams(method='complementary', gyro_integration='euler', cf_kp=0.25)
     v = kernel.pack_params(p)
-    names = [name for name, _ in kernel.PARAM_FIELDS]
     assert v.shape == (kernel.N_PARAMS,)
-    assert v[names.index('method')] == est.METHODS.index('complementary')
-    assert v[names.index('gyro_integration')] == 1
-    assert v[names.index('cf_kp')] == 0.25
-    numeric = {f for f, c in kernel.PARAM_FIELDS if c is None}
-    assert all(isinstance(getattr(p, n), float) for n in numeric)
+    assert v[common.P_METHOD] == est.METHODS.index('complementary')
+    assert v[common.P_GYRO_INT] == 1
+    own = common.param_index(registry.get('complementary').params)
+    assert v[own['cf_kp']] == 0.25 and own['cf_kp'] == common.N_COMMON_PARAMS
+    assert v[common.P_BIAS_SLOT] == -1.0 and v[common.P_COV_SLOT] == -1.0
+    assert v[common.P_COV_KIND] == common.COVARIANCE_KINDS.index('fused')
+    # A choice of a method's own parameters, and the layout facts of improved.
+    w = kernel.pack_params(est.EstimatorParams(method='weighted', weighted_gyro='independent'))
+    assert w[common.param_index(registry.get('weighted').params)['weighted_gyro']] == 1
+    assert w[common.P_COV_KIND] == common.COVARIANCE_KINDS.index('output_blend')
+    i = kernel.pack_params(est.EstimatorParams(method='improved'))
+    slots = registry.get('improved').state_slots
+    assert i[common.P_BIAS_SLOT] == slots['bias'].start
+    assert i[common.P_COV_SLOT] == slots['cov'].start
 
 
 def test_step_input_rules_nan_and_dt():
@@ -163,7 +171,7 @@ def test_step_input_rules_nan_and_dt():
     s = np.empty(kernel.N_STATE)
     out = np.empty(kernel.N_OUT)
     kernel.reset(p, s)
-    roll = kernel.OUTPUT_SLOTS['euler'].start
+    roll = common.OUTPUT_SLOTS['euler'].start
     kernel.step(p, s, 0.0, 0.0, -G0, 1.0, 0.0, 0.0, math.nan, True, out)
     assert out[roll] == 0.0
     kernel.step(p, s, 0.0, 0.0, -G0, 1.0, 0.0, 0.0, 0.01, True, out)
@@ -176,28 +184,28 @@ def test_step_input_rules_nan_and_dt():
 
 
 def test_scalar_quaternion_helpers_equal_the_frames_module():
-    """The kernel's float helpers and the vectorised frames functions agree to rounding."""
+    """The compiled scalar helpers and the vectorised frames functions agree to rounding."""
     rng = np.random.default_rng(7)
     e = rng.uniform([-np.pi, -1.5, -np.pi], [np.pi, 1.5, np.pi], (50, 3))
     q = frames.euler_to_quat(e)
     b = frames.euler_to_quat(e[::-1])
     rv = rng.normal(0.0, 1.0, (50, 3))
     for k in range(50):
-        np.testing.assert_allclose(kernel.euler_to_quat(*e[k]), q[k], atol=1e-15)
-        np.testing.assert_allclose(kernel.quat_to_euler(*q[k]), frames.quat_to_euler(q[k]),
+        np.testing.assert_allclose(frames.eulerq(*e[k]), q[k], atol=1e-15)
+        np.testing.assert_allclose(frames.qeuler(*q[k]), frames.quat_to_euler(q[k]),
                                    atol=1e-12)
-        np.testing.assert_allclose(kernel.qmul(*q[k], *b[k]), frames.quat_multiply(q[k], b[k]),
+        np.testing.assert_allclose(frames.qmul(*q[k], *b[k]), frames.quat_multiply(q[k], b[k]),
                                    atol=1e-15)
-        np.testing.assert_allclose(kernel.from_rotvec(*rv[k]), frames.quat_from_rotvec(rv[k]),
+        np.testing.assert_allclose(frames.qexp(*rv[k]), frames.quat_from_rotvec(rv[k]),
                                    atol=1e-15)
         out = np.zeros(kernel.N_OUT)
-        out[kernel.OUTPUT_SLOTS['q_ned_frd']] = q[k]
+        out[common.OUTPUT_SLOTS['q_ned_frd']] = q[k]
         pose = np.empty(7)
         kernel.enu_pose(out, pose)
         q_enu = frames.q_ned_frd_to_enu_flu(q[k])
         np.testing.assert_allclose(pose[:4], q_enu, atol=1e-15)
         np.testing.assert_allclose(pose[4:], frames.quat_to_euler(q_enu), atol=1e-12)
-    assert kernel.wrap(math.pi) == -math.pi and kernel.wrap(-3 * math.pi) == -math.pi
+    assert frames.wrap(math.pi) == -math.pi and frames.wrap(-3 * math.pi) == -math.pi
 
 
 @pytest.mark.parametrize('integration', est.GYRO_INTEGRATIONS)

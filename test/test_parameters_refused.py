@@ -24,7 +24,6 @@ from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.params import ConfigError
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
-from auv_attitude.nodes.attitude_estimator import TUNABLE_PREFIXES
 from auv_attitude.nodes.launch_sim import LaunchSim
 from auv_attitude.ros.node_params import EstimatorNodeParams
 import numpy as np
@@ -39,7 +38,7 @@ CONFIG = ROOT / 'config'
 G = estimators.STANDARD_GRAVITY
 
 FIELDS = {f.name: f for f in dataclasses.fields(estimators.EstimatorParams)}
-TUNABLE = sorted(n for n in FIELDS if n.startswith(TUNABLE_PREFIXES)
+TUNABLE = sorted(n for n in FIELDS if n in estimators.TUNABLE
                  and FIELDS[n].metadata.get('choices') is None)
 STRUCTURAL = sorted(
     [n for n in FIELDS if n not in TUNABLE]

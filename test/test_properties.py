@@ -235,8 +235,8 @@ def test_stream_survives_hostile_input(method, options, t0, samples):
 def test_stream_defence_reports_no_estimate_if_the_core_ever_returned_nan(monkeypatch):
     """Check that a NaN from the core becomes a counted reset and a finite no-estimate."""
     real_step = stream_mod.kernel.step
-    o_q = stream_mod.kernel.OUTPUT_SLOTS['q_ned_frd']
-    o_w = stream_mod.kernel.OUTPUT_SLOTS['w_accel']
+    o_q = stream_mod.common.OUTPUT_SLOTS['q_ned_frd']
+    o_w = stream_mod.common.OUTPUT_SLOTS['w_accel']
 
     def poisoned(*args):
         real_step(*args)

@@ -18,6 +18,7 @@ import sys
 
 from auv_attitude import bags
 from auv_attitude.apps.replay import load_recording
+from auv_attitude.core.estimation.estimators import METHODS
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
@@ -39,7 +40,7 @@ def stated_numbers() -> dict:
     """Return {method: (roll, pitch)} from the offline-replay table of bags/README.md."""
     out = {}
     for line in README.read_text().splitlines():
-        m = re.match(r'\|\s*`?(accel|gyro|complementary|weighted|improved)`?\s*\|'
+        m = re.match(r'\|\s*`?(\w+)`?\s*\|'
                      r'\s*([0-9.]+)\s*\|\s*([0-9.]+)\s*\|', line)
         if m:
             out[m.group(1)] = (float(m.group(2)), float(m.group(3)))
@@ -57,9 +58,8 @@ def orientations(bag: Path, topic: str) -> np.ndarray:
 
 
 def test_the_readme_states_every_method():
-    """Check that the README has a number for each of the five methods."""
-    assert sorted(stated_numbers()) == sorted(
-        ['accel', 'gyro', 'complementary', 'weighted', 'improved'])
+    """Check that the README has a number for each method of the registry, and no other."""
+    assert sorted(stated_numbers()) == sorted(METHODS)
 
 
 @pytest.mark.parametrize('method', ['gyro', 'weighted', 'improved'])

@@ -41,7 +41,6 @@ import tempfile
 import threading
 import time
 
-METHODS = ('accel', 'gyro', 'complementary', 'weighted', 'improved')
 START_LINE = 'attitude_estimator: method='
 
 
@@ -54,9 +53,14 @@ def _env(tree: Path) -> dict:
 def _stream_worker(samples: int, blocks: int) -> dict:
     """Time StreamEstimator.process in this process (the tree is on PYTHONPATH)."""
     t0 = time.perf_counter()
-    from auv_attitude.core.estimation.estimators import EstimatorParams
-    from auv_attitude.core.estimation.input_guard import GuardParams
-    from auv_attitude.core.estimation.stream import StreamEstimator
+    try:
+        from auv_attitude.core.estimation.estimators import EstimatorParams, METHODS
+        from auv_attitude.core.estimation.input_guard import GuardParams
+        from auv_attitude.core.estimation.stream import StreamEstimator
+    except ImportError:  # a tree from before the layer folders
+        from auv_attitude.core.estimators import EstimatorParams, METHODS
+        from auv_attitude.core.input_guard import GuardParams
+        from auv_attitude.core.stream import StreamEstimator
     import numpy as np
     t_import = time.perf_counter() - t0
     rng = np.random.default_rng(0)

@@ -12,11 +12,17 @@ phi, pitch theta nose-up, yaw psi clockwise from north).  ROS messages use
 world ENU and body FLU (REP 103).  The conversion happens once, at the node
 boundary, with the exact sign flips and permutations below.
 
-Every function accepts any leading batch shape ``(...)``.
+Every array function accepts any leading batch shape ``(...)``.  The scalar forms at the end
+(:func:`qmul`, :func:`qunit`, :func:`qexp`, :func:`qintegrate`, :func:`qeuler`, :func:`eulerq`,
+:func:`wrap`, :func:`clip`) are the same operations on one quaternion or angle, compiled by
+numba, for the compiled loops of the estimators and the simulation.
 """
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 # NED -> ENU world rotation C = [[0,1,0],[1,0,0],[0,0,-1]] and FRD -> FLU body
@@ -284,3 +290,78 @@ def rotate_covariance(q: np.ndarray, cov: np.ndarray) -> np.ndarray:
     """
     r = quat_to_matrix(q)
     return (r @ np.asarray(cov, dtype=float).reshape(3, 3) @ r.T).reshape(9)
+
+
+# --- scalar forms, compiled (one sample inside a compiled loop) -----------------------------
+
+_jit = numba.njit(cache=True, nogil=True)
+_TWO_PI = 2.0 * math.pi
+_NAN = math.nan
+
+
+@_jit
+def wrap(a: float) -> float:
+    """Wrap an angle to [-pi, pi) (:func:`wrap_angle` of one angle)."""
+    return (a + math.pi) % _TWO_PI - math.pi
+
+
+@_jit
+def clip(v: float, lo: float, hi: float) -> float:
+    """Return ``v`` clipped to [lo, hi]."""
+    return lo if v < lo else hi if v > hi else v
+
+
+@_jit
+def qmul(ax, ay, az, aw, bx, by, bz, bw):
+    """Return the Hamilton product a * b of two xyzw quaternions (:func:`quat_multiply`)."""
+    return (aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz)
+
+
+@_jit
+def qunit(x, y, z, w):
+    """Return a quaternion divided by its norm (NaN for a zero quaternion)."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if n == 0.0:
+        return _NAN, _NAN, _NAN, _NAN
+    return x / n, y / n, z / n, w / n
+
+
+@_jit
+def qexp(rx, ry, rz):
+    """Return the xyzw quaternion of a rotation vector, rad (:func:`quat_from_rotvec`)."""
+    angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if not math.isfinite(angle):
+        return _NAN, _NAN, _NAN, _NAN
+    half = 0.5 * angle
+    k = math.sin(half) / angle if angle > 1e-12 else 0.5 - angle * angle / 48.0
+    return rx * k, ry * k, rz * k, math.cos(half)
+
+
+@_jit
+def qintegrate(x, y, z, w, wx, wy, wz, dt):
+    """Propagate a body-to-world quaternion by a body rate (rad/s) held over dt (s): exact."""
+    dx, dy, dz, dw = qexp(wx * dt, wy * dt, wz * dt)
+    x, y, z, w = qmul(x, y, z, w, dx, dy, dz, dw)
+    return qunit(x, y, z, w)
+
+
+@_jit
+def qeuler(x, y, z, w):
+    """Return ZYX roll, pitch, yaw (rad) of an xyzw body-to-world quaternion (quat_to_euler)."""
+    return (math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)),
+            math.asin(clip(2.0 * (w * y - z * x), -1.0, 1.0)),
+            math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
+@_jit
+def eulerq(roll, pitch, yaw):
+    """Return the xyzw quaternion of ZYX Euler angles, rad (:func:`euler_to_quat`)."""
+    hr, hp, hy = 0.5 * roll, 0.5 * pitch, 0.5 * yaw
+    cr, sr = math.cos(hr), math.sin(hr)
+    cp, sp = math.cos(hp), math.sin(hp)
+    cy, sy = math.cos(hy), math.sin(hy)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)

@@ -79,8 +79,6 @@ from sensor_msgs.msg import Imu
 
 #: What the node's DiagnosticStatus is about (after its fully qualified name).
 STATUS_WHAT = 'attitude estimator'
-#: Estimator parameters that may change while the node runs (gains, thresholds).
-TUNABLE_PREFIXES = ('cf_', 'weighted_', 'improved_', 'maneuver_')
 
 
 class AttitudeEstimator(NamedRefusals, Node):
@@ -89,7 +87,7 @@ class AttitudeEstimator(NamedRefusals, Node):
     def __init__(self, **kwargs):
         super().__init__('attitude_estimator', **kwargs)
         flat = declare_dataclass(self, estimators.EstimatorParams, prefix='',
-                                 tunable=TUNABLE_PREFIXES)
+                                 tunable=estimators.TUNABLE)
         node_flat = declare_dataclass(self, EstimatorNodeParams, prefix='node.')
         guard_flat = declare_dataclass(self, GuardParams, prefix='input.')
         sensor_flat = declare_dataclass(self, SensorRange, prefix='imu.')

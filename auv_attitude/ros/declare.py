@@ -72,15 +72,15 @@ def declare_dataclass(node, cls: type, *, prefix: str,
     :param node: the rclpy node.
     :param cls: a configuration dataclass type.
     :param prefix: dotted prefix, e.g. ``'vehicle.'``.
-    :param tunable: field-name prefixes of the gains that may change at run time; all others,
-        and every choice (a field with ``choices``, e.g. a method), are read-only (structural).
+    :param tunable: names of the fields that may change at run time (gains, thresholds); all
+        others, and every choice (a field with ``choices``, e.g. a method), are read-only
+        (structural).
     :return: flat mapping of the declared names to their values.
     """
     values = {}
     for field in dataclasses.fields(cls):
         name = prefix + field.name
-        read_only = (not (tunable and field.name.startswith(tunable))
-                     or field.metadata.get('choices') is not None)
+        read_only = field.name not in tunable or field.metadata.get('choices') is not None
         default = list(field.default) if isinstance(field.default, tuple) else field.default
         value = node.declare_parameter(
             name, default, descriptor(name, dict(field.metadata), field.default,

@@ -22,7 +22,8 @@ frame" is ``base_frame``, or the input's ``frame_id`` when that is ''):
 * ``attitude/pose`` (geometry_msgs/PoseStamped): the orientation as a pose at the origin of
   ``fixed_frame``;
 * ``imu/gyro_bias`` (geometry_msgs/Vector3Stamped): the gyro bias the estimator removes,
-  rad/s in the outputs' frame, from the methods that estimate one (:data:`BIAS_METHODS`);
+  rad/s in the outputs' frame, from the methods that estimate one (their declaration names
+  a bias slot);
 * ``/tf`` (:data:`auv_attitude.ros.graph.TF`, with ``publish_tf``): a
   geometry_msgs/TransformStamped ``fixed_frame`` -> the outputs' frame, which the node wraps
   in a tf2_msgs/TFMessage and the replay writes as one through rosbags.
@@ -41,6 +42,7 @@ import dataclasses
 import math
 
 from auv_attitude.core import frames as fr
+from auv_attitude.core.estimation.estimators import BIAS_METHODS
 from auv_attitude.core.params import ConfigError
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.node_params import FrameParams
@@ -56,8 +58,6 @@ GYRO_BIAS = graph.ESTIMATE_GYRO_BIAS.name
 TF = graph.TF.name
 #: Every key :func:`estimate_messages` may return.
 ALL_OUTPUTS = graph.ESTIMATOR_OUTPUT_NAMES | {TF}
-#: The methods whose state holds a gyro-bias estimate (core/estimation/kernel.py's ``bias`` slot).
-BIAS_METHODS = ('improved',)
 #: The input covariances that ``imu/data`` passes on (as unknown when one is not finite).
 PASSED_COVARIANCES = ('angular_velocity_covariance', 'linear_acceleration_covariance')
 #: The Imu definition's "covariance unknown": all zeros.

@@ -81,7 +81,7 @@ from __future__ import annotations
 
 import math
 
-from auv_attitude.core.estimation import kernel
+from auv_attitude.core.estimation import common
 import numba
 import numpy as np
 
@@ -101,29 +101,22 @@ _C = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 #: with the unit disturbance, rad), roll, pitch; dist (this sample's disturbance 1-sigma,
 #: roll, pitch rad), w_out (the last weight, for weighted_gyro independent), was_valid (0/1),
 #: window (0/1: starts from an accelerometer window).
-MEMORY_SLOTS = kernel._layout((('sens', 9), ('theta', 3), ('white', 3), ('init', 3),
-                               ('acc', 2), ('dist_var', 2), ('dist_cov', 2), ('dist', 2),
-                               ('w_out', 1), ('was_valid', 1), ('window', 1)))
+MEMORY_SLOTS = common.slots((('sens', 9), ('theta', 3), ('white', 3), ('init', 3),
+                             ('acc', 2), ('dist_var', 2), ('dist_cov', 2), ('dist', 2),
+                             ('w_out', 1), ('was_valid', 1), ('window', 1)))
 N_MEMORY = max(slot.stop for slot in MEMORY_SLOTS.values())
 _M = {name: slot.start for name, slot in MEMORY_SLOTS.items()}
 _M_SENS, _M_TH, _M_WH, _M_INIT = _M['sens'], _M['theta'], _M['white'], _M['init']
 _M_ACC, _M_WOUT, _M_WAS, _M_WIN = _M['acc'], _M['w_out'], _M['was_valid'], _M['window']
 _M_DVAR, _M_DCOV, _M_DIST = _M['dist_var'], _M['dist_cov'], _M['dist']
 
-_PI = {name: i for i, (name, _) in enumerate(kernel.PARAM_FIELDS)}
-_P_METHOD, _P_WG, _P_G = _PI['method'], _PI['weighted_gyro'], _PI['gravity']
-_P_GN, _P_BSIG, _P_SCALE = (_PI['improved_gyro_noise'], _PI['improved_gyro_bias_sigma'],
-                            _PI['improved_gyro_scale'])
-_P_AN, _P_MIS, _P_ISIG = (_PI['improved_accel_noise'], _PI['improved_accel_misalignment'],
-                          _PI['improved_init_sigma'])
-_P_LEVER, _P_WINDOW = _PI['improved_lever_arm'], _PI['init_window']
-_P_TDIST = _PI['improved_disturbance_time']
-_ACCEL, _GYRO, _COMPLEMENTARY, _WEIGHTED, _IMPROVED = range(len(kernel.METHODS))
-_INDEPENDENT = kernel.WEIGHTED_GYRO.index('independent')
-
-_S_Q = kernel.STATE_SLOTS['q_ned_frd'].start
-_S_E = kernel.STATE_SLOTS['euler'].start
-_S_P = kernel.STATE_SLOTS['cov'].start
+_P_G, _P_GN, _P_BSIG, _P_SCALE = common.P_G, common.P_GN, common.P_BSIG, common.P_SCALE
+_P_AN, _P_MIS, _P_ISIG = common.P_AN, common.P_MIS, common.P_ISIG
+_P_LEVER, _P_WINDOW, _P_TDIST = common.P_LEVER, common.P_INIT_WINDOW, common.P_TDIST
+_P_KIND, _P_COV = common.P_COV_KIND, common.P_COV_SLOT
+_FUSED, _OUTPUT_BLEND, _GYRO_ONLY, _KALMAN = (
+    common.COVARIANCE_KINDS.index(k) for k in ('fused', 'output_blend', 'gyro_only', 'kalman'))
+_S_Q, _S_E = common.S_Q, common.S_E
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -233,17 +226,17 @@ def update(p, s, m, valid, w_accel, fx, fy, fz, wx, wy, wz, lx, ly, lz, dt):
         m[_M_INIT] = m[_M_INIT + 1] = p[_P_MIS] * p[_P_MIS] + sig_a * sig_a / n
         m[_M_INIT + 2] = YAW_UNKNOWN
     m[_M_WAS] = 1.0
-    method = int(p[_P_METHOD])
-    if method == _IMPROVED:
+    kind = int(p[_P_KIND])
+    if kind == _KALMAN:
         return
     x, y, z, w = s[_S_Q], s[_S_Q + 1], s[_S_Q + 2], s[_S_Q + 3]
     r = ((1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)),
          (2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)),
          (2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)))
     bx, by, bz = wx, -wy, -wz  # FRD
-    independent = method == _WEIGHTED and int(p[_P_WG]) == _INDEPENDENT
+    independent = kind == _OUTPUT_BLEND
     wa = 0.0
-    if method != _GYRO and not independent:
+    if kind == _FUSED:
         wa = min(max(w_accel, 0.0), 1.0)
     gn2 = p[_P_GN] * p[_P_GN] * dt
     for i in range(3):
@@ -254,7 +247,7 @@ def update(p, s, m, valid, w_accel, fx, fy, fz, wx, wy, wz, lx, ly, lz, dt):
         m[_M_TH + i] = keep * (m[_M_TH + i] + (ri[0] * bx + ri[1] * by + ri[2] * bz) * dt)
         m[_M_WH + i] = keep * keep * (m[_M_WH + i] + gn2)
         m[_M_INIT + i] = keep * keep * m[_M_INIT + i]
-    if method == _GYRO:
+    if kind == _GYRO_ONLY:
         return
     sig_c, dist_r, dist_p = accel_tilt_sigma(p, fx, fy, fz, wx, wy, wz, lx, ly, lz, dt)
     m[_M_DIST], m[_M_DIST + 1] = dist_r, dist_p
@@ -287,11 +280,12 @@ def covariance(p, s, m, out):
         positive definite.
     """
     c = np.empty((3, 3))
-    method = int(p[_P_METHOD])
-    if method == _IMPROVED:
+    kind = int(p[_P_KIND])
+    if kind == _KALMAN:
+        cov = int(p[_P_COV])
         for i in range(3):
             for j in range(3):
-                c[i, j] = 0.5 * (s[_S_P + 9 * i + j] + s[_S_P + 9 * j + i])
+                c[i, j] = 0.5 * (s[cov + 9 * i + j] + s[cov + 9 * j + i])
     else:
         b2 = p[_P_BSIG] * p[_P_BSIG]
         k2 = p[_P_SCALE] * p[_P_SCALE]
@@ -303,10 +297,10 @@ def covariance(p, s, m, out):
                     acc += m[_M_SENS + 3 * i + k] * m[_M_SENS + 3 * j + k]
                 c[i, j] = b2 * acc - k2 * m[_M_TH + i] * m[_M_TH + j]
             c[i, i] += m[_M_WH + i] + m[_M_INIT + i] + k2 * th2
-        if method != _GYRO:
+        if kind != _GYRO_ONLY:
             var_r = m[_M_ACC] ** 2 + m[_M_DVAR]
             var_p = m[_M_ACC + 1] ** 2 + m[_M_DVAR + 1]
-            if method == _WEIGHTED and int(p[_P_WG]) == _INDEPENDENT:
+            if kind == _OUTPUT_BLEND:
                 # Eq. 8 read literally: the gyro-only error and this sample's accelerometer
                 # error are blended at the output.
                 wo = min(max(m[_M_WOUT], 0.0), 1.0)

@@ -2,66 +2,19 @@
 # SPDX-License-Identifier: Apache-2.0
 
 """
-Attitude estimators for the launch phase (paper sections 4-6, eqs. (4)-(8)).
+Attitude estimators for the launch phase (paper sections 4-6, eqs. (4)-(8)): the batch API.
 
 Conventions: body FRD, world NED, Euler ZYX (roll phi, pitch theta nose-up, yaw psi).
 Inputs are the specific force ``f_frd`` in m/s^2 (a level vehicle at rest reads (0, 0, -g))
 and the body rate ``omega_frd`` in rad/s.  Every array carries a leading run axis ``R``: the
-ROS node feeds one sample at a time (:mod:`auv_attitude.core.estimation.stream`), the Monte Carlo
-R = 500
-runs at once (:func:`run`); both go through the one compiled step of
+ROS node feeds one sample at a time (:mod:`auv_attitude.core.estimation.stream`), the Monte
+Carlo R = 500 runs at once (:func:`run`); both go through the one compiled step of
 :mod:`auv_attitude.core.estimation.kernel`, so they give the same numbers.
 
-Methods (:data:`METHODS`):
-
-``accel``
-    Tilt from the accelerometer, eq. (5) with atan2 so that |roll| > 90 deg keeps its
-    quadrant: ``phi = atan2(-f_y, -f_z)``, ``theta = atan2(f_x, sqrt(f_y^2 + f_z^2))``.
-    Yaw is not observable from gravity; it is propagated with the gyro (same predictor as
-    below) so that the published quaternion is complete.
-``gyro``
-    Pure integration of the gyro from the initial attitude.  ``gyro_integration`` selects the
-    exact quaternion exp-map step ``q <- q (x) exp(omega dt / 2)`` (default: global, no
-    Euler-rate singularity at |pitch| = 90 deg, no +-180 deg wrap in the state, exact for a
-    rate held constant over a sample) or forward-Euler integration of the Euler-rate relation
-    eq. (6) (the paper's form, first order in dt: it ignores the non-commutativity of the
-    rotations within a step, which matters while roll spins at 150 deg/s and pitch/yaw rates
-    are non-zero).
-``complementary``
-    The 2nd-order complementary filter of eq. (7) on roll and pitch, discretised as
-    ``e = wrap(theta_acc - theta_hat)``, ``x_I += Ki e dt``,
-    ``theta_hat += dt (theta_dot_gyro + Kp e + x_I)``.  Gains from
-    :mod:`auv_attitude.core.analysis.tuning` (least squares on the filter output error).
-``weighted``
-    The paper's eq. (8): ``theta = W_gyro theta_gyro + W_accel theta_acc`` with
-    ``W_accel = sigmoid(norm test) * linear(rate test)`` and ``W_gyro = 1 - W_accel``.  The
-    gyro branch is propagated each sample from the previous FUSED estimate (not integrated
-    on its own from t = 0), so it cannot drift away while the accelerometer is trusted and
-    then jump back when the weights change; the blend is done on wrapped differences.
-``improved``
-    An error-state Kalman filter of nine states: the attitude error (world frame), the gyro
-    bias and the accelerometer misalignment (body frame).  The bias-corrected gyro is
-    propagated exactly; the covariance grows with the gyro's noise density, its scale and
-    misalignment error times the rate, and the bias random walk, and carries how a bias error
-    turns into attitude error (``d(att)/dt = -R d(bias)``), so that once the slope of the
-    accelerometer-minus-gyro tilt shows the bias, the drift it caused is taken back too.  The
-    gravity direction corrects roll and pitch (never yaw) with a variance made of the sensor's
-    noise plus coloured disturbances: sustained accelerations seen in the low-passed norm
-    error and the lever-arm centripetal term, and varying ones seen as the deviation of the
-    world-frame specific force from its low-pass.  Gross maneuvers (low-passed norm error
-    above ``improved_norm_reject``) reject the accelerometer for ``improved_hold_time``;
-    measurements beyond ``improved_innovation_gate`` sigmas are dropped.  On records that
-    start at rest (``init_mode: accel_window``) the rest detector adds the zero-rate
-    measurement of the bias, and the gravity measurement is instead the specific force
-    low-passed in the world frame over ``improved_accel_lp_time`` (as the ``vqf`` peer does
-    in its gyro-integrated frame), kept through gross maneuvers: motions of a body that starts
-    at rest average out in it, with an error of about the velocity change over the low-pass
-    time (``improved_accel_lp_floor``, and the low-pass's own norm error).  A launched
-    vehicle's velocity change does not average out, so from a launcher the instantaneous
-    direction with its disturbance model is used.  The accelerometer misalignment is what a
-    filter that follows the accelerometer's level cannot see: here it is a state with Table
-    1's 10 mrad prior, so a constant offset between the accelerometer and the gyro attitude is
-    split between the two by their uncertainties instead of being copied into the estimate.
+The methods (:data:`METHODS`) are the modules of :mod:`auv_attitude.core.estimation.methods`,
+listed by :mod:`auv_attitude.core.estimation.registry`; each module describes its method.
+:class:`EstimatorParams` is made from their declarations: ``method``, the common parameters
+(:class:`~auv_attitude.core.estimation.common.CommonParams`), then each method's own.
 
 Yaw is never observable here (no magnetometer): every method carries the gyro-propagated
 yaw, which drifts with the gyro bias.
@@ -87,185 +40,57 @@ import dataclasses
 import threading
 from typing import Any, Mapping
 
-from auv_attitude.core.estimation import kernel
+from auv_attitude.core.estimation import common, kernel, registry
+from auv_attitude.core.estimation.common import (GYRO_INTEGRATIONS, INIT_MODES,
+                                                 MANEUVER_BLEND, MANEUVER_HIGH, MANEUVER_INIT,
+                                                 MANEUVER_STABLE, RATE_INTERPOLATIONS,
+                                                 STANDARD_GRAVITY)
+from auv_attitude.core.estimation.methods import weighted as _weighted
 from auv_attitude.core.params import ConfigError, from_mapping, param, validate
 import numpy as np
 
-STANDARD_GRAVITY = 9.80665  # m/s^2
+METHODS = registry.METHODS
+WEIGHTED_GYRO = _weighted.WEIGHTED_GYRO
 
-# The choices and maneuver classes are the kernel's (it codes them); named here for users.
-METHODS = kernel.METHODS
-INIT_MODES = kernel.INIT_MODES
-GYRO_INTEGRATIONS = kernel.GYRO_INTEGRATIONS
-RATE_INTERPOLATIONS = kernel.RATE_INTERPOLATIONS
-WEIGHTED_GYRO = kernel.WEIGHTED_GYRO
-MANEUVER_INIT = kernel.MANEUVER_INIT
-MANEUVER_HIGH = kernel.MANEUVER_HIGH
-MANEUVER_BLEND = kernel.MANEUVER_BLEND
-MANEUVER_STABLE = kernel.MANEUVER_STABLE
-
-_PAPER = 'paper sec. 6'
-_LS = 'least-squares fit, auv_attitude.core.analysis.tuning (see config/attitude_estimator.yaml)'
-_MC = 'tuned on Monte Carlo training runs (see config/attitude_estimator.yaml)'
+__all__ = ['BatchOutput', 'EstimatorParams', 'GYRO_INTEGRATIONS', 'INIT_MODES',
+           'MANEUVER_BLEND', 'MANEUVER_HIGH', 'MANEUVER_INIT', 'MANEUVER_STABLE', 'METHODS',
+           'RATE_INTERPOLATIONS', 'STANDARD_GRAVITY', 'State', 'StepOutput', 'WEIGHTED_GYRO',
+           'init_state', 'load_estimator_params', 'run', 'run_reference', 'step']
 
 
-@dataclasses.dataclass(frozen=True)
-class EstimatorParams:
-    """Configuration of the attitude estimator (every field has a unit and a range)."""
+def _fields(cls: type) -> list:
+    """Return (name, type, field) of a parameter class, for make_dataclass."""
+    return [(f.name, f.type, dataclasses.field(default=f.default, metadata=f.metadata))
+            for f in dataclasses.fields(cls)]
 
-    method: str = param(
-        'weighted', unit='', choices=METHODS, source='design',
-        description='estimator: accel, gyro, complementary, weighted or improved')
-    gravity: float = param(
-        STANDARD_GRAVITY, unit='m/s^2', low=9.7, high=9.9, source='standard gravity',
-        description='magnitude of gravity used by the norm tests')
-    gyro_integration: str = param(
-        'quaternion', unit='', choices=GYRO_INTEGRATIONS, source='design',
-        description='gyro propagation of accel/gyro/complementary/weighted: quaternion '
-                    '(exact exp map) or euler (forward Euler on eq. 6)')
-    rate_interpolation: str = param(
-        'hold', unit='', choices=RATE_INTERPOLATIONS,
-        source='exact for a gyro whose sample is the mean rate over the interval ending at '
-               "it (a MEMS gyro's, launch_sim's imu.gyro_sampling); trapezoid suits point "
-               'samples',
-        description='rate over a sample interval: trapezoid (mean of the previous and the '
-                    'current sample) or hold (current sample only)')
-    init_mode: str = param(
-        'launcher', unit='', choices=INIT_MODES, source='design',
-        description='initial attitude: launcher (init_*_deg at the first sample) or '
-                    'accel_window (first stable accelerometer window)')
-    init_roll_deg: float = param(
-        0.0, unit='deg', low=-180.0, high=180.0, source='launch_sim scenario.tube_roll_deg',
-        description='launcher (tube) roll at IMU power-on')
-    init_pitch_deg: float = param(
-        0.0, unit='deg', low=-89.0, high=89.0, source='launch_sim scenario.tube_pitch_deg',
-        description='launcher (tube) pitch at IMU power-on, nose up positive')
-    init_yaw_deg: float = param(
-        0.0, unit='deg', low=-180.0, high=180.0, source='launch_sim scenario.tube_yaw_deg',
-        description='launcher (tube) yaw at IMU power-on; also the yaw of accel_window')
-    init_window: float = param(
-        0.5, unit='s', low=0.0, high=60.0, source='design',
-        description='accel_window: stable time needed before the first estimate')
-    init_norm_threshold: float = param(
-        0.01, unit='', low=0.0, high=1.0, source='design',
-        description='accel_window: max |norm(low-passed f) - g| / g of a stable sample')
-    init_rate_threshold: float = param(
-        0.05, unit='rad/s', low=0.0, high=10.0, source='design',
-        description='accel_window: max norm(low-passed omega) of a stable sample')
-    cf_kp: float = param(
-        0.009760173238033992, unit='rad/s', low=0.0, high=100.0, source=_LS,
-        description='complementary filter proportional gain Kp of eq. 7')
-    cf_ki: float = param(
-        2.861771520162061e-07, unit='rad^2/s^2', low=0.0, high=1000.0, source=_LS,
-        description='complementary filter integral gain Ki of eq. 7')
-    weighted_norm_threshold: float = param(
-        0.003, unit='', low=0.0, high=1.0, source=_PAPER + ' (0.3 %)',
-        description='weighted: |norm(f) - g| / g at which the sigmoid accel weight is 1/2')
-    weighted_norm_width: float = param(
-        0.0005, unit='', low=1e-6, high=1.0, source='design; the paper gives no width',
-        description='weighted: sigmoid width (1/slope) in units of |norm(f) - g| / g')
-    weighted_norm_tau: float = param(
-        0.0, unit='s', low=0.0, high=10.0, source=_PAPER + ' (no filter)',
-        description='weighted: low-pass time constant of the norm error (0 = raw)')
-    weighted_rate_threshold: float = param(
-        0.1, unit='rad/s', low=1e-6, high=100.0, source=_PAPER,
-        description='weighted: norm(omega) at which the linear rate weight reaches 0')
-    weighted_gyro: str = param(
-        'fused', unit='', choices=WEIGHTED_GYRO, source='design; independent = paper eq. 8',
-        description='weighted: gyro branch propagated from the fused estimate (fused) or '
-                    'integrated on its own from the start, as eq. 8 reads (independent)')
-    maneuver_gyro_below: float = param(
-        0.1, unit='', low=0.0, high=1.0, source='design',
-        description='accel weight below which the sample is classed high maneuver')
-    maneuver_accel_above: float = param(
-        0.9, unit='', low=0.0, high=1.0, source='design',
-        description='accel weight above which the sample is classed stable')
-    improved_gyro_noise: float = param(
-        4.4e-4, unit='rad/s/sqrt(Hz)', low=1e-7, high=1.0,
-        source='Table 1: 0.25 deg/s at 100 Hz',
-        description='improved: gyro white-noise density (angle random walk)')
-    improved_gyro_bias_sigma: float = param(
-        0.0044, unit='rad/s', low=1e-6, high=1.0,
-        source='0.25 deg/s: Table 1 random noise read as a turn-on offset (per run)',
-        description='improved: 1-sigma gyro bias before any measurement (launcher start)')
-    improved_gyro_bias_walk: float = param(
-        2.5e-4, unit='rad/s/sqrt(s)', low=0.0, high=1.0,
-        source="the vqf peer's bias model in motion (0.1 deg/s, forgotten over 100 s): "
-               '0.1 deg/s * sqrt(2 / 100 s)',
-        description='improved: gyro bias random walk')
-    improved_gyro_scale: float = param(
-        0.02, unit='', low=0.0, high=1.0,
-        source='Table 1: 5000 ppm scale factor and 1 deg misalignment',
-        description='improved: gyro scale-factor and misalignment error per unit rate')
-    improved_accel_noise: float = param(
-        1e-3, unit='m/s^2/sqrt(Hz)', low=1e-6, high=10.0, source='Table 1: 1 mg at 100 Hz',
-        description='improved: accelerometer white-noise density')
-    improved_accel_misalignment: float = param(
-        0.01, unit='rad', low=0.0, high=0.5, source='Table 1: 10 mrad',
-        description='improved: 1-sigma accelerometer misalignment (estimated)')
-    improved_init_sigma: float = param(
-        0.0035, unit='rad', low=1e-6, high=3.0, source='design: launcher attitude to 0.2 deg',
-        description='improved: 1-sigma launcher attitude at the first sample')
-    improved_disturbance_time: float = param(
-        1.0, unit='s', low=1e-3, high=100.0, source='design',
-        description='improved: correlation time of sustained non-gravitational acceleration '
-                    '(norm error, centripetal)')
-    improved_vibration_time: float = param(
-        0.1, unit='s', low=1e-4, high=100.0, source='design: motion and vibration of 1-10 Hz',
-        description='improved: correlation time of varying accelerations (deviation from '
-                    'the low-pass)')
-    improved_lever_arm: float = param(
-        0.1, unit='m', low=0.0, high=10.0, source='design',
-        description='improved: distance from the rotation centre for the centripetal term')
-    improved_norm_tau: float = param(
-        0.2, unit='s', low=0.0, high=10.0, source='design (the paper has no low-pass)',
-        description='improved: low-pass time constant of the signed norm error')
-    improved_norm_reject: float = param(
-        0.05, unit='', low=0.0, high=10.0, source='design',
-        description='improved: low-passed |norm(f) - g| / g above which the accelerometer '
-                    'is rejected (high maneuver)')
-    improved_hold_time: float = param(
-        0.5, unit='s', low=0.0, high=60.0, source='design',
-        description='improved: accelerometer rejected this long after a high maneuver')
-    improved_bias_limit: float = param(
-        0.035, unit='rad/s', low=0.0, high=1.0, source='2 deg/s, as VQF clips its bias',
-        description='improved: clip of each gyro-bias estimate')
-    improved_innovation_gate: float = param(
-        5.0, unit='sigma', low=1.0, high=1e6, source='design',
-        description='improved: accelerometer and rest measurements beyond this are rejected')
-    improved_speed: float = param(
-        0.0, unit='m/s', low=0.0, high=50.0, source='design (0 = off)',
-        description='improved: nominal forward speed for the omega x v compensation')
-    improved_accel_lp_time: float = param(
-        3.0, unit='s', low=0.0, high=60.0,
-        source="the vqf peer's default accelerometer low-pass (0 = the instantaneous gravity "
-               'direction)',
-        description='improved, from rest (accel_window): time constant of the world-frame '
-                    'low-pass of the specific force that is the gravity measurement')
-    improved_accel_lp_floor: float = param(
-        0.05, unit='m/s^2', low=1e-6, high=10.0,
-        source='design: a velocity change of 0.15 m/s over the 3 s low-pass',
-        description='improved, from rest: linear acceleration assumed left in a full-length '
-                    'low-pass (a velocity change of this times improved_accel_lp_time)')
-    rest_tau: float = param(
-        0.5, unit='s', low=1e-3, high=60.0, source='VQF restFilterTau',
-        description='rest detector: low-pass time constant of gyro and accelerometer')
-    rest_min_time: float = param(
-        1.5, unit='s', low=0.0, high=600.0, source='VQF restMinT',
-        description='rest detector: time within the thresholds before rest is declared')
-    rest_gyro_threshold: float = param(
-        0.035, unit='rad/s', low=1e-6, high=10.0, source='VQF restThGyr (2 deg/s)',
-        description='rest detector: max deviation of a gyro sample from its low-pass')
-    rest_accel_threshold: float = param(
-        0.5, unit='m/s^2', low=1e-6, high=100.0, source='VQF restThAcc',
-        description='rest detector: max deviation of an accelerometer sample from its low-pass')
 
-    def __post_init__(self) -> None:
-        """Validate choices and ranges."""
-        validate(self)
-        if self.maneuver_gyro_below > self.maneuver_accel_above:
-            raise ConfigError('parameter maneuver_gyro_below must not exceed '
-                              'maneuver_accel_above')
+def _check(self) -> None:
+    """Validate choices, ranges and the maneuver thresholds."""
+    validate(self)
+    if self.maneuver_gyro_below > self.maneuver_accel_above:
+        raise ConfigError('parameter maneuver_gyro_below must not exceed '
+                          'maneuver_accel_above')
+
+
+#: Every estimator parameter, flat: ``method``, the common ones, then each method's own (in
+#: the order of the registry).  Made from the declarations, so a method's parameters are
+#: written once, in its module.
+EstimatorParams = dataclasses.make_dataclass(
+    'EstimatorParams',
+    [('method', str, param('weighted', unit='', choices=METHODS, source='design',
+                           description='estimator: ' + ', '.join(METHODS)))]
+    + _fields(common.CommonParams)
+    + [f for e in registry.ESTIMATORS for f in _fields(e.params)],
+    frozen=True, namespace={'__post_init__': _check, '__module__': __name__,
+                            '__doc__': 'Configuration of the attitude estimator (every field '
+                                       'has a unit and a range).'})
+
+#: The estimator parameters that may change while a node runs: every method's own (gains and
+#: thresholds) and the common ones of :data:`~auv_attitude.core.estimation.common.COMMON_TUNABLE`.
+TUNABLE = tuple(common.COMMON_TUNABLE) + tuple(
+    f.name for e in registry.ESTIMATORS for f in dataclasses.fields(e.params))
+#: The methods that estimate a gyro bias (and publish it).
+BIAS_METHODS = tuple(e.name for e in registry.ESTIMATORS if e.bias is not None)
 
 
 def load_estimator_params(flat: Mapping[str, Any], *, prefix: str = '') -> EstimatorParams:
@@ -285,20 +110,24 @@ class State:
     """
     Filter state of R runs: ``data`` (R, kernel.N_STATE), one kernel state row per run.
 
-    The named fields of :data:`kernel.STATE_SLOTS` read as views: ``q_ned_frd`` (R, 4) xyzw,
-    ``euler`` (R, 3) rad, ``x_i`` (R, 2) rad/s, ``bias`` (R, 3) rad/s FRD, ``norm_lp`` (R,),
-    ``hold`` (R,) s, ``omega_last`` (R, 3) rad/s, ``has_omega`` (R,) bool,
-    ``initialised`` (R,) bool, ``init_time`` (R,) s, ``init_sum`` (R, 3) m/s^2,
-    ``init_count`` (R,) int.
+    The named slots of the method's state (``method``: the common ones of
+    :data:`~auv_attitude.core.estimation.common.COMMON_STATE`, then the method's own) read
+    as views: ``q_ned_frd`` (R, 4) xyzw, ``euler`` (R, 3) rad, ``omega_last`` (R, 3) rad/s,
+    ``has_omega`` (R,) bool, ``initialised`` (R,) bool, ``init_time`` (R,) s, ``init_sum``
+    (R, 3) m/s^2, ``init_count`` (R,) int, and e.g. ``bias`` (R, 3) rad/s FRD of
+    ``improved``.
     """
 
     data: np.ndarray
+    method: str
 
     _FLAGS = ('has_omega', 'initialised')
 
     def __getattr__(self, name: str) -> np.ndarray:
         """Return the named state field (see the class docstring)."""
-        slot = kernel.STATE_SLOTS.get(name)
+        if name.startswith('__') or name in ('data', 'method'):
+            raise AttributeError(name)
+        slot = registry.get(self.method).state_slots.get(name)
         if slot is None:
             raise AttributeError(name)
         v = self.data[:, slot]
@@ -312,9 +141,6 @@ class State:
     def runs(self) -> int:
         """Return the number of runs R."""
         return int(self.data.shape[0])
-
-
-_OUTPUT_FIELDS = tuple(kernel.OUTPUT_SLOTS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -364,7 +190,7 @@ class BatchOutput:
 def _unpack(out: np.ndarray) -> dict[str, np.ndarray]:
     """Split kernel output rows (..., N_OUT) into the named fields, with their dtypes."""
     fields = {}
-    for name, slot in kernel.OUTPUT_SLOTS.items():
+    for name, slot in common.OUTPUT_SLOTS.items():
         v = out[..., slot]
         if slot.stop - slot.start == 1:
             v = v[..., 0]
@@ -401,7 +227,7 @@ def init_state(params: EstimatorParams, runs: int) -> State:
     p = kernel.pack_params(params)
     for row in data:
         kernel.reset(p, row)
-    return State(data)
+    return State(data, params.method)
 
 
 def _vectorised(fn, *args: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -412,18 +238,18 @@ def _vectorised(fn, *args: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def accel_tilt(f_frd: np.ndarray) -> np.ndarray:
     """
-    Return roll and pitch from the specific force, eq. (5) with atan2 (:func:`kernel.accel_tilt`).
+    Return roll and pitch from the specific force, eq. (5) with atan2 (:func:`common.accel_tilt`).
 
     :param f_frd: (..., 3) specific force m/s^2, FRD (level at rest: (0, 0, -g)).
     :return: (..., 2) roll in [-pi, pi], pitch in [-pi/2, pi/2], rad.
     """
     f = np.asarray(f_frd, dtype=float)
-    return np.stack(_vectorised(kernel.accel_tilt, f[..., 0], f[..., 1], f[..., 2]), -1)
+    return np.stack(_vectorised(common.accel_tilt, f[..., 0], f[..., 1], f[..., 2]), -1)
 
 
 def euler_rates(euler: np.ndarray, omega_frd: np.ndarray) -> np.ndarray:
     """
-    Return ZYX Euler-angle rates of a body rate, eq. (6) (:func:`kernel.euler_rates`).
+    Return ZYX Euler-angle rates of a body rate, eq. (6) (:func:`common.euler_rates`).
 
     Singular at |pitch| = 90 deg: |cos(pitch)| is floored at 1e-6.
 
@@ -433,7 +259,7 @@ def euler_rates(euler: np.ndarray, omega_frd: np.ndarray) -> np.ndarray:
     """
     e = np.asarray(euler, dtype=float)
     w = np.asarray(omega_frd, dtype=float)
-    return np.stack(_vectorised(kernel.euler_rates, e[..., 0], e[..., 1], w[..., 0],
+    return np.stack(_vectorised(common.euler_rates, e[..., 0], e[..., 1], w[..., 0],
                                 w[..., 1], w[..., 2]), -1)
 
 
@@ -446,7 +272,7 @@ def sigmoid_weight(x: np.ndarray, threshold: float, width: float) -> np.ndarray:
     :param width: 1/slope, same unit as x, > 0.
     :return: same shape, in (0, 1), monotonically decreasing in x.
     """
-    return _vectorised(kernel.sigmoid_weight, x, threshold, width)[0]
+    return _vectorised(_weighted.sigmoid_weight, x, threshold, width)[0]
 
 
 def rate_weight(rate: np.ndarray, threshold: float) -> np.ndarray:
@@ -457,7 +283,7 @@ def rate_weight(rate: np.ndarray, threshold: float) -> np.ndarray:
     :param threshold: rad/s at which the weight reaches 0.
     :return: same shape, in [0, 1]: 1 at rest, 0 at and above the threshold.
     """
-    return _vectorised(kernel.rate_weight, rate, threshold)[0]
+    return _vectorised(_weighted.rate_weight, rate, threshold)[0]
 
 
 def _sample_dt(t: np.ndarray, runs: int) -> np.ndarray:
@@ -519,7 +345,7 @@ def step(params: EstimatorParams, state: State, f_frd: np.ndarray, omega_frd: np
     valid = (np.ones((runs, 1), dtype=bool) if valid_input is None else
              np.broadcast_to(np.asarray(valid_input, dtype=bool), (runs,)).reshape(runs, 1))
     s, out = _advance(params, state, f, w, dts, valid)
-    return State(s), StepOutput(**_unpack(out[:, 0]))
+    return State(s, params.method), StepOutput(**_unpack(out[:, 0]))
 
 
 def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np.ndarray, *,
@@ -554,7 +380,8 @@ def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np
     if state is None:
         state = init_state(params, runs)
     s, out = _advance(params, state, f, w, dts, valid, parallel)
-    return BatchOutput(t=np.asarray(t, dtype=float), state=State(s), **_unpack(out))
+    return BatchOutput(t=np.asarray(t, dtype=float), state=State(s, params.method),
+                       **_unpack(out))
 
 
 def run_reference(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray,
@@ -579,7 +406,7 @@ def run_reference(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndar
     p = kernel.pack_params(params)
     s = np.empty(kernel.N_STATE)
     out = np.empty(kernel.N_OUT)
-    euler = kernel.OUTPUT_SLOTS['euler']
+    euler = common.OUTPUT_SLOTS['euler']
     rows = []
     for f_run, w_run in zip(f_all, w_all):
         kernel.reset(p, s)
@@ -593,9 +420,10 @@ def warm_kernel() -> float:
     """
     Compile (or load from numba's on-disk cache) every entry point of the estimator kernel.
 
-    The first call in a fresh checkout or install compiles for tens of seconds; afterwards each
-    process loads the cached machine code (:mod:`auv_attitude.core.analysis.warm` compiles all
-    of the core's compiled code).
+    Every method's step (each is a branch of the one compiled step), both batch loops, and
+    the helpers this module vectorises.  The first call in a fresh checkout or install
+    compiles for tens of seconds; afterwards each process loads the cached machine code
+    (:mod:`auv_attitude.core.analysis.warm` compiles all of the core's compiled code).
 
     :return: seconds it took.
     """
@@ -609,16 +437,65 @@ def warm_kernel() -> float:
     for loop in (kernel.run_batch, kernel.run_batch_parallel):
         loop(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)),
              np.ones((1, 1), dtype=np.bool_), out)
-    kernel.qunit(*kernel.qmul(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0))
     kernel.enu_pose(out[0, 0], np.zeros(7))
-    kernel.quat_to_euler(0.0, 0.0, 0.0, 1.0)
-    kernel.euler_to_quat(0.0, 0.0, 0.0)
-    kernel.from_rotvec(0.0, 0.0, 0.0)
-    kernel.accel_tilt(0.0, 0.0, -9.8)
-    kernel.euler_rates(0.0, 0.0, 0.0, 0.0, 0.0)
-    kernel.sigmoid_weight(0.0, 0.0, 1.0)
-    kernel.rate_weight(0.0, 1.0)
-    kernel.wrap(0.0)
+    common.accel_tilt(0.0, 0.0, -9.8)
+    common.euler_rates(0.0, 0.0, 0.0, 0.0, 0.0)
+    _weighted.sigmoid_weight(0.0, 0.0, 1.0)
+    _weighted.rate_weight(0.0, 1.0)
     kernel.euler_errors_deg(np.zeros((1, 1, 3)), np.zeros((1, 1, 3)),
                             np.ones((1, 1), dtype=np.bool_), np.empty((1, 1, 3)))
     return time.perf_counter() - t0
+
+
+def _row(field: dataclasses.Field, tunable: bool) -> str:
+    meta = field.metadata
+    if meta.get('choices'):
+        allowed = ' \\| '.join(meta['choices'])
+    elif meta.get('low') is not None or meta.get('high') is not None:
+        allowed = f'[{meta.get("low")}, {meta.get("high")}]'
+    else:
+        allowed = ''
+    cells = (f'`{field.name}`', f'`{field.default!r}`', meta.get('unit') or "''", allowed,
+             'yes' if tunable else 'no', meta.get('description', ''), meta.get('source', ''))
+    return '| ' + ' | '.join(str(c).replace('|', '\\|') if i != 3 else c
+                             for i, c in enumerate(cells)) + ' |'
+
+
+_HEAD = ('| parameter | default | unit | allowed | tunable | what it is | from |\n'
+         '|---|---|---|---|---|---|---|')
+
+
+def docs_markdown() -> str:
+    """
+    Return docs/ESTIMATORS.md: every registered estimator and its parameters, from the code.
+
+    :return: Markdown text (``python -m auv_attitude.core.estimation.estimators`` prints it).
+    """
+    lines = ['# The estimators', '',
+             'Written by `python -m auv_attitude.core.estimation.estimators > docs/ESTIMATORS.md`'
+             ' from the declarations in `auv_attitude/core/estimation/methods/` (a test keeps '
+             'this file equal to its output). Every parameter is a parameter of the '
+             '`attitude_estimator` node and a key of `config/attitude_estimator.yaml`.', '',
+             '| method | what it is | own state | gyro bias (`imu/gyro_bias`) | covariance |',
+             '|---|---|---|---|---|']
+    for e in registry.ESTIMATORS:
+        kind = e.covariance_kind(EstimatorParams(method=e.name))
+        if callable(e.covariance):
+            kind += ' (at the defaults; it depends on a parameter)'
+        state = ', '.join(f'{n} ({k})' for n, k in e.state) or 'none'
+        lines.append(f'| `{e.name}` | {e.summary} | {state} | {e.bias or "no"} | {kind} |')
+    lines += ['', '## Parameters every method reads', '',
+              '`method` chooses the estimator (' + ', '.join(f'`{m}`' for m in METHODS)
+              + '). A tunable parameter may change while the node runs (`ros2 param set`); '
+              'the others are read at start.', '', _HEAD]
+    lines += [_row(f, f.name in TUNABLE) for f in dataclasses.fields(common.CommonParams)]
+    for e in registry.ESTIMATORS:
+        fields = dataclasses.fields(e.params)
+        lines += ['', f'## `{e.name}`', '', e.summary[0].upper() + e.summary[1:] + '.', '']
+        lines += ([_HEAD] + [_row(f, f.name in TUNABLE) for f in fields] if fields
+                  else ['No parameters of its own.'])
+    return '\n'.join(lines) + '\n'
+
+
+if __name__ == '__main__':
+    print(docs_markdown(), end='')

@@ -5,7 +5,7 @@
 One estimator fed one IMU sample at a time: what the live node and the offline replay both run.
 
 It joins the input guard (:mod:`auv_attitude.core.estimation.input_guard`) and the estimator step
-(:mod:`auv_attitude.core.estimation.estimators`) with the reset rules, in the ROS frames of the
+(:mod:`auv_attitude.core.estimation.kernel`) with the reset rules, in the ROS frames of the
 samples
 (FLU body, ENU world).  Because the node and ``auv-attitude replay --offline`` call this same
 class on the same samples in the same order, they produce the same estimates bit for bit.
@@ -27,18 +27,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from auv_attitude.core.estimation import attitude_covariance, estimators, kernel
+from auv_attitude.core.estimation import attitude_covariance, common, estimators, kernel
 from auv_attitude.core.estimation.input_guard import (GAP, GuardParams, InputGuard, RESET,
                                                       SensorRange, SKIP)
 import numpy as np
 
-_O_WACC = kernel.OUTPUT_SLOTS['w_accel'].start
-_O_WGYRO = kernel.OUTPUT_SLOTS['w_gyro'].start
-_O_MAN = kernel.OUTPUT_SLOTS['maneuver'].start
-_O_VALID = kernel.OUTPUT_SLOTS['valid'].start
-_O_Q = kernel.OUTPUT_SLOTS['q_ned_frd'].start
-_O_BIAS = kernel.OUTPUT_SLOTS['bias'].start
-_S_WLAST = kernel.STATE_SLOTS['omega_last'].start
+_O_WACC, _O_WGYRO, _O_MAN = common.O_WACC, common.O_WGYRO, common.O_MAN
+_O_VALID, _O_Q, _O_BIAS = common.O_VALID, common.O_Q, common.O_BIAS
+_S_WLAST = common.S_WLAST
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
@@ -103,7 +99,7 @@ class StreamEstimator:
     @property
     def state(self) -> estimators.State:
         """Return (a copy of) the filter state as an R = 1 :class:`estimators.State`."""
-        return estimators.State(self._s[None].copy())
+        return estimators.State(self._s[None].copy(), self.active.method)
 
     @state.setter
     def state(self, state: estimators.State) -> None:

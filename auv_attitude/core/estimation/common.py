@@ -1,0 +1,351 @@
+# Copyright 2026 The auv_attitude authors
+# SPDX-License-Identifier: Apache-2.0
+
+"""
+What every estimator shares: its declaration, the common parameters, state and output.
+
+An estimator is one module of :mod:`auv_attitude.core.estimation.methods` that declares itself
+with an :class:`Estimator`: its name, a frozen dataclass of its own parameters (made with
+:func:`auv_attitude.core.params.param`, so each carries its unit, range, source and
+description), the names and lengths of its own state slots, and three compiled functions of one
+run and one sample (``reset``, ``update``, ``initialise``).  Everything else is derived from the
+declaration: the parameter vector and the state row of the kernel, the node's parameters and
+which of them may change at run time, the YAML validation, the ``imu/gyro_bias`` topic, the
+orientation covariance model, and the parameter table of the docs.
+:mod:`auv_attitude.core.estimation.registry` lists the estimators and dispatches to them.
+
+The kernel's flat arrays (one run):
+
+- parameters ``p``: :data:`COMMON_PARAMS` (the fields of :class:`CommonParams`, then the
+  :data:`LAYOUT_FIELDS` the kernel derives from the declaration), then the method's own fields
+  from :data:`N_COMMON_PARAMS` on (:func:`param_index`);
+- state ``s``: :data:`COMMON_STATE`, then the method's own slots from :data:`N_COMMON_STATE`
+  on (:func:`state_index`);
+- output ``out``: :data:`OUTPUT_SLOTS`, the same for every method.
+
+Frames and units: body FRD, world NED, quaternions xyzw (``q_ned_frd``), angles rad, rates
+rad/s, specific force m/s^2 (a level vehicle at rest reads (0, 0, -g)), times s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Callable
+
+from auv_attitude.core.frames import clip, eulerq, qeuler, qintegrate, wrap
+from auv_attitude.core.params import param
+import numba
+
+STANDARD_GRAVITY = 9.80665  # m/s^2
+
+INIT_MODES = ('launcher', 'accel_window')
+GYRO_INTEGRATIONS = ('quaternion', 'euler')
+RATE_INTERPOLATIONS = ('trapezoid', 'hold')
+#: How the orientation covariance of :mod:`auv_attitude.core.estimation.attitude_covariance`
+#: is made for a method: an error model of the sensor blended by the accelerometer weight
+#: (the estimate is fused each sample), the same blended at the output only (the gyro attitude
+#: integrated on its own), the gyro's alone (no accelerometer), or the method's own Kalman
+#: covariance (its ``cov`` state slot, attitude block first).
+COVARIANCE_KINDS = ('fused', 'output_blend', 'gyro_only', 'kalman')
+
+# Maneuver classes reported per sample.
+MANEUVER_INIT = 0  # initialising, no estimate
+MANEUVER_HIGH = 1  # high maneuver: gyro only
+MANEUVER_BLEND = 2  # transition: blending
+MANEUVER_STABLE = 3  # stable: accelerometer trusted
+
+COS_MIN = 1e-6  # |cos(pitch)| floor in the Euler-rate relation (singular at 90 deg)
+PITCH_MAX = 0.5 * math.pi - 1e-6  # rad, Euler-integration pitch clip
+SIG_CLIP = 60.0  # exp() argument clip of the sigmoid
+F_MIN = 0.1  # fraction of g below which a specific force reading carries no tilt
+
+_TM = 'Table 1 via the error model of the covariance (and improved)'
+
+
+@dataclasses.dataclass(frozen=True)
+class CommonParams:
+    """The parameters every estimator reads: gravity, start, rest detector, the sensor."""
+
+    gravity: float = param(
+        STANDARD_GRAVITY, unit='m/s^2', low=9.7, high=9.9, source='standard gravity',
+        description='magnitude of gravity used by the norm tests')
+    gyro_integration: str = param(
+        'quaternion', unit='', choices=GYRO_INTEGRATIONS, source='design',
+        description='gyro propagation of accel/gyro/complementary/weighted: quaternion '
+                    '(exact exp map) or euler (forward Euler on eq. 6)')
+    rate_interpolation: str = param(
+        'hold', unit='', choices=RATE_INTERPOLATIONS,
+        source='exact for a gyro whose sample is the mean rate over the interval ending at '
+               "it (a MEMS gyro's, launch_sim's imu.gyro_sampling); trapezoid suits point "
+               'samples',
+        description='rate over a sample interval: trapezoid (mean of the previous and the '
+                    'current sample) or hold (current sample only)')
+    init_mode: str = param(
+        'launcher', unit='', choices=INIT_MODES, source='design',
+        description='initial attitude: launcher (init_*_deg at the first sample) or '
+                    'accel_window (first stable accelerometer window)')
+    init_roll_deg: float = param(
+        0.0, unit='deg', low=-180.0, high=180.0, source='launch_sim scenario.tube_roll_deg',
+        description='launcher (tube) roll at IMU power-on')
+    init_pitch_deg: float = param(
+        0.0, unit='deg', low=-89.0, high=89.0, source='launch_sim scenario.tube_pitch_deg',
+        description='launcher (tube) pitch at IMU power-on, nose up positive')
+    init_yaw_deg: float = param(
+        0.0, unit='deg', low=-180.0, high=180.0, source='launch_sim scenario.tube_yaw_deg',
+        description='launcher (tube) yaw at IMU power-on; also the yaw of accel_window')
+    init_window: float = param(
+        0.5, unit='s', low=0.0, high=60.0, source='design',
+        description='accel_window: stable time needed before the first estimate')
+    init_norm_threshold: float = param(
+        0.01, unit='', low=0.0, high=1.0, source='design',
+        description='accel_window: max |norm(low-passed f) - g| / g of a stable sample')
+    init_rate_threshold: float = param(
+        0.05, unit='rad/s', low=0.0, high=10.0, source='design',
+        description='accel_window: max norm(low-passed omega) of a stable sample')
+    maneuver_gyro_below: float = param(
+        0.1, unit='', low=0.0, high=1.0, source='design',
+        description='accel weight below which the sample is classed high maneuver')
+    maneuver_accel_above: float = param(
+        0.9, unit='', low=0.0, high=1.0, source='design',
+        description='accel weight above which the sample is classed stable')
+    improved_gyro_noise: float = param(
+        4.4e-4, unit='rad/s/sqrt(Hz)', low=1e-7, high=1.0,
+        source='Table 1: 0.25 deg/s at 100 Hz',
+        description='improved: gyro white-noise density (angle random walk)')
+    improved_gyro_bias_sigma: float = param(
+        0.0044, unit='rad/s', low=1e-6, high=1.0,
+        source='0.25 deg/s: Table 1 random noise read as a turn-on offset (per run)',
+        description='improved: 1-sigma gyro bias before any measurement (launcher start)')
+    improved_gyro_scale: float = param(
+        0.02, unit='', low=0.0, high=1.0,
+        source='Table 1: 5000 ppm scale factor and 1 deg misalignment',
+        description='improved: gyro scale-factor and misalignment error per unit rate')
+    improved_accel_noise: float = param(
+        1e-3, unit='m/s^2/sqrt(Hz)', low=1e-6, high=10.0, source='Table 1: 1 mg at 100 Hz',
+        description='improved: accelerometer white-noise density')
+    improved_accel_misalignment: float = param(
+        0.01, unit='rad', low=0.0, high=0.5, source='Table 1: 10 mrad',
+        description='improved: 1-sigma accelerometer misalignment (estimated)')
+    improved_init_sigma: float = param(
+        0.0035, unit='rad', low=1e-6, high=3.0, source='design: launcher attitude to 0.2 deg',
+        description='improved: 1-sigma launcher attitude at the first sample')
+    improved_disturbance_time: float = param(
+        1.0, unit='s', low=1e-3, high=100.0, source='design',
+        description='improved: correlation time of sustained non-gravitational acceleration '
+                    '(norm error, centripetal)')
+    improved_lever_arm: float = param(
+        0.1, unit='m', low=0.0, high=10.0, source='design',
+        description='improved: distance from the rotation centre for the centripetal term')
+    improved_bias_limit: float = param(
+        0.035, unit='rad/s', low=0.0, high=1.0, source='2 deg/s, as VQF clips its bias',
+        description='improved: clip of each gyro-bias estimate')
+    rest_tau: float = param(
+        0.5, unit='s', low=1e-3, high=60.0, source='VQF restFilterTau',
+        description='rest detector: low-pass time constant of gyro and accelerometer')
+    rest_min_time: float = param(
+        1.5, unit='s', low=0.0, high=600.0, source='VQF restMinT',
+        description='rest detector: time within the thresholds before rest is declared')
+    rest_gyro_threshold: float = param(
+        0.035, unit='rad/s', low=1e-6, high=10.0, source='VQF restThGyr (2 deg/s)',
+        description='rest detector: max deviation of a gyro sample from its low-pass')
+    rest_accel_threshold: float = param(
+        0.5, unit='m/s^2', low=1e-6, high=100.0, source='VQF restThAcc',
+        description='rest detector: max deviation of an accelerometer sample from its low-pass')
+
+
+#: Common parameters that may change while a node runs (besides every method's own).
+COMMON_TUNABLE = ('maneuver_gyro_below', 'maneuver_accel_above', 'improved_gyro_noise',
+                  'improved_gyro_bias_sigma', 'improved_gyro_scale', 'improved_accel_noise',
+                  'improved_accel_misalignment', 'improved_init_sigma',
+                  'improved_disturbance_time', 'improved_lever_arm', 'improved_bias_limit')
+
+#: What the kernel derives from the declaration into the parameter vector, after the common
+#: fields: the method's code, where its state keeps the gyro bias and the Kalman covariance
+#: (-1: none), and the covariance kind (:data:`COVARIANCE_KINDS`).
+LAYOUT_FIELDS = ('method', 'bias_slot', 'cov_slot', 'covariance_kind')
+
+COMMON_PARAMS = tuple(f.name for f in dataclasses.fields(CommonParams)) + LAYOUT_FIELDS
+N_COMMON_PARAMS = len(COMMON_PARAMS)
+_PI = {name: i for i, name in enumerate(COMMON_PARAMS)}
+P_G, P_GYRO_INT, P_RATE_INTERP = _PI['gravity'], _PI['gyro_integration'], _PI['rate_interpolation']
+P_INIT_MODE, P_INIT_WINDOW = _PI['init_mode'], _PI['init_window']
+P_INIT_ROLL, P_INIT_PITCH, P_INIT_YAW = (_PI['init_roll_deg'], _PI['init_pitch_deg'],
+                                         _PI['init_yaw_deg'])
+P_INIT_NORM, P_INIT_RATE = _PI['init_norm_threshold'], _PI['init_rate_threshold']
+P_GYRO_BELOW, P_ACCEL_ABOVE = _PI['maneuver_gyro_below'], _PI['maneuver_accel_above']
+P_GN, P_BSIG, P_SCALE = (_PI['improved_gyro_noise'], _PI['improved_gyro_bias_sigma'],
+                         _PI['improved_gyro_scale'])
+P_AN, P_MIS, P_ISIG = (_PI['improved_accel_noise'], _PI['improved_accel_misalignment'],
+                       _PI['improved_init_sigma'])
+P_TDIST, P_LEVER = _PI['improved_disturbance_time'], _PI['improved_lever_arm']
+P_BIAS_LIMIT = _PI['improved_bias_limit']
+P_R_TAU, P_R_MIN = _PI['rest_tau'], _PI['rest_min_time']
+P_R_GYRO, P_R_ACCEL = _PI['rest_gyro_threshold'], _PI['rest_accel_threshold']
+P_METHOD, P_BIAS_SLOT, P_COV_SLOT, P_COV_KIND = (_PI['method'], _PI['bias_slot'],
+                                                 _PI['cov_slot'], _PI['covariance_kind'])
+
+
+def slots(fields: tuple[tuple[str, int], ...], start: int = 0) -> dict[str, slice]:
+    """Return consecutive slices from ``start`` for (name, length) fields."""
+    out = {}
+    for name, length in fields:
+        out[name] = slice(start, start + length)
+        start += length
+    return out
+
+
+#: State row of one run, shared by every method: q_ned_frd (xyzw) and euler (roll, pitch, yaw
+#: rad) the estimate; omega_last (rad/s FRD) the last good rate and has_omega (0/1);
+#: initialised (0/1); the accel_window accumulator: init_time (s), init_sum (m/s^2),
+#: init_count, init_gyro_sum (rad/s); the rest detector: rest_gyro_lp (rad/s) and
+#: rest_accel_lp (m/s^2) low-passed raw samples, rest_time (s).
+COMMON_STATE = (('q_ned_frd', 4), ('euler', 3), ('omega_last', 3), ('has_omega', 1),
+                ('initialised', 1), ('init_time', 1), ('init_sum', 3), ('init_count', 1),
+                ('init_gyro_sum', 3), ('rest_gyro_lp', 3), ('rest_accel_lp', 3),
+                ('rest_time', 1))
+COMMON_SLOTS = slots(COMMON_STATE)
+N_COMMON_STATE = max(s.stop for s in COMMON_SLOTS.values())
+_S = {name: slot.start for name, slot in COMMON_SLOTS.items()}
+S_Q, S_E, S_WLAST, S_HASW = _S['q_ned_frd'], _S['euler'], _S['omega_last'], _S['has_omega']
+S_INIT, S_ITIME, S_ISUM, S_ICOUNT = (_S['initialised'], _S['init_time'], _S['init_sum'],
+                                     _S['init_count'])
+S_IGSUM = _S['init_gyro_sum']
+S_RGLP, S_RALP, S_RTIME = _S['rest_gyro_lp'], _S['rest_accel_lp'], _S['rest_time']
+
+#: Output row of one sample: euler (rad; yaw gyro-propagated), q_ned_frd (xyzw), euler_accel
+#: (accelerometer roll, pitch rad), w_accel, w_gyro (sum 1), maneuver (class code), valid
+#: (0/1), norm_error (|norm(f) - g| / g), bias (rad/s FRD; zeros for a method without one).
+OUTPUT_SLOTS = slots((('euler', 3), ('q_ned_frd', 4), ('euler_accel', 2), ('w_accel', 1),
+                      ('w_gyro', 1), ('maneuver', 1), ('valid', 1), ('norm_error', 1),
+                      ('bias', 3)))
+N_OUT = max(s.stop for s in OUTPUT_SLOTS.values())
+_O = {name: slot.start for name, slot in OUTPUT_SLOTS.items()}
+O_E, O_Q, O_TILT = _O['euler'], _O['q_ned_frd'], _O['euler_accel']
+O_WACC, O_WGYRO, O_MAN = _O['w_accel'], _O['w_gyro'], _O['maneuver']
+O_VALID, O_NERR, O_BIAS = _O['valid'], _O['norm_error'], _O['bias']
+
+
+def param_index(params: type) -> dict[str, int]:
+    """Return {field: index in the parameter vector} of a method's own parameter class."""
+    return {f.name: N_COMMON_PARAMS + i for i, f in enumerate(dataclasses.fields(params))}
+
+
+def state_index(state: tuple[tuple[str, int], ...]) -> dict[str, int]:
+    """Return {slot: first index in the state row} of a method's own state slots."""
+    return {name: slot.start for name, slot in slots(state, N_COMMON_STATE).items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class Estimator:
+    """
+    The declaration of one estimator, from which everything per method is derived.
+
+    :param name: the ``method`` value (a short lower-case word).
+    :param summary: one sentence: what it does (the docs' table and the CLI help).
+    :param params: a frozen dataclass of its own parameters (fields made with ``param``, with
+        names no other estimator uses, as they share one flat parameter file); all of them may
+        change at run time.
+    :param state: (slot, length) of its own state, after the common state.
+    :param reset: compiled ``reset(p, s)``: its state before the first sample (the common
+        state, with the start attitude, is already written).
+    :param update: compiled ``update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz,
+        dt, norm_error, rate, t_roll, t_pitch, rest) -> (x, y, z, w, roll, pitch, yaw,
+        w_accel)``: one sample; see :func:`auv_attitude.core.estimation.kernel.step` for what
+        each input is.
+    :param initialise: compiled ``initialise(p, s, ready, dt)``: called on each sample of an
+        ``accel_window`` start before the first estimate (the common state holds the start
+        attitude and the window's sums); ``ready`` on the one that ends the window.
+    :param bias: the state slot of its gyro-bias estimate (rad/s FRD), published on
+        ``imu/gyro_bias``, or None.
+    :param covariance: one of :data:`COVARIANCE_KINDS`, or a function of the parameters that
+        returns one (for a method whose kind depends on a choice).
+    """
+
+    name: str
+    summary: str
+    params: type
+    state: tuple[tuple[str, int], ...]
+    reset: Any
+    update: Any
+    initialise: Any
+    bias: str | None = None
+    covariance: str | Callable[[Any], str] = 'fused'
+
+    def covariance_kind(self, params: Any) -> str:
+        """Return the covariance kind for these (complete) estimator parameters."""
+        kind = self.covariance(params) if callable(self.covariance) else self.covariance
+        if kind not in COVARIANCE_KINDS:
+            raise ValueError(f'{self.name}: covariance kind {kind!r} is not one of '
+                             f'{", ".join(COVARIANCE_KINDS)}')
+        return kind
+
+    @property
+    def state_slots(self) -> dict[str, slice]:
+        """Return every slot of this method's state row: the common ones, then its own."""
+        return {**COMMON_SLOTS, **slots(self.state, N_COMMON_STATE)}
+
+    @property
+    def state_size(self) -> int:
+        """Return the length of this method's state row."""
+        return N_COMMON_STATE + sum(n for _, n in self.state)
+
+
+jit = numba.njit(cache=True, nogil=True)
+
+
+@jit
+def accel_tilt(fx, fy, fz):
+    """Return roll, pitch (rad) from a specific force (FRD), eq. (5) with atan2."""
+    return math.atan2(-fy, -fz), math.atan2(fx, math.sqrt(fy * fy + fz * fz))
+
+
+@jit
+def euler_rates(roll, pitch, wx, wy, wz):
+    """Return ZYX Euler-angle rates of a body rate (FRD), eq. (6), |cos(pitch)| floored."""
+    sp, cp = math.sin(roll), math.cos(roll)
+    st, ct = math.sin(pitch), math.cos(pitch)
+    if abs(ct) < COS_MIN:
+        ct = math.copysign(COS_MIN, ct)
+    a = wy * sp + wz * cp
+    return wx + a * st / ct, wy * cp - wz * sp, a / ct
+
+
+@jit
+def propagate(p, s, iq, ie, ix, iy, iz, dt):
+    """
+    Return the gyro prediction (q xyzw, roll, pitch, yaw) of the attitude at s[iq], s[ie].
+
+    ``gyro_integration``: the exact quaternion exp map, or forward Euler on eq. (6).
+    """
+    if int(p[P_GYRO_INT]) == 0:
+        x, y, z, w = qintegrate(s[iq], s[iq + 1], s[iq + 2], s[iq + 3], ix, iy, iz, dt)
+        roll, pitch, yaw = qeuler(x, y, z, w)
+    else:
+        dr, dp, dy = euler_rates(s[ie], s[ie + 1], ix, iy, iz)
+        roll = wrap(s[ie] + dt * dr)
+        pitch = clip(s[ie + 1] + dt * dp, -PITCH_MAX, PITCH_MAX)
+        yaw = wrap(s[ie + 2] + dt * dy)
+        x, y, z, w = eulerq(roll, pitch, yaw)
+    return x, y, z, w, roll, pitch, yaw
+
+
+@jit
+def tilt_output(roll, pitch, yaw):
+    """Return (q, roll, pitch, yaw) of a roll and pitch blended on Euler angles, wrapped."""
+    roll = wrap(roll)
+    pitch = clip(pitch, -PITCH_MAX, PITCH_MAX)
+    x, y, z, w = eulerq(roll, pitch, yaw)
+    return x, y, z, w, roll, pitch, yaw
+
+
+@jit
+def no_reset(p, s):
+    """Keep the state: the ``reset`` of a method without state of its own."""
+    return None
+
+
+@jit
+def no_initialise(p, s, ready, dt):
+    """Keep the state: the ``initialise`` of a method without state of its own."""
+    return None
