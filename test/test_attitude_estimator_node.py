@@ -50,8 +50,9 @@ def feed(samples, overrides, *, after=None, settle=0.5, expect=None):
     """
     Publish samples into a fresh node; return the node and what came out.
 
-    Waits until ``imu/data`` has been quiet for ``settle`` s, or (``expect``) until it holds
-    that many messages: a loaded machine may pause a lossless stream for longer than settle.
+    Waits until ``imu/data`` has been quiet for ``settle`` s, or (``expect``) until it and
+    ``attitude/weights`` hold that many messages: a loaded machine may pause a lossless stream
+    for longer than settle.
     """
     out = {'imu/data': [], 'attitude/weights': [], '/diagnostics': []}
     with graph(overrides) as (node, probe, executor):
@@ -78,7 +79,8 @@ def feed(samples, overrides, *, after=None, settle=0.5, expect=None):
         quiet = time.monotonic()
         count = -1
         while time.monotonic() < deadline and (
-                len(out['imu/data']) < expect if expect is not None
+                min(len(out['imu/data']), len(out['attitude/weights'])) < expect
+                if expect is not None
                 else time.monotonic() - quiet < settle):
             executor.spin_once(timeout_sec=0.01)
             if len(out['imu/data']) != count:

@@ -8,13 +8,13 @@ The live node (:mod:`auv_attitude.nodes.attitude_estimator`) and the offline rep
 (:mod:`auv_attitude.apps.replay`) both run an :class:`EstimatorBoundary`, so a message gives the
 same estimate and the same output messages on either path:
 
-1. :func:`auv_attitude.ros.estimates.body_sample` reads the message and turns it into the
-   body frame (``mount_rpy_deg``);
-2. :class:`auv_attitude.core.estimation.stream.StreamEstimator` checks, counts and estimates (with
-   ``constant_dt`` when set);
-3. :func:`auv_attitude.ros.estimates.estimate_messages` builds the outputs in
-   ``world_frame``, with the orientation covariance of the estimator's state
-   (:meth:`auv_attitude.core.estimation.stream.StreamEstimator.orientation_covariance`).
+1. :meth:`EstimatorBoundary.read` reads the message and turns it into the body frame
+   (``mount_rpy_deg``);
+2. :class:`auv_attitude.core.estimation.stream.StreamEstimator` checks, counts and estimates
+   (with ``constant_dt`` when set), and turns the estimate and its covariance into
+   ``world_frame`` in the same compiled step;
+3. :func:`auv_attitude.ros.estimates.estimate_messages` fills the output messages with those
+   values.
 
 The start-up yaw (``start_yaw``): ``zero`` starts the published yaw at 0 in ``world_frame``,
 as imu_tools does without a magnetometer (ENU: facing east); ``init_yaw_deg`` starts at the
@@ -32,7 +32,7 @@ from auv_attitude.core import frames as fr
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.estimation.stream import StreamEstimator, StreamResult
-from auv_attitude.ros import estimates
+from auv_attitude.ros import convert, estimates
 from auv_attitude.ros.node_params import FrameParams
 
 
@@ -69,7 +69,8 @@ class EstimatorBoundary:
         self.frames = frames
         self.out = estimates.OutputFrames.of(frames, params.method)
         self.stream = StreamEstimator(start_params(params, frames), guard, sensor,
-                                      constant_dt=frames.constant_dt)
+                                      constant_dt=frames.constant_dt,
+                                      world_frame=frames.world_frame)
 
     @property
     def params(self) -> estimators.EstimatorParams:
@@ -82,13 +83,29 @@ class EstimatorBoundary:
 
     def read(self, msg):
         """
-        Read an input message (turned into the body frame, in place).
+        Read an input message and turn it into the body frame, in place.
 
-        :return: (t_ns, f_flu, omega_flu) in the body frame.
+        With ``mount_rpy_deg`` the rates and the accelerations are turned into the body frame
+        (a rigid mount: the lever arm's centripetal and tangential accelerations are not
+        modelled; the estimators treat them as disturbances; their covariances are turned by
+        :func:`auv_attitude.ros.estimates.estimate_values`); with ``base_frame`` the
+        ``frame_id`` becomes it.
+
+        :param msg: the input sensor_msgs/Imu (modified in place).
+        :return: (t_ns, f_flu (3,) m/s^2, omega_flu (3,) rad/s) in the body frame, what the
+            estimator takes.
         :raises AttributeError, TypeError, ValueError, OverflowError: an unreadable message
             (the caller counts it: ``stream.count_unreadable``).
         """
-        return estimates.body_sample(msg, self.out)
+        t_ns, f, w = convert.imu_arrays(msg)
+        q_mount = self.out.q_mount
+        if q_mount is not None:
+            f, w = fr.quat_rotate(q_mount, f), fr.quat_rotate(q_mount, w)
+            convert.set_vector3(msg.linear_acceleration, f)
+            convert.set_vector3(msg.angular_velocity, w)
+        if self.out.base_frame:
+            msg.header.frame_id = self.out.base_frame
+        return t_ns, f, w
 
     def covariance(self, res: StreamResult, topics=None):
         """
@@ -96,7 +113,8 @@ class EstimatorBoundary:
 
         :param res: the estimate of the last sample processed.
         :param topics: the keys to build, or None for all.
-        :return: (9,) rad^2 about the ENU axes, or None (not valid, or no ``imu/data``).
+        :return: (9,) rad^2 about the ``world_frame`` axes, or None (not valid, or no
+            ``imu/data``).
         """
         if not res.valid or (topics is not None and estimates.IMU not in topics):
             return None

@@ -75,8 +75,6 @@ class OutputFrames:
     orientation_stddev: float
     #: q_body_imu of ``mount_rpy_deg``, or None for an IMU aligned with the body.
     q_mount: np.ndarray | None
-    #: q_world_enu of ``world_frame``.
-    q_world: np.ndarray
     #: Whether the method estimates a gyro bias (publishes ``imu/gyro_bias``).
     bias: bool
 
@@ -98,32 +96,7 @@ class OutputFrames:
                    base_frame=frames.base_frame, publish_tf=frames.publish_tf,
                    orientation_stddev=frames.orientation_stddev,
                    q_mount=fr.mount_quaternion(frames.mount_rpy_deg) if mounted else None,
-                   q_world=fr.Q_WORLD_ENU[frames.world_frame], bias=method in BIAS_METHODS)
-
-
-def body_sample(msg: Imu, out: OutputFrames) -> tuple[int, np.ndarray, np.ndarray]:
-    """
-    Read an input message and turn it into the outputs' frame, in place.
-
-    With ``mount_rpy_deg`` the rates and the accelerations are turned into the body frame (a
-    rigid mount: the lever arm's centripetal and tangential accelerations are not modelled;
-    the estimators treat them as disturbances; their covariances are turned by
-    :func:`estimate_values`); with ``base_frame`` the ``frame_id`` becomes it.
-
-    :param msg: the input sensor_msgs/Imu (modified in place).
-    :param out: the node's :class:`OutputFrames`.
-    :return: (t_ns, f_flu (3,) m/s^2, omega_flu (3,) rad/s) in the body frame, what the
-        estimator takes.
-    :raises ValueError, TypeError, AttributeError, OverflowError: an unreadable message.
-    """
-    t_ns, f, w = convert.imu_arrays(msg)
-    if out.q_mount is not None:
-        f, w = fr.quat_rotate(out.q_mount, f), fr.quat_rotate(out.q_mount, w)
-        convert.set_vector3(msg.linear_acceleration, f)
-        convert.set_vector3(msg.angular_velocity, w)
-    if out.base_frame:
-        msg.header.frame_id = out.base_frame
-    return t_ns, f, w
+                   bias=method in BIAS_METHODS)
 
 
 def orientation_covariance(res, out: OutputFrames, covariance) -> np.ndarray:
@@ -132,8 +105,8 @@ def orientation_covariance(res, out: OutputFrames, covariance) -> np.ndarray:
 
     :param res: the :class:`auv_attitude.core.estimation.stream.StreamResult` of the sample.
     :param out: the node's :class:`OutputFrames`.
-    :param covariance: (9,) the estimator's covariance about the ENU axes (used when
-        ``orientation_stddev`` is 0).
+    :param covariance: (9,) the estimator's covariance about the ``world_frame`` axes (used
+        when ``orientation_stddev`` is 0).
     :return: about the ``world_frame`` axes; ``[0] = -1`` while there is no estimate.
     """
     if not res.valid:
@@ -144,8 +117,6 @@ def orientation_covariance(res, out: OutputFrames, covariance) -> np.ndarray:
         cov[[0, 4, 8]] = out.orientation_stddev ** 2
     else:
         cov = np.asarray(covariance, dtype=float)
-        if out.world_frame != 'enu':
-            cov = fr.rotate_covariance(out.q_world, cov)
     return cov
 
 
@@ -168,8 +139,8 @@ def estimate_values(res, out: OutputFrames, covariance, topics, covariances,
 
     :param res: the :class:`auv_attitude.core.estimation.stream.StreamResult` of the sample.
     :param out: the node's :class:`OutputFrames`.
-    :param covariance: (9,) the estimator's orientation covariance (ENU), or None when not
-        valid.
+    :param covariance: (9,) the estimator's orientation covariance (``world_frame`` axes), or
+        None when not valid.
     :param topics: the keys to fill (a container of names of :data:`ALL_OUTPUTS`).
     :param covariances: {name in :data:`PASSED_COVARIANCES`: the input's 9 values}.
     :param frame_id: the outputs' frame (the input's, or ``base_frame``).
@@ -180,7 +151,7 @@ def estimate_values(res, out: OutputFrames, covariance, topics, covariances,
         orientation xyzw).  All but ``imu/data`` and ``attitude/weights`` only when the
         estimate is valid.
     """
-    q = fr.q_enu_flu_to_world(res.q_enu_flu, out.world_frame)
+    q = res.q_world_flu
     values = {}
     if IMU in topics:
         values[IMU] = (q, orientation_covariance(res, out, covariance),
@@ -190,7 +161,7 @@ def estimate_values(res, out: OutputFrames, covariance, topics, covariances,
     if not res.valid:
         return values
     if RPY in topics:
-        values[RPY] = tuple(res.euler_enu if out.world_frame == 'enu' else fr.quat_to_euler(q))
+        values[RPY] = tuple(res.euler_world)
     if POSE in topics:
         values[POSE] = (out.fixed_frame, q)
     if out.bias and GYRO_BIAS in topics:
@@ -205,12 +176,13 @@ def estimate_messages(msg: Imu, res, out: OutputFrames, covariance=None,
     """
     Build the output messages of one estimate (the node and the offline replay share this).
 
-    :param msg: the input sensor_msgs/Imu, as :func:`body_sample` left it; it becomes
+    :param msg: the input sensor_msgs/Imu, as
+        :meth:`auv_attitude.ros.boundary.EstimatorBoundary.read` left it; it becomes
         ``imu/data`` (modified in place).
     :param res: the :class:`auv_attitude.core.estimation.stream.StreamResult` of the sample.
     :param out: the node's :class:`OutputFrames`.
-    :param covariance: (9,) row-major orientation covariance of the estimate about the ENU
-        axes (rad^2), used when ``orientation_stddev`` is 0.
+    :param covariance: (9,) row-major orientation covariance of the estimate about the
+        ``world_frame`` axes (rad^2), used when ``orientation_stddev`` is 0.
     :param topics: the keys to build (a container of names of :data:`ALL_OUTPUTS`), or
         None for all.
     :return: {relative topic (or ``/tf``): message}, of the requested keys.

@@ -292,6 +292,9 @@ class Estimator:
 
 
 jit = numba.njit(cache=True, nogil=True)
+#: The same, inlined into its caller at numba's IR level (the dispatch and the methods' steps:
+#: a call through them costs nothing in the compiled step).
+inline = numba.njit(cache=True, nogil=True, inline='always')
 
 
 @jit

@@ -347,6 +347,28 @@ def enu_pose(out, pose):
 
 
 @jit
+def world_pose(out, q_world_enu, pose):
+    """
+    Write the attitude of a step's output in ENU and in another world frame into ``pose``.
+
+    ``pose`` (14,): :func:`enu_pose`'s seven values, then q_world_flu = q_world_enu q_enu_flu
+    (xyzw, w >= 0) and its roll, pitch, yaw, as
+    :func:`auv_attitude.core.frames.q_enu_flu_to_world` (``world_frame``).
+
+    :param out: (N_OUT,) a step's output.
+    :param q_world_enu: (4,) xyzw rotation from ENU into the world frame.
+    :param pose: (14,) written.
+    """
+    enu_pose(out, pose)
+    x, y, z, w = qunit(*qmul(q_world_enu[0], q_world_enu[1], q_world_enu[2], q_world_enu[3],
+                             pose[0], pose[1], pose[2], pose[3]))
+    if w < 0.0:
+        x, y, z, w = -x, -y, -z, -w
+    pose[7], pose[8], pose[9], pose[10] = x, y, z, w
+    pose[11], pose[12], pose[13] = qeuler(x, y, z, w)
+
+
+@jit
 def euler_errors_deg(est, true, valid, out):
     """
     Write wrapped Euler errors in degrees into ``out``, NaN where a sample is not valid.

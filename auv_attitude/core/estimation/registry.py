@@ -16,7 +16,7 @@ order); its parameters go into ``config/attitude_estimator.yaml`` with their def
 
 from __future__ import annotations
 
-from auv_attitude.core.estimation.common import Estimator, jit
+from auv_attitude.core.estimation.common import Estimator, inline
 from auv_attitude.core.estimation.methods import accel, complementary, gyro, improved, weighted
 
 ESTIMATORS: tuple[Estimator, ...] = (accel.ESTIMATOR, gyro.ESTIMATOR, complementary.ESTIMATOR,
@@ -41,7 +41,7 @@ def get(method: str) -> Estimator:
 
 # The dispatch: one branch per method, in the order of ESTIMATORS (test_registry checks it).
 
-@jit
+@inline
 def reset(m, p, s):
     """Call the ``reset`` of method code ``m``."""
     if m == 0:
@@ -56,7 +56,7 @@ def reset(m, p, s):
         improved.reset(p, s)
 
 
-@jit
+@inline
 def initialise(m, p, s, ready, dt):
     """Call the ``initialise`` of method code ``m``."""
     if m == 0:
@@ -71,7 +71,7 @@ def initialise(m, p, s, ready, dt):
         improved.initialise(p, s, ready, dt)
 
 
-@jit
+@inline
 def update(m, p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_error, rate,
            t_roll, t_pitch, rest):
     """Call the ``update`` of method code ``m``; return its (q, roll, pitch, yaw, w_accel)."""

@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from auv_attitude.core import frames
 from auv_attitude.core.estimation import attitude_covariance, common, estimators, kernel
 from auv_attitude.core.estimation.input_guard import (GAP, GuardParams, InputGuard, RESET,
                                                       SensorRange, SKIP)
@@ -44,7 +45,9 @@ class StreamResult:
     What one accepted sample produced.
 
     ``q_enu_flu`` (4,) xyzw body FLU in world ENU (identity while not ``valid``);
-    ``euler_enu`` (3,) REP 103 roll, pitch, yaw rad; ``w_accel``, ``w_gyro`` fusion weights;
+    ``euler_enu`` (3,) REP 103 roll, pitch, yaw rad; ``q_world_flu`` and ``euler_world`` the
+    same in the stream's ``world_frame`` (the ENU ones themselves for enu);
+    ``w_accel``, ``w_gyro`` fusion weights;
     ``maneuver`` state (0 initialising, 1 high maneuver, 2 blending, 3 stable);
     ``reset`` None, 'restart' or 'gap' when this sample re-initialised the estimator;
     ``bridged`` True when this sample ended a gap and the estimate went on;
@@ -61,13 +64,23 @@ class StreamResult:
     reset: str | None
     bridged: bool = False
     gyro_bias_flu: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    q_world_flu: np.ndarray | None = None
+    euler_world: np.ndarray | None = None
+
+    def __post_init__(self):
+        """Take the ENU attitude as the world-frame one when none is given."""
+        if self.q_world_flu is None:
+            object.__setattr__(self, 'q_world_flu', self.q_enu_flu)
+        if self.euler_world is None:
+            object.__setattr__(self, 'euler_world', self.euler_enu)
 
 
 class StreamEstimator:
     """Run one estimator on a stream of samples, rejecting and counting bad ones."""
 
     def __init__(self, params: estimators.EstimatorParams, guard: GuardParams,
-                 sensor: SensorRange | None = None, constant_dt: float = 0.0):
+                 sensor: SensorRange | None = None, constant_dt: float = 0.0,
+                 world_frame: str = 'enu'):
         """
         Start at the launcher attitude (or as ``params.init_mode`` says).
 
@@ -78,9 +91,16 @@ class StreamEstimator:
             instead of the difference of the stamps (imu_tools' ``constant_dt``, for a
             sensor whose stamps jitter).  The stamps still order the samples and find the
             gaps.
+        :param world_frame: the world frame of ``q_world_flu``, ``euler_world`` and
+            :meth:`orientation_covariance` (imu_tools' ``world_frame``: enu, ned or nwu).
         """
         if not (math.isfinite(constant_dt) and constant_dt >= 0.0):
             raise ValueError(f'constant_dt {constant_dt!r}: expected a finite value >= 0')
+        if world_frame not in frames.Q_WORLD_ENU:
+            raise ValueError(f'world_frame {world_frame!r}: expected one of '
+                             f'{", ".join(frames.Q_WORLD_ENU)}')
+        self.world_frame = world_frame
+        self._q_world = None if world_frame == 'enu' else frames.Q_WORLD_ENU[world_frame]
         self.constant_dt = float(constant_dt)
         self.params = params
         self.active = params
@@ -89,7 +109,7 @@ class StreamEstimator:
         self._p = kernel.pack_params(self.active)
         self._s = np.empty(kernel.N_STATE)
         self._out = np.empty(kernel.N_OUT)
-        self._pose = np.empty(7)
+        self._pose = np.empty(14)
         kernel.reset(self._p, self._s)
         self._cov = np.empty(attitude_covariance.N_MEMORY)  # the covariance model's memory
         self._cov_out = np.empty(9)
@@ -158,12 +178,13 @@ class StreamEstimator:
         Return the orientation covariance of the last sample processed (REP 145's Imu field).
 
         From the estimator's own state (:mod:`auv_attitude.core.estimation.attitude_covariance`):
-        rad^2,
-        row-major (9,), about the world ENU axes, finite and positive definite.
+        rad^2, row-major (9,), about the axes of ``world_frame``, finite and positive definite.
 
         :return: (9,) rad^2.
         """
         attitude_covariance.covariance(self._p, self._s, self._cov, self._cov_out)
+        if self._q_world is not None:
+            return frames.rotate_covariance(self._q_world, self._cov_out)
         return self._cov_out.copy()
 
     def count_unreadable(self) -> None:
@@ -208,9 +229,12 @@ class StreamEstimator:
         kernel.step(self._p, self._s, float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2]),
                     float(omega_flu[0]), -float(omega_flu[1]), -float(omega_flu[2]),
                     0.0 if dt is None else float(dt), True, out)
-        kernel.enu_pose(out, self._pose)
+        if self._q_world is None:
+            kernel.enu_pose(out, self._pose)
+        else:
+            kernel.world_pose(out, self._q_world, self._pose)
         o = out.tolist()
-        pose = self._pose.tolist()
+        pose = self._pose[:7 if self._q_world is None else 14].tolist()
         valid, w_accel, w_gyro = o[_O_VALID] != 0.0, o[_O_WACC], o[_O_WGYRO]
         maneuver = int(o[_O_MAN])
         if not all(map(math.isfinite, pose + [w_accel, w_gyro])):
@@ -227,15 +251,19 @@ class StreamEstimator:
                                    0.0 if dt is None else float(dt))
         self._valid = valid
         self.produced += 1
+        q_world = euler_world = None
         if valid:
-            q_enu_flu, euler_enu = np.array(pose[:4]), np.array(pose[4:])
+            q_enu_flu, euler_enu = np.array(pose[:4]), np.array(pose[4:7])
+            if self._q_world is not None:
+                q_world, euler_world = np.array(pose[7:11]), np.array(pose[11:14])
         else:
             q_enu_flu, euler_enu = _IDENTITY.copy(), np.zeros(3)
         bias = o[_O_BIAS:_O_BIAS + 3]
         return StreamResult(q_enu_flu=q_enu_flu, euler_enu=euler_enu, valid=valid,
                             w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset,
                             bridged=bridged,
-                            gyro_bias_flu=np.array([bias[0], -bias[1], -bias[2]]))
+                            gyro_bias_flu=np.array([bias[0], -bias[1], -bias[2]]),
+                            q_world_flu=q_world, euler_world=euler_world)
 
 
 def warm() -> float:
