@@ -5,7 +5,7 @@ launch_sim:
   ros__parameters:
     vehicle:
       # Vehicle: 2.5 m x 0.25 m decoy with the Fossen REMUS 100 structure.
-      # auv_attitude/core/simulation/vehicle.py VehicleParams; SI units, Fossen signs.
+      # auv_attitude/core/simulation/vehicle_params.py VehicleParams; SI units, Fossen signs.
       length: 2.5                      # m; assumed: scenario sizing
       diameter: 0.25                   # m; assumed: scenario sizing
       # mass: assumed near-neutral, rho*0.8*pi*D^2*L/4
@@ -66,7 +66,7 @@ launch_sim:
       gravity: 9.80665                 # m/s^2; standard gravity (same g as the IMU model)
     scenario:
       # Launch scenario; t = 0 is tube exit = IMU power-on.
-      # auv_attitude/core/simulation/vehicle.py ScenarioParams; sigma_* act with disperse.
+      # auv_attitude/core/simulation/vehicle_params.py ScenarioParams; sigma_* act with disperse.
       launch_speed: 10.0               # m/s; assumed u0 = 10 m/s (tune over 6-15)
       launch_depth: 20.0               # m; assumed
       tube_roll_deg: 0.0               # deg; assumed
@@ -99,7 +99,7 @@ launch_sim:
       sigma_cover_impulse: 1.0         # N m s; assumed N(0, (1-3 N m s)^2)
     autopilot:
       # Roll/pitch/yaw autopilot: MSS pole placement Kp = M w^2, Kd = 2 zeta w M,
-      # Ki = Kp w / integral_ratio. auv_attitude/core/simulation/vehicle.py AutopilotParams.
+      # Ki = Kp w / integral_ratio. auv_attitude/core/simulation/vehicle_params.py AutopilotParams.
       # roll_omega: assumed: brings roll back within about 3 s of enable
       roll_omega: 6.0                     # rad/s; source above
       roll_zeta: 0.9                      # -; assumed: roll autopilot

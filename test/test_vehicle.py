@@ -15,7 +15,7 @@ from pathlib import Path
 
 from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError, load_parameter_file
-from auv_attitude.core.simulation import vehicle
+from auv_attitude.core.simulation import vehicle, vehicle_model
 import numpy as np
 import pytest
 
@@ -224,7 +224,7 @@ def _energy(vp, sc):
     """Return the kinetic and potential energy (S,) J of a one-run simulation."""
     tr = vehicle.simulate(vp, sc, vehicle.AutopilotParams())
     nu = np.concatenate([tr.v_frd[0], tr.omega_frd[0]], axis=-1)
-    kinetic = 0.5 * np.einsum('si,ij,sj->s', nu, vehicle.mass_matrix(vp), nu)
+    kinetic = 0.5 * np.einsum('si,ij,sj->s', nu, vehicle_model.mass_matrix(vp), nu)
     r22 = frames.quat_to_matrix(tr.q_ned_frd[0])[:, 2, 2]
     return kinetic, -vp.mass * vp.gravity * vp.z_g * r22
 
@@ -387,7 +387,7 @@ def test_the_parameter_file_holds_the_defaults():
 def test_autopilot_gains_follow_the_pole_placement_rule():
     """Check Kp = M w^2, Kd = 2 zeta w M, Ki = Kp w / ratio."""
     vp, ap = vehicle.VehicleParams(), vehicle.AutopilotParams()
-    gains = vehicle.autopilot_gains(vp, ap)
+    gains = vehicle_model.autopilot_gains(vp, ap)
     m44 = vp.ixx + vp.mass * vp.z_g ** 2 - vp.k_pdot
     assert gains[0, 0] == pytest.approx(m44 * ap.roll_omega ** 2)
     assert gains[0, 1] == pytest.approx(2.0 * ap.roll_zeta * ap.roll_omega * m44)
