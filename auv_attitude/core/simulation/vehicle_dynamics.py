@@ -16,12 +16,13 @@ from __future__ import annotations
 
 import math
 
+from auv_attitude.core.frames import qeuler, qunit, wrap
 from auv_attitude.core.simulation.vehicle_model import (
     C_COVER, C_FIN_MAX, C_FIN_RATE, C_INV_TF, C_INV_TN, C_KF, C_N_MAX, C_Q0, C_Q1, C_QMIN, C_RF,
     C_S_PROP, C_SPIN_H, C_T0, C_T1, C_TAN_STALL, C_TMIN, C_WAKE1, C_XF, F_COVER, F_COVER_M,
     F_CROSS, F_FIN, F_FIN_SQ, F_GYRO, F_LIN, F_SQ, F_THRUST, F_TORQUE, G_DT, G_FF, G_I_ENABLE,
     G_I_LIMIT, G_KD, G_KI, G_KP, G_PSI_REF, G_THETA_REF, G_U_MIN, NF, SC_AUTOPILOT, SC_DEPTH,
-    SC_DT, SC_FINS, SC_MOTOR, TWO_PI)
+    SC_DT, SC_FINS, SC_MOTOR)
 import numba
 import numpy as np
 
@@ -118,12 +119,6 @@ def _deriv(c, prod, xs2, x, n_cmd, fin_on, cover_coef, cover_m0, cover_m1, torqu
 
 
 @_jit
-def _wrap(a):
-    """Wrap an angle to [-pi, pi) (as :func:`auv_attitude.core.frames.wrap_angle`)."""
-    return (a + math.pi) % TWO_PI - math.pi
-
-
-@_jit
 def _autopilot(c, g, fin_sin, fin_cos, x, integ, fin_cmd):
     """
     Write the fin commands of one run into ``fin_cmd`` and advance its integrators.
@@ -139,13 +134,10 @@ def _autopilot(c, g, fin_sin, fin_cos, x, integ, fin_cmd):
     :param fin_cmd: (4,) written with the fin angle commands rad, within the fin limit.
     """
     u, p, q, r = x[0], x[3], x[4], x[5]
-    ex, ey, ez, ew = x[6], x[7], x[8], x[9]
-    phi = math.atan2(2.0 * (ew * ex + ey * ez), 1.0 - 2.0 * (ex * ex + ey * ey))
-    err0 = _wrap(phi)
-    err1 = math.asin(min(max(2.0 * (ew * ey - ez * ex), -1.0), 1.0))
-    err1 -= g[G_THETA_REF]
-    err2 = _wrap(math.atan2(2.0 * (ew * ez + ex * ey), 1.0 - 2.0 * (ey * ey + ez * ez))
-                 - g[G_PSI_REF])
+    phi, theta, psi = qeuler(x[6], x[7], x[8], x[9])
+    err0 = wrap(phi)
+    err1 = theta - g[G_THETA_REF]
+    err2 = wrap(psi - g[G_PSI_REF])
     cphi, sphi = math.cos(phi), math.sin(phi)
     # Rates about the roll axis and the de-rotated (level-frame) pitch and yaw axes.
     err = (err0, err1, err2)
@@ -257,9 +249,7 @@ def fly(c, g, prod, xs2, fin_sin, fin_cos, sc, steps, per, ap_per, x0, t_cover, 
                    scratch, k4)
             for i in range(nx):
                 x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
-            norm = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
-            for i in range(6, 10):
-                x[i] /= norm
+            x[6], x[7], x[8], x[9] = qunit(x[6], x[7], x[8], x[9])
             _to_ned(x, vel_next)
             for i in range(3):
                 pos[i] = pos[i] + half * (vel[i] + vel_next[i])
