@@ -11,8 +11,9 @@ imports resolved to module names, and the rules of the layout checked:
 2. ``auv_attitude.core`` imports neither rclpy, a ROS message package nor rosbags;
 3. no module outside ``auv_attitude.nodes`` imports a node module;
 5. the layers, in the README's order: a module imports only modules of its own layer or of the
-   layers before it (:data:`LAYERS`), and inside the core the shared modules (frames, params)
-   come before estimation and simulation, which never import each other, and analysis last;
+   layers before it (:data:`LAYERS`), and inside the core the shared modules (files, frames,
+   params) come before estimation and simulation, which never import each other, and analysis
+   last;
 4. each topic name of :mod:`auv_attitude.ros.graph` and the end-marker format appear as a string
    literal in exactly one module: the graph's.  A literal counts when it is code, a string
    without whitespace (a name, a remap ``'imu/data_raw:=...'``, a ``'<topic>=<n>'`` entry, a
@@ -38,8 +39,8 @@ LAYERS = ('auv_attitude.core', 'auv_attitude.report', 'auv_attitude.bags', 'auv_
           'auv_attitude.nodes', 'auv_attitude.apps', 'auv_attitude.cli', 'auv_attitude.bench')
 #: Inside the core: rank of each part (a part imports only parts of a lower or equal rank, and
 #: the two parts of rank 1 never import each other).
-CORE_PARTS = {'frames': 0, 'params': 0, 'estimation': 1, 'simulation': 1, 'analysis': 2,
-              '__main__': 3}
+CORE_PARTS = {'files': 0, 'frames': 0, 'params': 0, 'estimation': 1, 'simulation': 1,
+              'analysis': 2, '__main__': 3}
 
 
 def _module_name(path: Path) -> str:
