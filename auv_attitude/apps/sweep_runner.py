@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import json
 import math
 import os
@@ -51,8 +52,8 @@ from auv_attitude.apps.outputs import check_output, OutputError
 from auv_attitude.core.analysis import montecarlo, sweep
 from auv_attitude.core.analysis import warm as compiled
 from auv_attitude.core.estimation import estimators
+from auv_attitude.core.files import write_atomic, write_json
 from auv_attitude.core.params import ConfigError, shown
-from auv_attitude.report.montecarlo_report import write_json
 
 #: What a sweep writes in its output folder (and all a folder it reuses may hold).
 ENTRIES = ('sweep.json', 'cells', 'results.csv', 'results.json', 'crossings.csv',
@@ -331,7 +332,7 @@ def run_sweep(tasks: Sequence[sweep.CellTask], out: Path, *, workers: int,
     count = [0, 0.0]
 
     def done(rec: dict) -> None:
-        write_json(rec, cell_path(out, rec['key']))
+        write_json(cell_path(out, rec['key']), rec, parents=True)
         records[rec['key']] = rec
         count[0] += 1
         count[1] += rec['seconds']
@@ -345,8 +346,8 @@ def run_sweep(tasks: Sequence[sweep.CellTask], out: Path, *, workers: int,
     info = {'workers': 0, 'scheduler': 'none (all cached)'}
     if todo:
         if not (out / 'sweep.json').exists():  # marks the folder as a sweep's before any cell
-            write_json({'kind': KIND, 'version': __version__, 'status': 'started',
-                        'history': []}, out / 'sweep.json')
+            write_json(out / 'sweep.json', {'kind': KIND, 'version': __version__,
+                                            'status': 'started', 'history': []}, parents=True)
         (out / 'cells').mkdir(parents=True, exist_ok=True)
         compiled.warm()  # compile once here, into the cache the workers load
         if workers == 0 and not scheduler:
@@ -370,21 +371,14 @@ def write_csv(rows: Sequence[Mapping[str, Any]], path: Path) -> Path:
     :param path: the file.
     :return: the path.
     """
-    path = Path(path)
     columns = list(dict.fromkeys(k for r in rows for k in r))
-    tmp = path.with_name(f'.{path.name}.{os.getpid()}.tmp')
-    try:
-        with open(tmp, 'w', newline='', encoding='utf-8') as fh:
-            w = csv.DictWriter(fh, fieldnames=columns, restval='')
-            w.writeheader()
-            for r in rows:
-                w.writerow({k: ('' if v is None else repr(v) if isinstance(v, float) else v)
-                            for k, v in r.items()})
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    text = io.StringIO(newline='')
+    w = csv.DictWriter(text, fieldnames=columns, restval='')
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ('' if v is None else repr(v) if isinstance(v, float) else v)
+                    for k, v in r.items()})
+    return write_atomic(path, text.getvalue())
 
 
 def write_outputs(out: Path, spec: SweepSpec, tasks: Sequence[sweep.CellTask],
@@ -408,10 +402,11 @@ def write_outputs(out: Path, spec: SweepSpec, tasks: Sequence[sweep.CellTask],
     rows = sweep.tidy_rows(result['records'])
     cross = sweep.crossings(rows, axes, threshold=spec.threshold, base=base)
     written = [write_csv(rows, out / 'results.csv'),
-               write_json({'axes': axes, 'rows': rows}, out / 'results.json'),
+               write_json(out / 'results.json', {'axes': axes, 'rows': rows}, parents=True),
                write_csv(cross, out / 'crossings.csv'),
-               write_json({'axes': axes, 'threshold': spec.threshold, 'crossings': cross},
-                          out / 'crossings.json')]
+               write_json(out / 'crossings.json',
+                          {'axes': axes, 'threshold': spec.threshold, 'crossings': cross},
+                          parents=True)]
     try:  # the runs of earlier sweeps into this folder are kept (resumes, reruns)
         earlier = json.loads((out / 'sweep.json').read_text(encoding='utf-8'))
         history, old_plots = earlier.get('history', []), earlier.get('plots', [])
@@ -443,7 +438,7 @@ def write_outputs(out: Path, spec: SweepSpec, tasks: Sequence[sweep.CellTask],
         if str(name) not in names and '/' not in str(name) and stale.is_file():
             stale.unlink()
     manifest['plots'] = names
-    written += figures + [write_json(manifest, out / 'sweep.json')]
+    written += figures + [write_json(out / 'sweep.json', manifest, parents=True)]
     return {'rows': rows, 'crossings': cross, 'written': written}
 
 

@@ -24,6 +24,7 @@ from auv_attitude.bags.common import (BagError, check_type, clip, INCOMPLETE_FIL
                                       KEY_COMPLETE, KEY_REASON, METADATA_VERSION, parse_qos,
                                       PARTIAL_SUFFIX, serialize, STORAGES, TYPESTORE)
 from auv_attitude.bags.storage import McapStorage, PLUGINS, RosbagsWriter, Sqlite3Storage
+from auv_attitude.core.files import write_atomic
 
 
 def _remove(path: Path) -> None:
@@ -58,12 +59,7 @@ def _set_distro(metadata: Path) -> None:
     text = metadata.read_text()
     fixed = text.replace('ros_distro: rosbags\n', f'ros_distro: {ROS_DISTRO}\n')
     if fixed != text:
-        tmp = metadata.with_name(metadata.name + '.tmp')
-        with open(tmp, 'w') as fh:
-            fh.write(fixed)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, metadata)
+        write_atomic(metadata, fixed)
     else:
         with open(metadata, 'rb') as fh:
             os.fsync(fh.fileno())
@@ -192,9 +188,7 @@ class BagWriter:
                 'and `auv-attitude recover` copies it into a finished bag that every rosbag2',
                 'reader opens.',
             ]
-        tmp = directory / (INCOMPLETE_FILE + '.tmp')
-        tmp.write_text('\n'.join(lines) + '\n', encoding='utf-8')
-        os.replace(tmp, directory / INCOMPLETE_FILE)
+        write_atomic(directory / INCOMPLETE_FILE, '\n'.join(lines) + '\n')
 
     def _fail(self, doing: str, err: BaseException) -> BagError:
         """

@@ -70,6 +70,7 @@ import time
 
 from auv_attitude.apps.runner import config_file, node_command, ProcessGroup
 from auv_attitude.core.estimation.estimators import METHODS, STANDARD_GRAVITY as G
+from auv_attitude.core.files import write_atomic, write_json
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.node_params import INPUT_MODES
 from auv_attitude.ros.qos import latched_qos
@@ -213,19 +214,7 @@ def _interp(t_s, values, when: float) -> float:
 
 
 def _write_json(path: Path, data: dict) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + '.tmp')
-    tmp.write_text(json.dumps(data, indent=1, default=_json_default) + '\n')
-    os.replace(tmp, path)
-
-
-def _json_default(obj):
-    if isinstance(obj, (np.integer, np.floating, np.bool_)):
-        return obj.item()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f'not JSON serialisable: {type(obj).__name__}')
+    write_json(path, data, indent=1, nan_as_null=False, parents=True)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -436,12 +425,11 @@ def run_receiver(*, out: Path, expect: int, namespace: str = '', quiet: float = 
         node.destroy_node()
         rclpy.try_shutdown()
     done_samples = graph.finished_samples(done[0]) if done else None
-    tmp = Path(out).with_name(Path(out).name + '.tmp.npz')
-    np.savez(tmp, stamps=np.frombuffer(stamps, dtype=np.int64),
-             recv=np.frombuffer(recv, dtype=np.int64), warmup=warmup[0],
-             done_samples=-1 if done_samples is None else done_samples, timed_out=timed_out,
-             other_counts=np.asarray(other_counts, dtype=np.int64))
-    os.replace(tmp, out)
+    write_atomic(out, lambda fh: np.savez(
+        fh, stamps=np.frombuffer(stamps, dtype=np.int64),
+        recv=np.frombuffer(recv, dtype=np.int64), warmup=warmup[0],
+        done_samples=-1 if done_samples is None else done_samples, timed_out=timed_out,
+        other_counts=np.asarray(other_counts, dtype=np.int64)))
     return 0
 
 

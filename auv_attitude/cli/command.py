@@ -347,6 +347,7 @@ def _progress(prefix: str):
 def cmd_montecarlo(args) -> int:
     """Run N launches and all estimators; print Table 2; write json, plots, npz."""
     from auv_attitude.core.analysis import montecarlo
+    from auv_attitude.core.files import write_json
     from auv_attitude.report import montecarlo_report
     sim_path, config = _launch_config(args.config_sim)
     est_path, params = _estimator_params(args.config_estimator)
@@ -422,8 +423,7 @@ def cmd_montecarlo(args) -> int:
         montecarlo_report.export_npz(result, args.export)
         say(f'wrote {args.export}')
     if args.json is not None:
-        montecarlo_report.write_json(montecarlo_report.to_json_dict(result, extra=extra),
-                                     args.json)
+        write_json(args.json, montecarlo_report.to_json_dict(result, extra=extra), parents=True)
         say(f'wrote {args.json}')
     timings = ', '.join(f'{k} {v:.2f} s' for k, v in result.timings.items())
     say(f'done: {timings}')
@@ -433,6 +433,7 @@ def cmd_montecarlo(args) -> int:
 def cmd_bench(args) -> int:
     """Time the Monte Carlo end to end, each estimator on one thread and all, beside vqf."""
     from auv_attitude.core.analysis import montecarlo
+    from auv_attitude.core.files import write_json
     from auv_attitude.report import montecarlo_report
     sim_path, config = _launch_config(args.config_sim)
     est_path, params = _estimator_params(args.config_estimator)
@@ -450,7 +451,7 @@ def cmd_bench(args) -> int:
                                  progress=_progress('bench'))
     print(montecarlo_report.format_benchmark(bench), flush=True)
     if args.json is not None:
-        montecarlo_report.write_json(bench, args.json)
+        write_json(args.json, bench, parents=True)
     return 0
 
 

@@ -10,15 +10,15 @@ paper's (roll phi, pitch theta, NED/FRD Euler ZYX), errors wrapped, in degrees. 
 has the shape of the paper's Table 2 (RMS roll and pitch per estimator) with the tilt error
 beside it and the paper's numbers where the estimate's name is one of its methods; then the
 RMS per phase; then the message counts, with a WARNING line when anything was unmatched, lost
-or late.  Every file is written atomically (temporary file, then rename) and ``report.json``
-last, so its presence means the report is complete.
+or late.  Every file is written atomically (temporary file, then rename:
+:mod:`auv_attitude.core.files`) and ``report.json`` last, so its presence means the report is
+complete.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 import re
 from typing import Any, Iterable, Mapping
@@ -26,8 +26,8 @@ from typing import Any, Iterable, Mapping
 from auv_attitude.core.analysis import metrics
 from auv_attitude.core.analysis.evaluation import Evaluation
 from auv_attitude.core.analysis.paper import PAPER_TABLE2
+from auv_attitude.core.files import jsonable, write_atomic, write_json
 from auv_attitude.report import plots as plotting
-import numpy as np
 
 REPORT_JSON = 'report.json'
 REPORT_MD = 'report.md'
@@ -170,35 +170,6 @@ def format_markdown(evaluations: list[Evaluation], meta: Mapping[str, Any]) -> s
     return '\n'.join(lines) + '\n'
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, Mapping):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if x is None or isinstance(x, str):
-        return x
-    return str(x)
-
-
-def _write_text(path: Path, text: str) -> Path:
-    tmp = path.with_name(f'.{path.name}.{os.getpid()}.tmp')
-    try:
-        tmp.write_text(text, encoding='utf-8')
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
-
-
 def _file_stem(name: str) -> str:
     return re.sub(r'[^A-Za-z0-9_.-]', '_', name) or 'estimate'
 
@@ -218,7 +189,7 @@ def report_dict(evaluations: list[Evaluation], meta: Mapping[str, Any],
         in row order, 'tables' {name: table} and 'counts' {name: counts} (the same, by name),
         'warnings' [line], 'files' {key: file name}}.
     """
-    return _jsonable({
+    return jsonable({
         'format': FORMAT,
         'meta': dict(meta),
         'phases': {k: [lo, hi] for k, (lo, hi) in metrics.PHASES.items()},
@@ -269,10 +240,9 @@ def write_report(out_dir: Path, evaluations: list[Evaluation], *, meta: dict,
                 e.t, e.euler_true_deg, e.err_deg, out_dir / f'{stem}_attitude.png', e.name)
             files[f'{e.name}_error'] = plotting.figure_error_over_time(
                 e.t, e.err_deg, e.tilt_deg, out_dir / f'{stem}_error.png', e.name)
-    files = {'md': _write_text(out_dir / REPORT_MD, format_markdown(evaluations, meta)),
+    files = {'md': write_atomic(out_dir / REPORT_MD, format_markdown(evaluations, meta)),
              **files}
-    text = json.dumps(report_dict(evaluations, meta, files), indent=2, allow_nan=False) + '\n'
-    return {'json': _write_text(json_path, text), **files}
+    return {'json': write_json(json_path, report_dict(evaluations, meta, files)), **files}
 
 
 def load_report(path: Path) -> dict:

@@ -12,22 +12,22 @@ paper's Table 2 with the paper's numbers (:data:`auv_attitude.core.analysis.pape
 beside
 ours, Table 2 under both readings of Table 1's random noise side by side, the error budget and
 benchmark tables, the JSON summary and the .npz of the runs.  Every file is written atomically
-(temporary file, then rename).
+(temporary file, then rename: :mod:`auv_attitude.core.files`, whose ``write_json`` writes the
+summary).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
-import os
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Mapping
 
 from auv_attitude.core import frames
 from auv_attitude.core.analysis import metrics
 from auv_attitude.core.analysis.montecarlo import MonteCarloResult, rms_at_end
 from auv_attitude.core.analysis.paper import PAPER_TABLE2
+from auv_attitude.core.files import write_atomic
 import numpy as np
 
 #: The paper's Table 2 column each of our names is compared with.
@@ -274,42 +274,6 @@ def to_json_dict(result: MonteCarloResult, *,
     return out
 
 
-def _atomic(path: Path, write: Callable[[Any], None], mode: str) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f'.{path.name}.{os.getpid()}.tmp')
-    try:
-        with open(tmp, mode) as fh:
-            write(fh)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
-
-
-def write_json(obj: Mapping[str, Any], path: str | Path) -> Path:
-    """
-    Write a JSON file atomically (temporary file, then rename); NaN is written as null.
-
-    :param obj: JSON-serialisable mapping.
-    :param path: output file.
-    :return: the path written.
-    """
-    text = json.dumps(_nan_to_none(obj), indent=2, allow_nan=False) + '\n'
-    return _atomic(Path(path), lambda fh: fh.write(text), 'w')
-
-
-def _nan_to_none(x: Any) -> Any:
-    if isinstance(x, Mapping):
-        return {k: _nan_to_none(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_nan_to_none(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
 def export_arrays(result: MonteCarloResult) -> dict[str, np.ndarray]:
     """
     Return the arrays of :func:`export_npz`.
@@ -346,4 +310,4 @@ def export_npz(result: MonteCarloResult, path: str | Path) -> Path:
     :return: the path written.
     """
     arrays = export_arrays(result)
-    return _atomic(Path(path), lambda fh: np.savez(fh, **arrays), 'wb')
+    return write_atomic(path, lambda fh: np.savez(fh, **arrays), parents=True)

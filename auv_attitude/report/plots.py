@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from auv_attitude.core.files import write_atomic
 import matplotlib
 
 matplotlib.use('Agg')
@@ -23,13 +24,11 @@ TRUE_STYLE = {'color': 'tab:blue', 'linestyle': '--', 'linewidth': 2.5, 'label':
 
 def save_figure(fig, path: Path) -> Path:
     """Write a figure as PNG atomically (a temporary file, then a rename) and close it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + '.tmp.png')
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    try:
+        return write_atomic(path, lambda fh: fig.savefig(fh, format='png', dpi=110),
+                            parents=True)
+    finally:
+        plt.close(fig)
 
 
 def _three_axes(t, true, runs, labels, units, title, path, max_runs=10) -> Path:

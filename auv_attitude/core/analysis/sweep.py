@@ -46,6 +46,7 @@ import warnings
 
 from auv_attitude.core.analysis import metrics, montecarlo
 from auv_attitude.core.estimation import estimators
+from auv_attitude.core.files import jsonable
 from auv_attitude.core.params import ConfigError, shown
 from auv_attitude.core.simulation.dataset import LaunchConfig
 import numpy as np
@@ -302,18 +303,6 @@ def apply_cell(cell: Mapping[str, Any], flat_sim: Mapping[str, Any],
     return config, params
 
 
-def _jsonable(x: Any) -> Any:
-    if dataclasses.is_dataclass(x) and not isinstance(x, type):
-        return {f.name: _jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
-    if isinstance(x, Mapping):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, np.integer, np.bool_)):
-        return x.item()
-    return x
-
-
 def code_digest() -> str:
     """
     Return a digest of the core's source files: a change of the model or the estimators.
@@ -359,7 +348,8 @@ def cell_key(task: CellTask, *, version: str, digest: str) -> str:
     :return: 20 hex digits.
     """
     what = {'format': CELL_FORMAT, 'version': version, 'code': digest,
-            'config': _jsonable(task.config), 'params': _jsonable(task.params),
+            'config': jsonable(task.config, nan_as_null=False),
+            'params': jsonable(task.params, nan_as_null=False),
             'runs': int(task.runs), 'seed': int(task.seed), 'rate_hz': float(task.rate_hz),
             'disperse': bool(task.disperse), 'methods': list(task.methods)}
     text = json.dumps(what, sort_keys=True, allow_nan=True, default=repr)
@@ -410,9 +400,10 @@ def run_cell(task: CellTask) -> dict[str, Any]:
                       'per_run': {k: _listed(_rms(e, axis=1)) for k, e in err.items()},
                       'invalid_samples': int(res.invalid_samples[m])}
         del out, tilt, err
-    return {'format': CELL_FORMAT, 'key': task.key, 'cell': _jsonable(task.cell),
+    return {'format': CELL_FORMAT, 'key': task.key,
+            'cell': jsonable(task.cell, nan_as_null=False),
             'runs': int(task.runs), 'seed': int(task.seed), 'rate_hz': float(task.rate_hz),
-            'disperse': bool(task.disperse), 'methods': _jsonable(methods),
+            'disperse': bool(task.disperse), 'methods': jsonable(methods, nan_as_null=False),
             'seconds': time.perf_counter() - t0}
 
 
