@@ -167,11 +167,11 @@ def test_a_monte_carlo_too_big_for_the_memory_is_refused_with_the_estimate():
 
 def test_the_memory_estimate_is_what_a_monte_carlo_holds():
     """Check the estimate against the bytes of the arrays a real (small) Monte Carlo keeps."""
-    from auv_attitude.cli.command import _launch_config, _with_duration
+    from auv_attitude.cli.options import launch_config, with_duration
     from auv_attitude.core.params import load_parameter_file
     from auv_attitude.ros.node_params import estimator_file_params
-    _, config = _launch_config(None)
-    config = _with_duration(config, 2.0)
+    _, config = launch_config(None)
+    config = with_duration(config, 2.0)
     params = estimator_file_params(load_parameter_file(ROOT / 'config' /
                                                        'attitude_estimator.yaml',
                                                        'attitude_estimator'))[0]
