@@ -16,7 +16,10 @@ import subprocess
 import sys
 import time
 
-from auv_attitude.bench import bench_nodes
+from auv_attitude.bench import cases as bench_cases
+from auv_attitude.bench import receiver as bench_receiver
+from auv_attitude.bench import report as bench_report
+from auv_attitude.bench import stats as bench_stats
 from auv_attitude.bench.imu_relay import ImuRelay
 from auv_attitude.ros import convert
 import numpy as np
@@ -37,7 +40,7 @@ def test_stream_stats_counts_losses_duplicates_and_reordering():
     # Messages 3 and 7 lost, message 5 arrives twice, 8 and 9 swapped.
     got = stamps[[0, 1, 2, 4, 5, 5, 6, 9, 8]]
     latency_ns = np.array([1, 1, 1, 1, 1, 3, 1, 1, 1]) * 1_000_000
-    stats = bench_nodes.stream_stats(10, got, got + latency_ns)
+    stats = bench_stats.stream_stats(10, got, got + latency_ns)
     assert stats['received'] == 9
     assert stats['unique'] == 8
     assert stats['lost'] == 2
@@ -51,22 +54,22 @@ def test_stream_stats_counts_losses_duplicates_and_reordering():
 def test_stream_stats_without_loss_and_with_nothing_received():
     """Check that a complete stream reports zero loss and an empty one loses everything."""
     stamps = np.arange(50, dtype=np.int64) * 2_000_000
-    full = bench_nodes.stream_stats(50, stamps, stamps + 500_000)
+    full = bench_stats.stream_stats(50, stamps, stamps + 500_000)
     assert (full['lost'], full['duplicates'], full['out_of_order']) == (0, 0, 0)
     assert full['loss_fraction'] == 0.0
     assert full['latency_p99_ms'] == pytest.approx(0.5)
-    empty = bench_nodes.stream_stats(50, [], [])
+    empty = bench_stats.stream_stats(50, [], [])
     assert empty['lost'] == 50 and empty['loss_fraction'] == 1.0
     assert math.isnan(empty['latency_p50_ms'])
     with pytest.raises(ValueError):
-        bench_nodes.stream_stats(3, [1, 2, 3], [1, 2])
+        bench_stats.stream_stats(3, [1, 2, 3], [1, 2])
 
 
 def test_tail_lag_shows_a_node_that_falls_behind():
     """Check that a latency growing over the stream (a filling queue) shows in the tail lag."""
     stamps = np.arange(1000, dtype=np.int64) * 1_000_000
     growing = np.linspace(0.5, 200.0, 1000) * 1e6
-    stats = bench_nodes.stream_stats(1000, stamps, stamps + growing.astype(np.int64))
+    stats = bench_stats.stream_stats(1000, stamps, stamps + growing.astype(np.int64))
     assert stats['lost'] == 0
     assert stats['tail_lag_ms'] > 150.0 > stats['latency_p50_ms']
 
@@ -76,11 +79,11 @@ def test_rss_profile_measures_the_growth_per_message():
     t = np.linspace(0.0, 100.0, 501)
     rate = 1000.0
     growing = 50 * 2 ** 20 + t * rate / 1e5 * 2 ** 20
-    prof = bench_nodes.rss_profile(t, growing, t_start=0.0, t_end=100.0, rate_hz=rate)
+    prof = bench_stats.rss_profile(t, growing, t_start=0.0, t_end=100.0, rate_hz=rate)
     assert prof['slope_kb_per_100k'] == pytest.approx(1024.0, rel=1e-6)
     assert prof['rss_start_mb'] == pytest.approx(50.0)
     assert prof['rss_end_mb'] == pytest.approx(51.0)
-    flat = bench_nodes.rss_profile(t, np.full_like(t, 60 * 2 ** 20), t_start=0.0, t_end=100.0,
+    flat = bench_stats.rss_profile(t, np.full_like(t, 60 * 2 ** 20), t_start=0.0, t_end=100.0,
                                    rate_hz=rate)
     assert flat['slope_kb_per_100k'] == pytest.approx(0.0, abs=1e-9)
     assert flat['rss_middle_mb'] == pytest.approx(60.0)
@@ -89,7 +92,7 @@ def test_rss_profile_measures_the_growth_per_message():
 def test_summary_takes_the_majority_of_repeats_and_pairs_each_repeat_with_its_relay():
     """Check the highest sustained rates, their ratio and the paired CPU ratio."""
     def case(node, rate, rep, ok, cpu):
-        return bench_nodes.CaseResult(node=node, rate_hz=rate, samples=10, repeat=rep,
+        return bench_cases.CaseResult(node=node, rate_hz=rate, samples=10, repeat=rep,
                                       sustained=ok, cpu_us_per_msg=cpu, latency_p50_ms=1.0,
                                       latency_p99_ms=2.0)
     cases = [case('relay', 1000.0, r, True, 400.0) for r in range(3)]
@@ -98,7 +101,7 @@ def test_summary_takes_the_majority_of_repeats_and_pairs_each_repeat_with_its_re
     cases += [case('weighted', 2000.0, r, r == 0, 900.0) for r in range(3)]  # 1 of 3
     cases += [case('relay_batched', rate, r, True, 300.0) for rate in (1000.0, 4000.0)
               for r in range(3)]
-    summary = bench_nodes.summarize(cases)
+    summary = bench_report.summarize(cases)
     assert summary['highest_sustained_hz'] == {'relay': 2000.0, 'weighted': 1000.0,
                                                'relay_batched': 4000.0}
     weighted = summary['methods']['weighted']
@@ -109,41 +112,41 @@ def test_summary_takes_the_majority_of_repeats_and_pairs_each_repeat_with_its_re
     assert weighted['per_rate']['1000']['cpu_ratio'] == pytest.approx(2.0)  # median of 1, 2, 3
     assert weighted['per_rate']['2000']['both_sustained'] == 1
     assert ('weighted / relay: rate ratio 0.50; / relay_batched: 0.25'
-            in bench_nodes.format_table(cases, summary))
+            in bench_report.format_table(cases, summary))
 
 
 def test_node_commands_use_the_same_qos_for_relay_and_estimator():
     """Check the node commands: the same QoS overrides, the shipped config, the method."""
-    relay = bench_nodes.node_argv('relay', namespace='/b')
-    est = bench_nodes.node_argv('improved', namespace='/b')
-    qos = ['node.reliability:=reliable', f'node.depth:={bench_nodes.NODE_DEPTH}', '__ns:=/b']
+    relay = bench_cases.node_argv('relay', namespace='/b')
+    est = bench_cases.node_argv('improved', namespace='/b')
+    qos = ['node.reliability:=reliable', f'node.depth:={bench_cases.NODE_DEPTH}', '__ns:=/b']
     for argv in (relay, est):
         assert all(q in argv for q in qos), argv
     assert 'auv_attitude.bench.imu_relay' in relay
     assert 'node.max_batch:=1' in relay  # the plain relay: one message per callback
-    batched = bench_nodes.node_argv('relay_batched', namespace='/b')
+    batched = bench_cases.node_argv('relay_batched', namespace='/b')
     assert all(q in batched for q in qos) and not any('max_batch' in a for a in batched)
     assert 'method:=improved' in est
     assert est[est.index('--params-file') + 1].endswith('attitude_estimator.yaml')
-    variant = bench_nodes.node_argv('gyro+cand', namespace='/b', variants={'cand': ['x', 'y']})
+    variant = bench_cases.node_argv('gyro+cand', namespace='/b', variants={'cand': ['x', 'y']})
     assert variant[:2] == ['x', 'y'] and 'method:=gyro' in variant
     with pytest.raises(ValueError):
-        bench_nodes.node_argv('kalman', namespace='/b')
+        bench_cases.node_argv('kalman', namespace='/b')
 
 
 def test_an_input_mode_case_runs_the_estimator_with_that_mode_and_period():
     """Check '<method>:low_cpu': the estimator's command with node.input_mode and node.period."""
-    plain = bench_nodes.node_argv('improved', namespace='/b', period=0.004)
-    low = bench_nodes.node_argv(bench_nodes.node_name('improved', 'low_cpu'), namespace='/b',
+    plain = bench_cases.node_argv('improved', namespace='/b', period=0.004)
+    low = bench_cases.node_argv(bench_cases.node_name('improved', 'low_cpu'), namespace='/b',
                                 period=0.004)
-    assert bench_nodes.node_name('improved', 'low_latency') == 'improved'
+    assert bench_cases.node_name('improved', 'low_latency') == 'improved'
     assert not any('input_mode' in a or 'node.period' in a for a in plain)
     assert low == plain + ['-p', 'node.input_mode:=low_cpu', '-p', 'node.period:=0.004']
-    variant = bench_nodes.node_argv('gyro+cand:low_cpu', namespace='/b',
+    variant = bench_cases.node_argv('gyro+cand:low_cpu', namespace='/b',
                                     variants={'cand': ['x', 'y']})
     assert variant[:2] == ['x', 'y'] and variant[-2:] == ['-p', 'node.input_mode:=low_cpu']
     with pytest.raises(ValueError, match='input mode'):
-        bench_nodes.node_argv('improved:fast', namespace='/b')
+        bench_cases.node_argv('improved:fast', namespace='/b')
 
 
 @pytest.mark.parametrize('frame', ['imu_link', 'bench_warmup', ''])
@@ -153,7 +156,7 @@ def test_the_receiver_reads_the_header_from_the_serialised_message(frame):
     msg.header.stamp.sec, msg.header.stamp.nanosec = 1_797_181_710, 999_999_999
     msg.header.frame_id = frame
     msg.linear_acceleration.z = 9.8
-    assert bench_nodes.cdr_header(serialize_message(msg)) == (
+    assert bench_receiver.cdr_header(serialize_message(msg)) == (
         1_797_181_710 * 1_000_000_000 + 999_999_999, frame.encode())
 
 
