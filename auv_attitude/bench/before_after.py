@@ -14,7 +14,7 @@ trees take turns, repeat after repeat, so that the load of the shared machine fa
   100 Hz with noise, after a warm-up; the median of ``--blocks`` timed blocks per process), and
   the process's import and first-call times of the estimator;
 * ``montecarlo``: ``python -m auv_attitude.cli bench --runs N`` end to end (its JSON: launch
-  data, the five batched estimators, the reference loop) and the wall time of the process;
+  data, the registry's batched estimators, the reference loop) and the wall time of the process;
 * ``startup``: the wall time from starting ``attitude_estimator`` to its ``imu/data_raw``
   subscription in the graph (seen by :class:`auv_attitude.ros.probe.GraphProbe`), and to its
   start log line.

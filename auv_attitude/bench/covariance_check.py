@@ -42,6 +42,7 @@ import dataclasses
 import sys
 import time
 
+from auv_attitude.cli.options import count_word
 from auv_attitude.core import frames
 from auv_attitude.core.analysis import metrics, montecarlo
 from auv_attitude.core.estimation import attitude_covariance, estimators
@@ -224,7 +225,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--reading', choices=('both', 'per_sample', 'per_run'), default='both',
                     help="reading of Table 1's random noise (default both)")
     ap.add_argument('--methods', default=','.join(estimators.METHODS),
-                    help='comma-separated methods (default: all five)')
+                    help='comma-separated methods (default: all '
+                         f'{count_word(len(estimators.METHODS))})')
     ap.add_argument('--duration', type=float,
                     help='simulated time, s (default: scenario.duration of the config, 20 s)')
     ap.add_argument('--out', help='also write the table (markdown) here (default: none)')
