@@ -127,7 +127,7 @@ def test_the_rate_is_learned_right_when_most_samples_of_the_start_are_lost():
     g = InputGuard(GuardParams())
     stamps = [20 * k for k in range(16)] + [300 + 10 * k for k in range(1, 200)]
     _feed(g, stamps)
-    assert g.expected_rate() == pytest.approx(100.0)  # the median of all 20 gives 50
+    assert g.expected_rate() == pytest.approx(100.0, rel=1e-3)  # the median of all gives 50
     assert g.counts['accepted'] + g.missing == 300 // 10 + 199 + 1
 
 
@@ -221,3 +221,73 @@ def test_skipped_samples_arrived_so_they_are_not_missing():
     g.check(10 * MS, F, W)  # a restarted stream: nothing missing
     g.check(20 * MS, F, W)
     assert g.missing == 495 and g.counts['restart'] == 1
+
+
+# --- The missing count and the learned rate on ordinary and odd streams -----------------------
+
+def test_a_few_fast_samples_at_the_start_do_not_set_the_rate():
+    """5 samples 1 ms apart, then a lossless 100 Hz stream: 100 Hz, none missing."""
+    g = InputGuard(GuardParams())
+    _feed(g, [0, 1, 2, 3, 4] + [14 + 10 * k for k in range(2000)])
+    assert g.expected_rate() == pytest.approx(100.0, rel=1e-3)  # was 1000 Hz
+    assert g.missing == 0
+
+
+def test_host_clock_stamps_give_the_rate_and_the_samples_really_lost():
+    """
+    1 kHz stamped on a host clock when published: jitter, pauses and catch-up bursts, 3 % lost.
+
+    A publisher loop that is late by 2-20 ms now and then publishes what it owes at once.
+    """
+    rng = np.random.default_rng(4)
+    n = 180_000  # 180 s at 1 kHz
+    t = np.arange(n) + rng.normal(0.0, 0.15, n)
+    late = np.zeros(n)
+    for start in rng.choice(n - 30, 2000, replace=False):  # 2000 pauses of 2-20 ms
+        late[start:start + 25] = np.maximum(late[start:start + 25],
+                                            rng.uniform(2.0, 20.0) - np.arange(25))
+    stamps = t + np.maximum(late, 0.0)
+    for k in range(1, n):  # a later publish never gets an earlier stamp: 10 us at least
+        stamps[k] = max(stamps[k], stamps[k - 1] + 0.01)
+    lost = rng.random(n) < 0.03
+    g = InputGuard(GuardParams())
+    _feed(g, stamps[~lost])
+    assert g.expected_rate() == pytest.approx(1000.0, rel=0.01)
+    truth = int(lost[1:-1].sum())
+    assert abs(g.missing - truth) <= 0.05 * truth, (g.missing, truth)
+
+
+def test_a_stamp_far_ahead_is_one_jump_not_millions_of_missing_samples():
+    g = InputGuard(GuardParams())
+    _feed(g, [10 * k for k in range(200)])
+    g.check(int(1e6 * 1e9), F, W)  # one stamp 1e6 s ahead (a clock jump)
+    assert g.counts['gap'] == 1
+    assert g.missing == 0
+
+
+def test_a_rate_that_changes_for_good_is_learned_again():
+    g = InputGuard(GuardParams())
+    _feed(g, [10 * k for k in range(1000)] + [10_000 + 5 * k for k in range(1, 2000)])
+    assert g.expected_rate() == pytest.approx(200.0)
+    assert g.missing == 0
+
+
+def test_a_stall_early_in_a_short_stream_is_counted():
+    """6 samples, a 33 s stall (a node that compiled on its first message), 20 more."""
+    g = InputGuard(GuardParams())
+    _feed(g, [10 * k for k in range(6)] + [33_050 + 10 * k for k in range(20)])
+    assert g.expected_rate() is None  # too short to learn
+    assert g.missing == 3300 - 1  # the stall's samples, at the median interval of the stream
+    assert g.counts['gap'] == 1
+
+
+@pytest.mark.parametrize('kept', [0.7, 0.5, 0.3])
+def test_most_samples_lost_still_gives_the_rate_and_the_count(kept):
+    """A best-effort subscription behind a burst keeps a fraction of a 100 Hz stream."""
+    rng = np.random.default_rng(1)
+    got = np.sort(rng.choice(20_000, int(20_000 * kept), replace=False))
+    g = InputGuard(GuardParams())
+    _feed(g, 10 * got)
+    assert g.expected_rate() == pytest.approx(100.0, rel=1e-3)
+    truth = got[-1] - got[0] + 1 - got.size
+    assert abs(g.missing - truth) <= 0.01 * truth

@@ -125,6 +125,9 @@ class AttitudeEstimator(NamedRefusals, Node):
             else:
                 self.pub_tf = self.create_publisher(self.tf_message, graph.TF.name, 100)
         self.sub = None
+        # Ready before subscribing: a cold numba cache compiles here, not on the first message
+        # (which a best-effort subscription would lose the stream behind).
+        warm_s = self.boundary.warm()
         self._wait = SubscriberWait(parse_wait_for(np_.wait_for, self.pubs), np_.wait_timeout)
         self._wait_timer = self.create_timer(0.02, self._subscribe_when_matched)
         self._subscribe_when_matched()
@@ -144,7 +147,7 @@ class AttitudeEstimator(NamedRefusals, Node):
             f'{self.frames.world_frame}, start yaw {self.params.init_yaw_deg:g} deg from north, '
             f'tf {self.frames.fixed_frame} -> '
             f'{self.frames.base_frame or "<input frame_id>"} '
-            f'{"on" if self.pub_tf is not None else "off"}')
+            f'{"on" if self.pub_tf is not None else "off"}; estimator ready in {warm_s:.2f} s')
 
     def _subscribe_when_matched(self) -> None:
         """Create the input subscription once every output in ``node.wait_for`` is matched."""

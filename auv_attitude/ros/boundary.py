@@ -27,6 +27,7 @@ these estimators and follows the gyro from there.
 from __future__ import annotations
 
 import dataclasses
+import time
 
 from auv_attitude.core import frames as fr
 from auv_attitude.core.estimation import estimators
@@ -34,6 +35,7 @@ from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.estimation.stream import StreamEstimator, StreamResult
 from auv_attitude.ros import convert, estimates
 from auv_attitude.ros.node_params import FrameParams
+import numpy as np
 
 
 def start_params(params: estimators.EstimatorParams,
@@ -106,6 +108,28 @@ class EstimatorBoundary:
         if self.out.base_frame:
             msg.header.frame_id = self.out.base_frame
         return t_ns, f, w
+
+    def warm(self) -> float:
+        """
+        Load (or, on a cold cache, compile) the compiled code one message goes through.
+
+        A throwaway estimator of the same parameters and frames takes a few samples, its
+        covariance and its output values, so that the first real message costs no more than the
+        others: the node calls this before it subscribes, so that nothing it is sent is lost to
+        start-up (a cold numba cache compiles for tens of seconds).
+
+        :return: seconds it took.
+        """
+        t0 = time.perf_counter()
+        stream = StreamEstimator(self.stream.params, GuardParams(), None,
+                                 world_frame=self.frames.world_frame)
+        covariances = {name: (0.0,) * 9 for name in estimates.PASSED_COVARIANCES}
+        for k in range(3):
+            res = stream.process(10_000_000 * (k + 1), np.array([0.0, 0.0, 9.80665]),
+                                 np.zeros(3))
+            estimates.estimate_values(res, self.out, stream.orientation_covariance(),
+                                      estimates.ALL_OUTPUTS, covariances, 'imu')
+        return time.perf_counter() - t0
 
     def covariance(self, res: StreamResult, topics=None):
         """

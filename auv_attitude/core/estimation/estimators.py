@@ -438,6 +438,7 @@ def warm_kernel() -> float:
         loop(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)),
              np.ones((1, 1), dtype=np.bool_), out)
     kernel.enu_pose(out[0, 0], np.zeros(7))
+    kernel.world_pose(out[0, 0], np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(14))
     common.accel_tilt(0.0, 0.0, -9.8)
     common.euler_rates(0.0, 0.0, 0.0, 0.0, 0.0)
     _weighted.sigmoid_weight(0.0, 0.0, 1.0)

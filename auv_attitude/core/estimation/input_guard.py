@@ -30,15 +30,26 @@ initialises.  A gap is decided by :class:`auv_attitude.core.estimation.stream.St
 bridged
 (the estimate goes on) or a reset.  Nothing is ever averaged, interpolated or invented.
 
-**Missing samples.**  Every forward interval between two received samples (skipped ones
-included: they arrived) is also compared with the expected sample period
-(``expected_rate``; 0 learns it from the first :data:`LEARN_INTERVALS` intervals up to
-``max_gap``: the median of those within 1.5x the shortest, since a lost sample only lengthens
-an interval): an interval longer than 1.5 periods counts ``round(interval / period) -
-1`` samples under ``missing`` (a gap counts the samples it would have held).  Those are
-samples that never arrived (dropped by a best-effort subscription, or never sent); they are
-not among the samples fed, so ``accepted + every skip counter`` is still the number of
-samples received.
+**Missing samples.**  The forward intervals between received samples (skipped ones included:
+they arrived) up to ``max_gap`` are taken in blocks of :data:`BLOCK` consecutive intervals.
+Each block shows a period (:func:`_block_period`: its median interval, refined to the block's
+length over the periods it spans, or its mean when the median is far below it: stamps in
+bursts).  The sample period pools the last :data:`BLOCKS_KEPT` blocks near their median
+period (:func:`_pooled`; ``expected_rate`` fixes it instead), so a few odd blocks (a fast
+start, a burst) do not move it, and a stream whose rate changes for good is learned again within
+:data:`BLOCKS_KEPT` / 2 blocks.  Each block then owes ``length / period - BLOCK`` samples:
+its length is immune to the jitter of single stamps, and the samples it lacks never arrived
+(dropped by a best-effort subscription, or never sent).  A longer interval (a gap) owes the
+samples it would have held, ``interval / period - 1``, when it is no longer than
+:data:`MAX_DROPOUT`; a longer one is a jump of the clock (counted once, as a gap, when its
+sample is accepted: none missing).  A gap and a block of regular stamps owe whole samples; a
+jittered block owes its fraction, and ``missing`` is the balance, rounded and never below 0 (a
+block that ends inside the catch-up burst after a pause owes what the next one gives back);
+intervals seen before the period is known are counted once it is, and
+:attr:`InputGuard.missing` includes the unfinished block and, when the stream was too short to
+learn the period, takes the median of what it had.
+Missing samples are not among the samples fed, so ``accepted + every skip counter`` is still
+the number of samples received.
 """
 
 from __future__ import annotations
@@ -53,10 +64,23 @@ import numpy as np
 USE, SKIP, RESET, GAP = 'use', 'skip', 'reset', 'gap'
 COUNTERS = ('accepted', 'nonfinite', 'gyro_over_range', 'accel_over_range', 'zero_norm',
             'duplicate', 'backwards', 'restart', 'gap', 'bridged', 'resets')
-#: Intervals whose median is the expected sample period when ``expected_rate`` is 0.
-LEARN_INTERVALS = 20
-#: An interval longer than this many expected periods has samples missing.
-MISSING_AFTER = 1.5
+#: Intervals per block of the missing-sample count.
+BLOCK = 16
+#: Blocks whose mean intervals give the period (their median); the period is first set after
+#: :data:`BLOCKS_TO_LEARN` of them.
+BLOCKS_KEPT = 128
+BLOCKS_TO_LEARN = 4
+#: Blocks whose period is within this fraction of the median of the kept blocks are pooled.
+POOL_TOLERANCE = 0.25
+#: A block whose every interval is this close (in periods) to a whole multiple of the period has
+#: regular stamps: it owes a whole number of samples.
+REGULAR = 0.05
+#: Intervals this close (in periods, on average) to whole multiples of a period are counted in it.
+MULTIPLE_TOLERANCE = 0.1
+#: A block whose median interval is below this fraction of its mean interval has bursty stamps.
+BURST_RATIO = 0.4
+#: s; a longer interval is a jump of the clock, not a dropout: no sample counted missing.
+MAX_DROPOUT = 60.0
 #: m/s^2 of one g, for the accelerometer's full scale in g.
 G_SI = 9.80665
 
@@ -117,6 +141,57 @@ class SensorRange:
         return self.accel_range * G_SI
 
 
+def _pooled(blocks: list) -> float:
+    """
+    Return the sample period of recent blocks: their length over the periods they span.
+
+    Pooled over the blocks whose own period is within :data:`POOL_TOLERANCE` of the median of
+    all (odd blocks left out), so the jitter of the blocks' end stamps averages out.
+    """
+    median = statistics.median(b[0] for b in blocks)
+    near = [b for b in blocks if abs(b[0] - median) <= POOL_TOLERANCE * median]
+    spanned = sum(b[2] for b in near)
+    return sum(b[1] for b in near) / spanned if spanned > 0 else median
+
+
+def _multiples(intervals: list, period: float) -> float:
+    """Return how far intervals are from whole multiples of a period, on average (0 to 0.5)."""
+    return sum(abs(d / period - round(d / period)) for d in intervals) / len(intervals)
+
+
+def _block_period(length: float, intervals: list, period: float | None) -> float:
+    """
+    Return the sample period a block of intervals shows, s.
+
+    The block's length over the whole number of periods it spans (its length in periods,
+    rounded once: a lost sample adds one, the jitter, the pauses and the catch-up bursts of
+    single stamps add nothing), so that they do not bias it.  The period it counts in: the one
+    learned so far when the block agrees with it (its median interval within
+    :data:`POOL_TOLERANCE`, its intervals whole multiples of it, or bursty stamps); else the
+    shortest intervals when the others are whole multiples of them (samples lost: they only
+    lengthen intervals, so most intervals may be two periods or more); else the median interval
+    (jittered stamps).  Bursty stamps (the median far below the mean: a host clock that stamps
+    what a driver read at once) with no period yet give the mean interval.
+    """
+    median = statistics.median(intervals)
+    mean = length / len(intervals)
+    bursty = median <= BURST_RATIO * mean
+    if period is not None and (bursty or abs(median - period) <= POOL_TOLERANCE * period
+                               or _multiples(intervals, period) < MULTIPLE_TOLERANCE):
+        step = period
+    else:
+        shortest = min(intervals)
+        short = statistics.median([d for d in intervals if d <= 1.5 * shortest])
+        if short < 0.75 * median and _multiples(intervals, short) < MULTIPLE_TOLERANCE:
+            step = short
+        elif bursty:
+            return mean
+        else:
+            step = median
+    spanned = round(length / step)
+    return length / spanned if spanned > 0 else step
+
+
 class InputGuard:
     """Classify samples by their stamps and values, keep the counters."""
 
@@ -127,12 +202,18 @@ class InputGuard:
         self._f_max = self.sensor.accel_range_si
         self.last_ns: int | None = None
         self.counts = dict.fromkeys(COUNTERS, 0)
-        #: Samples that never arrived, from the intervals (see the module docstring).
-        self.missing = 0
+        self._fixed = params.expected_rate > 0.0
         #: Expected sample period, s (None while it is being learned).
-        self.period: float | None = (1.0 / params.expected_rate if params.expected_rate > 0.0
-                                     else None)
-        self._learning: list[float] = []
+        self.period: float | None = 1.0 / params.expected_rate if self._fixed else None
+        #: Periods spanned minus intervals received, of the blocks and gaps so far: a block
+        #: that ends inside the catch-up burst after a pause owes what the next one gives back,
+        #: so the balance is kept, not each block's count clipped at 0.
+        self._counted = 0.0
+        self._block_len = 0.0  # s, the intervals of the unfinished block
+        self._block: list[float] = []
+        #: (period, length, periods spanned) of each of the last BLOCKS_KEPT blocks
+        self._means: list[tuple[float, float, float]] = []
+        self._pending: list[tuple[float, int]] = []  # (length, intervals) before the period
         self._seen_ns: int | None = None  # stamp of the latest sample received
         #: Why the last RESET happened: 'restart' (a gap returns GAP).
         self.last_reset_reason: str | None = None
@@ -212,30 +293,63 @@ class InputGuard:
             self._seen_ns = t_ns
 
     def _interval(self, dt: float) -> None:
-        """Count the samples missing in one forward interval (learning the period first)."""
-        if self.period is not None:
-            self.missing += self._missing_in(dt)
-            return
+        """Take one forward interval into the blocks, or count it as a gap."""
         if dt > self.params.max_gap:
-            self._learning.append(dt)  # counted once the period is known, never learned from
+            if dt <= MAX_DROPOUT:  # longer: the clock jumped (the gap itself is counted)
+                self._count(dt, 1, None)
             return
-        self._learning.append(dt)
-        steps = [d for d in self._learning if d <= self.params.max_gap]
-        if len(steps) >= LEARN_INTERVALS:
-            # A lost sample lengthens an interval and nothing shortens one, so the period is
-            # the median of the intervals near the shortest: drops while learning (a node
-            # starting under load behind a depth-5 queue) do not halve the learned rate.
-            shortest = min(steps)
-            self.period = statistics.median(
-                [d for d in steps if d <= MISSING_AFTER * shortest])
-            self.missing += sum(self._missing_in(d) for d in self._learning)
-            self._learning = []
+        self._block_len += dt
+        self._block.append(dt)
+        if len(self._block) < BLOCK:
+            return
+        length, block = self._block_len, self._block
+        self._block_len, self._block = 0.0, []
+        if not self._fixed:
+            period = _block_period(length, block, self.period)
+            self._means.append((period, length, length / period))
+            del self._means[:-BLOCKS_KEPT]
+            if len(self._means) >= BLOCKS_TO_LEARN:
+                self.period = _pooled(self._means)
+        self._count(length, BLOCK, block)
 
-    def _missing_in(self, dt: float) -> int:
+    def _count(self, length: float, intervals: int, block: list | None) -> None:
+        """
+        Count the samples missing in ``intervals`` intervals of ``length`` s in all.
+
+        A gap (``block`` None), or a block of regular stamps (every interval a whole multiple
+        of the period, to within :data:`REGULAR`), owes a whole number of samples; the jittered
+        blocks of a host clock owe their fraction (the balance, see the module docstring).
+        """
+        if self.period is None:
+            self._pending.append((length, intervals, block))
+            return
+        if self._pending:
+            pending, self._pending = self._pending, []
+            for item in pending:
+                self._count(*item)
+        owed = length / self.period - intervals
+        if block is None or max(abs(d / self.period - round(d / self.period))
+                                for d in block) < REGULAR:
+            owed = round(owed)
+        self._counted += owed
+
+    @property
+    def missing(self) -> int:
+        """Return the samples that never arrived, from the stamps (see the module docstring)."""
         period = self.period
-        if dt <= MISSING_AFTER * period:
-            return 0
-        return max(int(round(dt / period)) - 1, 0)
+        if period is None:
+            # Too short a stream to learn the period: the median of what it had.
+            means = list(self._means)
+            if self._block:
+                last = _block_period(self._block_len, self._block, None)
+                means.append((last, self._block_len, self._block_len / last))
+            if not means:
+                return 0
+            period = _pooled(means)
+        total = self._counted + sum(length / period - n for length, n, _ in self._pending)
+        if self._block:
+            total += self._block_len / period - len(self._block)
+        return max(int(round(total)), 0)
 
     def expected_rate(self) -> float | None:
         """Return the expected sample rate, Hz (given or learned), or None while learning."""
