@@ -86,3 +86,67 @@ print(g('auv_attitude'))")
         """)
     assert result.returncode == 0, result.stdout + result.stderr
     assert 'launch_sim finished: 51 samples' in result.stdout + result.stderr
+
+
+COUNTER = """
+import sys, time
+import rclpy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu
+from std_msgs.msg import Header
+rclpy.init()
+node = rclpy.create_node('estimate_counter')
+got, done = [], []
+reliable = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL,
+                      depth=1000)
+latched = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+node.create_subscription(Imu, 'imu/data', got.append, reliable)
+node.create_subscription(Header, 'launch_sim/finished', done.append, latched)
+deadline = time.monotonic() + float(sys.argv[1])
+while time.monotonic() < deadline and not done:
+    rclpy.spin_once(node, timeout_sec=0.1)
+end = time.monotonic() + 3.0
+while time.monotonic() < end:
+    rclpy.spin_once(node, timeout_sec=0.1)
+print('ESTIMATES', len(got), 'FINISHED', done[0].frame_id if done else None, flush=True)
+"""
+
+
+def test_the_installed_estimator_loses_nothing_on_a_cold_cache(workspace, tmp_path):
+    """
+    The installed estimator on an empty numba cache, fed a simulated launch at real time.
+
+    ``NUMBA_CACHE_DIR`` points at an empty folder, so the node compiles its code at start (as
+    on a robot whose build did not compile it): it does so before it subscribes, so launch_sim
+    (waiting for its one subscriber, then publishing at real time into the default best-effort
+    input) is estimated sample for sample.  A node that compiled on its first message lost the
+    stream behind that message (6 estimates of 2001).
+    """
+    (tmp_path / 'counter.py').write_text(COUNTER)
+    cache = tmp_path / 'numba-cache'
+    cache.mkdir()
+    result = _bash(workspace, f"""
+        export NUMBA_CACHE_DIR={cache} ROS_DOMAIN_ID=${{ROS_DOMAIN_ID:-0}}
+        prefix=$(python3 -c "from ament_index_python.packages import get_package_prefix as g
+print(g('auv_attitude'))")
+        share=$prefix/share/auv_attitude
+        "$prefix/lib/auv_attitude/attitude_estimator" --ros-args \\
+            --params-file "$share/config/attitude_estimator.yaml" -p method:=improved \\
+            -p "node.wait_for:=['imu/data=1']" > {tmp_path}/estimator.log 2>&1 &
+        est=$!
+        python3 {tmp_path}/counter.py 280 > {tmp_path}/counter.log 2>&1 &
+        counter=$!
+        "$prefix/lib/auv_attitude/launch_sim" --ros-args \\
+            --params-file "$share/config/launch_sim.yaml" -p scenario.duration:=3.0 \\
+            -p real_time_factor:=1.0 -p wait_for_subscribers:=1 > {tmp_path}/sim.log 2>&1
+        wait $counter
+        kill -INT $est; wait $est || true
+        cat {tmp_path}/counter.log
+        """, timeout=300.0)
+    logs = ''.join((tmp_path / f).read_text() for f in ('estimator.log', 'sim.log')
+                   if (tmp_path / f).exists())
+    assert result.returncode == 0, result.stdout + result.stderr + logs
+    assert 'ESTIMATES 301 FINISHED samples=301' in result.stdout, result.stdout + logs
+    assert any(p.suffix == '.nbi' for p in cache.rglob('*')), 'the node did not compile'
+    assert 'estimator ready in' in logs

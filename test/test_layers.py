@@ -37,10 +37,10 @@ ROS_PACKAGES = ('rclpy', 'rosbags', 'rcl_interfaces', 'builtin_interfaces', 'std
 #: The layers in order (the README's table): each may import only itself and those before it.
 LAYERS = ('auv_attitude.core', 'auv_attitude.report', 'auv_attitude.bags', 'auv_attitude.ros',
           'auv_attitude.nodes', 'auv_attitude.apps', 'auv_attitude.cli', 'auv_attitude.bench')
-#: Inside the core: rank of each part (a part imports only parts of a lower or equal rank, and
-#: the two parts of rank 1 never import each other).
-CORE_PARTS = {'files': 0, 'frames': 0, 'params': 0, 'estimation': 1, 'simulation': 1,
-              'analysis': 2, '__main__': 3}
+#: Inside the core: rank of each part (a part imports only parts of a lower rank, never a
+#: sibling of the same rank).
+CORE_PARTS = {'params': 0, 'compiled': 0, 'frames': 1, 'files': 1, 'estimation': 2,
+              'simulation': 2, 'analysis': 3, '__main__': 4}
 
 
 def _module_name(path: Path) -> str:
@@ -128,6 +128,14 @@ def test_the_checker_finds_what_it_looks_for():
 def test_no_import_cycle_inside_the_package():
     """Check rule 1: the internal import graph has no cycle."""
     assert _cycle(_internal_graph()) == []
+
+
+def test_every_compiled_function_uses_the_package_decorators():
+    """Check that only core/compiled.py calls numba.njit (its cache covers the core's sources)."""
+    calls = sorted(name for name, tree in MODULES.items() for node in ast.walk(tree)
+                   if isinstance(node, ast.Attribute) and node.attr in ('njit', 'jit')
+                   and isinstance(node.value, ast.Name) and node.value.id == 'numba')
+    assert calls and set(calls) == {'auv_attitude.core.compiled'}, calls
 
 
 def test_the_core_imports_no_ros():

@@ -175,11 +175,14 @@ def test_a_burst_under_the_default_qos_is_accounted_for_and_ends_valid(tmp_path)
                 for _ in range(limit):
                     client.send(k)
                     k += 1
-                    end = time.monotonic() + 0.05
+                    # Up to 1 s for its estimate: a node on a loaded machine may lag behind
+                    # a burst by more than one pacing interval, and would then never be seen
+                    # to catch up if each sample had only 50 ms.
+                    end = time.monotonic() + 1.0
                     while time.monotonic() < end:
                         client.executor.spin_once(timeout_sec=0.005)
-                    if client.out and client.stamps()[-1] == k - 1:
-                        return
+                        if client.out and client.stamps()[-1] == k - 1:
+                            return
                 raise AssertionError(f'no estimate of sample {k - 1}')
 
             paced_until_estimated(200)  # the head: the first sample the node got is known

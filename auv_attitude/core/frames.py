@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-import numba
+from auv_attitude.core.compiled import jit as _jit
 import numpy as np
 
 # NED -> ENU world rotation C = [[0,1,0],[1,0,0],[0,0,-1]] and FRD -> FLU body
@@ -294,7 +294,6 @@ def rotate_covariance(q: np.ndarray, cov: np.ndarray) -> np.ndarray:
 
 # --- scalar forms, compiled (one sample inside a compiled loop) -----------------------------
 
-_jit = numba.njit(cache=True, nogil=True)
 _TWO_PI = 2.0 * math.pi
 _NAN = math.nan
 

@@ -81,8 +81,8 @@ from __future__ import annotations
 
 import math
 
+from auv_attitude.core.compiled import jit as _jit
 from auv_attitude.core.estimation import common
-import numba
 import numpy as np
 
 #: rad^2 added on the diagonal: every covariance is positive definite.
@@ -117,8 +117,6 @@ _P_KIND, _P_COV = common.P_COV_KIND, common.P_COV_SLOT
 _FUSED, _OUTPUT_BLEND, _GYRO_ONLY, _KALMAN = (
     common.COVARIANCE_KINDS.index(k) for k in ('fused', 'output_blend', 'gyro_only', 'kalman'))
 _S_Q, _S_E = common.S_Q, common.S_E
-
-_jit = numba.njit(cache=True, nogil=True)
 
 
 def ned_to_enu_covariance(cov_ned: np.ndarray) -> np.ndarray:

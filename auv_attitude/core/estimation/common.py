@@ -33,9 +33,9 @@ import dataclasses
 import math
 from typing import Any, Callable
 
+from auv_attitude.core.compiled import jit
 from auv_attitude.core.frames import clip, eulerq, qeuler, qintegrate, wrap
 from auv_attitude.core.params import param
-import numba
 
 STANDARD_GRAVITY = 9.80665  # m/s^2
 
@@ -289,12 +289,6 @@ class Estimator:
     def state_size(self) -> int:
         """Return the length of this method's state row."""
         return N_COMMON_STATE + sum(n for _, n in self.state)
-
-
-jit = numba.njit(cache=True, nogil=True)
-#: The same, inlined into its caller at numba's IR level (the dispatch and the methods' steps:
-#: a call through them costs nothing in the compiled step).
-inline = numba.njit(cache=True, nogil=True, inline='always')
 
 
 @jit

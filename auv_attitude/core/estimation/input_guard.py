@@ -70,6 +70,10 @@ BLOCK = 16
 #: :data:`BLOCKS_TO_LEARN` of them.
 BLOCKS_KEPT = 128
 BLOCKS_TO_LEARN = 4
+#: The period has settled when it stayed within :data:`SETTLED` for this many blocks; what came
+#: before is counted then, with it.
+BLOCKS_TO_SETTLE = 16
+SETTLED = 0.005
 #: Blocks whose period is within this fraction of the median of the kept blocks are pooled.
 POOL_TOLERANCE = 0.25
 #: A block whose every interval is this close (in periods) to a whole multiple of the period has
@@ -213,7 +217,9 @@ class InputGuard:
         self._block: list[float] = []
         #: (period, length, periods spanned) of each of the last BLOCKS_KEPT blocks
         self._means: list[tuple[float, float, float]] = []
-        self._pending: list[tuple[float, int]] = []  # (length, intervals) before the period
+        #: (length, intervals, block) of what came before the period settled
+        self._pending: list[tuple[float, int, list | None]] = []
+        self._since_change = 0  # blocks since the learned period last moved by SETTLED
         self._seen_ns: int | None = None  # stamp of the latest sample received
         #: Why the last RESET happened: 'restart' (a gap returns GAP).
         self.last_reset_reason: str | None = None
@@ -309,7 +315,11 @@ class InputGuard:
             self._means.append((period, length, length / period))
             del self._means[:-BLOCKS_KEPT]
             if len(self._means) >= BLOCKS_TO_LEARN:
-                self.period = _pooled(self._means)
+                period = _pooled(self._means)
+                if self.period is None or abs(period - self.period) > SETTLED * self.period:
+                    self._since_change = 0
+                self._since_change += 1
+                self.period = period
         self._count(length, BLOCK, block)
 
     def _count(self, length: float, intervals: int, block: list | None) -> None:
@@ -320,18 +330,25 @@ class InputGuard:
         of the period, to within :data:`REGULAR`), owes a whole number of samples; the jittered
         blocks of a host clock owe their fraction (the balance, see the module docstring).
         """
-        if self.period is None:
+        if self.period is None or (not self._fixed
+                                   and self._since_change < BLOCKS_TO_SETTLE):
+            # Not settled yet (the first blocks behind a burst may show a multiple of the
+            # period): kept, and counted with the period once it holds.
             self._pending.append((length, intervals, block))
             return
         if self._pending:
             pending, self._pending = self._pending, []
             for item in pending:
                 self._count(*item)
-        owed = length / self.period - intervals
-        if block is None or max(abs(d / self.period - round(d / self.period))
-                                for d in block) < REGULAR:
+        self._counted += self._owed(length, intervals, block, self.period)
+
+    @staticmethod
+    def _owed(length: float, intervals: int, block: list | None, period: float) -> float:
+        """Return the samples a block or a gap lacks (whole when its stamps are regular)."""
+        owed = length / period - intervals
+        if block is None or max(abs(d / period - round(d / period)) for d in block) < REGULAR:
             owed = round(owed)
-        self._counted += owed
+        return owed
 
     @property
     def missing(self) -> int:
@@ -346,9 +363,9 @@ class InputGuard:
             if not means:
                 return 0
             period = _pooled(means)
-        total = self._counted + sum(length / period - n for length, n, _ in self._pending)
+        total = self._counted + sum(self._owed(*item, period) for item in self._pending)
         if self._block:
-            total += self._block_len / period - len(self._block)
+            total += self._owed(self._block_len, len(self._block), self._block, period)
         return max(int(round(total)), 0)
 
     def expected_rate(self) -> float | None:

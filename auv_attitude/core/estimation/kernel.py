@@ -31,6 +31,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from auv_attitude.core.compiled import parallel
 from auv_attitude.core.estimation import registry
 from auv_attitude.core.estimation.common import (
     accel_tilt, COMMON_PARAMS, CommonParams, COVARIANCE_KINDS, F_MIN, jit, MANEUVER_BLEND,
@@ -309,7 +310,7 @@ def run_batch(p, s, f, w, dts, valid, out):
                  w[r, k, 2], dts[r, k], valid[r, k], out[r, k])
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@parallel
 def run_batch_parallel(p, s, f, w, dts, valid, out):
     """
     Run :func:`step` as :func:`run_batch` does, the runs spread over numba's threads.

@@ -16,7 +16,8 @@ order); its parameters go into ``config/attitude_estimator.yaml`` with their def
 
 from __future__ import annotations
 
-from auv_attitude.core.estimation.common import Estimator, inline
+from auv_attitude.core.compiled import inline
+from auv_attitude.core.estimation.common import Estimator
 from auv_attitude.core.estimation.methods import accel, complementary, gyro, improved, weighted
 
 ESTIMATORS: tuple[Estimator, ...] = (accel.ESTIMATOR, gyro.ESTIMATOR, complementary.ESTIMATOR,

@@ -34,8 +34,8 @@ import math
 from typing import Any, Mapping, NamedTuple
 
 from auv_attitude.core import frames
+from auv_attitude.core.compiled import jit
 from auv_attitude.core.params import ConfigError, from_mapping, param, validate
-import numba
 import numpy as np
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, the conventional value of 1 g
@@ -566,7 +566,7 @@ def _apply(matrix: np.ndarray, bias: np.ndarray, sigma: np.ndarray, reading: str
     return out, clipped.astype(int)
 
 
-@numba.njit(cache=True, nogil=True)
+@jit
 def _measure(matrix, bias, sigma, per_run, x, unit, clip, limit, out, clipped):
     """
     Write ``y = x + (S + M) x + b + sigma * z`` (then the range clip) into ``out``, compiled.

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+from auv_attitude.core.compiled import jit as _jit
 from auv_attitude.core.frames import qeuler, qunit, wrap
 from auv_attitude.core.simulation.vehicle_model import (
     C_COVER, C_FIN_MAX, C_FIN_RATE, C_INV_TF, C_INV_TN, C_KF, C_N_MAX, C_Q0, C_Q1, C_QMIN, C_RF,
@@ -23,10 +24,7 @@ from auv_attitude.core.simulation.vehicle_model import (
     F_CROSS, F_FIN, F_FIN_SQ, F_GYRO, F_LIN, F_SQ, F_THRUST, F_TORQUE, G_DT, G_FF, G_I_ENABLE,
     G_I_LIMIT, G_KD, G_KI, G_KP, G_PSI_REF, G_THETA_REF, G_U_MIN, NF, SC_AUTOPILOT, SC_DEPTH,
     SC_DT, SC_FINS, SC_MOTOR)
-import numba
 import numpy as np
-
-_jit = numba.njit(cache=True, nogil=True)
 
 
 @_jit
