@@ -11,11 +11,13 @@ package_name = 'auv_attitude'
 
 class InstallCompiled(install):
     """
-    Install, then compile the package's numba code into the installed tree's cache.
+    Install, then compile the package's code in the installed tree.
 
-    ``colcon build`` (and pip) run this: the nodes then load machine code at start instead of
-    compiling it for tens of seconds.  Without numba at build time (or on any failure) a
-    warning says so and the nodes compile at their first start, before they subscribe.
+    ``colcon build`` (and pip) run this: the estimator's per-message path ahead of time (copied
+    from the checkout when ``make venv`` built it from the same sources) and the simulation into
+    numba's cache, so the nodes start without compiling.  Without numba or a C compiler at build
+    time (or on any failure) a line says so and the nodes compile what they need at their first
+    start, before they subscribe.
     """
 
     def run(self):
@@ -24,9 +26,10 @@ class InstallCompiled(install):
             [self.install_lib] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep)
                                   if p]))
         try:
-            done = subprocess.run([sys.executable, '-m', 'auv_attitude.core'],
+            source = os.path.dirname(os.path.abspath(__file__))
+            done = subprocess.run([sys.executable, '-m', 'auv_attitude.core', '--install', source],
                                   cwd=self.install_lib, env=env, capture_output=True,
-                                  text=True, timeout=900)
+                                  text=True, timeout=1800)
         except (OSError, subprocess.SubprocessError) as err:
             print(f'auv_attitude: compiled code not cached at install ({err}); the nodes will '
                   'compile it when they start')

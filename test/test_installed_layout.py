@@ -117,8 +117,9 @@ def test_the_installed_estimator_loses_nothing_on_a_cold_cache(workspace, tmp_pa
     """
     The installed estimator on an empty numba cache, fed a simulated launch at real time.
 
-    ``NUMBA_CACHE_DIR`` points at an empty folder, so the node compiles its code at start (as
-    on a robot whose build did not compile it): it does so before it subscribes, so launch_sim
+    ``NUMBA_CACHE_DIR`` points at an empty folder and ``AUV_ATTITUDE_AOT=0`` sets the
+    ahead-of-time module aside, so the node compiles its code at start (as on a robot whose
+    build could not compile it): it does so before it subscribes, so launch_sim
     (waiting for its one subscriber, then publishing at real time into the default best-effort
     input) is estimated sample for sample.  A node that compiled on its first message lost the
     stream behind that message (6 estimates of 2001).
@@ -127,7 +128,7 @@ def test_the_installed_estimator_loses_nothing_on_a_cold_cache(workspace, tmp_pa
     cache = tmp_path / 'numba-cache'
     cache.mkdir()
     result = _bash(workspace, f"""
-        export NUMBA_CACHE_DIR={cache} ROS_DOMAIN_ID=${{ROS_DOMAIN_ID:-0}}
+        export NUMBA_CACHE_DIR={cache} AUV_ATTITUDE_AOT=0 ROS_DOMAIN_ID=${{ROS_DOMAIN_ID:-0}}
         prefix=$(python3 -c "from ament_index_python.packages import get_package_prefix as g
 print(g('auv_attitude'))")
         share=$prefix/share/auv_attitude
@@ -149,4 +150,18 @@ print(g('auv_attitude'))")
     assert result.returncode == 0, result.stdout + result.stderr + logs
     assert 'ESTIMATES 301 FINISHED samples=301' in result.stdout, result.stdout + logs
     assert any(p.suffix == '.nbi' for p in cache.rglob('*')), 'the node did not compile'
-    assert 'estimator ready in' in logs
+    assert 'estimator ready in' in logs and '(numba)' in logs
+
+
+def test_the_install_puts_the_ahead_of_time_estimator_in_place(workspace):
+    """The installed tree has the module of its sources, and the installed node uses it."""
+    result = _bash(workspace, """
+        python3 - <<'PY'
+        import sys
+        from auv_attitude.core.estimation import aot, stream
+        print('AOT', aot.load() is not None, stream.compiled_path_is_numba(),
+              'numba' in sys.modules)
+        PY
+        """)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert 'AOT True False False' in result.stdout, result.stdout + result.stderr

@@ -234,17 +234,20 @@ def test_stream_survives_hostile_input(method, options, t0, samples):
 
 def test_stream_defence_reports_no_estimate_if_the_core_ever_returned_nan(monkeypatch):
     """Check that a NaN from the core becomes a counted reset and a finite no-estimate."""
-    real_step = stream_mod.kernel.step
+    real = stream_mod.compiled_path()
     o_q = stream_mod.common.OUTPUT_SLOTS['q_ned_frd']
     o_w = stream_mod.common.OUTPUT_SLOTS['w_accel']
 
     def poisoned(*args):
-        real_step(*args)
+        real.step(*args)
         out = args[-1]
         out[o_q] = np.nan
         out[o_w] = np.nan
 
-    monkeypatch.setattr(stream_mod.kernel, 'step', poisoned)
+    path = types.SimpleNamespace(**{name: getattr(real, name) for name in (
+        'reset', 'enu_pose', 'world_pose', 'cov_reset', 'cov_update', 'covariance')},
+        step=poisoned)
+    monkeypatch.setattr(stream_mod, 'compiled_path', lambda: path)
     s = StreamEstimator(estimators.EstimatorParams(), GUARD)
     res = s.process(0, np.array([0.0, 0.0, G]), np.zeros(3))
     check_result(res)

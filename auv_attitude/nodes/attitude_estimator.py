@@ -58,7 +58,7 @@ from __future__ import annotations
 import sys
 import threading
 
-from auv_attitude.core.estimation import estimators
+from auv_attitude.core.estimation import estimators, stream
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.estimation.topic_status import TopicStatus
 from auv_attitude.core.params import ConfigError, from_mapping
@@ -147,7 +147,8 @@ class AttitudeEstimator(NamedRefusals, Node):
             f'{self.frames.world_frame}, start yaw {self.params.init_yaw_deg:g} deg from north, '
             f'tf {self.frames.fixed_frame} -> '
             f'{self.frames.base_frame or "<input frame_id>"} '
-            f'{"on" if self.pub_tf is not None else "off"}; estimator ready in {warm_s:.2f} s')
+            f'{"on" if self.pub_tf is not None else "off"}; estimator ready in {warm_s:.2f} s '
+            f'({"numba" if stream.compiled_path_is_numba() else "ahead-of-time compiled"})')
 
     def _subscribe_when_matched(self) -> None:
         """Create the input subscription once every output in ``node.wait_for`` is matched."""

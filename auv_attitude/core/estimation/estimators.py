@@ -314,7 +314,8 @@ def _advance(params: EstimatorParams, state: State, f: np.ndarray, w: np.ndarray
     # worker pool) takes the serial loop, which gives the same numbers.
     if parallel and runs > 1 and _PARALLEL.acquire(blocking=False):
         try:
-            kernel.run_batch_parallel(*args)
+            from auv_attitude.core.estimation import kernel_parallel
+            kernel_parallel.run_batch_parallel(*args)
         finally:
             _PARALLEL.release()
     else:
@@ -355,7 +356,7 @@ def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np
     Run the estimator over S samples of R runs (:func:`kernel.run_batch`, compiled).
 
     With ``parallel`` the runs are spread over numba's threads
-    (:func:`kernel.run_batch_parallel`; ``NUMBA_NUM_THREADS`` caps them): the same numbers
+    (:func:`kernel_parallel.run_batch_parallel`; ``NUMBA_NUM_THREADS`` caps them): the same numbers
     to the bit, in less wall time on a machine with idle cores.
 
     :param params: estimator parameters.
@@ -434,7 +435,8 @@ def warm_kernel() -> float:
     out = np.zeros((1, 1, kernel.N_OUT))
     kernel.reset(p, s[0])
     kernel.step(p, s[0], 0.0, 0.0, -9.8, 0.0, 0.0, 0.0, 0.01, True, out[0, 0])
-    for loop in (kernel.run_batch, kernel.run_batch_parallel):
+    from auv_attitude.core.estimation import kernel_parallel
+    for loop in (kernel.run_batch, kernel_parallel.run_batch_parallel):
         loop(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)),
              np.ones((1, 1), dtype=np.bool_), out)
     kernel.enu_pose(out[0, 0], np.zeros(7))

@@ -11,9 +11,10 @@ rest detector that every method shares, then the method's own ``update`` (throug
 start.  Everything else calls it: :func:`run_batch` loops it over runs and samples inside
 compiled code (the Monte Carlo, R = 500), and
 :class:`auv_attitude.core.estimation.stream.StreamEstimator` calls it once per message (the
-live node and the offline replay, R = 1); :func:`run_batch_parallel` is the same loop with the
-runs spread over threads.  So each estimator is written once, and the batched and the
-streaming estimates are the same numbers.
+live node and the offline replay, R = 1; ahead-of-time compiled by
+:mod:`auv_attitude.core.estimation.aot`); :mod:`auv_attitude.core.estimation.kernel_parallel`
+has the same loop with the runs spread over threads.  So each estimator is written once, and
+the batched and the streaming estimates are the same numbers.
 
 The interface is flat float64 arrays, so that a call costs about a microsecond: parameters
 ``p`` (:data:`N_PARAMS`,) from :func:`pack_params`, state ``s`` (:data:`N_STATE`,) one row per
@@ -31,7 +32,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from auv_attitude.core.compiled import parallel
 from auv_attitude.core.estimation import registry
 from auv_attitude.core.estimation.common import (
     accel_tilt, COMMON_PARAMS, CommonParams, COVARIANCE_KINDS, F_MIN, jit, MANEUVER_BLEND,
@@ -42,7 +42,6 @@ from auv_attitude.core.estimation.common import (
     P_R_MIN, P_R_TAU, P_RATE_INTERP, S_E, S_HASW, S_ICOUNT, S_IGSUM, S_INIT, S_ISUM, S_ITIME,
     S_Q, S_RALP, S_RGLP, S_RTIME, S_WLAST, state_index)
 from auv_attitude.core.frames import eulerq, qeuler, qmul, qunit, wrap
-import numba
 import numpy as np
 
 _NAN = math.nan
@@ -53,8 +52,7 @@ N_PARAMS = N_COMMON_PARAMS + max(len(dataclasses.fields(e.params)) for e in regi
 N_STATE = max(e.state_size for e in registry.ESTIMATORS)
 
 __all__ = ['MANEUVER_BLEND', 'MANEUVER_HIGH', 'MANEUVER_INIT', 'MANEUVER_STABLE', 'N_OUT',
-           'N_PARAMS', 'N_STATE', 'pack_params', 'reset', 'run_batch', 'run_batch_parallel',
-           'step']
+           'N_PARAMS', 'N_STATE', 'pack_params', 'reset', 'run_batch', 'step']
 
 
 def _value(field: dataclasses.Field, value) -> float:
@@ -304,23 +302,6 @@ def run_batch(p, s, f, w, dts, valid, out):
     """
     runs, samples = f.shape[0], f.shape[1]
     for r in range(runs):
-        sr = s[r]
-        for k in range(samples):
-            step(p, sr, f[r, k, 0], f[r, k, 1], f[r, k, 2], w[r, k, 0], w[r, k, 1],
-                 w[r, k, 2], dts[r, k], valid[r, k], out[r, k])
-
-
-@parallel
-def run_batch_parallel(p, s, f, w, dts, valid, out):
-    """
-    Run :func:`step` as :func:`run_batch` does, the runs spread over numba's threads.
-
-    The runs are independent and each is the same sequence of :func:`step` calls, so the
-    outputs are those of :func:`run_batch` to the bit, whatever the number of threads.
-    Same arguments as :func:`run_batch`.
-    """
-    runs, samples = f.shape[0], f.shape[1]
-    for r in numba.prange(runs):
         sr = s[r]
         for k in range(samples):
             step(p, sr, f[r, k, 0], f[r, k, 1], f[r, k, 2], w[r, k, 0], w[r, k, 1],

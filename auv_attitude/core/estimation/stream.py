@@ -26,9 +26,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
 
-from auv_attitude.core import frames
-from auv_attitude.core.estimation import attitude_covariance, common, estimators, kernel
+from auv_attitude.core import compiled, frames
+from auv_attitude.core.estimation import aot, attitude_covariance, common, estimators, kernel
 from auv_attitude.core.estimation.input_guard import (GAP, GuardParams, InputGuard, RESET,
                                                       SensorRange, SKIP)
 import numpy as np
@@ -75,6 +76,34 @@ class StreamResult:
             object.__setattr__(self, 'euler_world', self.euler_enu)
 
 
+_AOT = aot.load()
+
+
+def compiled_path():
+    """
+    Return the compiled functions one message goes through.
+
+    The ahead-of-time compiled module of these sources when it was built (no numba in the
+    process: a node starts in a fraction of the time), else numba's functions (compiled, or
+    loaded from numba's cache, when first called).
+
+    :return: a namespace with ``step``, ``reset``, ``enu_pose``, ``world_pose``,
+        ``cov_reset``, ``cov_update``, ``covariance``.
+    """
+    if _AOT is not None:
+        return _AOT
+    compiled.materialize()
+    return types.SimpleNamespace(
+        step=kernel.step, reset=kernel.reset, enu_pose=kernel.enu_pose,
+        world_pose=kernel.world_pose, cov_reset=attitude_covariance.reset,
+        cov_update=attitude_covariance.update, covariance=attitude_covariance.covariance)
+
+
+def compiled_path_is_numba() -> bool:
+    """Return whether the stream runs numba's functions (no ahead-of-time module)."""
+    return _AOT is None
+
+
 class StreamEstimator:
     """Run one estimator on a stream of samples, rejecting and counting bad ones."""
 
@@ -106,14 +135,15 @@ class StreamEstimator:
         self.active = params
         self.guard = InputGuard(guard, sensor)
         self._valid = False  # whether the last estimate was valid
+        self._k = compiled_path()
         self._p = kernel.pack_params(self.active)
         self._s = np.empty(kernel.N_STATE)
         self._out = np.empty(kernel.N_OUT)
         self._pose = np.empty(14)
-        kernel.reset(self._p, self._s)
+        self._k.reset(self._p, self._s)
         self._cov = np.empty(attitude_covariance.N_MEMORY)  # the covariance model's memory
         self._cov_out = np.empty(9)
-        attitude_covariance.reset(self._p, self._cov, self.active.init_mode == 'accel_window')
+        self._k.cov_reset(self._p, self._cov, self.active.init_mode == 'accel_window')
         self.produced = 0
 
     @property
@@ -182,7 +212,7 @@ class StreamEstimator:
 
         :return: (9,) rad^2.
         """
-        attitude_covariance.covariance(self._p, self._s, self._cov, self._cov_out)
+        self._k.covariance(self._p, self._s, self._cov, self._cov_out)
         if self._q_world is not None:
             return frames.rotate_covariance(self._q_world, self._cov_out)
         return self._cov_out.copy()
@@ -219,20 +249,20 @@ class StreamEstimator:
             self.active = (self.params if reset == 'restart'
                            else dataclasses.replace(self.params, init_mode='accel_window'))
             self._p = kernel.pack_params(self.active)
-            kernel.reset(self._p, self._s)
-            attitude_covariance.reset(self._p, self._cov, self.active.init_mode == 'accel_window')
+            self._k.reset(self._p, self._s)
+            self._k.cov_reset(self._p, self._cov, self.active.init_mode == 'accel_window')
         if dt is not None and self.constant_dt > 0.0:
             dt = self.constant_dt
         lx, ly, lz = self._s[_S_WLAST:_S_WLAST + 3].tolist()  # the previous rate, FRD
         # The kernel's step for one run; FLU -> FRD is (x, -y, -z).
         out = self._out
-        kernel.step(self._p, self._s, float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2]),
-                    float(omega_flu[0]), -float(omega_flu[1]), -float(omega_flu[2]),
-                    0.0 if dt is None else float(dt), True, out)
+        self._k.step(self._p, self._s, float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2]),
+                     float(omega_flu[0]), -float(omega_flu[1]), -float(omega_flu[2]),
+                     0.0 if dt is None else float(dt), True, out)
         if self._q_world is None:
-            kernel.enu_pose(out, self._pose)
+            self._k.enu_pose(out, self._pose)
         else:
-            kernel.world_pose(out, self._q_world, self._pose)
+            self._k.world_pose(out, self._q_world, self._pose)
         o = out.tolist()
         pose = self._pose[:7 if self._q_world is None else 14].tolist()
         valid, w_accel, w_gyro = o[_O_VALID] != 0.0, o[_O_WACC], o[_O_WGYRO]
@@ -241,14 +271,14 @@ class StreamEstimator:
             # Defence in depth: the core never produces this; if it did, start over and
             # report no estimate (no NaN may reach a message).
             self.guard.counts['resets'] += 1
-            kernel.reset(self._p, self._s)
-            attitude_covariance.reset(self._p, self._cov, self.active.init_mode == 'accel_window')
+            self._k.reset(self._p, self._s)
+            self._k.cov_reset(self._p, self._cov, self.active.init_mode == 'accel_window')
             valid, w_accel, w_gyro = False, 0.0, 1.0
             maneuver = estimators.MANEUVER_INIT
-        attitude_covariance.update(self._p, self._s, self._cov, valid, w_accel, float(f_flu[0]),
-                                   float(f_flu[1]), float(f_flu[2]), float(omega_flu[0]),
-                                   float(omega_flu[1]), float(omega_flu[2]), lx, -ly, -lz,
-                                   0.0 if dt is None else float(dt))
+        self._k.cov_update(self._p, self._s, self._cov, valid, w_accel, float(f_flu[0]),
+                           float(f_flu[1]), float(f_flu[2]), float(omega_flu[0]),
+                           float(omega_flu[1]), float(omega_flu[2]), lx, -ly, -lz,
+                           0.0 if dt is None else float(dt))
         self._valid = valid
         self.produced += 1
         q_world = euler_world = None
