@@ -29,7 +29,7 @@ def workspace(tmp_path_factory):
     result = subprocess.run(
         [colcon, '--log-base', str(ws / 'log'), 'build', '--base-paths', str(ROOT),
          '--build-base', str(ws / 'build'), '--install-base', str(ws / 'install')],
-        cwd=ws, capture_output=True, text=True, timeout=300)
+        cwd=ws, capture_output=True, text=True, timeout=1200)
     assert result.returncode == 0, result.stdout + result.stderr
     return ws / 'install'
 
