@@ -281,7 +281,7 @@ def test_a_stall_early_in_a_short_stream_is_counted():
     assert g.counts['gap'] == 1
 
 
-@pytest.mark.parametrize('kept', [0.7, 0.5, 0.3])
+@pytest.mark.parametrize('kept', [0.7, 0.5, 0.3, 0.2])
 def test_most_samples_lost_still_gives_the_rate_and_the_count(kept):
     """A best-effort subscription behind a burst keeps a fraction of a 100 Hz stream."""
     rng = np.random.default_rng(1)
@@ -291,3 +291,12 @@ def test_most_samples_lost_still_gives_the_rate_and_the_count(kept):
     assert g.expected_rate() == pytest.approx(100.0, rel=1e-3)
     truth = got[-1] - got[0] + 1 - got.size
     assert abs(g.missing - truth) <= 0.01 * truth
+
+
+def test_a_node_lagging_behind_a_burst_keeps_runs_and_loses_runs():
+    """Runs of 3 samples kept, 10 lost, from the first sample on: 100 Hz and every loss counted."""
+    got = [k for k in range(40_000) if k % 13 < 3]
+    g = InputGuard(GuardParams())
+    _feed(g, [10 * k for k in got])
+    assert g.expected_rate() == pytest.approx(100.0, rel=1e-6)
+    assert g.missing == got[-1] - got[0] + 1 - len(got)

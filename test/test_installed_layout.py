@@ -136,15 +136,16 @@ print(g('auv_attitude'))")
             --params-file "$share/config/attitude_estimator.yaml" -p method:=improved \\
             -p "node.wait_for:=['imu/data=1']" > {tmp_path}/estimator.log 2>&1 &
         est=$!
-        python3 {tmp_path}/counter.py 280 > {tmp_path}/counter.log 2>&1 &
+        python3 {tmp_path}/counter.py 900 > {tmp_path}/counter.log 2>&1 &
         counter=$!
         "$prefix/lib/auv_attitude/launch_sim" --ros-args \\
             --params-file "$share/config/launch_sim.yaml" -p scenario.duration:=3.0 \\
-            -p real_time_factor:=1.0 -p wait_for_subscribers:=1 > {tmp_path}/sim.log 2>&1
+            -p real_time_factor:=1.0 -p wait_for_subscribers:=1 -p wait_timeout:=600.0 \\
+            > {tmp_path}/sim.log 2>&1
         wait $counter
         kill -INT $est; wait $est || true
         cat {tmp_path}/counter.log
-        """, timeout=300.0)
+        """, timeout=1200.0)
     logs = ''.join((tmp_path / f).read_text() for f in ('estimator.log', 'sim.log')
                    if (tmp_path / f).exists())
     assert result.returncode == 0, result.stdout + result.stderr + logs

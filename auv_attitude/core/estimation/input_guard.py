@@ -54,6 +54,7 @@ the number of samples received.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import statistics
@@ -74,6 +75,8 @@ BLOCKS_TO_LEARN = 4
 #: before is counted then, with it.
 BLOCKS_TO_SETTLE = 16
 SETTLED = 0.005
+#: Once settled, the period of regular stamps is worked out again every this many blocks.
+RECHECK = 8
 #: Blocks whose period is within this fraction of the median of the kept blocks are pooled.
 POOL_TOLERANCE = 0.25
 #: A block whose every interval is this close (in periods) to a whole multiple of the period has
@@ -143,6 +146,32 @@ class SensorRange:
     def accel_range_si(self) -> float:
         """Return the accelerometer full scale, m/s^2."""
         return self.accel_range * G_SI
+
+
+def _regular_period(intervals: np.ndarray) -> float | None:
+    """
+    Return the period of regular stamps (a driver's measurement times), or None.
+
+    Regular: almost every interval is a whole number of periods (lost samples only lengthen
+    intervals, however many there are: a best-effort subscription behind a burst may keep a
+    quarter of them).  The period is the cluster of the short intervals (around their 5th
+    percentile, which a few odd fast ones at the start do not reach), refined to the intervals'
+    total over the periods they span.  Jittered or bursty stamps (a host clock) are not
+    regular: None, and the blocks' periods are pooled instead.
+    """
+    if intervals.size < 4 * BLOCK:
+        return None
+    low = float(np.percentile(intervals, 5.0))
+    if not low > 0.0:
+        return None
+    short = intervals[np.abs(intervals - low) <= 0.1 * low]
+    if short.size < 0.05 * intervals.size:
+        return None
+    period = float(np.median(short))
+    spans = np.round(intervals / period)
+    if np.mean(np.abs(intervals / period - spans) < 0.1) < 0.95 or not np.all(spans >= 1):
+        return None
+    return float(intervals.sum() / spans.sum())
 
 
 def _pooled(blocks: list) -> float:
@@ -220,6 +249,9 @@ class InputGuard:
         #: (length, intervals, block) of what came before the period settled
         self._pending: list[tuple[float, int, list | None]] = []
         self._since_change = 0  # blocks since the learned period last moved by SETTLED
+        self._recent: collections.deque = collections.deque(maxlen=BLOCK * BLOCKS_KEPT)
+        self._regular: float | None = None  # the period of regular stamps, when they are
+        self._blocks_seen = 0
         self._seen_ns: int | None = None  # stamp of the latest sample received
         #: Why the last RESET happened: 'restart' (a gap returns GAP).
         self.last_reset_reason: str | None = None
@@ -306,6 +338,7 @@ class InputGuard:
             return
         self._block_len += dt
         self._block.append(dt)
+        self._recent.append(dt)
         if len(self._block) < BLOCK:
             return
         length, block = self._block_len, self._block
@@ -315,7 +348,12 @@ class InputGuard:
             self._means.append((period, length, length / period))
             del self._means[:-BLOCKS_KEPT]
             if len(self._means) >= BLOCKS_TO_LEARN:
-                period = _pooled(self._means)
+                self._blocks_seen += 1
+                if (self._since_change < BLOCKS_TO_SETTLE or self._regular is None
+                        or self._blocks_seen % RECHECK == 0):
+                    self._regular = _regular_period(
+                        np.fromiter(self._recent, float, len(self._recent)))
+                period = self._regular if self._regular is not None else _pooled(self._means)
                 if self.period is None or abs(period - self.period) > SETTLED * self.period:
                     self._since_change = 0
                 self._since_change += 1
