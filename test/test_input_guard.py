@@ -60,7 +60,7 @@ def test_a_large_backwards_jump_is_a_restart_and_a_long_gap_is_reported_with_its
     assert g.last_gap == pytest.approx(0.89)
 
 
-# --- Issue 14: samples beyond the sensor's full scale --------------------------------------------
+# --- samples beyond the sensor's full scale --------------------------------------------
 
 def test_samples_beyond_the_full_scale_are_skipped_and_counted_per_reason():
     g = InputGuard(GuardParams())  # 2000 deg/s, 16 g
@@ -105,7 +105,7 @@ def test_an_impossible_sample_no_longer_throws_the_estimate_off():
     np.testing.assert_allclose(hit.euler_enu, clean.euler_enu, atol=1e-6)
 
 
-# --- Issue 14: samples missing from the stamps (dropped input) ---------------------------------
+# --- samples missing from the stamps (dropped input) ---------------------------------
 
 def _feed(guard, stamps_ms):
     for t in stamps_ms:
@@ -152,7 +152,7 @@ def test_the_input_report_carries_missing_and_the_rate():
     assert report['accepted'] == 3 and report['gyro_over_range'] == 0
 
 
-# --- Issue 14: a good stream after a gap is estimated (bridged or re-initialised) -----------
+# --- a good stream after a gap is estimated (bridged or re-initialised) -----------
 
 def _tilted(roll_deg: float, pitch_deg: float) -> np.ndarray:
     """Return the FLU specific force at rest at that roll and pitch."""

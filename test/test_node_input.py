@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 
 """
-Issue 14, implausible samples and dropped input, through a real ``attitude_estimator`` process.
+Implausible samples and dropped input, through a real ``attitude_estimator`` process.
 
 * Samples beyond the sensor's full scale (a 1e100 rad/s and a 40 rad/s gyro, a 300 m/s^2
   accelerometer) are skipped and counted per reason, and no estimate moves; they were used and

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 
 """
-Issue 14, start-up and parameters, on real node processes.
+Start-up and parameters, on real node processes.
 
 * Every node: a params file that does not parse or does not exist, and a malformed ``-p``,
   end with one line on stderr naming the problem and exit code 2 (``rclpy.init`` raised an

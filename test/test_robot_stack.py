@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 
 """
-The estimator on a robot stack (issue 13).
+The estimator on a robot stack.
 
 World frames, mount, start-up yaw, constant_dt, the gyro-bias output, unknown input
 covariances, /tf, diagnostics, imu_tools' names, evo.

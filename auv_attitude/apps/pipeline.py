@@ -235,7 +235,7 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
     est_cfg = _write_params(cfg / 'attitude_estimator_pipeline.yaml', {
         'node.reliability': 'reliable', 'node.depth': 100000,
         # launch_sim publishes as fast as possible on stamps from 0: the arrival rate and the
-        # stamps' delay on the wall clock say nothing; five estimators would fight over one
+        # stamps' delay on the wall clock say nothing; the estimators would fight over one
         # /tf child frame (and tf2_msgs is not here, see graph.TF)
         'node.rate_tolerance': 0.0, 'node.max_stamp_delay': 0.0, 'publish_tf': False,
         # evaluator + recorder on imu/data, the recorder on the rest

@@ -161,7 +161,7 @@ def load_sweep_file(path: Path) -> dict[str, Any]:
 
 def check_methods(methods: Sequence[str]) -> tuple:
     """
-    Check the methods of a sweep (the five methods and the Monte Carlo's named variants).
+    Check the methods of a sweep (the registry's methods and the Monte Carlo's named variants).
 
     :param methods: names.
     :return: the names as a tuple.

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 
 """
-Before/after timings of two source trees, alternated in one run (the figures of issue 10).
+Before/after timings of two source trees, alternated in one run.
 
 Each ``--tree NAME=PATH`` is a directory holding an ``auv_attitude`` package (and its
 ``config/``), e.g. ``git archive b25c3fc auv_attitude config | tar -x -C /tmp/before`` and the

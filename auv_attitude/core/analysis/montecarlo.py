@@ -14,7 +14,7 @@ in degrees (paper convention: roll phi, pitch theta), plus the same per phase an
 Samples where an estimator reports ``valid = False`` (initialising) carry no estimate: their
 errors are NaN, they are left out of every RMS and their number is reported.
 
-Besides the five methods, the Monte Carlo runs named variants (:data:`VARIANTS`): today
+Besides the registry's methods, the Monte Carlo runs named variants (:data:`VARIANTS`): today
 ``weighted_eq8``, the ``weighted`` method with ``weighted_gyro='independent'``, the paper's
 eq. 8 read literally (a gyro attitude integrated on its own from t = 0, blended with the
 accelerometer attitude), beside ``weighted`` as configured (fused-state propagation by
@@ -54,7 +54,7 @@ ERROR_TERMS = ('accel_bias', 'accel_scale_factor', 'accel_misalignment', 'accel_
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     'weighted_eq8': ('weighted', {'weighted_gyro': 'independent'}),
 }
-#: What the Monte Carlo runs by default: the five methods, then the variants.
+#: What the Monte Carlo runs by default: the registry's methods, then the variants.
 DEFAULT_METHODS = tuple(estimators.METHODS) + tuple(VARIANTS)
 #: The readings of Table 1's random noise (see :mod:`auv_attitude.core.simulation.imu_model`).
 NOISE_READINGS = imu_model.NOISE_READING_CHOICES
@@ -75,7 +75,7 @@ class MonteCarloResult:
     (run, sample) pairs left out}; ``timings`` seconds: 'data' and one per method;
     ``params`` {method: EstimatorParams}; ``gyro_noise_reading`` and ``accel_noise_reading``
     the readings of Table 1's random noise the data were drawn with.  Methods are the names
-    run (the five methods and the :data:`VARIANTS`).
+    run (the registry's methods and the :data:`VARIANTS`).
     """
 
     t: np.ndarray
@@ -284,7 +284,7 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
     :param seed: seed of every draw; the same seed gives bit-identical results.
     :param rate_hz: IMU rate, Hz.
     :param disperse: also draw launch dispersions per run (else one nominal launch).
-    :param methods: methods and variants to run (default all five, then the variants).
+    :param methods: methods and variants to run (default every method, then the variants).
     :param progress: optional callable receiving lines of progress text.
     :param parallel: spread each estimator's runs over numba's threads (``NUMBA_NUM_THREADS``
         caps them; the same numbers to the bit either way).

@@ -7,7 +7,7 @@ One estimator fed one IMU sample at a time: what the live node and the offline r
 It joins the input guard (:mod:`auv_attitude.core.estimation.input_guard`) and the estimator step
 (:mod:`auv_attitude.core.estimation.kernel`) with the reset rules, in the ROS frames of the
 samples
-(FLU body, ENU world).  Because the node and ``auv-attitude replay --offline`` call this same
+(FLU body, ENU world).  Because the node and ``auv-attitude replay`` (offline) call this same
 class on the same samples in the same order, they produce the same estimates bit for bit.
 
 Reset rules: a restarted stream (a large backwards jump of the stamps) starts over from the
