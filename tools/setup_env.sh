@@ -2,16 +2,37 @@
 # Copyright 2026 The auv_attitude authors
 # SPDX-License-Identifier: Apache-2.0
 #
-# Create the project's virtual environment (.venv inside the checkout) and install the pinned
-# requirements.  With ROS 2 Jazzy sourced (rclpy importable from a Python 3.12), the venv sees the
-# system packages and the ros-jazzy-* wheels are not installed; otherwise they come from PyPI.
+# Create the project's virtual environment (.venv inside the checkout), install the pinned
+# requirements, then this checkout itself in editable mode without dependencies, so that
+# .venv/bin/auv-attitude exists (on PATH after `source .venv/bin/activate`) and `dask worker`
+# processes started from .venv import auv_attitude.  With ROS 2 Jazzy sourced (rclpy importable
+# from a Python 3.12), the venv sees the system packages and the ros-jazzy-* wheels are not
+# installed; otherwise they come from PyPI.
+#
+# The editable install's import hook comes after sys.path, so colcon's install/ tree (on
+# PYTHONPATH after `source install/setup.bash`) is still what the installed nodes and
+# `colcon test` import.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 venv="$here/.venv"
 req="$here/requirements.txt"
 stamp="$venv/.installed"
 
+install_command() {
+  # --no-build-isolation: the venv's own setuptools (colcon needs it too), nothing downloaded.
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps \
+    --no-build-isolation -e "$here"
+  "$venv/bin/auv-attitude" --version >/dev/null
+}
+
 if [ -f "$stamp" ] && [ "$stamp" -nt "$req" ] && "$venv/bin/python" -c 'import rclpy' 2>/dev/null; then
+  # (from / so that the checkout is not on sys.path: the question is what the venv imports)
+  if [ ! -x "$venv/bin/auv-attitude" ] || ! (cd / && "$venv/bin/python" -c \
+      'import auv_attitude, sys; sys.exit(not auv_attitude.__file__.startswith(sys.argv[1]))' \
+      "$here/" 2>/dev/null); then
+    echo "setup: installing the auv-attitude command into $venv"
+    (cd / && install_command)
+  fi
   exit 0
 fi
 
@@ -58,5 +79,6 @@ touch "$venv/COLCON_IGNORE"
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$req_used"
 "$venv/bin/python" -c 'import rclpy, sensor_msgs.msg, rosbags, numpy, scipy, numba, mcap, h5py'
+(cd / && install_command)
 touch "$stamp"
-echo 'setup: done'
+echo "setup: done; the command is $venv/bin/auv-attitude (auv-attitude after source .venv/bin/activate)"
