@@ -11,7 +11,9 @@ process over the bag's IMU messages in bag order, through the same
 estimates on the same bag.  The output folder gets a new bag (every input topic copied with its bag
 time, plus the estimates under ``/<namespace>/imu/data``, ``attitude/weights``, ``attitude/rpy``,
 ``attitude/pose``, each with the bag time of its input sample; input topics of those names are
-replaced, not copied, and listed in the bag's custom data ``auv_attitude.replaced_topics``) and,
+replaced, not copied, and listed in the bag's custom data ``auv_attitude.replaced_topics``;
+every copied topic keeps the offered QoS profiles the input bag recorded for it, so a
+transient-local topic such as ``launch_sim/finished`` stays one on playback) and,
 when the bag holds ground truth, the evaluation report.  On any failure the partial output is
 removed: nothing is left that looks complete.
 """
@@ -20,9 +22,11 @@ from __future__ import annotations
 
 from pathlib import Path
 import shutil
+from typing import Callable
 
 from auv_attitude import bags
 from auv_attitude.apps.outputs import check_not_an_input, input_paths
+from auv_attitude.apps.progress import Ticker
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.estimation.stream import StreamEstimator
@@ -36,9 +40,14 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu
 
 
+#: Offered QoS written for the estimates and /tf: the node's outputs are reliable, volatile
+#: (:func:`auv_attitude.ros.qos.output_qos`).
+OUTPUT_QOS = 'reliable/volatile'
+
+
 def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardParams,
-               frames: FrameParams | None = None, sensor: SensorRange | None = None
-               ) -> tuple[list, StreamEstimator, tuple]:
+               frames: FrameParams | None = None, sensor: SensorRange | None = None,
+               say: Callable[[str], None] | None = None) -> tuple[list, StreamEstimator, tuple]:
     """
     Run the estimator over the recording's IMU messages exactly as the live node does.
 
@@ -47,14 +56,21 @@ def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardP
     :param guard: input-check thresholds.
     :param frames: the node's frame and output parameters (default: the node's defaults).
     :param sensor: the IMU's full-scale ranges (``imu.*``; default: the node's defaults).
+    :param say: receives a progress line every few seconds (None: silent).
     :return: ([(bag time ns, {relative topic or /tf: message})] per accepted sample, the
         stream with its counters, (t_ns (N,), q_enu_flu (N, 4), valid (N,) bool) of the
         estimates, what the evaluation scores whatever ``world_frame`` the messages use).
     :raises ConfigError: frame parameters that do not go together.
     """
     boundary = EstimatorBoundary(params, guard, sensor, frames or FrameParams())
+    if say is not None:
+        say('loading the compiled estimator (compiled on first use: 30-90 s)')
+        say(f'estimator ready in {boundary.warm():.1f} s')
     outputs, t, q, valid = [], [], [], []
-    for _, t_bag, raw in rec.imu:
+    tick = Ticker(say, 'estimator', len(rec.imu), 'IMU messages')
+    for k, (_, t_bag, raw) in enumerate(rec.imu):
+        if not k % 256:
+            tick(k)
         msg = deserialize_message(raw, Imu)
         try:
             t_ns, f_flu, w_flu = boundary.read(msg)
@@ -78,7 +94,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                    truth_topic: str = graph.TRUTH_POSE.absolute(),
                    storage: str = 'mcap', tolerance_s: float = 0.0, plots: bool = True,
                    allow_incomplete: bool = False, meta: dict | None = None,
-                   replace: bool = False, sensor: SensorRange | None = None) -> dict:
+                   replace: bool = False, sensor: SensorRange | None = None,
+                   say: Callable[[str], None] | None = None) -> dict:
     """
     Run one estimator over a bag; write ``out_dir/bag`` and, with truth, ``out_dir/report``.
 
@@ -100,6 +117,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     :param replace: remove an existing ``out_dir``, but only once the input bag has been read
         and run (a bad bag leaves the old output as it was).
     :param sensor: the IMU's full-scale ranges (``imu.*``; default: the node's defaults).
+    :param say: receives one progress line per phase, and every few seconds within a long one
+        (``auv-attitude replay`` prints them on stderr; None: silent).
     :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters (with
         ``missing`` and ``expected_rate``, :meth:`StreamEstimator.input_report`),
         'estimates': number of estimates, 'evaluation': Evaluation or None}.
@@ -111,9 +130,15 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     from auv_attitude.report import evaluation_report as report
     out_dir = Path(out_dir)
     check_not_an_input('out_dir', out_dir, input_paths(bag))  # replace must never reach it
+    tell = say or (lambda text: None)
+    tell(f'reading and checking {bag}')
     rec = load_recording(bag, imu_topic=imu_topic, truth_topic=truth_topic,
                          allow_incomplete=allow_incomplete)
-    outputs, stream, estimated = run_stream(rec, params, guard, frames, sensor)
+    total = rec.info.message_count
+    tell(f'{bag}: {total} messages on {len(rec.info.topics)} topics, {len(rec.imu)} on '
+         f'{imu_topic}; running {params.method}')
+    outputs, stream, estimated = run_stream(rec, params, guard, frames, sensor, say=say)
+    tell(f'{len(outputs)} estimates; writing {out_dir / "bag"} ({storage})')
     if replace and (out_dir.is_symlink() or out_dir.is_file()):
         out_dir.unlink()  # a link is removed, never what it points to
     elif replace and out_dir.is_dir():
@@ -128,16 +153,19 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
             produced = {t.absolute(namespace): t.msgtype for t in graph.ESTIMATOR_OUTPUTS}
             replaced = sorted(t for t in rec.info.topics if t in produced)
             for topic, ti in sorted(rec.info.topics.items()):
-                if topic not in produced:
-                    writer.add_topic(topic, ti.msgtype)
+                if topic not in produced:  # the recorded publishers' QoS, kept
+                    writer.add_topic(topic, ti.msgtype, qos=rec.info.qos.get(topic, ''))
             for topic, msgtype in produced.items():
-                writer.add_topic(topic, msgtype)
+                writer.add_topic(topic, msgtype, qos=OUTPUT_QOS)
             if any(TF in msgs for _, msgs in outputs) and graph.TF.name not in rec.info.topics:
-                writer.add_topic(graph.TF.name, graph.TF.msgtype)
+                writer.add_topic(graph.TF.name, graph.TF.msgtype, qos=OUTPUT_QOS)
             pending = iter(outputs)
             nxt = next(pending, None)
-            for topic, _, t_bag, raw in bags.read_raw(rec.info.path, None,
-                                                      allow_incomplete=allow_incomplete):
+            tick = Ticker(say, 'bag', total)
+            for k, (topic, _, t_bag, raw) in enumerate(bags.read_raw(
+                    rec.info.path, None, allow_incomplete=allow_incomplete)):
+                if not k % 256:
+                    tick(k)
                 if topic not in produced:
                     writer.write(topic, t_bag, raw)
                 while nxt is not None and topic == imu_topic and nxt[0] <= t_bag:
@@ -155,6 +183,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
         bag_path = out_dir / 'bag'
         evaluation = report_paths = None
         if rec.truth_topic is not None:
+            tell(f'scoring against {rec.truth_topic}; writing {out_dir / "report"}'
+                 + ('' if plots else ' (no plots)'))
             t_truth, q_truth = truth_arrays(rec)
             t_est, q_est, valid = estimated
             evaluation = evaluate(namespace.strip('/') or params.method, t_est, q_est, valid,

@@ -113,6 +113,9 @@ class BagInfo:
     end_ns: int                  #: bag time of the last message, ns (0 without messages)
     custom: dict[str, str]       #: metadata ``custom_data``
     complete: bool               #: False when the recording is marked or known incomplete
+    #: offered QoS of each topic's publishers as :func:`parse_qos` reads it (``qos_words``),
+    #: ``''`` for a topic recorded without profiles
+    qos: dict[str, str] = dataclasses.field(default_factory=dict)
 
     @property
     def message_count(self) -> int:
@@ -256,3 +259,49 @@ def parse_qos(qos: str) -> list[Qos]:
         out.append(Qos(QosHistory.UNKNOWN, 0, _RELIABILITY[rel], _DURABILITY[dur], _INFINITE,
                        _INFINITE, QosLiveliness.AUTOMATIC, _INFINITE, False))
     return out
+
+
+_RELIABILITY_WORDS = {1: 'reliable', 2: 'best_effort', 'reliable': 'reliable',
+                      'best_effort': 'best_effort'}
+_DURABILITY_WORDS = {1: 'transient_local', 2: 'volatile', 'transient_local': 'transient_local',
+                     'volatile': 'volatile'}
+
+
+def qos_words(profiles) -> str:
+    """
+    Return the compact description (:func:`parse_qos`) of offered QoS profiles.
+
+    :param profiles: rosbags ``Qos`` objects, or the mappings of a ``metadata.yaml`` /
+        mcap channel (``reliability`` and ``durability`` as numbers or words).
+    :return: e.g. ``'reliable/transient_local'``, one entry per profile, comma separated;
+        a policy other than these two (system default, unknown) reads as reliable / volatile,
+        what ``ros2 bag play`` offers then.
+    """
+    out = []
+    for prof in profiles or ():
+        if isinstance(prof, dict):
+            rel, dur = prof.get('reliability'), prof.get('durability')
+        else:
+            rel, dur = getattr(prof, 'reliability', None), getattr(prof, 'durability', None)
+        rel = getattr(rel, 'value', rel)
+        dur = getattr(dur, 'value', dur)
+        out.append(f'{_RELIABILITY_WORDS.get(rel, "reliable")}/'
+                   f'{_DURABILITY_WORDS.get(dur, "volatile")}')
+    return ','.join(out)
+
+
+def qos_words_of_text(text) -> str:
+    """
+    Return :func:`qos_words` of profiles serialised as rosbag2 stores them (YAML text).
+
+    :param text: the ``offered_qos_profiles`` string of an mcap channel or a sqlite3 topic.
+    :return: the compact description, ``''`` when there is none or it cannot be read.
+    """
+    import yaml
+    if not text or not isinstance(text, str):
+        return ''
+    try:
+        tree = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return ''
+    return qos_words([p for p in tree if isinstance(p, dict)]) if isinstance(tree, list) else ''

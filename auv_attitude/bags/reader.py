@@ -17,9 +17,9 @@ from typing import Iterable, Iterator
 
 from auv_attitude.bags.common import (BagError, BagInfo, check_type, clip, EXTENSIONS,
                                       first_line, INCOMPLETE_FILE, IncompleteBagError,
-                                      KEY_COMPLETE, KEY_REASON, PARTIAL_SUFFIX, STORAGES,
-                                      TopicInfo, TYPESTORE)
-from auv_attitude.bags.recovery import recover
+                                      KEY_COMPLETE, KEY_REASON, PARTIAL_SUFFIX, qos_words,
+                                      STORAGES, TopicInfo, TYPESTORE)
+from auv_attitude.bags.recovery import check_chunks, recover
 from rosbags.rosbag2 import Reader
 import yaml
 
@@ -92,6 +92,8 @@ def _check_metadata(directory: Path, meta: dict) -> tuple[str, list[Path], dict[
             raise BagError(f'bag {directory}: storage file {f.name} is empty (0 bytes)')
         if storage == 'sqlite3':
             _check_sqlite_size(directory, f)
+        else:
+            check_chunks(f)  # declared sizes, before rosbags decompresses a chunk
     if meta.get('compression_mode') not in (None, '', 'none', 'NONE'):
         raise BagError(f'bag {directory}: compression mode '
                        f'{clip(repr(meta.get("compression_mode")), 60)} is not supported '
@@ -150,10 +152,14 @@ def _open_complete(directory: Path, allow_incomplete: bool) -> BagInfo:
     # The storage file on its own: its types must be those of metadata.yaml.
     counts = dict.fromkeys(topics, 0)
     start, end = None, None
+    qos = dict.fromkeys(topics, '')
     try:
         for f in files:
             with Reader(f) as reader:
                 for conn in reader.connections:
+                    if conn.topic in qos and not qos[conn.topic]:
+                        qos[conn.topic] = qos_words(
+                            getattr(conn.ext, 'offered_qos_profiles', None))
                     if conn.topic in topics and topics[conn.topic][0] != conn.msgtype:
                         raise BagError(f'bag {directory}: metadata.yaml says {conn.topic} is '
                                        f'{topics[conn.topic][0]} but {f.name} stores '
@@ -182,7 +188,8 @@ def _open_complete(directory: Path, allow_incomplete: bool) -> BagInfo:
     info = BagInfo(path=directory, storage=storage,
                    topics={n: TopicInfo(msgtype=m, count=counts[n])
                            for n, (m, _) in topics.items()},
-                   start_ns=start or 0, end_ns=end or 0, custom=custom, complete=complete)
+                   start_ns=start or 0, end_ns=end or 0, custom=custom, complete=complete,
+                   qos=qos)
     return info
 
 

@@ -29,7 +29,7 @@ import tempfile
 
 from auv_attitude.bags.common import (BagError, BagInfo, check_type, first_line,
                                       INCOMPLETE_FILE, KEY_COMPLETE, KEY_REASON, KEY_RECOVERY,
-                                      PARTIAL_SUFFIX, TopicInfo)
+                                      PARTIAL_SUFFIX, qos_words_of_text, TopicInfo)
 from mcap.data_stream import RecordBuilder
 from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, DataEnd, Footer, Message, Schema
@@ -64,13 +64,70 @@ class _CountingReader:
         return data
 
 
-def _scan_mcap(path: Path, *, keep: bool = True
+#: Largest uncompressed size an mcap chunk may declare, bytes (writers make chunks of about
+#: 1 MiB; ours flush every 0.5 s).
+MAX_CHUNK_BYTES = 256 * 2 ** 20
+#: Largest ratio of a chunk's declared uncompressed size to its compressed records.
+MAX_CHUNK_RATIO = 200
+_CHUNK_OPCODE = 0x06
+
+
+def check_chunks(path: Path) -> None:
+    """
+    Refuse an mcap file whose chunks declare more than they can hold, before any is read.
+
+    The top-level records are walked by their length fields (the bodies are skipped, not
+    read); each Chunk's ``uncompressed_size`` must be at most :data:`MAX_CHUNK_BYTES`, at most
+    :data:`MAX_CHUNK_RATIO` times its compressed records, and equal to them when the chunk is
+    not compressed.  A decompression bomb (a few KB that claim GiB) is refused in one line
+    before anything is allocated or decompressed.  A record cut by the end of the file ends the
+    walk (a killed recording).
+
+    :param path: the .mcap file.
+    :raises BagError: naming the chunk's offset and what it declares.
+    """
+    size = path.stat().st_size
+    with open(path, 'rb') as fh:
+        fh.seek(8)  # the magic
+        pos = 8
+        while pos + 9 <= size:
+            head = fh.read(9)
+            if len(head) < 9:
+                return
+            opcode, length = head[0], struct.unpack_from('<Q', head, 1)[0]
+            body = pos + 9
+            if length > size - body:
+                return  # cut by the end of the file (or corrupt: the reader says which)
+            if opcode == _CHUNK_OPCODE and length >= 36:
+                fixed = fh.read(32)
+                declared = struct.unpack_from('<Q', fixed, 16)[0]
+                name_len = struct.unpack_from('<I', fixed, 28)[0]
+                if name_len > 64 or 32 + name_len + 8 > length:
+                    raise BagError(f'bag {path.parent}: {path.name}: the chunk at byte {pos} '
+                                   'is corrupt (its compression name does not fit)')
+                compression = fh.read(name_len).decode('utf-8', 'replace')
+                stored = struct.unpack('<Q', fh.read(8))[0]
+                limit = (stored if not compression else
+                         min(MAX_CHUNK_BYTES, MAX_CHUNK_RATIO * max(stored, 1)))
+                if declared > limit or (compression and declared > MAX_CHUNK_BYTES):
+                    raise BagError(
+                        f'bag {path.parent}: {path.name}: the chunk at byte {pos} declares '
+                        f'{declared} uncompressed bytes from {stored} '
+                        f'{compression or "uncompressed"} bytes (at most {limit} are taken, '
+                        f'{MAX_CHUNK_RATIO}x and {MAX_CHUNK_BYTES // 2 ** 20} MiB); refused '
+                        'before decompressing (a damaged file or a decompression bomb)')
+            pos = body + length
+            fh.seek(pos)
+
+
+def _scan_mcap(path: Path, *, keep: bool = True, qos: dict | None = None
                ) -> tuple[dict[int, tuple[str, str]], list[_Raw], list[int], bool]:
     """
     Read the channels and messages of an mcap file from its start, without its summary.
 
     :param path: the .mcap file.
     :param keep: keep the message bytes (else each message is ``(channel, time, b'')``).
+    :param qos: filled with {channel id: offered QoS words} when given.
     :return: (channels {id: (topic, msgtype)}, messages, the offsets just after each record
         read whole (the header's first), whether the data section was closed: a DataEnd or
         Footer record was read).
@@ -80,6 +137,7 @@ def _scan_mcap(path: Path, *, keep: bool = True
     channels: dict[int, tuple[str, str]] = {}
     messages: list[_Raw] = []
     ends: list[int] = []
+    check_chunks(path)  # before the reader decompresses anything
     with open(path, 'rb') as fh:
         src = _CountingReader(fh)
         try:
@@ -92,6 +150,9 @@ def _scan_mcap(path: Path, *, keep: bool = True
                     schemas[record.id] = record.name
                 elif isinstance(record, Channel):
                     channels[record.id] = (record.topic, schemas.get(record.schema_id, ''))
+                    if qos is not None:
+                        qos[record.id] = qos_words_of_text(
+                            (record.metadata or {}).get('offered_qos_profiles', ''))
                 elif isinstance(record, Message):
                     messages.append((record.channel_id, record.log_time,
                                      bytes(record.data) if keep else b''))
@@ -114,18 +175,20 @@ def _scan_mcap(path: Path, *, keep: bool = True
     return channels, messages, ends, False
 
 
-def _read_mcap(path: Path) -> tuple[dict[int, tuple[str, str]], list[_Raw], int]:
+def _read_mcap(path: Path, qos: dict | None = None
+               ) -> tuple[dict[int, tuple[str, str]], list[_Raw], int]:
     """
     Read the channels and messages of an mcap file without using its summary.
 
     :param path: the .mcap file.
+    :param qos: filled with {channel id: offered QoS words} when given.
     :return: (channels {id: (topic, msgtype)}, messages, bytes dropped at the end: the part
         of a record cut by the end of the file, 0 when the file ends after a whole record or
         its data section was closed).
     :raises BagError: not an mcap file, or records that are corrupt (not merely cut).
     """
     size = path.stat().st_size
-    channels, messages, ends, closed = _scan_mcap(path)
+    channels, messages, ends, closed = _scan_mcap(path, qos=qos)
     return channels, messages, 0 if closed else size - ends[-1]
 
 
@@ -204,8 +267,16 @@ def finish_mcap(path: Path) -> tuple[int, dict[int, tuple[str, str]], list[_Raw]
     return size - end, channels, messages
 
 
-def _read_sqlite(path: Path) -> tuple[dict[int, tuple[str, str]], list[_Raw]]:
-    """Read the committed content of a killed sqlite3 recording (from a copy)."""
+def _read_sqlite(path: Path, qos: dict | None = None
+                 ) -> tuple[dict[int, tuple[str, str]], list[_Raw]]:
+    """
+    Read the committed content of a killed sqlite3 recording (from a copy).
+
+    :param path: the .db3 file.
+    :param qos: filled with {topic id: offered QoS words} when given.
+    :return: (channels {id: (topic, msgtype)}, messages).
+    :raises BagError: a topic row without a name or a type (NULL).
+    """
     with tempfile.TemporaryDirectory(prefix='auv_attitude_bag_') as tmp:
         copy = Path(tmp) / path.name
         shutil.copyfile(path, copy)
@@ -214,8 +285,16 @@ def _read_sqlite(path: Path) -> tuple[dict[int, tuple[str, str]], list[_Raw]]:
             shutil.copyfile(journal, copy.with_name(copy.name + '-journal'))
         conn = sqlite3.connect(f'file:{copy}', uri=True)
         try:
-            channels = {int(i): (n, t) for i, n, t in
-                        conn.execute('SELECT id, name, type FROM topics ORDER BY id')}
+            rows = conn.execute('SELECT id, name, type, offered_qos_profiles FROM topics '
+                                'ORDER BY id').fetchall()
+            for i, n, t, _ in rows:
+                if not isinstance(n, str) or not n or not isinstance(t, str) or not t:
+                    raise BagError(f'bag {path.parent}: topic {i!r} of {path.name} has no '
+                                   f'{"name" if not isinstance(n, str) or not n else "type"} '
+                                   '(NULL or empty): the database is damaged')
+            channels = {int(i): (n, t) for i, n, t, _ in rows}
+            if qos is not None:
+                qos.update({int(i): qos_words_of_text(text) for i, _, _, text in rows})
             messages = [(int(c), int(t), bytes(d)) for c, t, d in conn.execute(
                 'SELECT topic_id, timestamp, data FROM messages ORDER BY timestamp, id')]
         finally:
@@ -241,12 +320,13 @@ def recover(directory: Path) -> Recovered:
     if storage_file.stat().st_size == 0:
         raise BagError(f'bag {directory}: storage file {storage_file.name} is empty (0 bytes)')
     try:
+        qos: dict[int, str] = {}
         if storage_file.suffix == '.mcap':
             storage = 'mcap'
-            channels, messages, dropped = _read_mcap(storage_file)
+            channels, messages, dropped = _read_mcap(storage_file, qos)
         else:
             storage = 'sqlite3'
-            channels, messages = _read_sqlite(storage_file)
+            channels, messages = _read_sqlite(storage_file, qos)
             dropped = 0
     except BagError:
         raise
@@ -277,6 +357,7 @@ def recover(directory: Path) -> Recovered:
                    end_ns=messages[-1][1] if messages else 0,
                    custom={KEY_COMPLETE: 'false', KEY_REASON: reason, KEY_RECOVERY: recovery,
                            'auv_attitude.note': first_line(directory / INCOMPLETE_FILE)},
-                   complete=False)
+                   complete=False,
+                   qos={topic: qos.get(cid, '') for cid, (topic, _) in channels.items()})
     return Recovered(info=info, messages=[(channels[c][0], channels[c][1], t, data)
                                           for c, t, data in messages])

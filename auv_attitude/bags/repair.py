@@ -10,8 +10,9 @@ seeking reader cannot open (only :func:`~auv_attitude.bags.read_raw` with ``allo
 reads it, through :mod:`auv_attitude.bags.recovery`).  The recording itself is never changed:
 :func:`recover_bag` writes what it holds into a new bag, closed by
 :class:`~auv_attitude.bags.BagWriter` and marked incomplete (``auv_attitude.complete: false``,
-the reason saying where it was recovered from and what was dropped).  The publishers' offered QoS
-profiles of the recording are not carried over (``ros2 bag play`` then offers its defaults).
+the reason saying where it was recovered from and what was dropped).  Each topic keeps the
+publishers' offered QoS profiles that the recording holds (reliability and durability, as
+:func:`~auv_attitude.bags.parse_qos` writes them), so a transient-local topic stays one.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ def recover_bag(source, out, *, storage: str | None = None) -> BagInfo:
     try:
         with writer:
             for topic, ti in sorted(info.topics.items()):
-                writer.add_topic(topic, ti.msgtype)
+                writer.add_topic(topic, ti.msgtype, qos=info.qos.get(topic, ''))
             for topic, _, t_ns, raw in read_raw(info.path, allow_incomplete=True):
                 writer.write(topic, t_ns, raw)
             for key, value in info.custom.items():

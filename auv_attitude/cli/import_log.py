@@ -15,7 +15,8 @@ from pathlib import Path
 import sys
 
 from auv_attitude.apps.outputs import input_paths
-from auv_attitude.cli.options import add_storage, check_bag_out, NONNEGATIVE
+from auv_attitude.cli.options import (add_storage, check_bag_out, NONNEGATIVE, progress,
+                                      PROGRESS_HOLD_S)
 from auv_attitude.ros import graph
 
 
@@ -23,12 +24,18 @@ def cmd_import(args) -> int:
     """Turn a BROAD HDF5 file or a CSV into a rosbag2 bag with IMU, truth and movement."""
     from auv_attitude.apps import imu_log
     check_bag_out(args.out, input_paths(args.file))
+    say = progress('import', hold_s=PROGRESS_HOLD_S)
     try:
-        log = imu_log.read_log(args.file)
+        say(f'reading {args.file}')
+        log = imu_log.open_log(args.file)
         if args.start is not None or args.end is not None:
             log = log.window(args.start, args.end)
+        say(f'{log.info}: {log.total if log.total is not None else "?"} samples'
+            + (f' at {log.rate_hz:.3f} Hz' if log.rate_hz else '') + f'; writing {args.out} '
+            f'({args.storage})')
         res = imu_log.write_bag(log, args.out, storage=args.storage,
-                                gyro_stddev=args.gyro_stddev, accel_stddev=args.accel_stddev)
+                                gyro_stddev=args.gyro_stddev, accel_stddev=args.accel_stddev,
+                                gyro_unit=args.gyro_unit, accel_unit=args.accel_unit, say=say)
     except imu_log.LogError as err:
         print(f'auv-attitude import: {err}', file=sys.stderr)
         return 2
@@ -37,6 +44,11 @@ def cmd_import(args) -> int:
     if res['truth_skipped']:
         print(f'  {res["truth_skipped"]} samples have no truth (NaN, e.g. markers lost): '
               'no pose written for them')
+    for text in res['warnings']:
+        print(f'  warning: {text}')
+    if res['warnings']:
+        print(f'  {len(res["warnings"])} unit warning(s), also in the bag\'s custom data '
+              '(auv_attitude.import.warnings)')
     return 0
 
 
@@ -68,4 +80,8 @@ def add_parser(sub) -> None:
     imp.add_argument('--accel-stddev', type=NONNEGATIVE, default=0.0,
                      help='per-sample accelerometer noise, m/s^2, for the covariance '
                           '(default 0: unknown)')
+    imp.add_argument('--gyro-unit', choices=('rad/s', 'deg/s'), default='rad/s',
+                     help="the log's gyro unit, converted to rad/s (default rad/s)")
+    imp.add_argument('--accel-unit', choices=('m/s^2', 'g'), default='m/s^2',
+                     help="the log's accelerometer unit, converted to m/s^2 (default m/s^2)")
     imp.set_defaults(func=cmd_import)

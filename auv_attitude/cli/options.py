@@ -29,6 +29,8 @@ from auv_attitude.core.estimation.estimators import METHODS
 from auv_attitude.core.params import ConfigError, load_parameter_file, shown
 
 DEFAULT_RUNS_DIR = Path('runs')
+#: ``replay`` and ``import`` print progress only when they take longer than this, s.
+PROGRESS_HOLD_S = 2.0
 _COUNTS = ('no', 'one', 'two', 'three', 'four', 'five', 'six', 'seven', 'eight', 'nine', 'ten',
            'eleven', 'twelve')
 
@@ -165,16 +167,58 @@ def parse_methods(text: str) -> tuple:
     return methods
 
 
-def parameter_overrides(items) -> dict:
-    """Return {name: value} of ``-p NAME=VALUE`` items, each value read as YAML."""
+def parameter_overrides(items, known=None) -> dict:
+    """
+    Return {name: value} of ``-p NAME=VALUE`` (or ``NAME:=VALUE``, as ROS writes it) items.
+
+    Each value is read as YAML.  With ``known``, a name outside it is refused naming the
+    three nearest known names, as the nodes refuse an undeclared parameter
+    (:func:`auv_attitude.ros.declare.undeclared_message`).
+
+    :param items: the ``-p`` arguments.
+    :param known: the parameter names the command takes (None: any name).
+    :return: {name: value}.
+    :raises ConfigError: an item without ``=``, an empty name, or an unknown name.
+    """
     import yaml
     overrides = {}
     for item in items:
         name, sep, value = item.partition('=')
-        if not sep:
-            raise ConfigError(f'-p {shown(item)}: expected name=value')
-        overrides[name.strip()] = yaml.safe_load(value)
+        name = name.strip()
+        if name.endswith(':'):
+            name = name[:-1].strip()
+        if not sep or not name:
+            raise ConfigError(f'-p {shown(item)}: expected name=value (or name:=value)')
+        if known is not None and name not in known:
+            from auv_attitude.ros.declare import undeclared_message
+            from auv_attitude.ros.node_params import IMU_TOOLS_ONLY
+            raise ConfigError(f'-p {shown(item)}: '
+                              + undeclared_message(name, sorted(known), IMU_TOOLS_ONLY))
+        try:
+            overrides[name] = yaml.safe_load(value)
+        except yaml.YAMLError as err:
+            raise ConfigError(f'-p {shown(item)}: the value is not valid YAML '
+                              f'({" ".join(str(err).split())[:120]})') from None
     return overrides
+
+
+def estimator_parameter_names(flat: dict) -> set:
+    """
+    Return the attitude_estimator parameter names an offline command takes with ``-p``.
+
+    :param flat: the flat parameters of the estimator file in use (it lists every one).
+    :return: the file's names and every field of the parameter classes the offline
+        estimator reads (the estimator's, the frames', ``input.*`` and ``imu.*``).
+    """
+    import dataclasses
+    from auv_attitude.core.estimation.estimators import EstimatorParams
+    from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
+    from auv_attitude.ros.node_params import FrameParams
+    names = set(flat)
+    for cls, prefix in ((EstimatorParams, ''), (FrameParams, ''), (GuardParams, 'input.'),
+                        (SensorRange, 'imu.')):
+        names.update(prefix + f.name for f in dataclasses.fields(cls))
+    return names
 
 
 def launch_config(path: Path | None):
@@ -293,10 +337,26 @@ def check_bag_out(out: Path, inputs) -> None:
                           'choose another --out')
 
 
-def progress(prefix: str):
-    """Return a callable printing ``[<prefix> <elapsed> s] <text>`` lines to stderr."""
+def progress(prefix: str, hold_s: float = 0.0):
+    """
+    Return a callable printing ``[<prefix> <elapsed> s] <text>`` lines to stderr.
+
+    :param prefix: the command, e.g. ``'replay'``.
+    :param hold_s: lines said in the first ``hold_s`` seconds are held back and printed with
+        the first line after that, so a command that ends (or refuses its input) sooner
+        prints no progress at all; its one line of refusal stays the only line.
+    :return: the callable.
+    """
     start = time.monotonic()
+    held = []
 
     def say(text: str) -> None:
-        print(f'[{prefix} {time.monotonic() - start:6.1f} s] {text}', file=sys.stderr, flush=True)
+        now = time.monotonic() - start
+        if now < hold_s:
+            held.append((now, text))
+            return
+        for when, line in held:
+            print(f'[{prefix} {when:6.1f} s] {line}', file=sys.stderr)
+        held.clear()
+        print(f'[{prefix} {now:6.1f} s] {text}', file=sys.stderr, flush=True)
     return say

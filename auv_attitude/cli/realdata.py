@@ -16,7 +16,8 @@ from pathlib import Path
 import sys
 
 from auv_attitude.apps.outputs import check_output, input_paths
-from auv_attitude.cli.options import (add_config_estimator, add_methods, parameter_overrides,
+from auv_attitude.cli.options import (add_config_estimator, add_methods,
+                                      estimator_parameter_names, parameter_overrides,
                                       parse_methods, progress)
 from auv_attitude.core.estimation.estimators import METHODS
 
@@ -27,7 +28,11 @@ def cmd_realdata(args) -> int:
     import shlex
     check_output('--out', args.out, kind='folder',
                  inputs=input_paths(*args.trials, args.config_estimator))
-    overrides = parameter_overrides(args.param)
+    from auv_attitude.apps.runner import config_file
+    from auv_attitude.core.params import load_parameter_file
+    flat = load_parameter_file(args.config_estimator or config_file('attitude_estimator.yaml'),
+                               'attitude_estimator')
+    overrides = parameter_overrides(args.param, estimator_parameter_names(flat))
     missing = realdata.missing_peers() if not args.no_peers else []
     if missing:
         print(f'auv-attitude realdata: peers not installed, skipped: {", ".join(missing)} '
@@ -73,7 +78,7 @@ def add_parser(sub) -> None:
     add_methods(rd, 'comma-separated package methods (default: all)')
     rd.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
                     help='override an estimator parameter for every method (repeatable; '
-                         'default: none)')
+                         'NAME:=VALUE too; default: none)')
     add_config_estimator(rd)
     rd.add_argument('--no-peers', action='store_true',
                     help="only the package's methods (default: also the installed peers)")

@@ -19,8 +19,10 @@ import tempfile
 
 from auv_attitude.apps.outputs import check_output, input_paths
 from auv_attitude.cli.options import (add_config_estimator, add_methods, add_storage, add_timeout,
-                                      all_methods, DEFAULT_RUNS_DIR, estimator_params, integer,
-                                      NONNEGATIVE, parameter_overrides, parse_methods, run_path)
+                                      all_methods, DEFAULT_RUNS_DIR, estimator_parameter_names,
+                                      estimator_params, integer, NONNEGATIVE,
+                                      parameter_overrides, parse_methods, progress,
+                                      PROGRESS_HOLD_S, run_path)
 from auv_attitude.core.params import load_parameter_file
 from auv_attitude.ros import graph
 
@@ -49,7 +51,7 @@ def _replay_offline(args) -> int:
     from auv_attitude.ros.node_params import estimator_file_params
     path = args.config_estimator or config_file('attitude_estimator.yaml')
     flat = load_parameter_file(path, 'attitude_estimator')
-    flat.update(parameter_overrides(args.param))
+    flat.update(parameter_overrides(args.param, estimator_parameter_names(flat)))
     if args.method:
         flat['method'] = args.method
     params, frames = estimator_file_params(flat)
@@ -66,7 +68,7 @@ def _replay_offline(args) -> int:
                             truth_topic=args.truth_topic, storage=args.storage,
                             tolerance_s=args.tolerance, plots=not args.no_plots,
                             allow_incomplete=args.allow_incomplete, replace=args.force,
-                            sensor=sensor)
+                            sensor=sensor, say=progress('replay', hold_s=PROGRESS_HOLD_S))
     counts = {k: v for k, v in result['counts'].items() if v}
     print(f'auv-attitude replay: {args.bag} -> {result["bag"]}: {result["estimates"]} '
           f'estimates ({params.method}); input {counts}')
@@ -148,7 +150,8 @@ def add_parser(sub) -> None:
                      help="estimator method (default: the config's, weighted as shipped)")
     off.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
                      help='override an estimator parameter (repeatable), e.g. '
-                          '-p weighted_norm_threshold=0.05 (default: none)')
+                          '-p weighted_norm_threshold=0.05 or, as ROS writes it, '
+                          '-p weighted_norm_threshold:=0.05 (default: none)')
     off.add_argument('--namespace',
                      help='publish the estimates under /NAMESPACE/ in the bag (default: no '
                           'namespace)')

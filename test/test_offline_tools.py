@@ -1,0 +1,86 @@
+# Copyright 2026 The auv_attitude authors
+# SPDX-License-Identifier: Apache-2.0
+
+"""
+The offline tools as a ROS user meets them (issue 22, item 5).
+
+``replay``: progress on stderr while it works, ``-p name:=value`` (the ROS spelling) taken like
+``name=value``, an unknown name refused with the three nearest, the input's offered QoS kept in
+the replayed bag (a transient-local end marker stays transient local).
+"""
+
+from pathlib import Path
+import subprocess
+import sys
+
+from auv_attitude import bags
+from auv_attitude.cli.options import parameter_overrides
+from auv_attitude.core.params import ConfigError
+import pytest
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / 'bags' / 'launch_seed0_weighted'
+EXCERPT = ROOT / 'bags' / 'broad_02_excerpt'
+
+
+def cli(*args, timeout=300):
+    """Run ``auv-attitude`` from this checkout; return the completed process."""
+    return subprocess.run([sys.executable, '-m', 'auv_attitude.cli', *map(str, args)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+
+
+def test_ros_spelling_and_nearest_names():
+    """Check ``:=``, ``=`` and the refusal of an unknown name (three nearest, one line)."""
+    known = {'weighted_rate_threshold', 'weighted_norm_threshold', 'weighted_rate_low',
+             'init_mode', 'method'}
+    assert parameter_overrides(['weighted_rate_threshold:=0.2', 'init_mode=accel_window'],
+                               known) == {'weighted_rate_threshold': 0.2,
+                                          'init_mode': 'accel_window'}
+    with pytest.raises(ConfigError) as err:
+        parameter_overrides(['weighted_rate_treshold:=0.2'], known)
+    text = str(err.value)
+    assert "undeclared parameter 'weighted_rate_treshold' (nearest declared: " in text
+    assert text.count("'weighted_") == 5 and 'init_mode' not in text and '\n' not in text
+    with pytest.raises(ConfigError, match='expected name=value'):
+        parameter_overrides(['weighted_rate_threshold'], known)
+
+
+def test_replay_takes_the_ros_spelling_and_keeps_the_offered_qos(tmp_path):
+    """Check -p name:=value equals name=value, and the QoS of every copied topic."""
+    a = cli('replay', EXAMPLE, '--method', 'weighted', '-p', 'weighted_rate_threshold:=0.2',
+            '--out', tmp_path / 'a', '--no-plots')
+    b = cli('replay', EXAMPLE, '--method', 'weighted', '-p', 'weighted_rate_threshold=0.2',
+            '--out', tmp_path / 'b', '--no-plots')
+    assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
+    assert a.stdout.replace(str(tmp_path / 'a'), 'OUT') == \
+        b.stdout.replace(str(tmp_path / 'b'), 'OUT')
+    src, out = bags.bag_info(EXAMPLE), bags.bag_info(tmp_path / 'a' / 'bag')
+    assert src.qos['/launch_sim/finished'] == 'reliable/transient_local'
+    for topic, words in src.qos.items():
+        if topic in out.topics and not topic.startswith('/weighted/'):
+            assert out.qos[topic] == words, topic
+    assert out.qos['/imu/data'] == out.qos['/tf'] == 'reliable/volatile'
+    assert all(out.qos.values())  # no topic without a profile (was: [])
+
+
+def test_replay_refuses_an_unknown_parameter_with_the_nearest_three(tmp_path):
+    """Check the one-line refusal (it listed all 42 names on one 892-character line)."""
+    bad = cli('replay', EXAMPLE, '-p', 'weighted_rate_treshold:=0.2', '--out', tmp_path / 'c')
+    assert bad.returncode == 2
+    (line,) = bad.stderr.strip().splitlines()
+    assert "undeclared parameter 'weighted_rate_treshold' (nearest declared: " in line
+    assert line.count(',') <= 2 and len(line) < 250, line
+    assert not (tmp_path / 'c').exists()
+
+
+def test_replay_and_import_show_progress_on_stderr(tmp_path):
+    """Check the progress lines of a replay that takes more than two seconds."""
+    done = cli('replay', EXCERPT, '--method', 'improved', '-p', 'init_mode:=accel_window',
+               '--out', tmp_path / 'r', '--no-plots')
+    assert done.returncode == 0, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert lines and all(line.startswith('[replay ') for line in lines), lines
+    assert any('reading and checking' in line for line in lines)
+    assert any('8572 estimates; writing' in line for line in lines)
+    assert '[replay' not in done.stdout
