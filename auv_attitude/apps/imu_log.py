@@ -43,10 +43,16 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import itertools
+import math
+import os
 from pathlib import Path
+import re
 import shutil
+import stat
 
 from auv_attitude import bags
+from auv_attitude.bags import clip
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.node_params import LaunchSimParams
 import numpy as np
@@ -65,6 +71,16 @@ CSV_MOVEMENT = 'movement'
 HDF5_SUFFIXES = ('.hdf5', '.h5')
 #: Tolerated |norm - 1| of a truth quaternion (they are stored, not renormalised).
 QUAT_NORM_TOLERANCE = 1e-3
+#: Samples read and written at a time: import's memory does not grow with the file.
+CHUNK_ROWS = 65536
+#: Most samples one import takes (48 h at BROAD's 285.7 Hz); longer logs go in pieces.
+MAX_SAMPLES = 50_000_000
+#: Longest CSV line read, bytes (a row of this format is a few hundred).
+MAX_LINE_BYTES = 65536
+#: Latest time a sample may have, s: builtin_interfaces/Time holds int32 seconds.
+MAX_TIME_S = 2 ** 31 - 1
+#: Most values an HDF5 dataset may declare per byte of its file (a bomb declares millions).
+MAX_PACKING = 64
 _DEFAULTS = LaunchSimParams()
 
 
@@ -104,6 +120,23 @@ class ImuLog:
             return 0
         return int((~np.all(np.isfinite(self.q_enu_flu), axis=1)).sum())
 
+    def take(self, keep: np.ndarray) -> ImuLog:
+        """Return the samples where ``keep`` (a bool mask) is True."""
+        def cut(a):
+            return None if a is None else a[keep]
+        return dataclasses.replace(self, t_ns=self.t_ns[keep], omega_flu=self.omega_flu[keep],
+                                   f_flu=self.f_flu[keep], q_enu_flu=cut(self.q_enu_flu),
+                                   p_enu=cut(self.p_enu), movement=cut(self.movement))
+
+    @staticmethod
+    def concatenate(parts: list) -> ImuLog:
+        """Return the chunks of one recording as one log (the first chunk's source, rate, info)."""
+        def join(name):
+            arrays = [getattr(p, name) for p in parts]
+            return None if arrays[0] is None else np.concatenate(arrays)
+        return dataclasses.replace(parts[0], **{name: join(name) for name in (
+            't_ns', 'omega_flu', 'f_flu', 'q_enu_flu', 'p_enu', 'movement')})
+
     def window(self, start_s: float | None = None, end_s: float | None = None) -> ImuLog:
         """
         Return the samples with ``start_s <= t < end_s`` (stamps kept as they are).
@@ -130,11 +163,18 @@ class ImuLog:
                                    p_enu=cut(self.p_enu), movement=cut(self.movement))
 
 
-def _check(log: ImuLog) -> ImuLog:
-    """Check shapes and values of a log; raise LogError naming the first problem."""
+def _check(log: ImuLog, *, offset: int = 0, previous_ns: int | None = None) -> ImuLog:
+    """
+    Check shapes and values of a log (or of one chunk of it); raise LogError on the first problem.
+
+    :param log: the log or chunk.
+    :param offset: index of the chunk's first sample in the whole recording (for messages).
+    :param previous_ns: stamp of the sample before the chunk (None: the chunk is the start).
+    :return: the log.
+    """
     n = len(log.t_ns)
     src = log.source
-    if n == 0:
+    if n == 0 and previous_ns is None and not offset:
         raise LogError(f'{src}: no samples')
     for name, arr, width in (('gyro', log.omega_flu, 3), ('accel', log.f_flu, 3),
                              ('truth quaternion', log.q_enu_flu, 4),
@@ -148,15 +188,18 @@ def _check(log: ImuLog) -> ImuLog:
         if bad.any():
             k = int(np.flatnonzero(bad)[0])
             raise LogError(f'{src}: {int(bad.sum())} non-finite {name} samples, the first at '
-                           f'sample {k} ({arr[k].tolist()})')
-    if log.t_ns[0] < 0:
+                           f'sample {offset + k} ({arr[k].tolist()})')
+    if n and previous_ns is None and log.t_ns[0] < 0:
         raise LogError(f'{src}: the first time is negative ({log.t_ns[0] / 1e9:g} s); times '
                        'must be >= 0')
-    back = np.flatnonzero(np.diff(log.t_ns) <= 0)
+    t = log.t_ns if previous_ns is None else np.concatenate(
+        [np.array([previous_ns], dtype=np.int64), log.t_ns])
+    back = np.flatnonzero(np.diff(t) <= 0)
     if len(back):
         k = int(back[0])
-        raise LogError(f'{src}: time does not increase at sample {k + 1} '
-                       f'({log.t_ns[k] / 1e9:.9f} s -> {log.t_ns[k + 1] / 1e9:.9f} s)')
+        first = offset - (previous_ns is not None)
+        raise LogError(f'{src}: time does not increase at sample {first + k + 1} '
+                       f'({t[k] / 1e9:.9f} s -> {t[k + 1] / 1e9:.9f} s)')
     if log.q_enu_flu is not None:
         q = log.q_enu_flu
         finite = np.all(np.isfinite(q), axis=1)
@@ -164,7 +207,7 @@ def _check(log: ImuLog) -> ImuLog:
         bad = np.abs(norm - 1.0) > QUAT_NORM_TOLERANCE
         if bad.any():
             k = int(np.flatnonzero(finite)[np.flatnonzero(bad)[0]])
-            raise LogError(f'{src}: truth quaternion of sample {k} has norm '
+            raise LogError(f'{src}: truth quaternion of sample {offset + k} has norm '
                            f'{np.linalg.norm(q[k]):.6f}, expected a unit quaternion')
     return log
 
@@ -173,121 +216,421 @@ def _wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(q[:, [1, 2, 3, 0]])
 
 
-def read_broad(path) -> ImuLog:
+def stamps_ns(seconds: np.ndarray, source, offset: int = 0) -> np.ndarray:
     """
-    Read a BROAD trial (HDF5).
+    Return times in s as int64 ns stamps, refusing what a ROS stamp cannot hold.
+
+    :param seconds: (N,) times, s.
+    :param source: the file, for the message.
+    :param offset: index of the first time in the recording (for the message).
+    :return: (N,) int64 ns.
+    :raises LogError: a non-finite time, or one outside [0, :data:`MAX_TIME_S`] (the
+        ``int32`` seconds of builtin_interfaces/Time; 1e10 s would wrap around).
+    """
+    seconds = np.asarray(seconds, dtype=float)
+    bad = ~np.isfinite(seconds)
+    if bad.any():
+        k = offset + int(np.flatnonzero(bad)[0])
+        raise LogError(f'{source}: non-finite time at sample {k}')
+    out = (seconds < 0.0) | (seconds > MAX_TIME_S)
+    if out.any():
+        k = int(np.flatnonzero(out)[0])
+        what = 'negative' if seconds[k] < 0 else f'beyond {MAX_TIME_S} s'
+        raise LogError(f'{source}: the time of sample {offset + k} is {what} '
+                       f'({seconds[k]:g} s); times must lie in [0, {MAX_TIME_S}] s, what a '
+                       'ROS stamp holds (int32 seconds)')
+    return np.round(seconds * convert.NS_PER_S).astype(np.int64)
+
+
+def _file_kind(path: Path) -> None:
+    """Refuse what is not a regular file (a FIFO, a device, a socket) before opening it."""
+    try:
+        mode = path.stat().st_mode
+    except OSError as err:
+        raise LogError(f'{path}: cannot read: {err.strerror}') from None
+    if not stat.S_ISREG(mode):
+        kind = ('a FIFO (named pipe)' if stat.S_ISFIFO(mode) else 'a socket'
+                if stat.S_ISSOCK(mode) else 'a device' if stat.S_ISCHR(mode) or
+                stat.S_ISBLK(mode) else 'a folder' if stat.S_ISDIR(mode) else 'not a file')
+        raise LogError(f'{path} is {kind}, not a regular file; save the log to a file and '
+                       'import that')
+
+
+class LogReader:
+    """
+    A recording read in chunks of at most :data:`CHUNK_ROWS` samples (bounded memory).
+
+    Iterating yields :class:`ImuLog` chunks, each checked (and checked against the chunk
+    before it), in order; the attributes say what every chunk holds: ``has_truth``,
+    ``has_position``, ``has_movement``, ``rate_hz``, ``info``, ``total`` (samples, None when
+    not known before reading: a CSV) and :meth:`done` (how far the reading got, for progress).
+    """
+
+    def __init__(self, source: Path, *, chunks, has_truth: bool, has_position: bool = False,
+                 has_movement: bool = False, rate_hz: float | None = None, info: str = '',
+                 total: int | None = None, size=None) -> None:
+        """
+        Describe a recording whose chunks ``chunks()`` yields (unchecked).
+
+        :param source: the file.
+        :param chunks: a callable returning an iterator of unchecked :class:`ImuLog` chunks.
+        :param has_truth: chunks carry ``q_enu_flu``.
+        :param has_position: chunks carry ``p_enu``.
+        :param has_movement: chunks carry ``movement``.
+        :param rate_hz: the declared rate, or None.
+        :param info: what the file is, for the bag's custom data.
+        :param total: the number of samples, when known before reading.
+        :param size: a callable giving (done, total) bytes read so far, for a CSV.
+        """
+        self.source, self._chunks = source, chunks
+        self.has_truth, self.has_position, self.has_movement = (has_truth, has_position,
+                                                                has_movement)
+        self.rate_hz, self.info, self.total, self._size = rate_hz, info, total, size
+        self.samples = 0
+        self.window_s: tuple[float | None, float | None] = (None, None)
+
+    def window(self, start_s: float | None = None, end_s: float | None = None) -> LogReader:
+        """
+        Keep the samples with ``start_s <= t < end_s`` (stamps kept as they are).
+
+        :param start_s: first time, s (None: from the first sample).
+        :param end_s: end time, s, exclusive (None: to the last sample).
+        :return: this reader; iterating raises LogError when the window holds no sample.
+        """
+        self.window_s = (start_s, end_s)
+        return self
+
+    def progress(self) -> tuple[int, int, str]:
+        """Return (done, total, unit) of the reading so far, for a progress line."""
+        if self._size is not None:
+            done, total = self._size()
+            return done, total, 'bytes'
+        return self.samples, self.total or 0, 'samples'
+
+    def __iter__(self):
+        """Yield the checked chunks, in order."""
+        previous, offset, kept, first, last = None, 0, 0, None, None
+        start_s, end_s = self.window_s
+        lo = None if start_s is None else int(round(start_s * convert.NS_PER_S))
+        hi = None if end_s is None else int(round(end_s * convert.NS_PER_S))
+        for chunk in self._chunks():
+            _check(chunk, offset=offset, previous_ns=previous)
+            n = len(chunk)
+            if not n:
+                continue
+            first = chunk.t_ns[0] if first is None else first
+            last = chunk.t_ns[-1]
+            previous = int(chunk.t_ns[-1])
+            offset += n
+            self.samples = offset
+            if offset > MAX_SAMPLES:
+                raise LogError(f'{self.source}: more than {MAX_SAMPLES} samples; import it in '
+                               'pieces with --start/--end')
+            if lo is not None or hi is not None:
+                keep = np.ones(n, dtype=bool)
+                if lo is not None:
+                    keep &= chunk.t_ns >= lo
+                if hi is not None:
+                    keep &= chunk.t_ns < hi
+                if not keep.all():
+                    chunk = chunk.take(keep)
+            kept += len(chunk)
+            if len(chunk):
+                yield chunk
+        if not offset:
+            raise LogError(f'{self.source}: no samples')
+        if not kept:
+            raise LogError(f'{self.source}: no sample in the window {start_s} .. {end_s} s '
+                           f'(the recording spans {first / 1e9:g} .. {last / 1e9:g} s)')
+
+    def read(self) -> ImuLog:
+        """
+        Return the whole recording (the window applied) as one log, in memory.
+
+        :raises LogError: a bad file, or one whose arrays do not fit in the memory available.
+        """
+        parts = list(self)
+        log = parts[0] if len(parts) == 1 else ImuLog.concatenate(parts)
+        return dataclasses.replace(log, rate_hz=self.rate_hz, info=self.info)
+
+
+def _broad_rate(path: Path, fh) -> float:
+    """Return BROAD's ``sampling_rate`` attribute as a positive finite number, Hz."""
+    if BROAD_RATE not in fh.attrs:
+        raise LogError(f'{path}: missing attribute {BROAD_RATE!r} (Hz)')
+    value = fh.attrs[BROAD_RATE]
+    try:
+        arr = np.asarray(value).reshape(-1)
+        item = arr[0] if arr.size == 1 else None
+        if isinstance(item, bytes):
+            item = item.decode('utf-8', 'replace')
+        rate = float(item) if item is not None and not isinstance(item, np.bool_) else None
+    except (TypeError, ValueError, OverflowError):
+        rate = None
+    if rate is None or not math.isfinite(rate) or rate <= 0.0:
+        raise LogError(f'{path}: {BROAD_RATE} is {clip(repr(value), 60)}, expected one '
+                       'positive number (Hz)')
+    return rate
+
+
+def _broad_dataset(path: Path, fh, name: str, width: int | None, rows: int | None):
+    """Return the h5py dataset ``name`` after checking its shape and type (None: absent)."""
+    if name not in fh:
+        return None
+    ds = fh[name]
+    import h5py
+    if not isinstance(ds, h5py.Dataset):
+        raise LogError(f'{path}: {name} is not a dataset')
+    want = (rows if rows is not None else 'N',) + ((width,) if width else ())
+    if ds.ndim != len(want) or (width and ds.shape[1] != width):
+        label = {BROAD_GYRO: 'gyro', BROAD_ACCEL: 'accel'}.get(name, name)
+        raise LogError(f'{path}: {label} has shape {ds.shape}, expected '
+                       f'({", ".join(map(str, want))})')
+    if rows is not None and ds.shape[0] != rows:
+        raise LogError(f'{path}: {name} has {ds.shape[0]} rows, {BROAD_GYRO} {rows}')
+    if ds.dtype.kind not in 'fiub':
+        raise LogError(f'{path}: dataset {name} cannot be read as numbers (type {ds.dtype})')
+    return ds
+
+
+def open_broad(path) -> LogReader:
+    """
+    Open a BROAD trial (HDF5) for reading in chunks.
+
+    The declared sizes are checked before anything is read: the shapes, the number of rows
+    (at most :data:`MAX_SAMPLES`) and the bytes a dataset says it holds against what the file
+    can hold (a 2 KB file that declares 3e8 rows is refused, not allocated).
 
     :param path: the ``.hdf5`` file (datasets ``imu_gyr``, ``imu_acc``, attribute
         ``sampling_rate``; optional ``opt_quat`` w,x,y,z sensor -> ENU, ``opt_pos``,
         ``movement``).
-    :return: the log; stamps ``k / sampling_rate`` from 0, rounded to ns.
-    :raises LogError: unreadable file, missing dataset or attribute, wrong shape, bad values.
+    :return: the reader; stamps ``k / sampling_rate`` from 0, rounded to ns.
+    :raises LogError: unreadable file, missing dataset or attribute, wrong shape or size.
     """
     import h5py
     path = Path(path)
+    _file_kind(path)
     try:
         fh = h5py.File(path, 'r')
     except (OSError, ValueError) as err:
-        raise LogError(f'{path}: not a readable HDF5 file ({err})') from err
+        raise LogError(f'{path}: not a readable HDF5 file ({clip(str(err), 120)})') from err
     with fh:
         missing = [k for k in (BROAD_GYRO, BROAD_ACCEL) if k not in fh]
         if missing:
             raise LogError(f'{path}: missing dataset {", ".join(missing)} (a BROAD trial '
                            f'has {BROAD_GYRO}, {BROAD_ACCEL}, {BROAD_QUAT}, {BROAD_MOVEMENT})')
-        if BROAD_RATE not in fh.attrs:
-            raise LogError(f'{path}: missing attribute {BROAD_RATE!r} (Hz)')
-        rate = float(np.asarray(fh.attrs[BROAD_RATE]).reshape(-1)[0])
-        if not np.isfinite(rate) or rate <= 0.0:
-            raise LogError(f'{path}: {BROAD_RATE} is {rate!r}, expected a positive rate in Hz')
-
-        def load(name, dtype=float):
-            if name not in fh:
-                return None
-            try:
-                return np.asarray(fh[name][()], dtype=dtype)
-            except (TypeError, ValueError) as err:
-                raise LogError(f'{path}: dataset {name} cannot be read as numbers: '
-                               f'{err}') from err
-        gyro, accel = load(BROAD_GYRO), load(BROAD_ACCEL)
-        quat, pos = load(BROAD_QUAT), load(BROAD_POS)
-        movement = load(BROAD_MOVEMENT, dtype=bool)
-        info = str(fh.attrs.get('info', ''))
-    n = len(gyro)
-    if quat is not None and (quat.ndim != 2 or quat.shape[1] != 4):
-        raise LogError(f'{path}: {BROAD_QUAT} has shape {quat.shape}, expected ({n}, 4)')
-    t_ns = np.round(np.arange(n) * (convert.NS_PER_S / rate)).astype(np.int64)
+        rate = _broad_rate(path, fh)
+        gyro = _broad_dataset(path, fh, BROAD_GYRO, 3, None)
+        n = gyro.shape[0]
+        if n > MAX_SAMPLES:
+            raise LogError(f'{path}: {BROAD_GYRO} declares {n} samples, more than the '
+                           f'{MAX_SAMPLES} import takes')
+        datasets = {BROAD_GYRO: gyro}
+        for name, width in ((BROAD_ACCEL, 3), (BROAD_QUAT, 4), (BROAD_POS, 3),
+                            (BROAD_MOVEMENT, None)):
+            datasets[name] = _broad_dataset(path, fh, name, width, n)
+        size = path.stat().st_size
+        for name, ds in datasets.items():
+            if ds is None:
+                continue
+            stored = ds.id.get_storage_size()
+            # Compression never packs numbers below a byte per sample here, so a file much
+            # smaller than its data is a bomb, not a trial (checked before any read).
+            if ds.size and (stored > size or ds.size > max(size, stored) * MAX_PACKING):
+                raise LogError(f'{path}: dataset {name} declares {ds.shape} values '
+                               f'({ds.nbytes} bytes) in a file of {size} bytes; the file is '
+                               'damaged or not a recording')
+        info = fh.attrs.get('info', '')
+        info = info.decode('utf-8', 'replace') if isinstance(info, bytes) else str(info)
     trial = next((line.split(':', 1)[1].strip() for line in info.splitlines()
                   if line.startswith('Trial:')), '')
-    return _check(ImuLog(source=path, t_ns=t_ns, omega_flu=gyro, f_flu=accel,
-                         q_enu_flu=None if quat is None else _wxyz_to_xyzw(quat),
-                         p_enu=pos, movement=movement, rate_hz=rate,
-                         info=f'BROAD trial {trial}' if trial else 'BROAD'))
+
+    def chunks():
+        with h5py.File(path, 'r') as h5:
+            for lo in range(0, n, CHUNK_ROWS):
+                hi = min(n, lo + CHUNK_ROWS)
+
+                def part(name, dtype=float):
+                    if datasets[name] is None:
+                        return None
+                    try:
+                        return np.asarray(h5[name][lo:hi], dtype=dtype)
+                    except (TypeError, ValueError, OSError) as err:
+                        raise LogError(f'{path}: dataset {name} cannot be read as numbers: '
+                                       f'{clip(str(err), 120)}') from err
+                quat = part(BROAD_QUAT)
+                yield ImuLog(source=path,
+                             t_ns=np.round(np.arange(lo, hi) * (convert.NS_PER_S / rate)
+                                           ).astype(np.int64),
+                             omega_flu=part(BROAD_GYRO), f_flu=part(BROAD_ACCEL),
+                             q_enu_flu=None if quat is None else _wxyz_to_xyzw(quat),
+                             p_enu=part(BROAD_POS), movement=part(BROAD_MOVEMENT, bool),
+                             rate_hz=rate)
+    return LogReader(path, chunks=chunks, has_truth=datasets[BROAD_QUAT] is not None,
+                     has_position=datasets[BROAD_POS] is not None,
+                     has_movement=datasets[BROAD_MOVEMENT] is not None, rate_hz=rate,
+                     info=f'BROAD trial {trial}' if trial else 'BROAD', total=n)
+
+
+def read_broad(path) -> ImuLog:
+    """Read a whole BROAD trial (HDF5) into memory (see :func:`open_broad`)."""
+    return open_broad(path).read()
+
+
+def _csv_lines(fh, path: Path, state: dict):
+    """Yield (line number, text) of a CSV file opened in binary, refusing over-long lines."""
+    number = 0
+    while True:
+        raw = fh.readline(MAX_LINE_BYTES + 1)
+        if not raw:
+            return
+        number += 1
+        state['bytes'] += len(raw)
+        if len(raw) > MAX_LINE_BYTES and not raw.endswith(b'\n'):
+            raise LogError(f'{path}: line {number} is longer than {MAX_LINE_BYTES} bytes; a '
+                           'row of this format is a few hundred')
+        try:
+            text = raw.decode('utf-8-sig' if number == 1 else 'utf-8')
+        except UnicodeDecodeError as err:
+            raise LogError(f'{path}: line {number} is not UTF-8 text ({err.reason} at byte '
+                           f'{err.start})') from None
+        if text.strip():
+            yield number, text
+
+
+def _csv_fields(text: str, path: Path, number: int) -> list[str]:
+    try:
+        return [c.strip() for c in next(csv.reader([text]), [])]
+    except csv.Error as err:
+        raise LogError(f'{path}: line {number}: {err}') from None
+
+
+def open_csv(path) -> LogReader:
+    """
+    Open a CSV log in the documented format (module docstring) for reading in chunks.
+
+    The file is opened once and read line by line (a FIFO or a device is refused, a line longer
+    than :data:`MAX_LINE_BYTES` too); a UTF-8 byte-order mark is skipped and a quoted number is
+    read as the number.
+
+    :param path: the ``.csv`` file.
+    :return: the reader; stamps = ``time`` rounded to ns.
+    :raises LogError: unreadable file, missing or unknown columns (checked at once); bad
+        numbers, time not strictly increasing, non-finite IMU values (when iterating).
+    """
+    path = Path(path)
+    _file_kind(path)
+    try:
+        fh = open(path, 'rb')
+    except OSError as err:
+        raise LogError(f'{path}: cannot read: {err.strerror}') from err
+    size = os.fstat(fh.fileno()).st_size
+    state = {'bytes': 0}
+    lines = _csv_lines(fh, path, state)
+    try:
+        number, text = next(lines, (0, ''))
+    except LogError:
+        fh.close()
+        raise
+    header = _csv_fields(text, path, number)
+    known = (CSV_TIME,) + CSV_GYRO + CSV_ACCEL + CSV_QUAT + CSV_POS + (CSV_MOVEMENT,)
+    required = (CSV_TIME,) + CSV_GYRO + CSV_ACCEL
+    problem = None
+    missing = [c for c in required if c not in header]
+    unknown = [c for c in header if c not in known]
+    dup = sorted({c for c in header if header.count(c) > 1})
+    if missing:
+        problem = (f'missing column {clip(", ".join(missing), 120)}; the header must name '
+                   f'{", ".join(required)} (optional {", ".join(known[len(required):])})')
+    elif unknown or dup:
+        problem = (f'{"unknown" if unknown else "repeated"} column '
+                   f'{clip(", ".join(unknown or dup), 120)}; known columns: {", ".join(known)}')
+    else:
+        for group in (CSV_QUAT, CSV_POS):
+            have = [c for c in group if c in header]
+            if have and len(have) != len(group):
+                problem = (f'columns {", ".join(have)} without '
+                           f'{", ".join(c for c in group if c not in have)}')
+        if problem is None and CSV_POS[0] in header and CSV_QUAT[0] not in header:
+            problem = f'a position needs the truth quaternion ({", ".join(CSV_QUAT)})'
+    if problem is not None:
+        fh.close()
+        raise LogError(f'{path}: {problem}')
+    has_q, has_p = CSV_QUAT[0] in header, CSV_POS[0] in header
+    index = {c: header.index(c) for c in header}
+
+    def chunks():
+        offset = 0
+        with fh:
+            while True:
+                block = list(itertools.islice(lines, CHUNK_ROWS))
+                if not block:
+                    return
+                try:
+                    data = np.loadtxt([text for _, text in block], delimiter=',',
+                                      quotechar='"', ndmin=2, dtype=float)
+                except ValueError as err:
+                    raise LogError(f'{path}: {_loadtxt_problem(err, block)}') from None
+                if data.shape[1] != len(header):
+                    raise LogError(f'{path}: rows have {data.shape[1]} values, the header '
+                                   f'names {len(header)} columns')
+
+                def cols(names):
+                    return np.ascontiguousarray(data[:, [index[c] for c in names]])
+                movement = None
+                if CSV_MOVEMENT in index:
+                    m = data[:, index[CSV_MOVEMENT]]
+                    if not np.all((m == 0.0) | (m == 1.0)):
+                        k = int(np.flatnonzero((m != 0.0) & (m != 1.0))[0])
+                        raise LogError(f'{path}: movement of sample {offset + k} is {m[k]!r}, '
+                                       'expected 0 or 1')
+                    movement = m == 1.0
+                yield ImuLog(source=path,
+                             t_ns=stamps_ns(data[:, index[CSV_TIME]], path, offset),
+                             omega_flu=cols(CSV_GYRO), f_flu=cols(CSV_ACCEL),
+                             q_enu_flu=_wxyz_to_xyzw(cols(CSV_QUAT)) if has_q else None,
+                             p_enu=cols(CSV_POS) if has_p else None, movement=movement)
+                offset += len(data)
+    return LogReader(path, chunks=chunks, has_truth=has_q, has_position=has_p,
+                     has_movement=CSV_MOVEMENT in index, info='CSV',
+                     size=lambda: (state['bytes'], size))
+
+
+def _loadtxt_problem(err: ValueError, block) -> str:
+    """Return numpy's complaint about a chunk of rows, with the file's line number."""
+    text = str(err).splitlines()[0]
+    found = re.search(r'at row (\d+)', text)
+    if found and int(found.group(1)) < len(block):
+        number = block[int(found.group(1))][0]
+        text = re.sub(r'at row \d+, ', '', text).rstrip('.')
+        return f'line {number}: {clip(text, 160)}'
+    return clip(text, 200)
 
 
 def read_csv(path) -> ImuLog:
-    """
-    Read a CSV log in the documented format (see the module docstring).
+    """Read a whole CSV log into memory (see :func:`open_csv`)."""
+    return open_csv(path).read()
 
-    :param path: the ``.csv`` file.
-    :return: the log; stamps = ``time`` rounded to ns.
-    :raises LogError: unreadable file, missing or unknown columns, bad numbers, time not
-        strictly increasing, non-finite IMU values.
+
+def open_log(path) -> LogReader:
+    """
+    Open a recording by its suffix: ``.hdf5``/``.h5`` BROAD, ``.csv``, else a bag.
+
+    :param path: the file (or bag directory).
+    :return: the reader (a bag is read whole: it is checked whole anyway).
+    :raises LogError: a missing path or a bad file.
     """
     path = Path(path)
-    try:
-        with open(path, newline='', encoding='utf-8') as fh:
-            header = [c.strip() for c in next(csv.reader(fh), [])]
-    except (OSError, UnicodeDecodeError) as err:
-        raise LogError(f'{path}: cannot read: {err}') from err
-    known = (CSV_TIME,) + CSV_GYRO + CSV_ACCEL + CSV_QUAT + CSV_POS + (CSV_MOVEMENT,)
-    required = (CSV_TIME,) + CSV_GYRO + CSV_ACCEL
-    missing = [c for c in required if c not in header]
-    if missing:
-        raise LogError(f'{path}: missing column {", ".join(missing)}; the header must name '
-                       f'{", ".join(required)} (optional {", ".join(known[len(required):])})')
-    unknown = [c for c in header if c not in known]
-    dup = sorted({c for c in header if header.count(c) > 1})
-    if unknown or dup:
-        raise LogError(f'{path}: {"unknown" if unknown else "repeated"} column '
-                       f'{", ".join(unknown or dup)}; known columns: {", ".join(known)}')
-    for group in (CSV_QUAT, CSV_POS):
-        have = [c for c in group if c in header]
-        if have and len(have) != len(group):
-            raise LogError(f'{path}: columns {", ".join(have)} without '
-                           f'{", ".join(c for c in group if c not in have)}')
-    if CSV_POS[0] in header and CSV_QUAT[0] not in header:
-        raise LogError(f'{path}: a position needs the truth quaternion ({", ".join(CSV_QUAT)})')
-    try:
-        data = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2, dtype=float,
-                          encoding='utf-8')
-    except ValueError as err:
-        raise LogError(f'{path}: {str(err).splitlines()[0]}') from err
-    if data.size == 0:
-        raise LogError(f'{path}: no samples after the header')
-    if data.shape[1] != len(header):
-        raise LogError(f'{path}: rows have {data.shape[1]} values, the header names '
-                       f'{len(header)} columns')
-
-    def cols(names):
-        return np.ascontiguousarray(data[:, [header.index(c) for c in names]])
-    t = data[:, header.index(CSV_TIME)]
-    if not np.all(np.isfinite(t)):
-        k = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise LogError(f'{path}: non-finite time at sample {k}')
-    movement = None
-    if CSV_MOVEMENT in header:
-        m = data[:, header.index(CSV_MOVEMENT)]
-        if not np.all((m == 0.0) | (m == 1.0)):
-            k = int(np.flatnonzero((m != 0.0) & (m != 1.0))[0])
-            raise LogError(f'{path}: movement of sample {k} is {m[k]!r}, expected 0 or 1')
-        movement = m == 1.0
-    has_q = CSV_QUAT[0] in header
-    return _check(ImuLog(
-        source=path, t_ns=np.round(t * convert.NS_PER_S).astype(np.int64),
-        omega_flu=cols(CSV_GYRO), f_flu=cols(CSV_ACCEL),
-        q_enu_flu=_wxyz_to_xyzw(cols(CSV_QUAT)) if has_q else None,
-        p_enu=cols(CSV_POS) if CSV_POS[0] in header else None, movement=movement,
-        info='CSV'))
+    if not os.path.lexists(path):
+        raise LogError(f'{path}: no such file or directory')
+    if path.suffix.lower() in HDF5_SUFFIXES:
+        return open_broad(path)
+    if path.suffix.lower() == '.csv':
+        return open_csv(path)
+    log = read_bag(path)
+    return LogReader(log.source, chunks=lambda: iter([log]),
+                     has_truth=log.q_enu_flu is not None, has_movement=log.movement is not None,
+                     info=log.info, total=len(log))
 
 
 def read_log(path) -> ImuLog:
@@ -298,14 +641,7 @@ def read_log(path) -> ImuLog:
     :return: the log.
     :raises LogError: a missing path or a bad file.
     """
-    path = Path(path)
-    if not path.exists():
-        raise LogError(f'{path}: no such file or directory')
-    if path.suffix.lower() in HDF5_SUFFIXES:
-        return read_broad(path)
-    if path.suffix.lower() == '.csv':
-        return read_csv(path)
-    return read_bag(path)
+    return open_log(path).read()
 
 
 def read_bag(path) -> ImuLog:
@@ -377,13 +713,52 @@ def movement_mask(t_ns: np.ndarray, change_ns, states) -> np.ndarray:
     return flags[idx]  # idx -1 picks the trailing False
 
 
-def write_bag(log: ImuLog, out, *, storage: str = 'mcap', frame_id: str = _DEFAULTS.frame_id,
-              world_frame_id: str = _DEFAULTS.world_frame_id, gyro_stddev: float = 0.0,
-              accel_stddev: float = 0.0) -> dict:
-    """
-    Write a log as a rosbag2 bag (see the module docstring for the topics).
+#: Offered QoS written for the imported topics (what the package's own sources offer): the
+#: samples reliable, the movement state transient local, as it holds until the next change.
+IMPORT_QOS = {'imu': 'reliable', 'pose': 'reliable', 'movement': 'transient_local'}
+#: Units a log's sensors may be given in, and their factor to SI (rad/s, m/s^2).
+GYRO_UNITS = {'rad/s': 1.0, 'deg/s': math.pi / 180.0}
+ACCEL_UNITS = {'m/s^2': 1.0, 'g': 9.80665}
 
-    :param log: the recording.
+
+def unit_warnings(log: ImuLog) -> list[str]:
+    """
+    Return a warning per sensor whose values look like another unit than the format's.
+
+    At rest a specific force reads about 9.81 m/s^2: a median norm near 1 is an accelerometer
+    in g.  A gyro in deg/s reads 57 times its rad/s value: rates whose 99th percentile is above
+    20 rad/s (1150 deg/s, beyond what a hand or a vehicle turns) are most likely deg/s.
+
+    :param log: the first samples of a recording (the first chunk is enough).
+    :return: one sentence per suspect sensor, naming the likely unit and the option.
+    """
+    out = []
+    if not len(log):
+        return out
+    norm = float(np.median(np.linalg.norm(log.f_flu, axis=1)))
+    if 0.5 <= norm <= 2.0:
+        out.append(f'the accelerometer reads a median |a| of {norm:.3f}: that is g, not m/s^2 '
+                   '(about 9.81 at rest); pass --accel-unit g if it is')
+    elif 500.0 <= norm <= 20000.0:
+        out.append(f'the accelerometer reads a median |a| of {norm:.0f}: that looks like mg '
+                   'or raw counts, not m/s^2 (about 9.81 at rest)')
+    rate = float(np.percentile(np.linalg.norm(log.omega_flu, axis=1), 99))
+    if rate > 20.0:
+        out.append(f'the gyro reads rates up to {rate:.1f} (99th percentile): as rad/s that is '
+                   f'{math.degrees(rate):.0f} deg/s; most likely deg/s, pass --gyro-unit deg/s '
+                   'if it is')
+    return out
+
+
+def write_bag(log, out, *, storage: str = 'mcap', frame_id: str = _DEFAULTS.frame_id,
+              world_frame_id: str = _DEFAULTS.world_frame_id, gyro_stddev: float = 0.0,
+              accel_stddev: float = 0.0, gyro_unit: str = 'rad/s', accel_unit: str = 'm/s^2',
+              say=None) -> dict:
+    """
+    Write a log as a rosbag2 bag (see the module docstring for the topics), chunk by chunk.
+
+    :param log: the recording: an :class:`ImuLog`, or a :class:`LogReader` (read and written
+        in chunks: memory does not grow with the file).
     :param out: the bag directory to create; it must not exist.
     :param storage: 'mcap' or 'sqlite3'.
     :param frame_id: ``frame_id`` of the IMU messages (the package's IMU frame by default).
@@ -391,10 +766,16 @@ def write_bag(log: ImuLog, out, *, storage: str = 'mcap', frame_id: str = _DEFAU
     :param gyro_stddev: per-sample gyro noise, rad/s, written as the covariance diagonal
         (0: unknown, all-zero covariance).
     :param accel_stddev: per-sample accelerometer noise, m/s^2 (0: unknown).
+    :param gyro_unit: the unit of the log's gyro (:data:`GYRO_UNITS`), converted to rad/s.
+    :param accel_unit: the unit of the log's accelerometer (:data:`ACCEL_UNITS`).
+    :param say: receives progress lines and the unit warnings (None: silent).
     :return: {'bag': path, 'imu': samples, 'poses': poses written, 'truth_skipped': samples
-        without finite truth, 'movement_changes': movement messages}.
-    :raises LogError: an existing output, a bad noise, or a write error (nothing is left).
+        without finite truth, 'movement_changes': movement messages, 'warnings': the unit
+        warnings (also in the bag's custom data ``auv_attitude.import.warnings``)}.
+    :raises LogError: an existing output, a bad noise or unit, a bad sample (found while
+        writing), or a write error (nothing is left).
     """
+    from auv_attitude.apps.progress import Ticker
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import Imu
@@ -407,50 +788,79 @@ def write_bag(log: ImuLog, out, *, storage: str = 'mcap', frame_id: str = _DEFAU
     if not (gyro_stddev >= 0.0 and accel_stddev >= 0.0):
         raise LogError(f'noise stddevs must be >= 0, got gyro {gyro_stddev!r}, '
                        f'accel {accel_stddev!r}')
-    _check(log)
+    if gyro_unit not in GYRO_UNITS or accel_unit not in ACCEL_UNITS:
+        raise LogError(f'units {gyro_unit!r}, {accel_unit!r}: expected gyro one of '
+                       f'{", ".join(GYRO_UNITS)} and accel one of {", ".join(ACCEL_UNITS)}')
+    if isinstance(log, ImuLog):
+        _check(log)
+        reader = LogReader(log.source, chunks=lambda: iter([log]),
+                           has_truth=log.q_enu_flu is not None,
+                           has_position=log.p_enu is not None,
+                           has_movement=log.movement is not None, info=log.info,
+                           total=len(log))
+    else:
+        reader = log
+    gyro_factor, accel_factor = GYRO_UNITS[gyro_unit], ACCEL_UNITS[accel_unit]
+    tell = say or (lambda text: None)
     imu_topic, pose_topic = graph.IMU_RAW.absolute(), graph.TRUTH_POSE.absolute()
     move_topic = graph.TRUTH_MOVEMENT.absolute()
     gyro_var, accel_var = np.full(3, gyro_stddev ** 2), np.full(3, accel_stddev ** 2)
-    q = log.q_enu_flu
-    has_q = None if q is None else np.all(np.isfinite(q), axis=1)
-    pos = log.p_enu if log.p_enu is not None else None
-    counts = {'imu': 0, 'poses': 0, 'truth_skipped': log.truth_missing, 'movement_changes': 0}
+    counts = {'imu': 0, 'poses': 0, 'truth_skipped': 0, 'movement_changes': 0,
+              'warnings': []}
     try:
         writer = bags.BagWriter(out, storage=storage)
     except bags.BagError as err:
         raise LogError(str(err)) from err
     try:
         with writer:
-            writer.add_topic(imu_topic, graph.IMU_RAW.msgtype)
-            if q is not None:
-                writer.add_topic(pose_topic, graph.TRUTH_POSE.msgtype)
-            if log.movement is not None:
-                writer.add_topic(move_topic, graph.TRUTH_MOVEMENT.msgtype)
+            writer.add_topic(imu_topic, graph.IMU_RAW.msgtype, qos=IMPORT_QOS['imu'])
+            if reader.has_truth:
+                writer.add_topic(pose_topic, graph.TRUTH_POSE.msgtype, qos=IMPORT_QOS['pose'])
+            if reader.has_movement:
+                writer.add_topic(move_topic, graph.TRUTH_MOVEMENT.msgtype,
+                                 qos=IMPORT_QOS['movement'])
             imu, pose, header = Imu(), PoseStamped(), Header()
             state = None
             zero = np.zeros(3)
-            for k in range(len(log)):
-                t = int(log.t_ns[k])
-                convert.fill_imu(imu, t_ns=t, frame_id=frame_id, f_flu=log.f_flu[k],
-                                 omega_flu=log.omega_flu[k], accel_var=accel_var,
-                                 gyro_var=gyro_var)
-                writer.write(imu_topic, t, serialize_message(imu))
-                counts['imu'] += 1
-                if q is not None and has_q[k]:
-                    convert.fill_pose(pose, t_ns=t, frame_id=world_frame_id, q_enu_flu=q[k],
-                                      p_enu=zero if pos is None or not np.all(
-                                          np.isfinite(pos[k])) else pos[k])
-                    writer.write(pose_topic, t, serialize_message(pose))
-                    counts['poses'] += 1
-                if log.movement is not None and bool(log.movement[k]) is not state:
-                    state = bool(log.movement[k])
-                    convert.set_stamp(header.stamp, t)
-                    header.frame_id = graph.MOVEMENT_STATES[int(state)]
-                    writer.write(move_topic, t, serialize_message(header))
-                    counts['movement_changes'] += 1
-            writer.set_info('auv_attitude.import.source', log.source.name)
-            writer.set_info('auv_attitude.import.info', log.info)
+            done, total, unit = reader.progress()
+            tick = Ticker(say, 'import', total, unit)
+            for chunk in reader:
+                if not counts['imu']:
+                    counts['warnings'] = unit_warnings(dataclasses.replace(
+                        chunk, omega_flu=chunk.omega_flu * gyro_factor,
+                        f_flu=chunk.f_flu * accel_factor))
+                    for text in counts['warnings']:
+                        tell(f'warning: {text}')
+                omega = chunk.omega_flu * gyro_factor if gyro_factor != 1.0 else chunk.omega_flu
+                force = chunk.f_flu * accel_factor if accel_factor != 1.0 else chunk.f_flu
+                q, pos = chunk.q_enu_flu, chunk.p_enu
+                has_q = None if q is None else np.all(np.isfinite(q), axis=1)
+                counts['truth_skipped'] += chunk.truth_missing
+                for k in range(len(chunk)):
+                    t = int(chunk.t_ns[k])
+                    convert.fill_imu(imu, t_ns=t, frame_id=frame_id, f_flu=force[k],
+                                     omega_flu=omega[k], accel_var=accel_var,
+                                     gyro_var=gyro_var)
+                    writer.write(imu_topic, t, serialize_message(imu))
+                    counts['imu'] += 1
+                    if q is not None and has_q[k]:
+                        convert.fill_pose(pose, t_ns=t, frame_id=world_frame_id, q_enu_flu=q[k],
+                                          p_enu=zero if pos is None or not np.all(
+                                              np.isfinite(pos[k])) else pos[k])
+                        writer.write(pose_topic, t, serialize_message(pose))
+                        counts['poses'] += 1
+                    if chunk.movement is not None and bool(chunk.movement[k]) is not state:
+                        state = bool(chunk.movement[k])
+                        convert.set_stamp(header.stamp, t)
+                        header.frame_id = graph.MOVEMENT_STATES[int(state)]
+                        writer.write(move_topic, t, serialize_message(header))
+                        counts['movement_changes'] += 1
+                tick(reader.progress()[0])
+            writer.set_info('auv_attitude.import.source', reader.source.name)
+            writer.set_info('auv_attitude.import.info', reader.info)
             writer.set_info('auv_attitude.import.truth_skipped', str(counts['truth_skipped']))
+            writer.set_info('auv_attitude.import.units', f'gyro {gyro_unit}, accel {accel_unit}')
+            writer.set_info('auv_attitude.import.warnings', str(len(counts['warnings'])))
     except BaseException as err:
         # Only what this call created is removed: out and its .partial did not exist before.
         for p in (out, partial):
