@@ -84,3 +84,36 @@ def test_replay_and_import_show_progress_on_stderr(tmp_path):
     assert any('reading and checking' in line for line in lines)
     assert any('8572 estimates; writing' in line for line in lines)
     assert '[replay' not in done.stdout
+
+
+def test_realdata_heading_agrees_with_replay(tmp_path):
+    """
+    Check realdata's heading on the BROAD excerpt against replay's yaw (it was 91 deg vs 1.3).
+
+    Both start as the node does (``start_yaw`` auto: yaw 0 in ENU from ``accel_window``).
+    """
+    import json
+    from auv_attitude.apps import realdata
+    result = realdata.score_recording(EXCERPT, methods=('improved',), peers=False)
+    heading = result['scores']['improved (accel_window)']['heading_rmse_deg']
+    done = cli('replay', EXCERPT, '--method', 'improved', '-p', 'init_mode:=accel_window',
+               '--out', tmp_path / 'r', '--no-plots')
+    assert done.returncode == 0, done.stderr
+    (ev,) = json.loads((tmp_path / 'r' / 'report' / 'report.json').read_text())['evaluations']
+    yaw = ev['table']['yaw']['rms']
+    assert heading < 3.0 and yaw < 3.0 and abs(heading - yaw) < 1.0, (heading, yaw)
+
+
+def test_the_sweep_table_says_above_where_the_readme_does():
+    """Check the printed crossing words: 'above' (README, below_grid in the file), 'below'."""
+    from auv_attitude.apps.sweep_runner import format_crossings
+    rows = [{'metric': 'tilt_rms', 'at_baseline': True, 'threshold': 1.0, 'axis': 'gyro_bias',
+             'method': m, 'status': s, 'crossing': c}
+            for m, s, c in (('gyro', 'below_grid', None), ('weighted', 'crossed', 3.99),
+                            ('improved', 'beyond_grid', None))]
+    text = format_crossings(rows)
+    last = text.splitlines()[-1].split()
+    assert last == ['gyro_bias', 'above', '3.99', 'below'], text
+    assert 'below grid' not in text
+    readme = (ROOT / 'README.md').read_text()
+    assert '*above*: already above 1 deg at the smallest scale' in readme

@@ -187,8 +187,13 @@ def estimator_config(method: str, *, mode: str, log: ImuLog, overrides: dict | N
                      'init_yaw_deg': yaw})
     else:
         raise ValueError(f'mode {mode!r}: expected one of {", ".join(MODES)}')
+    from auv_attitude.ros.boundary import start_params
     from auv_attitude.ros.node_params import estimator_file_params
-    return (estimator_file_params(flat)[0], from_mapping(GuardParams, flat, prefix='input.'))
+    params, frames = estimator_file_params(flat)
+    # The start-up yaw as replay (and the node) set it: with start_yaw auto, accel_window
+    # starts at yaw 0 in world_frame (ENU: facing east), not at init_yaw_deg (NED: north),
+    # which put every heading 90 deg off replay's.
+    return (start_params(params, frames), from_mapping(GuardParams, flat, prefix='input.'))
 
 
 def run_package(log: ImuLog, params: estimators.EstimatorParams,

@@ -62,6 +62,10 @@ ENTRIES = ('sweep.json', 'cells', 'results.csv', 'results.json', 'crossings.csv'
 KIND = 'auv-attitude sweep'
 #: Seconds to wait for the scheduler given by ``--scheduler``.
 SCHEDULER_TIMEOUT_S = 10.0
+#: The words of the printed crossing table (and the README's) for the statuses of
+#: crossings.csv: the metric is already above the threshold at the smallest value of the
+#: axis, or below it over the whole axis.
+STATUS_WORDS = {'below_grid': 'above', 'beyond_grid': 'below'}
 FILE_KEYS = ('design', 'axes', 'cells', 'runs', 'seed', 'rate_hz', 'duration', 'disperse',
              'methods', 'threshold')
 
@@ -457,8 +461,8 @@ def format_crossings(cross: Sequence[Mapping[str, Any]], metric: str = 'tilt_rms
     axes = list(dict.fromkeys(c['axis'] for c in lines))
     thr = lines[0]['threshold']
     head = (f'value of each axis at which {metric} reaches {thr:g} deg, the other axes at '
-            'baseline (below grid: above it at the smallest value; beyond grid: below it '
-            'over the whole axis)')
+            'baseline (above: already above it at the smallest value, below_grid in '
+            'crossings.csv; below: below it over the whole axis, beyond_grid)')
     width = max(14, *(len(m) + 2 for m in methods))
     first = max(20, *(len(a) + 2 for a in axes))
     text = [head, 'axis'.ljust(first) + ''.join(m.rjust(width) for m in methods)]
@@ -471,6 +475,6 @@ def format_crossings(cross: Sequence[Mapping[str, Any]], metric: str = 'tilt_rms
             elif c['status'] == 'crossed':
                 cells.append(f'{c["crossing"]:.3g}')
             else:
-                cells.append(c['status'].replace('_', ' '))
+                cells.append(STATUS_WORDS.get(c['status'], c['status']))
         text.append(a.ljust(first) + ''.join(s.rjust(width) for s in cells))
     return '\n'.join(text)
