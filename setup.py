@@ -4,7 +4,9 @@ import subprocess
 import sys
 
 from setuptools import find_packages, setup
+from setuptools.command.build_py import build_py
 from setuptools.command.install import install
+from setuptools.command.install_lib import install_lib
 
 package_name = 'auv_attitude'
 
@@ -39,6 +41,25 @@ class InstallCompiled(install):
             print(done.stdout.strip() + f' (cached in {self.install_lib})')
 
 
+class QuietBuildPy(build_py):
+    """build_py that skips byte-compiling silently when Python is told not to write bytecode."""
+
+    def byte_compile(self, files):
+        # PYTHONDONTWRITEBYTECODE (colcon's test step and many shells set it) asks for no .pyc;
+        # setuptools would say "byte-compiling is disabled" on stderr and colcon report
+        # "1 package had stderr output" for a build that did what it was asked.
+        if not sys.dont_write_bytecode:
+            super().byte_compile(files)
+
+
+class QuietInstallLib(install_lib):
+    """install_lib that skips byte-compiling silently when Python writes no bytecode."""
+
+    def byte_compile(self, files):
+        if not sys.dont_write_bytecode:
+            super().byte_compile(files)
+
+
 setup(
     name=package_name,
     version='0.1.0',
@@ -56,7 +77,8 @@ setup(
     description='Launch-phase attitude estimation for an underwater vehicle with a MEMS IMU.',
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
-    cmdclass={'install': InstallCompiled},
+    cmdclass={'install': InstallCompiled, 'build_py': QuietBuildPy,
+              'install_lib': QuietInstallLib},
     entry_points={
         'console_scripts': [
             'launch_sim = auv_attitude.nodes.launch_sim:main',
