@@ -60,8 +60,17 @@ ENTRIES = ('sweep.json', 'cells', 'results.csv', 'results.json', 'crossings.csv'
            'crossings.json', 'plots')
 #: The manifest's ``kind``: how a folder is recognised as a sweep's output.
 KIND = 'auv-attitude sweep'
-#: Seconds to wait for the scheduler given by ``--scheduler``.
+#: Seconds to wait for the scheduler given by ``--scheduler``: for the TCP connection, then
+#: again for the Dask handshake, then for the client's registration.
 SCHEDULER_TIMEOUT_S = 10.0
+#: Most cells a sweep takes (each is a Monte Carlo); checked before any cell is built.
+MAX_CELLS = 10_000
+#: Seconds per run, sample and method of a cell's Monte Carlo on one core, measured on this
+#: machine idle (500 runs x 2001 samples x 5 methods in 7.3 s, docs/SWEEP.md); a loaded machine
+#: takes up to ten times longer, so the estimate is a lower bound.
+SECONDS_PER_RUN_SAMPLE_METHOD = 1.5e-6
+#: Longest sweep started without ``--max-hours``, h (at the estimate's idle rate).
+DEFAULT_MAX_HOURS = 2.0
 #: The words of the printed crossing table (and the README's) for the statuses of
 #: crossings.csv: the metric is already above the threshold at the smallest value of the
 #: axis, or below it over the whole axis.
@@ -179,6 +188,62 @@ def check_methods(methods: Sequence[str]) -> tuple:
     return methods
 
 
+def count_cells(spec: SweepSpec) -> int:
+    """
+    Return how many cells the sweep has (an upper bound for ``oneway``), without building them.
+
+    :param spec: the sweep.
+    :return: the count.
+    """
+    lengths = [len(v) for v in spec.axes.values()]
+    if spec.design == 'grid':
+        return math.prod(lengths) if lengths else 0
+    if spec.design == 'oneway':
+        return 1 + sum(lengths)
+    return len(spec.cells)
+
+
+def check_size(spec: SweepSpec, samples: int, *, workers: int, cells: int | None = None,
+               max_hours: float = DEFAULT_MAX_HOURS) -> float:
+    """
+    Refuse a sweep too large to start, before any cell is built; return its estimated time.
+
+    :param spec: the sweep.
+    :param samples: samples per run.
+    :param workers: cells computed at once (1 for the serial run).
+    :param cells: the cell count (default :func:`count_cells`).
+    :param max_hours: the longest estimated time accepted, h.
+    :return: the estimated time, s (at the idle rate: a lower bound).
+    :raises OutputError: more than :data:`MAX_CELLS` cells, or an estimate above
+        ``max_hours``; one line with the count and the estimate.
+    """
+    cells = count_cells(spec) if cells is None else cells
+    per_cell = spec.runs * samples * len(spec.methods) * SECONDS_PER_RUN_SAMPLE_METHOD
+    estimate = cells * per_cell / max(workers, 1)
+    if cells > MAX_CELLS:
+        raise OutputError(f'the sweep has {cells} cells, more than the {MAX_CELLS} it takes '
+                          f'(at least {duration_text(estimate)} of compute); use fewer values '
+                          'per axis or fewer axes')
+    if estimate > max_hours * 3600.0:
+        raise OutputError(f'the sweep would take at least {duration_text(estimate)} ({cells} '
+                          f'cells x {spec.runs} runs x {samples} samples x {len(spec.methods)} '
+                          f'methods on {max(workers, 1)} worker(s), at the idle speed of '
+                          f'this machine), more than --max-hours {max_hours:g}; shrink it or '
+                          'raise --max-hours')
+    return estimate
+
+
+def duration_text(seconds: float) -> str:
+    """Return a duration in words: s, min, h or days."""
+    if seconds >= 2 * 86400:
+        return f'{seconds / 86400:.1f} days'
+    if seconds >= 2 * 3600:
+        return f'{seconds / 3600:.1f} h'
+    if seconds >= 120:
+        return f'{seconds / 60:.0f} min'
+    return f'{seconds:.0f} s'
+
+
 def make_tasks(spec: SweepSpec, flat_sim: Mapping[str, Any],
                params: estimators.EstimatorParams) -> tuple[list, dict]:
     """
@@ -195,16 +260,17 @@ def make_tasks(spec: SweepSpec, flat_sim: Mapping[str, Any],
     base = {n: sweep.baseline(n, config, params) for n in names}
     cells = sweep.expand(spec.axes, design=spec.design, cells=spec.cells, base=base)
     digest = sweep.code_digest()
-    tasks = []
+    tasks, seen = [], {}  # key -> cell: the duplicate check is linear in the cells
     for cell in cells:
         cfg, par = sweep.apply_cell(cell, flat_sim, params)
         task = sweep.CellTask(cell=cell, config=cfg, params=par, runs=spec.runs, seed=spec.seed,
                               rate_hz=spec.rate_hz, disperse=spec.disperse,
                               methods=tuple(spec.methods))
         key = sweep.cell_key(task, version=__version__, digest=digest)
-        if any(t.key == key for t in tasks):
-            raise ConfigError(f'cells {describe_key(tasks, key)} and {sweep.describe(cell)} '
+        if key in seen:
+            raise ConfigError(f'cells {sweep.describe(seen[key])} and {sweep.describe(cell)} '
                               'give the same configuration; drop one')
+        seen[key] = cell
         tasks.append(dataclasses.replace(task, key=key))
     return tasks, base
 
@@ -271,6 +337,159 @@ def load_cell(out: Path, key: str) -> dict | None:
     return rec
 
 
+def check_scheduler_address(address: str) -> tuple[str, str]:
+    """
+    Parse a ``--scheduler`` address the way Dask does, before connecting.
+
+    :param address: e.g. ``tcp://127.0.0.1:8786`` (a bare ``HOST:PORT`` is tcp).
+    :return: (the address with its scheme, ``HOST:PORT``).
+    :raises ConfigError: an address that cannot be parsed, a scheme other than tcp or tls, or
+        no port; one line.
+    """
+    from distributed.comm.addressing import parse_address, parse_host_port
+    text = str(address).strip()
+    try:
+        scheme, loc = parse_address(text if '://' in text else f'tcp://{text}')
+        if scheme not in ('tcp', 'tls'):
+            raise ValueError(f'scheme {scheme!r}: expected tcp:// or tls://')
+        host, port = parse_host_port(loc)
+        if not host or not 0 < int(port) < 65536:
+            raise ValueError('expected HOST:PORT with a port in 1-65535')
+    except (ValueError, TypeError) as err:
+        raise ConfigError(f'--scheduler {shown(address)} is not an address Dask can parse '
+                          f'({" ".join(str(err).split())[:120]}); expected '
+                          'tcp://HOST:PORT') from None
+    return f'{scheme}://{loc}', loc
+
+
+def probe_scheduler(address: str, timeout: float = SCHEDULER_TIMEOUT_S) -> None:
+    """
+    Connect to a Dask scheduler and complete its handshake, each step within ``timeout``.
+
+    Dask's own client waits without a limit for the handshake of a peer that accepts the TCP
+    connection and says nothing, and reads the first 8 bytes of any answer as the length of a
+    message to allocate (an HTTP server's ``HTTP/1.1`` is 3.5e18 bytes); this probe says
+    either in one line instead.
+
+    :param address: the parsed address (:func:`check_scheduler_address`).
+    :param timeout: seconds for the connection, and again for the handshake.
+    :raises ConfigError: naming what the peer did.
+    """
+    import asyncio
+    from distributed.comm import connect
+
+    async def handshake():
+        comm = await connect(address, timeout=timeout)
+        await comm.close()
+
+    try:
+        asyncio.run(asyncio.wait_for(handshake(), 2 * timeout))
+    except (asyncio.TimeoutError, TimeoutError):
+        raise ConfigError(f'--scheduler {address}: the peer accepts TCP but did not complete a '
+                          f'Dask handshake within {timeout:g} s; is a Dask scheduler '
+                          'listening there (not its dashboard, not another service)?') from None
+    except OSError as err:
+        raise ConfigError(f'--scheduler {address}: cannot connect within {timeout:g} s '
+                          f'({" ".join(str(err).split())[:160]}); is `dask scheduler` '
+                          'running there? (docs/SWEEP.md)') from None
+    except Exception as err:  # MemoryError, ValueError, msgpack errors: not Dask's protocol
+        raise ConfigError(f'--scheduler {address}: the peer answered, but not as a Dask '
+                          f'scheduler ({type(err).__name__}: {" ".join(str(err).split())[:100]});'
+                          " is it the dashboard's port or another service?") from None
+
+
+def _importable(name: str = 'auv_attitude'):
+    """Return (True, where) when ``name`` imports in this process, else (False, the error)."""
+    import importlib
+    try:
+        module = importlib.import_module(name)
+    except Exception as err:  # ModuleNotFoundError and anything its import raises
+        return False, f'{type(err).__name__}: {err}'
+    return True, str(getattr(module, '__file__', ''))
+
+
+def check_cluster_imports(client, address: str) -> int:
+    """
+    Refuse a cluster whose scheduler or workers cannot import auv_attitude; return the workers.
+
+    The cells' function is pickled by reference (``auv_attitude.core.analysis.sweep``), so the
+    scheduler and every worker must import the package; the check itself is sent by value.
+
+    :param client: a connected ``distributed.Client``.
+    :param address: the scheduler's address, for the message.
+    :return: the number of workers.
+    :raises ConfigError: no worker, or a process that cannot import the package; one line
+        with what to start instead.
+    """
+    import types
+    probe = types.FunctionType(_importable.__code__, {'__builtins__': __builtins__},
+                               '_importable', _importable.__defaults__)
+    probe.__module__ = '__main__'  # cloudpickle sends __main__'s functions by value
+    hint = ("start `dask scheduler` and `dask worker` from a checkout's .venv (make venv "
+            'installs the package into it) or with PYTHONPATH set to the checkout; '
+            'docs/SWEEP.md')
+    try:
+        scheduler = client.run_on_scheduler(probe)
+        workers = client.run(probe)
+    except Exception as err:
+        raise ConfigError(f'--scheduler {address}: the cluster cannot run the import check '
+                          f'({type(err).__name__}: {" ".join(str(err).split())[:120]}); '
+                          f'{hint}') from None
+    bad = [f'the scheduler ({scheduler[1]})'] if not scheduler[0] else []
+    failing = [w for w, (ok, _) in workers.items() if not ok]
+    if failing:
+        bad.append(f'{len(failing)} of {len(workers)} worker(s) ({workers[failing[0]][1]})')
+    if bad:
+        raise ConfigError(f'--scheduler {address}: the cluster cannot import auv_attitude: '
+                          f'{"; ".join(bad)}; {hint}')
+    if not workers:
+        raise ConfigError(f'--scheduler {address}: the scheduler has no worker; start '
+                          '`dask worker` processes (docs/SWEEP.md)')
+    return len(workers)
+
+
+def connect_cluster(scheduler: str, *, check: bool = True):
+    """
+    Return a ``distributed.Client`` of the scheduler at ``scheduler``, checked.
+
+    :param scheduler: the ``--scheduler`` address.
+    :param check: also check that the scheduler and its workers import the package.
+    :return: (client, the parsed address); the caller closes the client.
+    :raises ConfigError: a bad address, a peer that is not a Dask scheduler, a client that does
+        not register within :data:`SCHEDULER_TIMEOUT_S`, or a cluster that cannot import the
+        package; one line each.
+    """
+    from dask.distributed import Client
+    address, _ = check_scheduler_address(scheduler)
+    probe_scheduler(address)
+    try:
+        client = Client(address, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, ValueError, TimeoutError) as err:
+        raise ConfigError(f'--scheduler {shown(scheduler)}: the client did not register '
+                          f'within {SCHEDULER_TIMEOUT_S:g} s '
+                          f'({" ".join(str(err).split())[:200]})') from None
+    if check:
+        try:
+            check_cluster_imports(client, address)
+        except BaseException:
+            client.close()
+            raise
+    return client, address
+
+
+def check_cluster(scheduler: str) -> int:
+    """
+    Check a ``--scheduler`` cluster before any work (see :func:`connect_cluster`).
+
+    :param scheduler: the address.
+    :return: its number of workers.
+    :raises ConfigError: as :func:`connect_cluster`.
+    """
+    client, address = connect_cluster(scheduler, check=False)
+    with client:
+        return check_cluster_imports(client, address)
+
+
 def _run_serial(tasks, done: Callable[[dict], None]) -> dict:
     for task in tasks:
         done(sweep.run_cell(task))
@@ -278,25 +497,21 @@ def _run_serial(tasks, done: Callable[[dict], None]) -> dict:
 
 
 def _run_dask(tasks, done: Callable[[dict], None], *, workers: int, scheduler: str | None,
-              say: Say) -> dict:
+              say: Say, ready: Callable[[], None] = lambda: None) -> dict:
     import contextlib
     from dask.distributed import as_completed, Client, LocalCluster
     import logging
     with contextlib.ExitStack() as stack:
         if scheduler:
-            try:
-                client = stack.enter_context(Client(scheduler, timeout=SCHEDULER_TIMEOUT_S))
-            except (OSError, ValueError, TimeoutError) as err:
-                raise ConfigError(f'--scheduler {shown(scheduler)}: cannot connect within '
-                                  f'{SCHEDULER_TIMEOUT_S:g} s ({" ".join(str(err).split())[:200]})'
-                                  ) from None
-            where = scheduler
+            client, where = connect_cluster(scheduler)
+            stack.enter_context(client)
         else:
             cluster = stack.enter_context(LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True,
                 dashboard_address=':0', silence_logs=logging.ERROR))  # no fixed port
             client = stack.enter_context(Client(cluster))
             where = f'LocalCluster {workers} worker process(es), 1 thread each'
+        ready()  # the cluster works: now the output folder is marked as a sweep's
         # Each worker loads the compiled kernel from the on-disk cache the parent warmed.
         warm = client.run(compiled.warm)
         n = len(warm)
@@ -349,15 +564,21 @@ def run_sweep(tasks: Sequence[sweep.CellTask], out: Path, *, workers: int,
 
     info = {'workers': 0, 'scheduler': 'none (all cached)'}
     if todo:
-        if not (out / 'sweep.json').exists():  # marks the folder as a sweep's before any cell
-            write_json(out / 'sweep.json', {'kind': KIND, 'version': __version__,
-                                            'status': 'started', 'history': []}, parents=True)
-        (out / 'cells').mkdir(parents=True, exist_ok=True)
+        def ready() -> None:  # marks the folder as a sweep's before any cell
+            if not (out / 'sweep.json').exists():
+                write_json(out / 'sweep.json', {'kind': KIND, 'version': __version__,
+                                                'status': 'started', 'history': []},
+                           parents=True)
+            (out / 'cells').mkdir(parents=True, exist_ok=True)
         compiled.warm()  # compile once here, into the cache the workers load
         if workers == 0 and not scheduler:
+            ready()
             info = _run_serial(todo, done)
         else:
-            info = _run_dask(todo, done, workers=workers, scheduler=scheduler, say=say)
+            # The folder is marked only once the cluster answers: a scheduler that cannot be
+            # reached, or cannot import the package, leaves nothing behind.
+            info = _run_dask(todo, done, workers=workers, scheduler=scheduler, say=say,
+                             ready=ready)
     return {'records': [records[t.key] for t in tasks], 'computed': count[0], 'cached': cached,
             'wall_s': time.perf_counter() - t0, 'cell_s': count[1], **info}
 

@@ -15,11 +15,12 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from auv_attitude.apps import sweep_runner
 from auv_attitude.apps.outputs import input_paths, OutputError
 from auv_attitude.cli.options import (add_config_estimator, add_config_sim, add_duration,
                                       check_memory, count_word, estimator_params, integer,
                                       launch_config, POSITIVE, progress, sample_count, SECONDS,
-                                      SEED)
+                                      SEED, with_duration)
 from auv_attitude.core.analysis.montecarlo import VARIANTS
 from auv_attitude.core.estimation.estimators import METHODS
 from auv_attitude.core.params import load_parameter_file
@@ -27,10 +28,9 @@ from auv_attitude.core.params import load_parameter_file
 
 def cmd_sweep(args) -> int:
     """Run a sweep of sensor-error scalings and estimator parameters; tables, crossings, plots."""
-    from auv_attitude.apps import sweep_runner
     from auv_attitude.core.analysis import montecarlo, sweep
     import shlex
-    sim_path, _ = launch_config(args.config_sim)
+    sim_path, sim_config = launch_config(args.config_sim)
     flat = load_parameter_file(sim_path, 'launch_sim')
     est_path, params = estimator_params(args.config_estimator)
     given = sweep_runner.load_sweep_file(args.sweep) if args.sweep is not None else {}
@@ -57,15 +57,23 @@ def cmd_sweep(args) -> int:
     workers = len(os.sched_getaffinity(0)) if args.workers is None else args.workers
     inputs = input_paths(sim_path, est_path, args.sweep)
     reused = sweep_runner.check_out(args.out, inputs)
+    samples = sample_count(with_duration(sim_config, spec.duration), spec.rate_hz)
+    at_once = max(workers, 1) if args.scheduler is None else 1
+    estimate = sweep_runner.check_size(spec, samples, workers=at_once,
+                                       max_hours=args.max_hours)  # before any cell is built
+    if args.scheduler is not None:  # before any work: an address, a Dask scheduler, imports
+        sweep_runner.check_cluster(args.scheduler)
     tasks, base = sweep_runner.make_tasks(spec, flat, params)
-    samples = sample_count(tasks[0].config, spec.rate_hz)
     per_cell = montecarlo.memory_estimate(spec.runs, samples, methods=spec.methods)
     check_memory(per_cell * (max(workers, 1) if args.scheduler is None else 1),
                  f'sweep --runs {spec.runs} ({samples} samples per run, '
                  f'{len(spec.methods)} methods, {max(workers, 1)} cell(s) at once)')
     say = progress('sweep')
     say(f'{args.out}{" (an earlier sweep: its cells are reused)" if reused else ""}: '
-        f'{len(tasks)} cells, design {spec.design}, axes {", ".join(tasks[0].cell)}')
+        f'{len(tasks)} cells, design {spec.design}, axes {", ".join(tasks[0].cell)}; '
+        f'at least {sweep_runner.duration_text(estimate)} of compute '
+        + ("on the cluster's workers" if args.scheduler else f'on {at_once} worker(s)')
+        + ' (the idle rate; a loaded machine takes longer)')
     result = sweep_runner.run_sweep(tasks, args.out, workers=workers, scheduler=args.scheduler,
                                     say=say)
     words = ['sweep', '--out', str(args.out)]
@@ -139,6 +147,10 @@ def add_parser(sub) -> None:
     sw.add_argument('--scheduler', metavar='ADDRESS',
                     help='address of a running Dask scheduler (e.g. tcp://host:8786) to use '
                          'instead of a local cluster (default: none, a local cluster)')
+    sw.add_argument('--max-hours', type=SECONDS, default=sweep_runner.DEFAULT_MAX_HOURS,
+                    help='refuse a sweep whose estimated compute time (at the idle rate, a '
+                         'lower bound: a loaded machine takes up to ten times longer) is '
+                         f'longer, h (default {sweep_runner.DEFAULT_MAX_HOURS:g})')
     sw.add_argument('--no-plots', action='store_true',
                     help='write no PNGs into OUT/plots (default: PNGs written)')
     add_config_sim(sw, named=False)

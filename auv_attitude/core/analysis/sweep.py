@@ -101,6 +101,10 @@ def axis_kind(name: str) -> str:
                       f'{EST_PREFIX}<estimator parameter> or {SIM_PREFIX}<section>.<name>')
 
 
+#: Most values one axis takes (a ``lin:``/``log:`` COUNT or a list); checked before expanding.
+MAX_AXIS_VALUES = 1000
+
+
 def _spaced(text: str, name: str) -> list[float]:
     """Expand ``lin:a:b:n`` or ``log:a:b:n`` into n values from a to b."""
     parts = text.split(':')
@@ -114,6 +118,9 @@ def _spaced(text: str, name: str) -> list[float]:
     if n < 2 or not (math.isfinite(lo) and math.isfinite(hi)) or lo == hi:
         raise ConfigError(f'axis {name}: {shown(text)}: expected COUNT >= 2 and two different '
                           'finite ends')
+    if n > MAX_AXIS_VALUES:
+        raise ConfigError(f'axis {name}: {shown(text)}: COUNT {n} is more than the '
+                          f'{MAX_AXIS_VALUES} values an axis takes')
     if parts[0] == 'log':
         if lo <= 0.0 or hi <= 0.0:
             raise ConfigError(f'axis {name}: {shown(text)}: log spacing needs positive ends')
@@ -128,6 +135,9 @@ def _check_values(name: str, values: list) -> tuple:
     kind = axis_kind(name)
     if not values:
         raise ConfigError(f'axis {name}: no values')
+    if len(values) > MAX_AXIS_VALUES:
+        raise ConfigError(f'axis {name}: {len(values)} values, more than the '
+                          f'{MAX_AXIS_VALUES} an axis takes')
     out = []
     for v in values:
         if kind == 'scale':
@@ -160,6 +170,9 @@ def axis_values(name: str, spec: Any) -> tuple:
         text = spec.strip()
         if text.split(':')[0] in ('lin', 'log'):
             values = _spaced(text, name)
+        elif text.count(',') >= MAX_AXIS_VALUES:  # before reading each value
+            raise ConfigError(f'axis {name}: {text.count(",") + 1} values, more than the '
+                              f'{MAX_AXIS_VALUES} an axis takes')
         else:
             try:
                 values = [yaml.safe_load(v) for v in text.split(',') if v.strip()]
