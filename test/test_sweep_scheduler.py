@@ -2,14 +2,13 @@
 # SPDX-License-Identifier: Apache-2.0
 
 """
-``sweep --scheduler`` against real peers, and sweeps too large to start (issue 22 item 6,
-issue 23 items 2 and 5).
+``sweep --scheduler`` against real peers, and sweeps too large to start.
 
-Real ``dask scheduler`` and ``dask worker`` processes, started from this interpreter's venv as
-docs/SWEEP.md says; a cluster that cannot import the package (an import hook refuses it, as in
-a venv without the package), a peer that accepts TCP and says nothing, one that answers HTTP,
-an address that does not parse.  Each is one line and exit code 2, in bounded time, and leaves
-nothing in ``--out``.
+Issue 22 item 6, issue 23 items 2 and 5. Real ``dask scheduler`` and ``dask worker`` processes,
+started from this interpreter's venv as docs/SWEEP.md says; a cluster that cannot import the
+package (an import hook refuses it, as in a venv without the package), a peer that accepts TCP
+and says nothing, one that answers HTTP, an address that does not parse. Each is one line and
+exit code 2, in bounded time, and leaves nothing in ``--out``.
 """
 
 import contextlib

@@ -11,6 +11,7 @@ without ``metadata.yaml``) is read by :mod:`auv_attitude.bags.recovery`.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 import struct
 from typing import Iterable, Iterator
@@ -30,6 +31,13 @@ RawMessage = tuple[str, str, int, bytes]
 def _locate(path) -> Path:
     """Return the bag directory for a bag directory or its storage file."""
     p = Path(path)
+    try:
+        p.stat()
+    except OSError as err:
+        if p.is_symlink():  # a loop (ELOOP) or a link to nothing
+            raise BagError(f'bag {p} is a symbolic link that does not resolve '
+                           f'({err.strerror or type(err).__name__}: it points to '
+                           f'{clip(repr(os.readlink(p)), 100)})') from None
     if not p.exists():
         partial = p.with_name(p.name + PARTIAL_SUFFIX)
         if partial.is_dir():

@@ -20,7 +20,8 @@ from __future__ import annotations
 from pathlib import Path
 import shutil
 
-from auv_attitude.bags.common import BagInfo, KEY_COMPLETE, KEY_REASON, KEY_RECOVERY
+from auv_attitude.bags.common import (BagError, BagInfo, clip, KEY_COMPLETE, KEY_REASON,
+                                      KEY_RECOVERY)
 from auv_attitude.bags.reader import bag_info, read_raw
 from auv_attitude.bags.writer import BagWriter
 
@@ -52,9 +53,15 @@ def recover_bag(source, out, *, storage: str | None = None) -> BagInfo:
             writer.set_info('auv_attitude.recovered_from', str(Path(info.path).absolute()))
             writer.close(complete=False, reason=f'recovered from {info.path}: '
                          + (note or reason))
-    except BaseException:
+    except BaseException as err:
         for made in (writer.path, writer.partial):  # neither existed: BagWriter refuses that
             if made.is_dir():
                 shutil.rmtree(made, ignore_errors=True)
+        if isinstance(err, BagError):
+            # The writer's own message says where it closed the bag; that copy is gone now.
+            why = writer.failure or clip(str(err), 160)
+            raise BagError(f'recover {info.path} -> {writer.path} failed ({why}); the partial '
+                           f'copy was removed, so nothing is left at {writer.path}; the '
+                           'recording is unchanged') from err
         raise
     return bag_info(writer.path, allow_incomplete=True)
