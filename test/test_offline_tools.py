@@ -117,3 +117,53 @@ def test_the_sweep_table_says_above_where_the_readme_does():
     assert 'below grid' not in text
     readme = (ROOT / 'README.md').read_text()
     assert '*above*: already above 1 deg at the smallest scale' in readme
+
+
+def test_replay_force_replaces_only_what_it_wrote(tmp_path):
+    """
+    Check --force: a user's file inside the earlier output's report/ is never deleted.
+
+    The earlier output lists its files (.auv-attitude-replay.json); --force refuses a folder
+    holding any other file, before any work, and otherwise removes only the listed ones.
+    """
+    out = tmp_path / 'o'
+    first = cli('replay', EXAMPLE, '--method', 'weighted', '--out', out, '--no-plots')
+    assert first.returncode == 0, first.stderr
+    assert (out / '.auv-attitude-replay.json').is_file()
+    notes = out / 'report' / 'notes.txt'
+    notes.write_text('mine')
+    again = cli('replay', EXAMPLE, '--method', 'gyro', '--out', out, '--no-plots', '--force')
+    assert again.returncode == 2
+    (line,) = again.stderr.strip().splitlines()
+    assert 'holds report/notes.txt, which this command did not write' in line, line
+    assert notes.read_text() == 'mine' and (out / 'report' / 'report.json').is_file()
+    notes.unlink()
+    (out / '.auv-attitude-replay.json').unlink()  # an output without the record: refused
+    again = cli('replay', EXAMPLE, '--method', 'gyro', '--out', out, '--no-plots', '--force')
+    assert again.returncode == 2 and 'saying what replay wrote there' in again.stderr
+    assert (out / 'report' / 'report.json').is_file()
+
+
+def test_replay_force_onto_a_folder_it_cannot_change_is_one_line(tmp_path, monkeypatch, capsys):
+    """Check a removal the file system refuses (was a PermissionError traceback)."""
+    from auv_attitude.apps import replay
+    from auv_attitude.cli import command
+    out = tmp_path / 'o'
+    assert cli('replay', EXAMPLE, '--method', 'gyro', '--out', out, '--no-plots').returncode == 0
+    before = sorted(p.name for p in (out / 'report').iterdir())
+
+    def refuse(path, *args, **kwargs):
+        raise PermissionError(13, 'Permission denied', str(path))
+    monkeypatch.setattr(replay.Path, 'unlink', refuse)
+    rc = command.main(['replay', str(EXAMPLE), '--method', 'gyro', '--out', str(out),
+                       '--no-plots', '--force'])
+    err = capsys.readouterr().err.strip().splitlines()  # after the work: progress lines first
+    assert rc == 2 and all(line.startswith('[replay ') for line in err[:-1]), err
+    assert 'cannot remove the earlier output (Permission denied' in err[-1]
+    assert 'Traceback' not in '\n'.join(err)
+    assert sorted(p.name for p in (out / 'report').iterdir()) == before
+    monkeypatch.setattr(replay.os, 'access', lambda *a: False)
+    rc = command.main(['replay', str(EXAMPLE), '--method', 'gyro', '--out', str(out),
+                       '--no-plots', '--force'])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and 'cannot be changed (no write permission)' in err[0]

@@ -20,16 +20,20 @@ removed: nothing is left that looks complete.
 
 from __future__ import annotations
 
+import contextlib
+import json
+import os
 from pathlib import Path
 import shutil
 from typing import Callable
 
 from auv_attitude import bags
-from auv_attitude.apps.outputs import check_not_an_input, input_paths
+from auv_attitude.apps.outputs import check_not_an_input, input_paths, OutputError
 from auv_attitude.apps.progress import Ticker
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.estimation.stream import StreamEstimator
+from auv_attitude.core.files import write_json
 from auv_attitude.ros import graph
 from auv_attitude.ros.boundary import EstimatorBoundary
 from auv_attitude.ros.estimates import TF
@@ -43,6 +47,75 @@ from sensor_msgs.msg import Imu
 #: Offered QoS written for the estimates and /tf: the node's outputs are reliable, volatile
 #: (:func:`auv_attitude.ros.qos.output_qos`).
 OUTPUT_QOS = 'reliable/volatile'
+
+
+#: The record of what an offline replay wrote into its output folder (every file, relative):
+#: ``--force`` removes only these, and refuses a folder holding anything else.
+MANIFEST = '.auv-attitude-replay.json'
+_KIND = 'auv-attitude replay'
+
+
+def _files(folder: Path) -> list[str]:
+    """Return every file (and symbolic link) under ``folder``, relative, sorted."""
+    out = []
+    for root, dirs, names in os.walk(folder):
+        for name in names + [d for d in dirs if os.path.islink(os.path.join(root, d))]:
+            out.append(os.path.relpath(os.path.join(root, name), folder))
+    return sorted(out)
+
+
+def earlier_output(out_dir: Path) -> list[str]:
+    """
+    Return the files an earlier replay wrote into ``out_dir``, refusing anything else.
+
+    :param out_dir: an existing ``--out`` folder.
+    :return: the files its manifest lists (relative paths).
+    :raises OutputError: the folder has no manifest (not a replay's output, or one of an
+        older version), it holds a file the manifest does not list (a user's, e.g. notes put
+        into ``report/``), or a folder of it cannot be changed; one line, nothing removed.
+    """
+    try:
+        record = json.loads((out_dir / MANIFEST).read_text(encoding='utf-8'))
+        listed = set(record['files']) if record.get('kind') == _KIND else None
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        listed = None
+    if listed is None:
+        raise OutputError(f'--out {out_dir} has no {MANIFEST} saying what replay wrote there '
+                          '(not a replay output, or one of an older version); --force replaces '
+                          'only what this command wrote: remove it yourself or choose another '
+                          '--out')
+    present = [f for f in _files(out_dir) if f != MANIFEST]
+    other = [f for f in present if f not in listed]
+    if other:
+        shown = ', '.join(other[:3]) + (f' and {len(other) - 3} more' if len(other) > 3 else '')
+        raise OutputError(f'--out {out_dir} holds {shown}, which this command did not write; '
+                          '--force replaces only what an earlier replay wrote (move them away '
+                          'or choose another --out)')
+    for folder in sorted({os.path.dirname(os.path.join(out_dir, f)) for f in present}
+                         | {str(out_dir)}):
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise OutputError(f'--out {out_dir}: {folder} cannot be changed (no write '
+                              'permission), so --force cannot replace the earlier output')
+    return sorted(set(present) | {MANIFEST})
+
+
+def _remove_earlier(out_dir: Path, files: list[str]) -> None:
+    """Remove the files of an earlier replay, then its folders that are left empty."""
+    try:
+        for rel in files:
+            path = out_dir / rel
+            if path.is_symlink() or path.exists():
+                path.unlink()
+        folders = sorted({p for rel in files for p in Path(rel).parents if str(p) != '.'},
+                         key=lambda p: -len(p.parts))
+        for rel in folders:
+            with contextlib.suppress(FileNotFoundError):
+                os.rmdir(out_dir / rel)
+        os.rmdir(out_dir)
+    except OSError as err:
+        raise OutputError(f'--out {out_dir}: cannot remove the earlier output '
+                          f'({err.strerror or type(err).__name__}: {err.filename}); what is '
+                          'left of it stays there') from None
 
 
 def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardParams,
@@ -114,8 +187,10 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     :param plots: write the report's PNGs.
     :param allow_incomplete: accept an input bag marked incomplete.
     :param meta: extra fields for the report.
-    :param replace: remove an existing ``out_dir``, but only once the input bag has been read
-        and run (a bad bag leaves the old output as it was).
+    :param replace: replace an earlier replay's ``out_dir``, but only once the input bag has
+        been read and run (a bad bag leaves the old output as it was); only the files its
+        :data:`MANIFEST` lists are removed, and a folder holding any other file is refused
+        before the work (:func:`earlier_output`).
     :param sensor: the IMU's full-scale ranges (``imu.*``; default: the node's defaults).
     :param say: receives one progress line per phase, and every few seconds within a long one
         (``auv-attitude replay`` prints them on stderr; None: silent).
@@ -137,12 +212,14 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     total = rec.info.message_count
     tell(f'{bag}: {total} messages on {len(rec.info.topics)} topics, {len(rec.imu)} on '
          f'{imu_topic}; running {params.method}')
+    earlier = (earlier_output(out_dir) if replace and out_dir.is_dir()
+               and not out_dir.is_symlink() else None)  # refused before the work
     outputs, stream, estimated = run_stream(rec, params, guard, frames, sensor, say=say)
     tell(f'{len(outputs)} estimates; writing {out_dir / "bag"} ({storage})')
     if replace and (out_dir.is_symlink() or out_dir.is_file()):
         out_dir.unlink()  # a link is removed, never what it points to
-    elif replace and out_dir.is_dir():
-        shutil.rmtree(out_dir)
+    elif earlier is not None:
+        _remove_earlier(out_dir, earlier_output(out_dir))  # again: nothing added meanwhile
     if out_dir.exists():
         raise FileExistsError(f'{out_dir} exists')
     out_dir.mkdir(parents=True)
@@ -196,6 +273,7 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                       'method': params.method, 'imu_topic': imu_topic,
                       'truth_topic': rec.truth_topic, 'input_counts': stream.input_report(),
                       **(meta or {})})
+        write_json(out_dir / MANIFEST, {'kind': _KIND, 'files': _files(out_dir)})
     except BaseException:
         shutil.rmtree(out_dir, ignore_errors=True)
         raise

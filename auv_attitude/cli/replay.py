@@ -27,7 +27,7 @@ from auv_attitude.core.params import load_parameter_file
 from auv_attitude.ros import graph
 
 #: What an offline replay writes into --out (``--force`` replaces only a folder of these).
-REPLAY_ENTRIES = ('bag', 'bag.partial', 'report')
+REPLAY_ENTRIES = ('bag', 'bag.partial', 'report', '.auv-attitude-replay.json')
 
 
 def cmd_replay(args) -> int:
@@ -63,6 +63,9 @@ def _replay_offline(args) -> int:
     else:
         out = check_output('--out', args.out, kind='folder', inputs=inputs, force=args.force,
                            replaceable=REPLAY_ENTRIES)
+        if args.force and out.is_dir() and not out.is_symlink():
+            from auv_attitude.apps.replay import earlier_output
+            earlier_output(out)  # only what an earlier replay wrote, before any work
     result = replay_offline(args.bag, out, params=params, guard=guard, frames=frames,
                             namespace=args.namespace or '', imu_topic=args.imu_topic,
                             truth_topic=args.truth_topic, storage=args.storage,
