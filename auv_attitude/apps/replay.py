@@ -207,8 +207,13 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     check_not_an_input('out_dir', out_dir, input_paths(bag))  # replace must never reach it
     tell = say or (lambda text: None)
     tell(f'reading and checking {bag}')
-    rec = load_recording(bag, imu_topic=imu_topic, truth_topic=truth_topic,
-                         allow_incomplete=allow_incomplete)
+    tickers = {}
+
+    def reading(what: str, done: int, total: int) -> None:
+        tickers.setdefault(what, Ticker(say, f'{what} {bag}', total))(done)
+    with bags.reading_progress(reading if say is not None else None):
+        rec = load_recording(bag, imu_topic=imu_topic, truth_topic=truth_topic,
+                             allow_incomplete=allow_incomplete)
     total = rec.info.message_count
     tell(f'{bag}: {total} messages on {len(rec.info.topics)} topics, {len(rec.imu)} on '
          f'{imu_topic}; running {params.method}')

@@ -73,12 +73,12 @@ from auv_attitude.bags.common import (BagError, BagInfo, clip, deserialize, INCO
                                       KEY_RECOVERY, message_class, METADATA_VERSION, parse_qos,
                                       PARTIAL_SUFFIX, qos_words, serialize, STORAGES, tf_message,
                                       TopicInfo, type_hash)
-from auv_attitude.bags.reader import bag_info, read_raw
+from auv_attitude.bags.reader import bag_info, read_raw, reading_progress
 from auv_attitude.bags.repair import recover_bag
 from auv_attitude.bags.writer import BagWriter
 
 __all__ = ['BagError', 'BagInfo', 'BagWriter', 'INCOMPLETE_FILE', 'IncompleteBagError',
            'KEY_COMPLETE', 'KEY_REASON', 'KEY_RECOVERY', 'METADATA_VERSION', 'PARTIAL_SUFFIX',
            'STORAGES', 'TopicInfo', 'bag_info', 'clip', 'deserialize', 'message_class',
-           'parse_qos', 'qos_words', 'read_raw', 'recover_bag', 'serialize', 'tf_message',
-           'type_hash']
+           'parse_qos', 'qos_words', 'read_raw', 'reading_progress', 'recover_bag', 'serialize',
+           'tf_message', 'type_hash']

@@ -11,6 +11,8 @@ without ``metadata.yaml``) is read by :mod:`auv_attitude.bags.recovery`.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 from pathlib import Path
 import struct
@@ -26,6 +28,26 @@ import yaml
 
 #: (topic, msgtype, bag time ns, CDR bytes), what :func:`read_raw` yields.
 RawMessage = tuple[str, str, int, bytes]
+#: Called with (what, messages so far, messages in the bag) every few thousand messages while
+#: a bag is checked or read; set with :func:`reading_progress` (None: silent).
+_PROGRESS: contextvars.ContextVar = contextvars.ContextVar('bag_reading_progress', default=None)
+_PROGRESS_EVERY = 4096
+
+
+@contextlib.contextmanager
+def reading_progress(callback):
+    """
+    Report the progress of every bag check and read in this context.
+
+    :param callback: called as ``callback(what, done, total)`` every few thousand messages;
+        ``what`` is ``'checking'`` or ``'reading'``.
+    :return: a context manager.
+    """
+    token = _PROGRESS.set(callback)
+    try:
+        yield
+    finally:
+        _PROGRESS.reset(token)
 
 
 def _locate(path) -> Path:
@@ -172,8 +194,12 @@ def _open_complete(directory: Path, allow_incomplete: bool) -> BagInfo:
                         raise BagError(f'bag {directory}: metadata.yaml says {conn.topic} is '
                                        f'{topics[conn.topic][0]} but {f.name} stores '
                                        f'{conn.msgtype}')
+        tell = _PROGRESS.get()
+        total = sum(c for _, c in topics.values())
         with Reader(directory) as reader:
-            for conn, t, _ in reader.messages():
+            for k, (conn, t, _) in enumerate(reader.messages()):
+                if tell is not None and not k % _PROGRESS_EVERY:
+                    tell('checking', k, total)
                 counts[conn.topic] = counts.get(conn.topic, 0) + 1
                 start = t if start is None else min(start, t)
                 end = t if end is None else max(end, t)
@@ -269,7 +295,11 @@ def _iter_complete(info: BagInfo, wanted: set[str] | None) -> Iterator[RawMessag
             conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
             if not conns:
                 return
-            for conn, t, data in reader.messages(connections=conns):
+            tell = _PROGRESS.get()
+            total = sum(info.topics[c.topic].count for c in conns if c.topic in info.topics)
+            for k, (conn, t, data) in enumerate(reader.messages(connections=conns)):
+                if tell is not None and not k % _PROGRESS_EVERY:
+                    tell('reading', k, total)
                 yield conn.topic, conn.msgtype, t, bytes(data)
     except BagError:
         raise
