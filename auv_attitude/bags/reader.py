@@ -11,25 +11,55 @@ without ``metadata.yaml``) is read by :mod:`auv_attitude.bags.recovery`.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import os
 from pathlib import Path
 import struct
 from typing import Iterable, Iterator
 
 from auv_attitude.bags.common import (BagError, BagInfo, check_type, clip, EXTENSIONS,
                                       first_line, INCOMPLETE_FILE, IncompleteBagError,
-                                      KEY_COMPLETE, KEY_REASON, PARTIAL_SUFFIX, STORAGES,
-                                      TopicInfo, TYPESTORE)
-from auv_attitude.bags.recovery import recover
+                                      KEY_COMPLETE, KEY_REASON, PARTIAL_SUFFIX, qos_words,
+                                      STORAGES, TopicInfo, TYPESTORE)
+from auv_attitude.bags.recovery import check_chunks, recover
 from rosbags.rosbag2 import Reader
 import yaml
 
 #: (topic, msgtype, bag time ns, CDR bytes), what :func:`read_raw` yields.
 RawMessage = tuple[str, str, int, bytes]
+#: Called with (what, messages so far, messages in the bag) every few thousand messages while
+#: a bag is checked or read; set with :func:`reading_progress` (None: silent).
+_PROGRESS: contextvars.ContextVar = contextvars.ContextVar('bag_reading_progress', default=None)
+_PROGRESS_EVERY = 4096
+
+
+@contextlib.contextmanager
+def reading_progress(callback):
+    """
+    Report the progress of every bag check and read in this context.
+
+    :param callback: called as ``callback(what, done, total)`` every few thousand messages;
+        ``what`` is ``'checking'`` or ``'reading'``.
+    :return: a context manager.
+    """
+    token = _PROGRESS.set(callback)
+    try:
+        yield
+    finally:
+        _PROGRESS.reset(token)
 
 
 def _locate(path) -> Path:
     """Return the bag directory for a bag directory or its storage file."""
     p = Path(path)
+    try:
+        p.stat()
+    except OSError as err:
+        if p.is_symlink():  # a loop (ELOOP) or a link to nothing
+            raise BagError(f'bag {p} is a symbolic link that does not resolve '
+                           f'({err.strerror or type(err).__name__}: it points to '
+                           f'{clip(repr(os.readlink(p)), 100)})') from None
     if not p.exists():
         partial = p.with_name(p.name + PARTIAL_SUFFIX)
         if partial.is_dir():
@@ -92,6 +122,8 @@ def _check_metadata(directory: Path, meta: dict) -> tuple[str, list[Path], dict[
             raise BagError(f'bag {directory}: storage file {f.name} is empty (0 bytes)')
         if storage == 'sqlite3':
             _check_sqlite_size(directory, f)
+        else:
+            check_chunks(f)  # declared sizes, before rosbags decompresses a chunk
     if meta.get('compression_mode') not in (None, '', 'none', 'NONE'):
         raise BagError(f'bag {directory}: compression mode '
                        f'{clip(repr(meta.get("compression_mode")), 60)} is not supported '
@@ -150,16 +182,24 @@ def _open_complete(directory: Path, allow_incomplete: bool) -> BagInfo:
     # The storage file on its own: its types must be those of metadata.yaml.
     counts = dict.fromkeys(topics, 0)
     start, end = None, None
+    qos = dict.fromkeys(topics, '')
     try:
         for f in files:
             with Reader(f) as reader:
                 for conn in reader.connections:
+                    if conn.topic in qos and not qos[conn.topic]:
+                        qos[conn.topic] = qos_words(
+                            getattr(conn.ext, 'offered_qos_profiles', None))
                     if conn.topic in topics and topics[conn.topic][0] != conn.msgtype:
                         raise BagError(f'bag {directory}: metadata.yaml says {conn.topic} is '
                                        f'{topics[conn.topic][0]} but {f.name} stores '
                                        f'{conn.msgtype}')
+        tell = _PROGRESS.get()
+        total = sum(c for _, c in topics.values())
         with Reader(directory) as reader:
-            for conn, t, _ in reader.messages():
+            for k, (conn, t, _) in enumerate(reader.messages()):
+                if tell is not None and not k % _PROGRESS_EVERY:
+                    tell('checking', k, total)
                 counts[conn.topic] = counts.get(conn.topic, 0) + 1
                 start = t if start is None else min(start, t)
                 end = t if end is None else max(end, t)
@@ -182,7 +222,8 @@ def _open_complete(directory: Path, allow_incomplete: bool) -> BagInfo:
     info = BagInfo(path=directory, storage=storage,
                    topics={n: TopicInfo(msgtype=m, count=counts[n])
                            for n, (m, _) in topics.items()},
-                   start_ns=start or 0, end_ns=end or 0, custom=custom, complete=complete)
+                   start_ns=start or 0, end_ns=end or 0, custom=custom, complete=complete,
+                   qos=qos)
     return info
 
 
@@ -254,7 +295,11 @@ def _iter_complete(info: BagInfo, wanted: set[str] | None) -> Iterator[RawMessag
             conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
             if not conns:
                 return
-            for conn, t, data in reader.messages(connections=conns):
+            tell = _PROGRESS.get()
+            total = sum(info.topics[c.topic].count for c in conns if c.topic in info.topics)
+            for k, (conn, t, data) in enumerate(reader.messages(connections=conns)):
+                if tell is not None and not k % _PROGRESS_EVERY:
+                    tell('reading', k, total)
                 yield conn.topic, conn.msgtype, t, bytes(data)
     except BagError:
         raise
