@@ -11,6 +11,7 @@ place and importable without importing a node:
 * :mod:`~auv_attitude.ros.convert`: messages <-> the core's arrays (no ROS import);
 * :mod:`~auv_attitude.ros.node_params`: every node's parameter dataclasses (no rclpy);
 * :mod:`~auv_attitude.ros.declare`: those dataclasses declared as ROS parameters;
+* :mod:`~auv_attitude.ros.frame_ids`: frame ids checked where they enter (tf2's rules);
 * :mod:`~auv_attitude.ros.qos`: the QoS profiles, chosen once;
 * :mod:`~auv_attitude.ros.queued`: taking what is queued on a subscription, in batches;
 * :mod:`~auv_attitude.ros.waits`: waiting for a publisher's subscribers to match;

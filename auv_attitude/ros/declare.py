@@ -64,8 +64,8 @@ def descriptor(name: str, meta: dict[str, Any], default: Any, *,
     return desc
 
 
-def declare_dataclass(node, cls: type, *, prefix: str,
-                      tunable: tuple[str, ...] = ()) -> dict[str, Any]:
+def declare_dataclass(node, cls: type, *, prefix: str, tunable: tuple[str, ...] = (),
+                      defaults: dict[str, Any] | None = None) -> dict[str, Any]:
     """
     Declare every field of ``cls`` as a parameter ``<prefix><field>`` and read them back.
 
@@ -75,13 +75,16 @@ def declare_dataclass(node, cls: type, *, prefix: str,
     :param tunable: names of the fields that may change at run time (gains, thresholds); all
         others, and every choice (a field with ``choices``, e.g. a method), are read-only
         (structural).
+    :param defaults: {field name: the node's default} where it differs from the dataclass's
+        (e.g. :data:`auv_attitude.ros.node_params.ESTIMATOR_NODE_DEFAULTS`).
     :return: flat mapping of the declared names to their values.
     """
     values = {}
     for field in dataclasses.fields(cls):
         name = prefix + field.name
         read_only = field.name not in tunable or field.metadata.get('choices') is not None
-        default = list(field.default) if isinstance(field.default, tuple) else field.default
+        default = (defaults or {}).get(field.name, field.default)
+        default = list(default) if isinstance(default, tuple) else default
         value = node.declare_parameter(
             name, default, descriptor(name, dict(field.metadata), field.default,
                                       read_only=read_only)).value

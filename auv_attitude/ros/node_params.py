@@ -14,11 +14,20 @@ from __future__ import annotations
 
 import dataclasses
 
-from auv_attitude.core.params import from_mapping, param
+from auv_attitude.core.params import ConfigError, from_mapping, param, shown
 from auv_attitude.ros import graph
+from auv_attitude.ros.frame_ids import check_distinct, check_frame_id, FRAME_ID_MAX
 
-#: Longest frame id accepted (a frame id is a short name; a megabyte one is a mistake).
-FRAME_ID_MAX = 256
+#: ``attitude_estimator``'s defaults where they differ from the core's
+#: (:class:`~auv_attitude.core.estimation.estimators.EstimatorParams`): a robot is rarely level
+#: at power-on, so the node starts from the first stable accelerometer window, as imu_tools
+#: does; the core (Monte Carlo, sweeps, tuning) keeps the paper's launcher start.
+ESTIMATOR_NODE_DEFAULTS = {'init_mode': 'accel_window'}
+#: The start of a simulated launch: the tube attitude at power-on is known.  Every tool that
+#: feeds the estimator a launch puts it over the parameter file's (``run``, the
+#: ``sim_graph`` launch files, ``montecarlo``, ``sweep``, ``bench``, ``replay`` of a bag that
+#: launch_sim made).
+LAUNCH_START = {'init_mode': 'launcher'}
 #: ``attitude_estimator``'s ``node.input_mode`` values (:mod:`auv_attitude.ros.periodic`).
 INPUT_MODES = ('low_latency', 'low_cpu')
 
@@ -83,10 +92,12 @@ class FrameParams:
     """
     ``attitude_estimator``'s frames and outputs, under imu_tools' names (no prefix).
 
-    ``world_frame``, ``fixed_frame``, ``publish_tf``, ``constant_dt`` and
+    ``world_frame``, ``fixed_frame``, ``publish_tf``, ``reverse_tf``, ``constant_dt`` and
     ``orientation_stddev`` mean what they mean to imu_filter_madgwick and
-    imu_complementary_filter; ``base_frame``, ``mount_rpy_deg`` and ``start_yaw`` are this
-    package's (the README's robot-stack section has the table).
+    imu_complementary_filter (``/tf`` is ``fixed_frame`` -> the IMU messages' ``frame_id``,
+    or its inverse); ``publish_corrected_rate`` is what imu_complementary_filter does with
+    its bias estimate; ``base_frame``, ``mount_rpy_deg`` and ``start_yaw`` are this package's
+    (the README's robot-stack section has the table and the TF tree).
     """
 
     world_frame: str = param('enu', unit='', choices=WORLD_FRAMES,
@@ -95,11 +106,18 @@ class FrameParams:
     fixed_frame: str = param('odom', unit='', max_length=FRAME_ID_MAX,
                              description='Parent frame of /tf and frame_id of attitude/pose')
     base_frame: str = param('', unit='', max_length=FRAME_ID_MAX,
-                            description="Frame of the outputs and child frame of /tf; '' = "
-                                        "the input's frame_id (required with mount_rpy_deg)")
+                            description='Body frame of the outputs (imu/data, attitude/*, '
+                                        "imu/gyro_bias) with mount_rpy_deg; '' = the input's "
+                                        'frame_id, no mount (never the /tf child: that is '
+                                        "the IMU's frame)")
     publish_tf: bool = param(True, unit='',
-                             description='Publish the orientation on /tf, fixed_frame -> '
-                                         'base_frame (offline replay writes it into its bag)')
+                             description="Publish the IMU frame's orientation on /tf, "
+                                         "fixed_frame -> the input's frame_id (offline "
+                                         'replay writes it into its bag)')
+    reverse_tf: bool = param(False, unit='',
+                             description="Publish /tf the other way round: the input's "
+                                         'frame_id -> fixed_frame (for an IMU frame that '
+                                         "already has a parent, imu_tools' reverse_tf)")
     constant_dt: float = param(0.0, unit='s', low=0.0, high=1.0,
                                description='Integrate every sample over this interval '
                                            'instead of the stamps difference; 0 = stamps')
@@ -107,6 +125,11 @@ class FrameParams:
         0.0, unit='rad', low=0.0, high=10.0,
         description='Report this fixed standard deviation on every axis of '
                     "orientation_covariance; 0 = from the estimator's state")
+    publish_corrected_rate: bool = param(
+        True, unit='',
+        description="imu/data's angular_velocity with the estimated gyro bias removed, from "
+                    'the methods that estimate one (improved; as imu_complementary_filter); '
+                    'the others, and false, pass the raw rate on')
     mount_rpy_deg: tuple = param((0.0, 0.0, 0.0), unit='deg', low=-180.0, high=180.0,
                                  description='Roll, pitch, yaw of the IMU frame in the body '
                                              '(base_frame) frame; the inputs are turned into '
@@ -118,6 +141,108 @@ class FrameParams:
                                        'accel_window)')
 
 
+def check_frames(frames: FrameParams) -> None:
+    """
+    Refuse frame ids that cannot name TF frames, and a base frame that is its own parent.
+
+    :param frames: the estimator's frame parameters.
+    :raises ConfigError: naming the parameter (:mod:`auv_attitude.ros.frame_ids`).
+    """
+    check_frame_id('fixed_frame', frames.fixed_frame)
+    check_frame_id('base_frame', frames.base_frame, required=False)
+    if frames.base_frame:
+        check_distinct(('fixed_frame', frames.fixed_frame), ('base_frame', frames.base_frame))
+
+
+_NO_MAG = 'there is no magnetometer input (yaw follows the gyro from start_yaw)'
+
+
+@dataclasses.dataclass(frozen=True)
+class ImuToolsParams:
+    """
+    imu_tools' switches that ask for what ``attitude_estimator`` does, at that value only.
+
+    Declared (read-only) so that an imu_filter_madgwick or imu_complementary_filter parameter
+    file that sets them to what this node does is taken as it is; another value is refused at
+    start with the reason (:data:`IMU_TOOLS_REFUSED`, :func:`check_imu_tools`).  The default
+    is the only value accepted.  ``do_bias_estimation`` follows the method
+    (:func:`check_imu_tools`); the gains (``gain``, ``zeta``, ``gain_acc``, ...) are refused
+    whatever their value (:data:`IMU_TOOLS_ONLY`).
+    """
+
+    use_mag: bool = param(False, unit='',
+                          description="imu_tools' magnetometer fusion; only false: there is no "
+                                      'magnetometer input')
+    stateless: bool = param(False, unit='',
+                            description="imu_filter_madgwick's accelerometer-only output; only "
+                                        'false: every method keeps a state')
+    remove_gravity_vector: bool = param(
+        False, unit='', description="imu_filter_madgwick's gravity removal; only false: "
+                                    'imu/data keeps the specific force')
+    publish_debug_topics: bool = param(
+        False, unit='', description="imu_tools' imu/rpy/* topics; only false: attitude/rpy "
+                                    'and attitude/weights are the outputs here')
+    yaw_offset: float = param(0.0, unit='rad',
+                              description="imu_filter_madgwick's yaw offset; only 0.0: use "
+                                          'start_yaw and init_yaw_deg')
+    declination: float = param(0.0, unit='rad',
+                               description="imu_filter_madgwick's magnetic declination; only "
+                                           '0.0: there is no magnetometer input')
+    mag_bias_x: float = param(0.0, unit='T',
+                              description="imu_filter_madgwick's hard-iron offset; only "
+                                          '0.0: no magnetometer')
+    mag_bias_y: float = param(0.0, unit='T',
+                              description="imu_filter_madgwick's hard-iron offset; only "
+                                          '0.0: no magnetometer')
+    mag_bias_z: float = param(0.0, unit='T',
+                              description="imu_filter_madgwick's hard-iron offset; only "
+                                          '0.0: no magnetometer')
+
+
+#: Why another value of an :class:`ImuToolsParams` switch is refused.
+IMU_TOOLS_REFUSED = {
+    'use_mag': _NO_MAG,
+    'stateless': 'every method keeps a state (method:=accel is the accelerometer-only tilt)',
+    'remove_gravity_vector': 'imu/data keeps the specific force (REP 145)',
+    'publish_debug_topics': 'there are no imu/rpy/* topics: attitude/rpy (rad) and '
+                            'attitude/weights are published to their subscribers',
+    'yaw_offset': 'use start_yaw and init_yaw_deg',
+    'declination': _NO_MAG,
+    'mag_bias_x': _NO_MAG,
+    'mag_bias_y': _NO_MAG,
+    'mag_bias_z': _NO_MAG,
+}
+#: imu_complementary_filter's bias switch: declared with what the method does.
+DO_BIAS_ESTIMATION = 'do_bias_estimation'
+#: Every imu_tools switch the estimator declares.
+IMU_TOOLS_NAMES = frozenset(f.name for f in dataclasses.fields(ImuToolsParams)) | {
+    DO_BIAS_ESTIMATION}
+
+
+def check_imu_tools(values: dict, method: str) -> None:
+    """
+    Refuse an imu_tools switch set to something this node does not do, with the reason.
+
+    :param values: {name: value} of the :class:`ImuToolsParams` names and
+        :data:`DO_BIAS_ESTIMATION`, as declared.
+    :param method: the estimator method.
+    :raises ConfigError: naming the parameter, the value and why.
+    """
+    from auv_attitude.core.estimation.estimators import BIAS_METHODS
+    for f in dataclasses.fields(ImuToolsParams):
+        value = values.get(f.name, f.default)
+        if isinstance(value, bool) != isinstance(f.default, bool) or value != f.default:
+            raise ConfigError(f'parameter {f.name!r}: {shown(value)} is refused, only '
+                              f'{shown(f.default)}: {IMU_TOOLS_REFUSED[f.name]}')
+    bias = values.get(DO_BIAS_ESTIMATION, method in BIAS_METHODS)
+    if bias != (method in BIAS_METHODS):
+        why = (f'method {method} estimates the gyro bias' if not bias else
+               f'method {method} estimates no gyro bias; '
+               + ', '.join(f'method:={m}' for m in BIAS_METHODS) + ' does')
+        raise ConfigError(f'parameter {DO_BIAS_ESTIMATION!r}: {shown(bias)} is refused: '
+                          f'{why}')
+
+
 #: imu_tools parameters with no counterpart here, and what to use instead: refused at start
 #: with this reason (:func:`auv_attitude.ros.declare.refuse_undeclared`), never ignored.
 _GAINS = 'the gains are per method: cf_kp, cf_ki (complementary), weighted_*, improved_*'
@@ -126,20 +251,9 @@ IMU_TOOLS_ONLY = {
     'zeta': f"imu_filter_madgwick's bias gain; {_GAINS}",
     'gain_acc': f"imu_complementary_filter's gain; {_GAINS}",
     'gain_mag': 'there is no magnetometer input',
-    'use_mag': 'there is no magnetometer input',
-    'mag_bias_x': 'there is no magnetometer input',
-    'mag_bias_y': 'there is no magnetometer input',
-    'mag_bias_z': 'there is no magnetometer input',
-    'declination': 'there is no magnetometer input',
-    'yaw_offset': 'use start_yaw and init_yaw_deg',
     'bias_alpha': 'improved estimates the gyro bias (improved_gyro_bias_*)',
-    'do_bias_estimation': 'method:=improved estimates the gyro bias',
     'do_adaptive_gain': 'the weighted and improved methods weigh the accelerometer by the '
-                        'maneuver',
-    'reverse_tf': 'not supported: /tf goes fixed_frame -> base_frame',
-    'stateless': 'not supported: every method keeps a state',
-    'remove_gravity_vector': 'not supported: imu/data keeps the specific force',
-    'publish_debug_topics': 'attitude/rpy and attitude/weights are always published',
+                        'maneuver: choose the method',
 }
 
 
@@ -162,6 +276,14 @@ class PacingParams:
                                 description='Give up waiting for subscribers after this long')
     block_size: int = param(100, unit='samples', low=1, high=100000,
                             description='As-fast-as-possible mode: samples per timer tick')
+
+
+#: ``launch_sim``'s pacing defaults where they differ from :class:`PacingParams`' (which
+#: ``bag_player`` keeps): it waits for its subscribers, so that nodes started before it, as the
+#: README starts them, lose nothing: the estimator and the recorder on the IMU, the evaluator
+#: and the recorder on the truth (``wait_timeout`` later it starts anyway, with a warning).
+LAUNCH_SIM_NODE_DEFAULTS = {'wait_for_subscribers': 2,
+                            'wait_for': (f'{graph.TRUTH_POSE.name}=2',)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -281,27 +403,38 @@ def split_frames(flat: dict) -> tuple[dict, dict]:
     """
     Split the flat parameters of an ``attitude_estimator`` file into estimator and frames.
 
-    The estimator's names and :class:`FrameParams`' share the empty prefix (as imu_tools'
-    names do), so the estimator's loader must not see the frames' names.
+    The estimator's names, :class:`FrameParams`' and imu_tools' switches
+    (:class:`ImuToolsParams`, :data:`DO_BIAS_ESTIMATION`) share the empty prefix (as
+    imu_tools' names do), so the estimator's loader must see none of the others.
 
     :param flat: e.g. the ``ros__parameters`` of config/attitude_estimator.yaml.
     :return: (every other name, the :class:`FrameParams` names).
     """
     names = {f.name for f in dataclasses.fields(FrameParams)}
-    return ({k: v for k, v in flat.items() if k not in names},
+    switches = IMU_TOOLS_NAMES
+    return ({k: v for k, v in flat.items() if k not in names and k not in switches},
             {k: v for k, v in flat.items() if k in names})
 
 
-def estimator_file_params(flat: dict):
+def estimator_file_params(flat: dict, *, launch: bool = False):
     """
     Load the estimator parameters and the frame parameters of an ``attitude_estimator`` file.
 
     :param flat: the file's flat parameters (dotted names, node.* and the rest, are left to
         their own loaders).
+    :param launch: the estimator is fed a simulated launch: :data:`LAUNCH_START` replaces the
+        file's start (callers apply their own overrides after).
     :return: (:class:`auv_attitude.core.estimation.estimators.EstimatorParams`,
-    :class:`FrameParams`).
-    :raises ConfigError: naming the offending parameter.
+        :class:`FrameParams`).
+    :raises ConfigError: naming the offending parameter (an imu_tools switch too,
+        :func:`check_imu_tools`).
     """
     from auv_attitude.core.estimation.estimators import load_estimator_params
     rest, frames = split_frames(flat)
-    return load_estimator_params(rest), from_mapping(FrameParams, frames)
+    if launch:
+        rest.update(LAUNCH_START)
+    frame_params = from_mapping(FrameParams, frames)
+    check_frames(frame_params)
+    params = load_estimator_params(rest)
+    check_imu_tools({k: v for k, v in flat.items() if k in IMU_TOOLS_NAMES}, params.method)
+    return params, frame_params

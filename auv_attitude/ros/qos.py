@@ -18,12 +18,21 @@ The QoS profiles of the graph, chosen once and written down here.
   that joins late still gets it.
 * Lossless subscriptions (:func:`lossless_qos`): reliable, KEEP_ALL (the evaluator, the
   recorder); they cannot match a best-effort publisher.
+
+Each of these is the default of rclpy's ``qos_overrides`` parameters
+(:func:`overridable`): ``qos_overrides.<topic>.<publisher|subscription>.<history|depth|
+reliability>``, ``<topic>`` the fully qualified name (after namespace and remaps), read-only,
+as ``rclpy.qos_overriding_options.QoSOverridingOptions.with_default_policies`` declares them;
+``-p qos_overrides./imu/data_raw.subscription.reliability:=reliable`` changes the estimator's
+input as it would any ROS node's.
 """
 
 from __future__ import annotations
 
 import math
 
+from auv_attitude.core.params import ConfigError, shown
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 #: Smallest depth of the output publishers.
@@ -82,3 +91,52 @@ def lossless_qos(*, reliable: bool = True, transient_local: bool = False) -> QoS
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=(DurabilityPolicy.TRANSIENT_LOCAL if transient_local
                     else DurabilityPolicy.VOLATILE))
+
+
+#: The policies ``qos_overrides`` may change (rclpy's ``with_default_policies``).
+OVERRIDABLE = {'history': HistoryPolicy, 'depth': int, 'reliability': ReliabilityPolicy}
+
+
+def overridable(node, topic: str, entity: str, qos: QoSProfile) -> QoSProfile:
+    """
+    Declare the ``qos_overrides`` parameters of one publisher or subscription, and apply them.
+
+    The names, types and read-only descriptors are rclpy's own (``_declare_qos_parameters``),
+    so passing ``QoSOverridingOptions.with_default_policies()`` to ``create_publisher`` /
+    ``create_subscription`` later would find them declared.  Declaring them here, when the
+    node starts, lets a subscription created later (the estimator subscribes once its outputs
+    are matched) take an override the node already checked.
+
+    :param node: the node.
+    :param topic: the topic name as the node gives it (relative names resolve in the node's
+        namespace and through its remaps).
+    :param entity: ``'publisher'`` or ``'subscription'``.
+    :param qos: the default profile (changed in place).
+    :return: ``qos``, overridden.
+    :raises ConfigError: an override that names no policy value, naming the parameter.
+    """
+    prefix = f'qos_overrides.{node.resolve_topic_name(topic)}.{entity}.'
+    for policy, kind in OVERRIDABLE.items():
+        current = getattr(qos, policy)
+        name = prefix + policy
+        desc = ParameterDescriptor(
+            name=name, read_only=True,
+            description=f'QoS {policy} of the {entity} on {topic} (rclpy qos_overrides; '
+                        + ('messages' if kind is int else ', '.join(
+                            v.name.lower() for v in kind if v.name != 'UNKNOWN')) + ')')
+        default = current if kind is int else current.name.lower()
+        value = (node.get_parameter(name).value if node.has_parameter(name)  # two entities
+                 else node.declare_parameter(name, default, desc).value)  # on one topic
+        if kind is int:
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ConfigError(f'parameter {name!r}: expected a depth >= 0, got '
+                                  f'{shown(value)}')
+            qos.depth = value
+            continue
+        try:
+            setattr(qos, policy, kind[str(value).upper()])
+        except KeyError:
+            raise ConfigError(f'parameter {name!r}: expected one of '
+                              + ', '.join(v.name.lower() for v in kind if v.name != 'UNKNOWN')
+                              + f', got {shown(value)}') from None
+    return qos
