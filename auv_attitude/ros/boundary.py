@@ -16,6 +16,12 @@ same estimate and the same output messages on either path:
 3. :func:`auv_attitude.ros.estimates.estimate_messages` fills the output messages with those
    values.
 
+Frame ids (:mod:`auv_attitude.ros.frame_ids`): an input ``frame_id`` longer than
+``FRAME_ID_MAX`` characters is cut to that length in every output (counted,
+``frame_id_cut``); one that cannot be a ``/tf`` child of ``fixed_frame`` gets no transform
+(counted, ``tf_refused``).  :meth:`EstimatorBoundary.restart` re-initialises the estimator as
+at start (the node's ``~/reset`` service), keeping the counters.
+
 The start-up yaw (``start_yaw``): ``zero`` starts the published yaw at 0 in ``world_frame``,
 as imu_tools does without a magnetometer (ENU: facing east); ``init_yaw_deg`` starts at the
 heading given there (NED yaw, clockwise from north: a launcher knows its tube's);
@@ -33,7 +39,7 @@ from auv_attitude.core import frames as fr
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.estimation.stream import StreamEstimator, StreamResult
-from auv_attitude.ros import convert, estimates
+from auv_attitude.ros import convert, estimates, frame_ids
 from auv_attitude.ros.node_params import FrameParams
 import numpy as np
 
@@ -70,9 +76,30 @@ class EstimatorBoundary:
         """
         self.frames = frames
         self.out = estimates.OutputFrames.of(frames, params.method)
+        self._guard, self._sensor = guard, sensor
         self.stream = StreamEstimator(start_params(params, frames), guard, sensor,
                                       constant_dt=frames.constant_dt,
                                       world_frame=frames.world_frame)
+        #: Input frame ids cut to FRAME_ID_MAX, and samples that got no /tf for their frame.
+        self.frame_counts = {'frame_id_cut': 0, 'tf_refused': 0}
+        #: What was wrong with the last sample's frame id (for the node's warning), or None.
+        self.frame_note: str | None = None
+        self._frame_seen: str | None = None  # the last input frame id checked for /tf
+        self._tf_child: str | None = None  # it, when it can be a /tf child, else None
+        self._tf_problem: str | None = None
+
+    def restart(self) -> None:
+        """
+        Re-initialise the estimator as at start (``init_mode``), keeping its input counters.
+
+        The filter starts over from the next sample: the launcher attitude, or the next stable
+        accelerometer window.  The input checks (counters, learned rate, last stamp) go on.
+        """
+        old = self.stream
+        self.stream = StreamEstimator(old.params, self._guard, self._sensor,
+                                      constant_dt=self.frames.constant_dt,
+                                      world_frame=self.frames.world_frame)
+        self.stream.guard = old.guard
 
     @property
     def params(self) -> estimators.EstimatorParams:
@@ -91,7 +118,8 @@ class EstimatorBoundary:
         (a rigid mount: the lever arm's centripetal and tangential accelerations are not
         modelled; the estimators treat them as disturbances; their covariances are turned by
         :func:`auv_attitude.ros.estimates.estimate_values`); with ``base_frame`` the
-        ``frame_id`` becomes it.
+        ``frame_id`` becomes it.  A ``frame_id`` longer than the outputs take is cut (counted);
+        the input's frame, cut, is the ``/tf`` child of :meth:`messages`.
 
         :param msg: the input sensor_msgs/Imu (modified in place).
         :return: (t_ns, f_flu (3,) m/s^2, omega_flu (3,) rad/s) in the body frame, what the
@@ -100,6 +128,17 @@ class EstimatorBoundary:
             (the caller counts it: ``stream.count_unreadable``).
         """
         t_ns, f, w = convert.imu_arrays(msg)
+        frame_id, cut = frame_ids.bounded(msg.header.frame_id)
+        self.frame_note = None
+        if cut:
+            self.frame_counts['frame_id_cut'] += 1
+            self.frame_note = (f'an input frame_id of {len(msg.header.frame_id)} characters '
+                               f'was cut to {frame_ids.FRAME_ID_MAX}')
+            msg.header.frame_id = frame_id
+        if frame_id != self._frame_seen:
+            self._frame_seen = frame_id
+            self._tf_problem = frame_ids.tf_problem(self.out.fixed_frame, frame_id)
+            self._tf_child = frame_id if self._tf_problem is None else None
         q_mount = self.out.q_mount
         if q_mount is not None:
             f, w = fr.quat_rotate(q_mount, f), fr.quat_rotate(q_mount, w)
@@ -128,7 +167,7 @@ class EstimatorBoundary:
             res = stream.process(10_000_000 * (k + 1), np.array([0.0, 0.0, 9.80665]),
                                  np.zeros(3))
             estimates.estimate_values(res, self.out, stream.orientation_covariance(),
-                                      estimates.ALL_OUTPUTS, covariances, 'imu')
+                                      estimates.ALL_OUTPUTS, covariances, 'imu', (0.0,) * 3)
         return time.perf_counter() - t0
 
     def covariance(self, res: StreamResult, topics=None):
@@ -152,5 +191,9 @@ class EstimatorBoundary:
         :param res: its estimate.
         :param topics: the keys to build, or None for all.
         """
+        if (self._tf_child is None and self.out.publish_tf and res.valid
+                and (topics is None or estimates.TF in topics)):
+            self.frame_counts['tf_refused'] += 1
+            self.frame_note = f'no /tf for this sample: {self._tf_problem}'
         return estimates.estimate_messages(msg, res, self.out, self.covariance(res, topics),
-                                           topics)
+                                           topics, self._tf_child)

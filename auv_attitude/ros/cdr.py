@@ -18,7 +18,9 @@ header), then the doubles:
 * geometry_msgs/PoseStamped: position (3), orientation (4).
 
 :func:`decode_imu` reads only what it is sure the ROS deserialiser reads the same way: a
-little-endian message whose ``frame_id`` ends with its NUL, has no other NUL and is UTF-8.
+little-endian message whose ``frame_id`` ends with its NUL, has no other NUL, is UTF-8 and
+fits the outputs (:data:`auv_attitude.ros.frame_ids.FRAME_ID_MAX` characters; a longer one
+is cut, which the message path does).
 Anything else (a big-endian message, such a ``frame_id``, a malformed message) is left to
 rclpy's deserialiser, so both input modes see the same fields.  The encoders write the bytes
 ``rclpy.serialization.serialize_message`` writes for the same fields, except the padding:
@@ -32,6 +34,7 @@ import struct
 
 from auv_attitude.ros.convert import NS_PER_S
 from auv_attitude.ros.estimates import GYRO_BIAS, IMU, POSE, RPY, WEIGHTS
+from auv_attitude.ros.frame_ids import FRAME_ID_MAX
 
 #: The encapsulation header of little-endian plain CDR.
 ENCAPSULATION = b'\x00\x01\x00\x00'
@@ -87,8 +90,8 @@ def decode_imu(raw: bytes) -> ImuBytes | None:
 
     :param raw: the CDR bytes of one message.
     :return: the fields, or None for a message this reader leaves alone (see the module
-        docstring: not little-endian, a ``frame_id`` without its final NUL, with another NUL
-        or not UTF-8, too short).
+        docstring: not little-endian, a ``frame_id`` without its final NUL, with another NUL,
+        not UTF-8 or too long, too short).
     """
     if len(raw) < 16 or raw[:2] != b'\x00\x01':
         return None
@@ -100,7 +103,8 @@ def decode_imu(raw: bytes) -> ImuBytes | None:
     if 0 in name:
         return None
     try:
-        name.decode()
+        if len(name.decode()) > FRAME_ID_MAX:
+            return None  # the outputs take it cut (EstimatorBoundary.read), counted
     except UnicodeDecodeError:
         return None
     start = _aligned(end)
@@ -110,7 +114,8 @@ def decode_imu(raw: bytes) -> ImuBytes | None:
                     raw[:end] + _ZEROS[:start - end])
 
 
-def imu(msg: ImuBytes, orientation, orientation_covariance, replaced: dict) -> bytes:
+def imu(msg: ImuBytes, orientation, orientation_covariance, replaced: dict,
+        rate=None) -> bytes:
     """
     Return the CDR bytes of the input Imu with its orientation filled.
 
@@ -118,6 +123,8 @@ def imu(msg: ImuBytes, orientation, orientation_covariance, replaced: dict) -> b
     :param orientation: (4,) xyzw.
     :param orientation_covariance: (9,).
     :param replaced: {input covariance name: its 9 new values}.
+    :param rate: (3,) the angular velocity to publish (the bias-corrected one), or None for
+        the input's.
     :return: the bytes of ``imu/data``.
     """
     d = list(msg.doubles)
@@ -126,6 +133,8 @@ def imu(msg: ImuBytes, orientation, orientation_covariance, replaced: dict) -> b
     for name, values in replaced.items():
         at = COVARIANCE_AT[name]
         d[at:at + 9] = values
+    if rate is not None:
+        d[ANGULAR_VELOCITY:ANGULAR_VELOCITY + 3] = rate
     return msg.prefix + _IMU.pack(*d)
 
 

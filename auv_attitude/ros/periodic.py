@@ -170,7 +170,8 @@ class PeriodicInput:
         pubs = node.pubs
         out = node.boundary.out
         # The bytes path keeps the input's frame and vectors: a mount, a base_frame or a /tf
-        # subscriber (a TFMessage has no CDR writer here) take rclpy's messages instead.
+        # subscriber (a TFMessage has no CDR writer here) take rclpy's messages instead, and
+        # so does a frame_id longer than the outputs take (decode_imu leaves it to rclpy).
         as_bytes = out.q_mount is None and not out.base_frame and TF not in topics
         for raw in batch:
             msg = cdr.decode_imu(raw) if as_bytes else None
@@ -181,7 +182,7 @@ class PeriodicInput:
             if res is None:
                 continue
             values = estimate_values(res, out, node.boundary.covariance(res, topics), topics,
-                                     msg.covariances(), '')
+                                     msg.covariances(), None, msg.omega_flu)
             for name, data in cdr.estimate_bytes(msg, values, self._frame_tails).items():
                 pubs[name].publish(data)
 
