@@ -61,6 +61,8 @@ setup(
         'console_scripts': [
             'launch_sim = auv_attitude.nodes.launch_sim:main',
             'attitude_estimator = auv_attitude.nodes.attitude_estimator:main',
+            'attitude_estimator_lifecycle = '
+            'auv_attitude.nodes.attitude_estimator_lifecycle:main',
             'attitude_evaluator = auv_attitude.nodes.attitude_evaluator:main',
             'bag_recorder = auv_attitude.nodes.bag_recorder:main',
             'bag_player = auv_attitude.nodes.bag_player:main',

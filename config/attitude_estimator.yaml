@@ -1,8 +1,14 @@
 # Parameters of the attitude estimator (auv_attitude/core/estimation/estimators.py, EstimatorParams).
 # Flat names: load with auv_attitude.core.estimation.estimators.load_estimator_params(flat).
 # Frames: body FRD, world NED, Euler ZYX (the paper's roll, pitch nose-up, yaw).
-# Defaults here are identical to the dataclass defaults (test_estimators.py checks it).
-attitude_estimator:
+# Defaults here are the node's: the dataclass defaults, but init_mode (accel_window here,
+# launcher in the core; auv_attitude/ros/node_params.py ESTIMATOR_NODE_DEFAULTS), which
+# test_config_files.py and test_estimators.py check.  A simulated launch (auv-attitude run,
+# montecarlo, sweep, the sim_graph launch files, replay of a launch bag) sets init_mode:
+# launcher over this file: the tube attitude is known at power-on.
+# Keyed /**: it applies to the node in any namespace (a key attitude_estimator: would apply
+# only to a node of that name at the root, and be ignored in /weighted or /nav).
+/**:
   ros__parameters:
     method: weighted              # '', accel | gyro | complementary | weighted | improved
     gravity: 9.80665              # m/s^2, norm-test reference; standard gravity
@@ -12,8 +18,9 @@ attitude_estimator:
                                   # and launch_sim's do) | trapezoid (mean of the last two:
                                   # point samples)
     # Initial attitude.  launcher: the tube attitude at IMU power-on (launch_sim scenario
-    # tube_*_deg); accel_window: first stable accelerometer window (yaw from init_yaw_deg).
-    init_mode: launcher           # '', launcher | accel_window
+    # tube_*_deg); accel_window: first stable accelerometer window (yaw from start_yaw), the
+    # node's default: a robot is rarely level at power-on (imu_tools starts so too).
+    init_mode: accel_window       # '', launcher | accel_window
     init_roll_deg: 0.0            # deg, launcher roll; launch_sim scenario.tube_roll_deg
     init_pitch_deg: 0.0           # deg, launcher pitch (nose up +); scenario.tube_pitch_deg
     init_yaw_deg: 0.0             # deg, launcher yaw; scenario.tube_yaw_deg
@@ -70,15 +77,35 @@ attitude_estimator:
     # Frames and outputs under imu_tools' names (auv_attitude/ros/node_params.py, FrameParams;
     # the README's robot-stack section compares them with imu_tools').
     world_frame: enu              # '', world frame of the published orientation: enu | ned | nwu
-    fixed_frame: odom             # '', parent frame of /tf, frame_id of attitude/pose; <= 256 characters
-    base_frame: ''                # '', frame of the outputs, child of /tf; '' = the input's frame_id
-    publish_tf: true              # '', publish fixed_frame -> base_frame on /tf (needs tf2_msgs)
+    fixed_frame: odom             # '', parent frame of /tf, frame_id of attitude/pose; a tf2 frame id
+    base_frame: ''                # '', body frame of the outputs with mount_rpy_deg; '' = the input's
+                                  # frame_id (not the /tf child: that is the IMU's frame)
+    publish_tf: true              # '', /tf fixed_frame -> the input's frame_id (needs tf2_msgs)
+    reverse_tf: false             # '', /tf the other way: the input's frame_id -> fixed_frame
     constant_dt: 0.0              # s, integrate each sample over this instead of the stamps; 0 = stamps
     orientation_stddev: 0.0       # rad, fixed reported stddev per axis; 0 = from the estimator's state
+    publish_corrected_rate: true  # '', imu/data angular_velocity less the estimated gyro bias
+                                  # (improved; the other methods estimate none: the raw rate)
     mount_rpy_deg: [0.0, 0.0, 0.0]  # deg, IMU frame in the body frame (needs base_frame)
     start_yaw: auto               # '', zero (yaw 0 in world_frame, as imu_tools) | init_yaw_deg
                                   # (that heading from north) | auto (launcher: init_yaw_deg,
                                   # accel_window: zero)
+    # imu_tools' switches that ask for what this node does (ros/node_params.py ImuToolsParams):
+    # declared, accepted at these values only; another is refused at start with the reason.
+    # do_bias_estimation is declared too, as the method does (true for improved): not here.
+    # The gains (gain, zeta, gain_acc, gain_mag, bias_alpha, do_adaptive_gain) are refused.
+    use_mag: false                # '', no magnetometer input
+    stateless: false              # '', every method keeps a state
+    remove_gravity_vector: false  # '', imu/data keeps the specific force
+    publish_debug_topics: false   # '', no imu/rpy/*: attitude/rpy and attitude/weights instead
+    yaw_offset: 0.0               # rad, use start_yaw and init_yaw_deg
+    declination: 0.0              # rad, no magnetometer
+    mag_bias_x: 0.0               # T, no magnetometer
+    mag_bias_y: 0.0               # T, no magnetometer
+    mag_bias_z: 0.0               # T, no magnetometer
+    # QoS: rclpy's qos_overrides.<topic>.<publisher|subscription>.<history|depth|reliability>,
+    # e.g. qos_overrides./imu/data_raw.subscription.reliability: reliable (the defaults come
+    # from node.reliability, node.depth below; auv_attitude/ros/qos.py).
     # Node (auv_attitude/nodes/attitude_estimator.py, NodeParams)
     node:
       reliability: best_effort    # QoS of the imu/data_raw subscription: best_effort | reliable

@@ -3,7 +3,9 @@
 # with its default (test/test_attitude_evaluator_node.py checks them against the code).
 # Use: ros2 run auv_attitude attitude_evaluator \
 #        --ros-args --params-file config/attitude_evaluator.yaml
-attitude_evaluator:
+# Keyed /**: it applies to the node in any namespace (a key attitude_evaluator: would apply
+# only to a node of that name at the root, and be ignored in /weighted or /nav).
+/**:
   ros__parameters:
     estimate_topics: [imu/data]   # '', estimate topics, one stream each
     # names: [weighted]           # '', stream names, one per topic; default (unset, as an

@@ -3,7 +3,9 @@
 # Use: ros2 run auv_attitude bag_recorder --ros-args --params-file config/bag_recorder.yaml \
 #        -p output:=runs/my_launch
 # Relative topic names resolve in the node's namespace (and follow remaps).
-bag_recorder:
+# Keyed /**: it applies to the node in any namespace (a key bag_recorder: would apply
+# only to a node of that name at the root, and be ignored in /weighted or /nav).
+/**:
   ros__parameters:
     output: ''                  # '', bag directory to write (required); <output>.partial until closed
     overwrite: false            # '', replace an existing bag at output (else refused)

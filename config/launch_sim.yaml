@@ -1,7 +1,9 @@
 # Parameters of the launch_sim node (ROS 2 parameter file). Every parameter is here with its
 # default (test/test_config_files.py checks them against the code), its unit and its source.
 # Use: ros2 run auv_attitude launch_sim --ros-args --params-file config/launch_sim.yaml
-launch_sim:
+# Keyed /**: it applies to the node in any namespace (a key launch_sim: would apply
+# only to a node of that name at the root, and be ignored in /weighted or /nav).
+/**:
   ros__parameters:
     vehicle:
       # Vehicle: 2.5 m x 0.25 m decoy with the Fossen REMUS 100 structure.
@@ -127,10 +129,13 @@ launch_sim:
     disperse: false             # draw launch dispersions (scenario.*_sigma)
     frame_id: imu_link          # frame_id of the IMU messages (REP 145 default)
     world_frame_id: odom        # ENU world frame of ground_truth/pose (REP 105)
-    wait_for_subscribers: 0     # wait for this many imu/data_raw subscribers before starting
-    # wait_for: ['ground_truth/pose=2']  # more start conditions '<topic>=<n>' (default none;
-    #                                    # an empty list cannot be written in a ROS param file)
-    wait_timeout: 30.0          # s, start anyway after this long
+    # Start once the nodes started before it listen (the README starts launch_sim last), so
+    # nothing is lost: an estimator and a recorder on imu/data_raw, the evaluator and the
+    # recorder on ground_truth/pose (ros/node_params.py LAUNCH_SIM_NODE_DEFAULTS; bag_player's
+    # defaults are 0 and none).  Alone: -p wait_for_subscribers:=0 -p "wait_for:=['ground_truth/pose=0']"
+    wait_for_subscribers: 2     # wait for this many imu/data_raw subscribers before starting
+    wait_for: ['ground_truth/pose=2']  # more start conditions '<topic>=<n>'
+    wait_timeout: 30.0          # s, start anyway after this long (with a warning)
     block_size: 100             # samples per acknowledged block when real_time_factor = 0
     imu:
       # IMU error model (auv_attitude/core/simulation/imu_model.py, docs/IMU_MODEL.md).

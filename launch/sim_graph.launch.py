@@ -7,10 +7,15 @@ The simulated launch graph: launch_sim, one estimator per method, the evaluator.
 ``launch_sim``, one ``attitude_estimator`` per method in the namespace ``/<method>``, and
 ``attitude_evaluator`` scoring them against the truth:
 ``ros2 launch auv_attitude sim_graph.launch.py methods:=weighted,improved seed:=3
-report_dir:=/tmp/report``.  launch_sim waits until every estimator has subscribed, then
-publishes the launch at ``real_time_factor`` (1 = real time); the evaluator writes its report
-after the end marker.  ``auv-attitude run`` starts the same graph with a recorder and waits
-on the graph itself.
+report_dir:=/tmp/report``.  launch_sim waits until every estimator and the evaluator have
+subscribed, then publishes the launch at ``real_time_factor`` (1 = real time); the evaluator
+writes its report after the end marker.  ``auv-attitude run`` starts the same graph with a
+recorder and waits on the graph itself.
+
+The estimators start at the launcher attitude (``init_mode: launcher``: launch_sim's tube, the
+node's default being a robot's ``accel_window``).  Their ``/tf``, one per method, goes
+``imu_link -> <method>/odom`` (``reverse_tf``): every estimator has the same IMU frame, which
+can have one parent only, so each method's world hangs below it.
 """
 
 from pathlib import Path
@@ -31,10 +36,12 @@ def _nodes(context):
                if m.strip()]
     nodes = [Node(package='auv_attitude', executable='attitude_estimator',
                   name='attitude_estimator', namespace=m,
-                  # on launch_sim's /clock, so the stamp-delay check reads sim time; one /tf
-                  # child frame per method, so they do not fight over one
+                  # on launch_sim's /clock, so the stamp-delay check reads sim time; the
+                  # launcher start; /tf imu_link -> <m>/odom, so the methods do not give
+                  # imu_link one parent each
                   parameters=[LaunchConfiguration('estimator_params_file'), {
-                      'method': m, 'use_sim_time': True, 'base_frame': f'{m}/imu_link'}],
+                      'method': m, 'use_sim_time': True, 'init_mode': 'launcher',
+                      'fixed_frame': f'{m}/odom', 'reverse_tf': True}],
                   remappings=[(graph.ESTIMATOR_INPUT.name, graph.ESTIMATOR_INPUT.absolute())],
                   output='screen') for m in methods]
     nodes.append(Node(
@@ -48,7 +55,8 @@ def _nodes(context):
         parameters=[LaunchConfiguration('sim_params_file'), {
             'seed': LaunchConfiguration('seed'),
             'real_time_factor': LaunchConfiguration('real_time_factor'),
-            'wait_for_subscribers': len(methods)}],
+            'wait_for_subscribers': len(methods),
+            'wait_for': [f'{graph.TRUTH_POSE.name}=1']}],  # the evaluator (no recorder)
         output='screen'))
     return nodes
 

@@ -4,6 +4,8 @@
 
   The simulated launch graph for one method, as sim_graph.launch.py (which takes a list):
   ros2 launch auv_attitude sim_graph.launch.xml method:=improved seed:=3
+  The estimator starts at the launcher attitude (init_mode launcher); its /tf goes
+  imu_link -> <method>/odom (reverse_tf), as the Python file's.
 -->
 <launch>
   <arg name="method" default="weighted" description="accel, gyro, complementary, weighted or improved"/>
@@ -15,7 +17,9 @@
     <param from="$(find-pkg-share auv_attitude)/config/attitude_estimator.yaml"/>
     <param name="method" value="$(var method)"/>
     <param name="use_sim_time" value="true"/>
-    <param name="base_frame" value="$(var method)/imu_link"/>
+    <param name="init_mode" value="launcher"/>
+    <param name="fixed_frame" value="$(var method)/odom"/>
+    <param name="reverse_tf" value="true"/>
     <remap from="imu/data_raw" to="/imu/data_raw"/>
   </node>
   <node pkg="auv_attitude" exec="attitude_evaluator" name="attitude_evaluator" output="screen">
@@ -29,5 +33,6 @@
     <param name="seed" value="$(var seed)"/>
     <param name="real_time_factor" value="$(var real_time_factor)"/>
     <param name="wait_for_subscribers" value="1"/>
+    <param name="wait_for" value="['ground_truth/pose=1']"/>
   </node>
 </launch>

@@ -36,6 +36,26 @@ and warned about (throttled).  Every parameter override must name a declared par
 Only the outputs that have a subscriber are built and published (checked once per batch), so
 a vehicle that listens to ``imu/data`` alone does not pay for the other three.
 
+The start fits a robot by default: ``init_mode: accel_window`` (the first stable accelerometer
+window; :data:`auv_attitude.ros.node_params.ESTIMATOR_NODE_DEFAULTS`), as imu_tools starts;
+a simulated launch passes ``init_mode: launcher`` (the tube attitude is known).  ``~/reset``
+(std_srvs/srv/Trigger) re-initialises the filter as at start, counted (``reset_requests``)
+and logged.  ``/tf`` is ``fixed_frame`` -> the input's ``frame_id``, as imu_filter_madgwick
+publishes it, or the inverse with ``reverse_tf``.  imu_tools' switches that ask for what this
+node does (``use_mag: false``, ``stateless: false``, ...,
+:class:`auv_attitude.ros.node_params.ImuToolsParams`, ``do_bias_estimation`` as the method
+does) are declared and accepted, any other value refused with the reason.  Every publisher
+and the input subscription take rclpy's ``qos_overrides.<topic>.<publisher|subscription>.
+<history|depth|reliability>`` parameters (:func:`auv_attitude.ros.qos.overridable`).
+
+Two executables: ``attitude_estimator`` (:class:`AttitudeEstimator`, a plain node that starts
+at once) and ``attitude_estimator_lifecycle`` (:class:`ManagedAttitudeEstimator`, a managed
+node for stacks that bring nodes up in order, as Nav2's lifecycle manager does): parameters are
+declared and checked at construction; ``configure`` builds the estimator, its publishers,
+``~/reset`` and the diagnostics (no subscription yet); ``activate`` subscribes (after
+``node.wait_for``) and enables publishing; ``deactivate`` unsubscribes and stops publishing;
+``cleanup`` destroys what ``configure`` built; ``shutdown`` ends the process.
+
 The messages are built by :mod:`auv_attitude.ros.estimates` (the offline replay uses the same
 builder).  QoS (:mod:`auv_attitude.ros.qos`) and batches (:mod:`auv_attitude.ros.queued`): the
 subscription is sensor-data (best effort, depth 5) by default, as imu_tools does;
@@ -64,90 +84,146 @@ from auv_attitude.core.estimation.topic_status import TopicStatus
 from auv_attitude.core.params import ConfigError, from_mapping
 from auv_attitude.ros import graph
 from auv_attitude.ros.boundary import EstimatorBoundary
-from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_undeclared
+from auv_attitude.ros.declare import declare_dataclass, descriptor, NamedRefusals
+from auv_attitude.ros.declare import refuse_undeclared
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.estimates import TF
-from auv_attitude.ros.node_params import EstimatorNodeParams, FrameParams, IMU_TOOLS_ONLY
+from auv_attitude.ros.node_params import check_frames, check_imu_tools, DO_BIAS_ESTIMATION
+from auv_attitude.ros.node_params import ESTIMATOR_NODE_DEFAULTS, EstimatorNodeParams
+from auv_attitude.ros.node_params import FrameParams, IMU_TOOLS_ONLY, ImuToolsParams
 from auv_attitude.ros.periodic import PeriodicInput
-from auv_attitude.ros.qos import input_qos, output_qos
+from auv_attitude.ros.qos import input_qos, output_qos, overridable
 from auv_attitude.ros.queued import handle_queued
 from auv_attitude.ros.waits import parse_wait_for, SubscriberWait
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.node import Node
 from sensor_msgs.msg import Imu
+from std_srvs.srv import Trigger
 
 #: What the node's DiagnosticStatus is about (after its fully qualified name).
 STATUS_WHAT = 'attitude estimator'
+#: The re-initialisation service (private name: ``/<namespace>/attitude_estimator/reset``).
+RESET_SERVICE = '~/reset'
 
 
-class AttitudeEstimator(NamedRefusals, Node):
-    """Run one launch-phase estimator on an IMU topic."""
+class EstimatorNode(NamedRefusals):
+    """
+    The estimator's node logic, over rclpy's Node or LifecycleNode (the module docstring).
 
-    def __init__(self, **kwargs):
-        super().__init__('attitude_estimator', **kwargs)
+    :meth:`_declare` declares and checks every parameter (construction), :meth:`_build`
+    creates the estimator and what it publishes, :meth:`_start_input` subscribes once the
+    outputs in ``node.wait_for`` are matched, :meth:`_stop_input` and :meth:`_teardown` undo
+    them.
+    """
+
+    boundary: EstimatorBoundary | None = None
+    sub = None
+    input = None  # noqa: A003 (the low_cpu PeriodicInput; rclpy's Node has no such name)
+
+    def _publisher(self, msg_type, topic: str, qos):
+        """Create a publisher (a managed node's is a lifecycle publisher)."""
+        return self.create_publisher(msg_type, topic, qos)
+
+    def _destroy_publisher(self, pub) -> None:
+        self.destroy_publisher(pub)
+
+    def _declare(self) -> None:
+        """Declare the parameters, check them, refuse the undeclared ones (at construction)."""
         flat = declare_dataclass(self, estimators.EstimatorParams, prefix='',
-                                 tunable=estimators.TUNABLE)
+                                 tunable=estimators.TUNABLE, defaults=ESTIMATOR_NODE_DEFAULTS)
         node_flat = declare_dataclass(self, EstimatorNodeParams, prefix='node.')
         guard_flat = declare_dataclass(self, GuardParams, prefix='input.')
         sensor_flat = declare_dataclass(self, SensorRange, prefix='imu.')
         frames_flat = declare_dataclass(self, FrameParams, prefix='')
-        refuse_undeclared(self, IMU_TOOLS_ONLY)
+        tools = declare_dataclass(self, ImuToolsParams, prefix='')
         self.est_flat = dict(flat)
-        params = estimators.load_estimator_params(flat)
-        self.node_params = from_mapping(EstimatorNodeParams, node_flat, prefix='node.')
-        guard = from_mapping(GuardParams, guard_flat, prefix='input.')
-        sensor = from_mapping(SensorRange, sensor_flat, prefix='imu.')
+        self._params = estimators.load_estimator_params(flat)
+        bias = self._params.method in estimators.BIAS_METHODS
+        tools[DO_BIAS_ESTIMATION] = self.declare_parameter(
+            DO_BIAS_ESTIMATION, bias, descriptor(
+                DO_BIAS_ESTIMATION, {'description': "imu_complementary_filter's bias "
+                                     'estimation: what the method does (true for '
+                                     + ', '.join(estimators.BIAS_METHODS) + '), no other '
+                                     'value', 'unit': ''}, bias, read_only=True)).value
+        check_imu_tools(tools, self._params.method)
+        self.node_params = np_ = from_mapping(EstimatorNodeParams, node_flat, prefix='node.')
+        self._guard = from_mapping(GuardParams, guard_flat, prefix='input.')
+        self._sensor = from_mapping(SensorRange, sensor_flat, prefix='imu.')
         self.frames = from_mapping(FrameParams, frames_flat, prefix='')
-        self.boundary = EstimatorBoundary(params, guard, sensor, self.frames)
-        self.stream = self.boundary.stream
-        np_ = self.node_params
-        self.input_status = TopicStatus(np_.rate_tolerance, np_.min_stamp_delay,
-                                        np_.max_stamp_delay)
-        self.estimated = 0  # estimates made (published to the outputs that have subscribers)
-        self.batch_now_ns = 0  # the node clock when the batch being handled had arrived
-        self.last_result = None
-        #: Held while the low_cpu input thread handles a batch (see auv_attitude.ros.periodic).
-        self.lock = threading.Lock()
-        self.input = None
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-
-        self.pubs = {t.name: self.create_publisher(t.msg_class(), t.name, output_qos(np_))
-                     for t in graph.ESTIMATOR_OUTPUTS}
-        self.tf_message = self.pub_tf = None
+        check_frames(self.frames)
+        # QoS: rclpy's qos_overrides parameters, declared now (the subscription comes later).
+        self._input_qos = overridable(self, graph.ESTIMATOR_INPUT.name, 'subscription',
+                                      input_qos(np_))
+        self._output_qos = {t.name: overridable(self, t.name, 'publisher', output_qos(np_))
+                            for t in graph.ESTIMATOR_OUTPUTS}
+        self.tf_message = None
         if self.frames.publish_tf:
             try:
                 self.tf_message = graph.TF.msg_class()
             except ConfigError:
-                self.get_logger().warning(
-                    'publish_tf: tf2_msgs is not importable (a ROS 2 install has it, the PyPI '
-                    'wheels do not), so /tf is not published; publish_tf:=false silences this')
+                pass  # said once the parameters are all accepted
             else:
-                self.pub_tf = self.create_publisher(self.tf_message, graph.TF.name, 100)
-        self.sub = None
+                self._tf_qos = overridable(self, graph.TF.name, 'publisher',
+                                           output_qos(np_))
+        refuse_undeclared(self, IMU_TOOLS_ONLY)
+        if self.frames.publish_tf and self.tf_message is None:
+            self.get_logger().warning(
+                'publish_tf: tf2_msgs is not importable (a ROS 2 install has it, the PyPI '
+                'wheels do not), so /tf is not published; publish_tf:=false silences this')
+        #: Held while the low_cpu input thread handles a batch (see auv_attitude.ros.periodic).
+        self.lock = threading.Lock()
+        self.reset_requests = 0
+        self.estimated = 0  # estimates made (published to the outputs that have subscribers)
+        self.batch_now_ns = 0  # the node clock when the batch being handled had arrived
+        self.last_result = None
+        self.pubs = {}
+        self.pub_tf = None
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def _build(self) -> None:
+        """Create the estimator, its publishers, ``~/reset`` and the diagnostics; warm it."""
+        np_ = self.node_params
+        self.boundary = EstimatorBoundary(self._params, self._guard, self._sensor, self.frames)
+        self.input_status = TopicStatus(np_.rate_tolerance, np_.min_stamp_delay,
+                                        np_.max_stamp_delay)
+        self.pubs = {t.name: self._publisher(t.msg_class(), t.name, self._output_qos[t.name])
+                     for t in graph.ESTIMATOR_OUTPUTS}
+        if self.tf_message is not None:
+            self.pub_tf = self._publisher(self.tf_message, graph.TF.name, self._tf_qos)
         # Ready before subscribing: a cold numba cache compiles here, not on the first message
         # (which a best-effort subscription would lose the stream behind).
         warm_s = self.boundary.warm()
-        self._wait = SubscriberWait(parse_wait_for(np_.wait_for, self.pubs), np_.wait_timeout)
-        self._wait_timer = self.create_timer(0.02, self._subscribe_when_matched)
-        self._subscribe_when_matched()
-        self.pub_diag = self.create_publisher(DiagnosticArray, graph.DIAGNOSTICS.name, 10)
-        self.create_timer(np_.diagnostics_period, self._publish_diagnostics)
-        p = params
+        self.pub_diag = self._publisher(DiagnosticArray, graph.DIAGNOSTICS.name, 10)
+        self._diag_timer = self.create_timer(np_.diagnostics_period, self._publish_diagnostics)
+        self._reset_service = self.create_service(Trigger, RESET_SERVICE, self._on_reset)
+        p, f, guard, sensor = self.params, self.frames, self._guard, self._sensor
+        tf_ends = (f'{f.fixed_frame} -> <input frame_id>' if not f.reverse_tf
+                   else f'<input frame_id> -> {f.fixed_frame}')
         self.get_logger().info(
             f'attitude_estimator: method={p.method}, init_mode={p.init_mode}, '
             f'gyro_integration={p.gyro_integration}, launcher attitude '
             f'({p.init_roll_deg:g}, {p.init_pitch_deg:g}, {p.init_yaw_deg:g}) deg, '
-            f'input QoS {np_.reliability}/{np_.depth}, node.max_batch {np_.max_batch}, '
-            f'input mode {np_.input_mode}'
+            f'input QoS {self._input_qos.reliability.name.lower()}/{self._input_qos.depth}, '
+            f'node.max_batch {np_.max_batch}, input mode {np_.input_mode}'
             f'{f" (period {np_.period * 1e3:g} ms)" if np_.input_mode == "low_cpu" else ""}, '
             f'max_gap {guard.max_gap:g} s, expected rate '
             f'{f"{guard.expected_rate:g} Hz" if guard.expected_rate else "learned"}, ranges '
             f'{sensor.gyro_range:g} deg/s, {sensor.accel_range:g} g; world_frame '
-            f'{self.frames.world_frame}, start yaw {self.params.init_yaw_deg:g} deg from north, '
-            f'tf {self.frames.fixed_frame} -> '
-            f'{self.frames.base_frame or "<input frame_id>"} '
-            f'{"on" if self.pub_tf is not None else "off"}; estimator ready in {warm_s:.2f} s')
+            f'{f.world_frame}, start yaw {p.init_yaw_deg:g} deg from north, outputs in '
+            f'{f.base_frame or "<input frame_id>"}, tf {tf_ends} '
+            f'{"on" if self.pub_tf is not None else "off"}, angular_velocity '
+            f'{"bias-corrected" if self.boundary.out.corrected_rate else "as input"}; '
+            f'estimator ready in {warm_s:.2f} s')
+
+    def _start_input(self) -> None:
+        """Subscribe to the input once every output in ``node.wait_for`` is matched."""
+        np_ = self.node_params
+        self._wait = SubscriberWait(parse_wait_for(np_.wait_for, self.pubs), np_.wait_timeout)
+        self._wait_timer = self.create_timer(0.02, self._subscribe_when_matched)
+        self._subscribe_when_matched()
 
     def _subscribe_when_matched(self) -> None:
         """Create the input subscription once every output in ``node.wait_for`` is matched."""
@@ -156,17 +232,63 @@ class AttitudeEstimator(NamedRefusals, Node):
         self._wait_timer.cancel()
         np_ = self.node_params
         if np_.input_mode == 'low_cpu':
-            self.input = PeriodicInput(self, graph.ESTIMATOR_INPUT.name, input_qos(np_),
+            self.input = PeriodicInput(self, graph.ESTIMATOR_INPUT.name, self._input_qos,
                                        period=np_.period, max_batch=np_.max_batch)
             self.sub = self.input.sub
             return
         self.sub = self.create_subscription(Imu, graph.ESTIMATOR_INPUT.name, self._on_imu,
-                                            input_qos(np_))
+                                            self._input_qos)
+
+    def _stop_input(self) -> None:
+        """Unsubscribe (and stop the low_cpu thread); the estimator keeps its state."""
+        timer = getattr(self, '_wait_timer', None)
+        if timer is not None:
+            self.destroy_timer(timer)
+            self._wait_timer = None
+        if self.input is not None:
+            self.input.stop()
+            self.input = None
+        if self.sub is not None:
+            with self.lock:
+                self.destroy_subscription(self.sub)
+                self.sub = None
+
+    def _teardown(self) -> None:
+        """Destroy what :meth:`_build` created (the parameters stay)."""
+        self._stop_input()
+        if self.boundary is None:
+            return
+        for pub in list(self.pubs.values()) + [self.pub_tf, self.pub_diag]:
+            if pub is not None:
+                self._destroy_publisher(pub)
+        self.pubs, self.pub_tf = {}, None
+        self.destroy_timer(self._diag_timer)
+        self.destroy_service(self._reset_service)
+        self.boundary = None
+
+    @property
+    def stream(self):
+        """Return the estimator's :class:`~auv_attitude.core.estimation.stream.StreamEstimator`."""
+        return self.boundary.stream
 
     @property
     def params(self) -> estimators.EstimatorParams:
         """Return the estimator parameters in use."""
-        return self.stream.params
+        return self.stream.params if self.boundary is not None else self._params
+
+    def _on_reset(self, request, response):
+        """Re-initialise the estimator as at start (``~/reset``); count and log it."""
+        with self.lock:
+            self.boundary.restart()
+            self.reset_requests += 1
+            n = self.reset_requests
+        start = ('the launcher attitude' if self.params.init_mode == 'launcher'
+                 else 'the next stable accelerometer window')
+        response.success = True
+        response.message = (f'estimator re-initialised: it starts again from {start} '
+                            f'(reset request {n})')
+        self.get_logger().info(response.message)
+        return response
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         """Validate new gains with the core's rules; keep the old values on refusal."""
@@ -180,7 +302,9 @@ class AttitudeEstimator(NamedRefusals, Node):
             return SetParametersResult(successful=False, reason=str(err))
         self.est_flat = flat
         with self.lock:
-            self.boundary.set_params(new)
+            self._params = new
+            if self.boundary is not None:
+                self.boundary.set_params(new)
         self.get_logger().info('estimator parameters updated: ' +
                                ', '.join(f'{p.name}={p.value}' for p in params))
         return SetParametersResult(successful=True)
@@ -215,6 +339,10 @@ class AttitudeEstimator(NamedRefusals, Node):
         if res is not None:
             for name, out in self.boundary.messages(msg, res, topics).items():
                 self.publish(name, out)
+        if self.boundary.frame_note is not None:
+            self.get_logger().warning(f'{self.boundary.frame_note}; counters '
+                                      f'{self.boundary.frame_counts}',
+                                      throttle_duration_sec=5.0)
 
     def publish(self, name: str, out) -> None:
         """Publish one output message (``/tf``: wrapped in a tf2_msgs/TFMessage)."""
@@ -277,7 +405,8 @@ class AttitudeEstimator(NamedRefusals, Node):
             status.level, status.message = DiagnosticStatus.OK, 'ok'
         if report['expected_rate'] is None:
             report['expected_rate'] = 'learning'
-        values = {'method': self.params.method, 'estimated': self.estimated, **report}
+        values = {'method': self.params.method, 'estimated': self.estimated, **report,
+                  'reset_requests': self.reset_requests, **self.boundary.frame_counts}
         if self.last_result is not None:
             values.update({'valid': self.last_result.valid,
                            'maneuver': self.last_result.maneuver,
@@ -303,13 +432,18 @@ class AttitudeEstimator(NamedRefusals, Node):
             return self._summary_locked()
 
     def _summary_locked(self) -> str:
+        if self.boundary is None:
+            return f'attitude_estimator: not configured ({self._params.method})'
         valid = None if self.last_result is None else self.last_result.valid
+        extra = {k: v for k, v in {'reset_requests': self.reset_requests,
+                                   **self.boundary.frame_counts}.items() if v}
         return (f'attitude_estimator: {self.estimated} estimates ({self.params.method}), last '
-                f'valid={valid}; input {self.stream.input_report()}')
+                f'valid={valid}; input {self.stream.input_report()}'
+                + (f'; {extra}' if extra else ''))
 
     def destroy_node(self):
         """Log the closing report (the input counters, missing samples), then destroy."""
-        if not getattr(self, '_reported', False):
+        if not getattr(self, '_reported', False) and hasattr(self, 'lock'):
             self._reported = True
             if getattr(self, 'input', None) is not None:
                 self.input.stop()
@@ -320,9 +454,90 @@ class AttitudeEstimator(NamedRefusals, Node):
         return super().destroy_node()
 
 
+class AttitudeEstimator(EstimatorNode, Node):
+    """Run one launch-phase estimator on an IMU topic (starts at once)."""
+
+    def __init__(self, **kwargs):
+        super().__init__('attitude_estimator', **kwargs)
+        self._declare()
+        self._build()
+        self._start_input()
+
+
+class ManagedAttitudeEstimator(EstimatorNode, LifecycleNode):
+    """The estimator as a managed (lifecycle) node: see the module docstring."""
+
+    def __init__(self, **kwargs):
+        super().__init__('attitude_estimator', **kwargs)
+        self._declare()
+        #: Set once the node has gone through ``shutdown`` (the process then ends).
+        self.finished = False
+
+    def _publisher(self, msg_type, topic: str, qos):
+        return self.create_lifecycle_publisher(msg_type, topic, qos)
+
+    def _destroy_publisher(self, pub) -> None:
+        self.destroy_lifecycle_publisher(pub)
+
+    def on_configure(self, state) -> TransitionCallbackReturn:
+        """Build the estimator and its publishers (no subscription until activated)."""
+        try:
+            self._build()
+        except ConfigError as err:
+            self.get_logger().error(f'configure failed: {err}')
+            self.boundary = None
+            return TransitionCallbackReturn.FAILURE
+        return super().on_configure(state)
+
+    def on_activate(self, state) -> TransitionCallbackReturn:
+        """Enable the publishers, then subscribe (after ``node.wait_for``)."""
+        result = super().on_activate(state)
+        self._start_input()
+        self.get_logger().info('attitude_estimator: active')
+        return result
+
+    def on_deactivate(self, state) -> TransitionCallbackReturn:
+        """Unsubscribe and stop publishing; the estimator keeps its state."""
+        self._stop_input()
+        self.get_logger().info('attitude_estimator: inactive (not subscribed, not publishing)')
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state) -> TransitionCallbackReturn:
+        """Log the closing report, destroy what configure built (its counters go with it)."""
+        self.get_logger().info(self.summary())
+        self._teardown()
+        return super().on_cleanup(state)
+
+    def on_shutdown(self, state) -> TransitionCallbackReturn:
+        """Destroy everything; the process then ends."""
+        if self.boundary is not None:
+            self.get_logger().info(self.summary())
+        self._reported = True
+        self._teardown()
+        self.finished = True
+        return super().on_shutdown(state)
+
+    def on_error(self, state) -> TransitionCallbackReturn:
+        """Go back to unconfigured after an error in a transition."""
+        self._teardown()
+        return TransitionCallbackReturn.SUCCESS
+
+
+def spin_until_finished(node: ManagedAttitudeEstimator) -> None:
+    """Spin a managed estimator until its ``shutdown`` transition (or Ctrl-C)."""
+    while node.context.ok() and not node.finished:
+        rclpy.spin_once(node, timeout_sec=0.1)
+
+
 def main(args=None) -> int:
     """Run the node until Ctrl-C or an external shutdown."""
     return run_node('attitude_estimator', AttitudeEstimator, args=args)
+
+
+def lifecycle_main(args=None) -> int:
+    """Run the managed node until its shutdown transition, Ctrl-C or an external shutdown."""
+    return run_node('attitude_estimator', ManagedAttitudeEstimator, spin=spin_until_finished,
+                    args=args)
 
 
 if __name__ == '__main__':

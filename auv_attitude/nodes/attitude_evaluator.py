@@ -65,7 +65,7 @@ from auv_attitude.ros import convert, graph
 from auv_attitude.ros.declare import declare_dataclass, NamedRefusals, refuse_undeclared
 from auv_attitude.ros.entry import run_node
 from auv_attitude.ros.node_params import EvaluatorParams
-from auv_attitude.ros.qos import latched_qos, lossless_qos
+from auv_attitude.ros.qos import latched_qos, lossless_qos, overridable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 import numpy as np
@@ -126,11 +126,15 @@ class AttitudeEvaluator(NamedRefusals, Node):
     def __init__(self, **kwargs):
         super().__init__('attitude_evaluator', **kwargs)
         flat = declare_dataclass(self, EvaluatorParams, prefix='')
-        refuse_undeclared(self)
         self.params = p = from_mapping(EvaluatorParams, flat)
         topics = list(p.estimate_topics)
         names = list(p.names) or [stream_name(t, p.estimate_type) for t in topics]
         self._check_streams(topics, names)
+        # rclpy's qos_overrides of the data subscriptions, declared before the refusal of
+        # undeclared parameters
+        data_qos = {t: overridable(self, t, 'subscription', lossless_qos())
+                    for t in topics + [p.truth_topic]}
+        refuse_undeclared(self)
         self.tolerance_ns = int(round(p.match_tolerance * 1e9))
         is_imu = p.estimate_type == 'imu'
         self.streams = [_Stream(n, t, is_imu) for n, t in zip(names, topics)]
@@ -154,14 +158,15 @@ class AttitudeEvaluator(NamedRefusals, Node):
         self._written_state = None
         self._destroyed = False
 
-        data_qos = lossless_qos()
         msg_type = Imu if is_imu else PoseStamped
         for s in self.streams:
             self.create_subscription(msg_type, s.topic,
-                                     lambda msg, s=s: self._on_estimate(s, msg), data_qos)
+                                     lambda msg, s=s: self._on_estimate(s, msg),
+                                     data_qos[s.topic])
             s.pub_rms = self.create_publisher(Vector3Stamped,
                                               graph.evaluation_rms(s.name).name, 10)
-        self.create_subscription(PoseStamped, p.truth_topic, self._on_truth, data_qos)
+        self.create_subscription(PoseStamped, p.truth_topic, self._on_truth,
+                                 data_qos[p.truth_topic])
         self.create_subscription(Header, p.finished_topic, self._on_finished, latched_qos())
         self.pub_diag = self.create_publisher(DiagnosticArray, graph.DIAGNOSTICS.name, 10)
         self.create_service(Trigger, '~/write_report', self._on_write_report)

@@ -26,7 +26,14 @@ QoS: every publisher is RELIABLE (a reliable publisher serves both reliable and 
 subscribers), KEEP_ALL when ``real_time_factor`` is 0 (as fast as possible: the writer keeps
 every sample until each reliable subscriber has acknowledged it, and the node waits for those
 acknowledgements before it reports the end, so a subscriber that keeps up loses nothing),
-else KEEP_LAST with a depth of one second of samples.
+else KEEP_LAST with a depth of one second of samples; rclpy's ``qos_overrides.<topic>.
+publisher.*`` parameters change them (:func:`auv_attitude.ros.qos.overridable`).
+
+Start: the node waits (``wait_timeout``, 30 s, at most) until its subscribers are there,
+:data:`auv_attitude.ros.node_params.LAUNCH_SIM_NODE_DEFAULTS`: two on ``imu/data_raw`` (an
+estimator and a recorder) and two on ``ground_truth/pose`` (the evaluator and the recorder),
+so the nodes started before it, as the README starts them, lose nothing of the launch.
+``frame_id`` and ``world_frame_id`` must be frame ids tf2 takes, and differ.
 """
 
 from __future__ import annotations
@@ -41,9 +48,10 @@ from auv_attitude.core.simulation.dataset import LaunchConfig, make_launch_data
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.declare import declare_dataclass, refuse_undeclared
 from auv_attitude.ros.entry import run_node
-from auv_attitude.ros.node_params import LaunchSimParams, PacingParams
+from auv_attitude.ros.frame_ids import check_distinct, check_frame_id
+from auv_attitude.ros.node_params import LAUNCH_SIM_NODE_DEFAULTS, LaunchSimParams, PacingParams
 from auv_attitude.ros.pacing import PacedPublisher, spin_until_done
-from auv_attitude.ros.qos import source_qos
+from auv_attitude.ros.qos import overridable, source_qos
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rosgraph_msgs.msg import Clock
@@ -61,12 +69,19 @@ class LaunchSim(PacedPublisher):
                             (vehicle.AutopilotParams, 'autopilot.'),
                             (imu_model.ImuSpec, 'imu.')):
             flat.update(declare_dataclass(self, cls, prefix=prefix))
-        flat.update(declare_dataclass(self, PacingParams, prefix=''))
-        refuse_undeclared(self)
+        flat.update(declare_dataclass(self, PacingParams, prefix='',
+                                      defaults=LAUNCH_SIM_NODE_DEFAULTS))
         self.params = from_mapping(LaunchSimParams, flat, strict=False)
         self.pacing = from_mapping(PacingParams, flat, strict=False)
-        self.config = LaunchConfig.from_flat(flat)
         p = self.params
+        check_frame_id('frame_id', p.frame_id)
+        check_frame_id('world_frame_id', p.world_frame_id)
+        check_distinct(('world_frame_id', p.world_frame_id), ('frame_id', p.frame_id))
+        qos = {t.name: overridable(self, t.name, 'publisher',
+                                   source_qos(p.rate_hz, self.pacing.real_time_factor))
+               for t in graph.SIM_DATA}
+        refuse_undeclared(self)
+        self.config = LaunchConfig.from_flat(flat)
         t0 = time.monotonic()
         data = make_launch_data(self.config, rate_hz=p.rate_hz, runs=1, seed=p.seed,
                                 disperse=p.disperse, sensor_errors=p.sensor_errors)
@@ -77,11 +92,12 @@ class LaunchSim(PacedPublisher):
             f'real_time_factor={self.pacing.real_time_factor:g}, seed={p.seed}, '
             f'sensor_errors={p.sensor_errors}, disperse={p.disperse}, frame_id={p.frame_id}')
 
-        qos = source_qos(p.rate_hz, self.pacing.real_time_factor)
-        self.pub_raw = self.create_publisher(Imu, graph.IMU_RAW.name, qos)
-        self.pub_true = self.create_publisher(Imu, graph.IMU_TRUE.name, qos)
-        self.pub_pose = self.create_publisher(PoseStamped, graph.TRUTH_POSE.name, qos)
-        self.pub_clock = self.create_publisher(Clock, graph.CLOCK.name, qos)
+        self.pub_raw = self.create_publisher(Imu, graph.IMU_RAW.name, qos[graph.IMU_RAW.name])
+        self.pub_true = self.create_publisher(Imu, graph.IMU_TRUE.name,
+                                              qos[graph.IMU_TRUE.name])
+        self.pub_pose = self.create_publisher(PoseStamped, graph.TRUTH_POSE.name,
+                                              qos[graph.TRUTH_POSE.name])
+        self.pub_clock = self.create_publisher(Clock, graph.CLOCK.name, qos[graph.CLOCK.name])
         pubs = dict(zip((t.name for t in graph.SIM_DATA),
                         (self.pub_raw, self.pub_true, self.pub_pose, self.pub_clock)))
         self.start_pacing(t_ns=self.t_ns, pacing=self.pacing, publishers=pubs)
