@@ -42,6 +42,7 @@ from auv_attitude.apps.runner import config_file, node_command, ProcessGroup
 from auv_attitude.core.analysis.evaluation import PROBLEM_COUNTS
 from auv_attitude.core.estimation.estimators import METHODS
 from auv_attitude.ros import graph
+from auv_attitude.ros.node_params import LAUNCH_START
 from auv_attitude.ros.probe import Endpoint, GraphProbe
 import yaml
 
@@ -62,13 +63,16 @@ class Source:
     ``name``: process name (launch_sim or bag_player); ``argv``: its command without the
     IMU subscriber wait (added here); ``expected``: source topics the recorder checks against
     the end marker's count; ``wait_for``: the source's other start conditions (its relative
-    topic names: the evaluator and the recorder on the truth, the recorder on the rest).
+    topic names: the evaluator and the recorder on the truth, the recorder on the rest);
+    ``launch``: it is a simulated launch, so the estimators start at the launcher attitude
+    (``init_mode: launcher`` over their parameter file).
     """
 
     name: str
     argv: list
     expected: tuple
     wait_for: tuple
+    launch: bool = False
 
 
 def sim_source(*, config: Path, seed: int, real_time_factor: float,
@@ -88,11 +92,11 @@ def sim_source(*, config: Path, seed: int, real_time_factor: float,
         argv += ['-p', f'{k}:={v}']
     return Source('launch_sim', argv, tuple(t.absolute() for t in graph.SIM_DATA),
                   (f'{graph.IMU_TRUE.name}=1', f'{graph.TRUTH_POSE.name}=2',
-                   f'{graph.CLOCK.name}=1'))
+                   f'{graph.CLOCK.name}=1'), launch=True)
 
 
 def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topic: str,
-               allow_incomplete: bool = False) -> Source:
+               allow_incomplete: bool = False, launch: bool = False) -> Source:
     """
     Return a recorded bag, played by ``bag_player``, as a source.
 
@@ -101,6 +105,8 @@ def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topi
     :param imu_topic: IMU topic in the bag.
     :param truth_topic: ground-truth topic in the bag ('' : none).
     :param allow_incomplete: play a bag marked incomplete.
+    :param launch: the bag is a simulated launch
+        (:func:`auv_attitude.ros.recording.is_simulated_launch`).
     """
     argv = node_command('bag_player') + [
         '--ros-args', '-p', f'bag:={Path(bag).resolve()}',
@@ -110,7 +116,7 @@ def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topi
         (graph.TRUTH_POSE.absolute(),) if truth_topic else ())
     wait_for = ((f'{graph.TRUTH_POSE.name}=2',) if truth_topic else ()) + (
         f'{graph.CLOCK.name}=1',)
-    return Source('bag_player', argv, expected, wait_for)
+    return Source('bag_player', argv, expected, wait_for, launch=launch)
 
 
 def _write_params(path: Path, params: dict) -> Path:
@@ -240,7 +246,9 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
         'node.rate_tolerance': 0.0, 'node.max_stamp_delay': 0.0, 'publish_tf': False,
         # evaluator + recorder on imu/data, the recorder on the rest
         'node.wait_for': [f'{t.name}={2 if t == graph.ESTIMATE_IMU else 1}'
-                          for t in graph.ESTIMATOR_OUTPUTS]})
+                          for t in graph.ESTIMATOR_OUTPUTS],
+        # a simulated launch starts at the launcher attitude (the node's default is a robot's)
+        **(LAUNCH_START if source.launch else {})})
     expected = _expected_endpoints(
         methods, [t.absolute(ns) for t, ns in recorded],
         evaluated + [graph.TRUTH_POSE.absolute(), graph.END_MARKER.absolute()])

@@ -18,6 +18,7 @@ removed: nothing is left that looks complete.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 import shutil
 
@@ -29,8 +30,9 @@ from auv_attitude.core.estimation.stream import StreamEstimator
 from auv_attitude.ros import graph
 from auv_attitude.ros.boundary import EstimatorBoundary
 from auv_attitude.ros.estimates import TF
-from auv_attitude.ros.node_params import FrameParams
-from auv_attitude.ros.recording import load_recording, Recording, truth_arrays
+from auv_attitude.ros.node_params import FrameParams, LAUNCH_START
+from auv_attitude.ros.recording import is_simulated_launch, load_recording, Recording
+from auv_attitude.ros.recording import truth_arrays
 import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu
@@ -78,7 +80,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                    truth_topic: str = graph.TRUTH_POSE.absolute(),
                    storage: str = 'mcap', tolerance_s: float = 0.0, plots: bool = True,
                    allow_incomplete: bool = False, meta: dict | None = None,
-                   replace: bool = False, sensor: SensorRange | None = None) -> dict:
+                   replace: bool = False, sensor: SensorRange | None = None,
+                   launch_start: bool = False) -> dict:
     """
     Run one estimator over a bag; write ``out_dir/bag`` and, with truth, ``out_dir/report``.
 
@@ -100,6 +103,9 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     :param replace: remove an existing ``out_dir``, but only once the input bag has been read
         and run (a bad bag leaves the old output as it was).
     :param sensor: the IMU's full-scale ranges (``imu.*``; default: the node's defaults).
+    :param launch_start: a bag that is a simulated launch (it holds launch_sim's end marker,
+        :func:`auv_attitude.ros.recording.is_simulated_launch`) starts the estimator at the
+        launcher attitude (``init_mode: launcher``) whatever ``params`` say.
     :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters (with
         ``missing`` and ``expected_rate``, :meth:`StreamEstimator.input_report`),
         'estimates': number of estimates, 'evaluation': Evaluation or None}.
@@ -113,6 +119,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     check_not_an_input('out_dir', out_dir, input_paths(bag))  # replace must never reach it
     rec = load_recording(bag, imu_topic=imu_topic, truth_topic=truth_topic,
                          allow_incomplete=allow_incomplete)
+    if launch_start and is_simulated_launch(rec.info):
+        params = dataclasses.replace(params, **LAUNCH_START)
     outputs, stream, estimated = run_stream(rec, params, guard, frames, sensor)
     if replace and (out_dir.is_symlink() or out_dir.is_file()):
         out_dir.unlink()  # a link is removed, never what it points to
@@ -163,11 +171,12 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
             report_paths = report.write_report(
                 out_dir / 'report', [evaluation], plots=plots,
                 meta={'source_bag': str(rec.info.path), 'mode': 'offline replay',
-                      'method': params.method, 'imu_topic': imu_topic,
+                      'method': params.method, 'init_mode': params.init_mode,
+                      'imu_topic': imu_topic,
                       'truth_topic': rec.truth_topic, 'input_counts': stream.input_report(),
                       **(meta or {})})
     except BaseException:
         shutil.rmtree(out_dir, ignore_errors=True)
         raise
     return {'bag': bag_path, 'report': report_paths, 'counts': stream.input_report(),
-            'estimates': len(outputs), 'evaluation': evaluation}
+            'estimates': len(outputs), 'evaluation': evaluation, 'init_mode': params.init_mode}

@@ -28,7 +28,7 @@ from auv_attitude.apps.runner import config_file, node_command, ProcessGroup
 from auv_attitude.bench.procfs import cpu_of, loadavg, proc_sample
 from auv_attitude.bench.stats import interp, rss_profile, stream_stats
 from auv_attitude.core.estimation.estimators import METHODS
-from auv_attitude.ros.node_params import INPUT_MODES
+from auv_attitude.ros.node_params import INPUT_MODES, LAUNCH_START
 import numpy as np
 
 RELAY = 'relay'
@@ -137,7 +137,8 @@ def node_argv(node: str, *, namespace: str, depth: int = NODE_DEPTH,
         prefix = node_command('attitude_estimator')
     return prefix + [
         '--ros-args', '--params-file', str(config_file('attitude_estimator.yaml')),
-        '-p', f'method:={method}'] + qos
+        '-p', f'method:={method}'] + [  # the samples are a simulated launch
+        arg for k, v in LAUNCH_START.items() for arg in ('-p', f'{k}:={v}')] + qos
 
 
 def _self_command(role: str, *args: str) -> list[str]:

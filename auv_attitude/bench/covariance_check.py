@@ -242,7 +242,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.duration is not None:
         scenario = dataclasses.replace(cfg.scenario, duration=args.duration)
         cfg = dataclasses.replace(cfg, scenario=scenario)
-    params = estimator_file_params(load_parameter_file(est, 'attitude_estimator'))[0]
+    params = estimator_file_params(load_parameter_file(est, 'attitude_estimator'),
+                                   launch=True)[0]
     readings = ('per_sample', 'per_run') if args.reading == 'both' else (args.reading,)
     methods = tuple(m.strip() for m in args.methods.split(',') if m.strip())
     t0 = time.perf_counter()

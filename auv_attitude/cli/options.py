@@ -186,11 +186,17 @@ def launch_config(path: Path | None):
 
 
 def estimator_params(path: Path | None):
-    """Return (path, EstimatorParams) of an attitude_estimator file (None: the shipped one)."""
+    """
+    Return (path, EstimatorParams) of an attitude_estimator file (None: the shipped one).
+
+    Its callers (montecarlo, sweep, bench, run) feed the estimator simulated launches: the
+    start is the launcher's (``node_params.LAUNCH_START``) whatever the file says.
+    """
     from auv_attitude.apps.runner import config_file
     from auv_attitude.ros.node_params import estimator_file_params
     path = path or config_file('attitude_estimator.yaml')
-    return path, estimator_file_params(load_parameter_file(path, 'attitude_estimator'))[0]
+    return path, estimator_file_params(load_parameter_file(path, 'attitude_estimator'),
+                                       launch=True)[0]
 
 
 def with_duration(config, duration: float | None):

@@ -49,7 +49,8 @@ def _replay_offline(args) -> int:
     from auv_attitude.ros.node_params import estimator_file_params
     path = args.config_estimator or config_file('attitude_estimator.yaml')
     flat = load_parameter_file(path, 'attitude_estimator')
-    flat.update(parameter_overrides(args.param))
+    overrides = parameter_overrides(args.param)
+    flat.update(overrides)
     if args.method:
         flat['method'] = args.method
     params, frames = estimator_file_params(flat)
@@ -66,10 +67,10 @@ def _replay_offline(args) -> int:
                             truth_topic=args.truth_topic, storage=args.storage,
                             tolerance_s=args.tolerance, plots=not args.no_plots,
                             allow_incomplete=args.allow_incomplete, replace=args.force,
-                            sensor=sensor)
+                            sensor=sensor, launch_start='init_mode' not in overrides)
     counts = {k: v for k, v in result['counts'].items() if v}
     print(f'auv-attitude replay: {args.bag} -> {result["bag"]}: {result["estimates"]} '
-          f'estimates ({params.method}); input {counts}')
+          f'estimates ({params.method}, init_mode {result["init_mode"]}); input {counts}')
     if result['evaluation'] is not None:
         from auv_attitude.report import evaluation_report as report
         print(report.format_table([result['evaluation']]))
@@ -82,7 +83,7 @@ def _replay_offline(args) -> int:
 def _replay_live(args) -> int:
     from auv_attitude.apps.pipeline import bag_source, run_pipeline
     from auv_attitude.apps.runner import ProcessGroup
-    from auv_attitude.ros.recording import load_recording
+    from auv_attitude.ros.recording import is_simulated_launch, load_recording
     if args.with_graph:  # the arguments and the output first, then the bag, then processes
         est_path, _ = estimator_params(args.config_estimator)
         methods = parse_methods(args.methods)
@@ -94,7 +95,8 @@ def _replay_live(args) -> int:
     rec = load_recording(args.bag, imu_topic=args.imu_topic, truth_topic=args.truth_topic,
                          allow_incomplete=args.allow_incomplete)  # check before any process
     source = bag_source(bag=args.bag, real_time_factor=args.rate, imu_topic=args.imu_topic,
-                        truth_topic=rec.truth_topic or '', allow_incomplete=args.allow_incomplete)
+                        truth_topic=rec.truth_topic or '', allow_incomplete=args.allow_incomplete,
+                        launch=is_simulated_launch(rec.info))
     if args.with_graph:
         run_dir.mkdir(parents=True)
         print(f'auv-attitude replay --live: {args.bag} -> {run_dir}', flush=True)
@@ -145,7 +147,9 @@ def add_parser(sub) -> None:
     add_config_estimator(rp)
     off = rp.add_argument_group('offline')
     off.add_argument('--method',
-                     help="estimator method (default: the config's, weighted as shipped)")
+                     help="estimator method (default: the config's, weighted as shipped); a "
+                          "bag of a simulated launch (it holds launch_sim's end marker) starts "
+                          'at the launcher attitude unless -p init_mode=... says otherwise')
     off.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
                      help='override an estimator parameter (repeatable), e.g. '
                           '-p weighted_norm_threshold=0.05 (default: none)')

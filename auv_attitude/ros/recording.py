@@ -35,6 +35,20 @@ class Recording:
     truth: list
 
 
+def is_simulated_launch(info: bags.BagInfo) -> bool:
+    """
+    Return whether a bag is a simulated launch: it holds launch_sim's end marker.
+
+    ``auv-attitude run`` and a recorder next to ``launch_sim`` record the marker
+    (:data:`auv_attitude.ros.graph.END_MARKER`); an imported real log (``auv-attitude
+    import``) has none.  A replay of a launch starts the estimator at the launcher attitude
+    (:data:`auv_attitude.ros.node_params.LAUNCH_START`).
+
+    :param info: the bag's metadata.
+    """
+    return graph.END_MARKER.absolute() in info.topics
+
+
 def _check_topic(info: bags.BagInfo, topic: str, msgtype: str, what: str) -> None:
     if topic not in info.topics:
         have = ', '.join(f'{t} ({i.msgtype})' for t, i in sorted(info.topics.items())) or 'none'
