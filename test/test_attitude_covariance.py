@@ -24,7 +24,8 @@ RATE = 100.0
 
 def _params(method: str, **kw) -> estimators.EstimatorParams:
     base = estimator_file_params(
-        load_parameter_file(config_file('attitude_estimator.yaml'), 'attitude_estimator'))[0]
+        load_parameter_file(config_file('attitude_estimator.yaml'), 'attitude_estimator'),
+        launch=True)[0]
     return dataclasses.replace(base, method=method, **kw)
 
 

@@ -17,6 +17,7 @@ from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.stream import StreamEstimator
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.ros import convert
+from auv_attitude.ros.node_params import LAUNCH_START
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped
 import numpy as np
@@ -40,6 +41,7 @@ def stream():
 
 def graph(overrides):
     """Return :func:`ros_graph.private_graph` with the estimator on the shipped config."""
+    overrides = {**LAUNCH_START, **overrides}  # the samples are a simulated launch
     return private_graph(lambda context: AttitudeEstimator(
         context=context,
         cli_args=['--ros-args', '--params-file', str(CONFIG / 'attitude_estimator.yaml')],

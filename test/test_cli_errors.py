@@ -174,7 +174,7 @@ def test_the_memory_estimate_is_what_a_monte_carlo_holds():
     config = with_duration(config, 2.0)
     params = estimator_file_params(load_parameter_file(ROOT / 'config' /
                                                        'attitude_estimator.yaml',
-                                                       'attitude_estimator'))[0]
+                                                       'attitude_estimator'), launch=True)[0]
     res = montecarlo.run_montecarlo(config, params, runs=3, seed=1, rate_hz=100.0)
     held = res.data.f_meas.nbytes + res.data.omega_meas.nbytes
     for name, out in res.outputs.items():

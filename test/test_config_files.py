@@ -5,8 +5,11 @@
 The shipped parameter files and the configuration dataclasses must agree.
 
 Every field of a configuration dataclass appears in its node's YAML file with exactly the
-dataclass default, and the YAML has no key the dataclass does not know, so the documented
-defaults, the code defaults and what a node loads can never drift apart.
+node's default (the dataclass default, or the node's own where it has one:
+``ESTIMATOR_NODE_DEFAULTS``, ``LAUNCH_SIM_NODE_DEFAULTS``), and the YAML has no key the
+dataclass does not know, so the documented defaults, the code defaults and what a node loads
+can never drift apart.  Every shipped file is keyed ``/**``, so it applies to its node in any
+namespace: checked on the real node, started in ``/nav``.
 """
 
 import dataclasses
@@ -16,38 +19,44 @@ from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
 from auv_attitude.core.simulation import imu_model, vehicle
-from auv_attitude.ros.node_params import EstimatorNodeParams, EvaluatorParams, FrameParams
-from auv_attitude.ros.node_params import LaunchSimParams
+from auv_attitude.ros.node_params import ESTIMATOR_NODE_DEFAULTS, EstimatorNodeParams
+from auv_attitude.ros.node_params import EvaluatorParams, FrameParams, ImuToolsParams
+from auv_attitude.ros.node_params import LAUNCH_SIM_NODE_DEFAULTS, LaunchSimParams
 from auv_attitude.ros.node_params import PacingParams, RecorderParams
 import pytest
+import yaml
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 
 LAUNCH_SIM = [(LaunchSimParams, ''), (PacingParams, ''), (vehicle.VehicleParams, 'vehicle.'),
               (vehicle.ScenarioParams, 'scenario.'), (vehicle.AutopilotParams, 'autopilot.'),
               (imu_model.ImuSpec, 'imu.')]
-ESTIMATOR = [(estimators.EstimatorParams, ''), (FrameParams, ''), (EstimatorNodeParams, 'node.'),
-             (GuardParams, 'input.'), (SensorRange, 'imu.')]
+ESTIMATOR = [(estimators.EstimatorParams, ''), (FrameParams, ''), (ImuToolsParams, ''),
+             (EstimatorNodeParams, 'node.'), (GuardParams, 'input.'), (SensorRange, 'imu.')]
 EVALUATOR = [(EvaluatorParams, '')]
 RECORDER = [(RecorderParams, '')]
 FILES = [('launch_sim', LAUNCH_SIM), ('attitude_estimator', ESTIMATOR),
          ('attitude_evaluator', EVALUATOR), ('bag_recorder', RECORDER)]
+#: Each node's defaults where they differ from its dataclasses' (bare names).
+NODE_DEFAULTS = {'launch_sim': LAUNCH_SIM_NODE_DEFAULTS,
+                 'attitude_estimator': ESTIMATOR_NODE_DEFAULTS}
 
 
-def _expected(sections):
+def _expected(sections, node_defaults=None):
     out = {}
     for cls, prefix in sections:
         for f in dataclasses.fields(cls):
-            if f.default == () and f.metadata.get('items') is str:
+            default = (node_defaults or {}).get(f.name, f.default) if not prefix else f.default
+            if default == () and f.metadata.get('items') is str:
                 continue  # an empty list cannot be written in a ROS parameter file
-            out[prefix + f.name] = list(f.default) if isinstance(f.default, tuple) else f.default
+            out[prefix + f.name] = list(default) if isinstance(default, tuple) else default
     return out
 
 
 @pytest.mark.parametrize('node, sections', FILES)
 def test_node_yaml_matches_the_dataclasses(node, sections):
     flat = load_parameter_file(CONFIG / f'{node}.yaml', node)
-    expected = _expected(sections)
+    expected = _expected(sections, NODE_DEFAULTS.get(node))
     assert sorted(set(flat) - set(expected)) == [], 'keys in the YAML the code does not know'
     missing = sorted(set(expected) - set(flat))
     assert missing == [], f'parameters missing from config/{node}.yaml'
@@ -85,3 +94,19 @@ def test_a_broken_file_gets_a_clear_message(tmp_path):
     other.write_text('other_node:\n  ros__parameters: {a: 1}\n')
     with pytest.raises(ConfigError, match="no section for node 'launch_sim'"):
         load_parameter_file(other, 'launch_sim')
+
+
+@pytest.mark.parametrize('node', [n for n, _ in FILES])
+def test_every_shipped_file_is_keyed_for_any_namespace(node):
+    """Check each shipped file's only top-level key is /** (a node name would miss /nav)."""
+    tree = yaml.safe_load((CONFIG / f'{node}.yaml').read_text())
+    assert list(tree) == ['/**'], list(tree)
+
+
+def test_the_node_defaults_differ_from_the_dataclasses_on_purpose():
+    """Check each node default names a field, and differs from the dataclass's (no stale one)."""
+    for defaults, classes in ((ESTIMATOR_NODE_DEFAULTS, [estimators.EstimatorParams]),
+                              (LAUNCH_SIM_NODE_DEFAULTS, [PacingParams])):
+        fields = {f.name: f for cls in classes for f in dataclasses.fields(cls)}
+        for name, value in defaults.items():
+            assert name in fields and fields[name].default != value, name

@@ -12,7 +12,8 @@ from pathlib import Path
 from auv_attitude.core import frames
 from auv_attitude.core.estimation import estimators as est
 from auv_attitude.core.params import ConfigError, load_parameter_file
-from auv_attitude.ros.node_params import estimator_file_params, split_frames
+from auv_attitude.ros.node_params import estimator_file_params, ESTIMATOR_NODE_DEFAULTS
+from auv_attitude.ros.node_params import split_frames
 import numpy as np
 import pytest
 
@@ -97,11 +98,11 @@ def test_every_field_documented_and_yaml_matches_defaults() -> None:
     """Check: every field documented and yaml matches defaults."""
     flat = load_parameter_file(CONFIG, 'attitude_estimator')
     fields = {f.name: f for f in dataclasses.fields(est.EstimatorParams)}
-    # Dotted names (node.*, input.*) and the frames belong to the ROS node; test_config_files
-    # checks them.
+    # Dotted names (node.*, input.*), the frames and imu_tools' switches belong to the ROS
+    # node; test_config_files checks them.  The file has the node's start (accel_window).
     flat = split_frames(flat)[0]
     assert {k for k in flat if '.' not in k} == set(fields)
-    defaults = est.EstimatorParams()
+    defaults = est.EstimatorParams(**ESTIMATOR_NODE_DEFAULTS)
     for name, f in fields.items():
         assert f.metadata['unit'] is not None and f.metadata['description'], name
         if isinstance(f.default, float):
@@ -431,7 +432,7 @@ def test_improved_beats_weighted_on_simulated_launch(reading: str) -> None:
     flat = load_parameter_file(CONFIG, 'attitude_estimator')
     res = {}
     for method in ('accel', 'gyro', 'weighted', 'improved'):
-        p = dataclasses.replace(estimator_file_params(flat)[0], method=method)
+        p = dataclasses.replace(estimator_file_params(flat, launch=True)[0], method=method)
         res[method] = rms_deg(est.run(p, data.f_meas, data.omega_meas, data.t), data.euler)
     assert np.all(res['weighted'] < 1.0)
     assert res['accel'][1] > 3.0 * res['weighted'][1]

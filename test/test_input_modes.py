@@ -11,7 +11,8 @@ The estimator's two input modes (``node.input_mode``): low_latency and low_cpu.
   malformed messages, a gain changed half-way) through a node in each mode, on real rclpy:
   every message on all four outputs is the same, field for field and double for double; the
   counters, /diagnostics and the closing report agree, except that only low_cpu sees (and
-  counts) the malformed messages; nothing published is NaN.
+  counts) the malformed messages; nothing published is NaN; ``imu/data``'s rate is the
+  input's less the bias ``improved`` removes (``publish_corrected_rate``) in both.
 * A wrong ``node.input_mode`` or ``node.period`` is refused at start, in one line.
 """
 
@@ -24,7 +25,7 @@ import time
 from auv_attitude.core.estimation.stream import StreamResult
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.ros import cdr, convert, estimates, graph
-from auv_attitude.ros.node_params import FrameParams
+from auv_attitude.ros.node_params import FrameParams, LAUNCH_START
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
@@ -113,7 +114,7 @@ def test_the_cdr_writers_write_what_the_message_path_publishes(frame_id, valid):
     cov = np.diag([4e-4, 5e-4, 0.3]).reshape(9) if valid else None
     msg = cdr.decode_imu(raw)
     values = estimates.estimate_values(res, out, cov, graph.ESTIMATOR_OUTPUT_NAMES,
-                                       msg.covariances(), '')
+                                       msg.covariances(), None, msg.omega_flu)
     got = cdr.estimate_bytes(msg, values, {})
     want = estimates.estimate_messages(deserialize_message(raw, Imu), res, out, cov,
                                        graph.ESTIMATOR_OUTPUT_NAMES)
@@ -197,7 +198,7 @@ def _restamp(raw: bytes, t_ns: int) -> bytes:
 def run_mode(mode: str, first: list, second: list) -> dict:
     """Publish the stream (bytes) into a node in ``mode``; return everything that came out."""
     overrides = {'node.reliability': 'reliable', 'node.depth': 5000, 'node.input_mode': mode,
-                 'node.max_batch': 16, 'method': 'improved'}
+                 'node.max_batch': 16, 'method': 'improved', **LAUNCH_START}  # a launch
     got = {name: [] for name in OUTPUTS}
     diagnostics = []
     with private_graph(lambda context: AttitudeEstimator(
@@ -290,6 +291,25 @@ def test_both_modes_publish_the_same_messages_and_count_alike(stream):
     assert fast['counts']['backwards'] == 1 and fast['counts']['zero_norm'] == 1
     assert fast['counts']['resets'] == 2 and low['missing'] == fast['missing'] > 0
     assert low['estimated'] == fast['estimated'] == len(imu)
+    # imu/data's rate is the input's less the bias improved removes (publish_corrected_rate)
+    bias = {}
+    for y in low['outputs'][estimates.GYRO_BIAS]:  # the first of each stamp (a restart repeats)
+        m = deserialize_message(y, OUTPUTS[estimates.GYRO_BIAS])
+        bias.setdefault(convert.stamp_to_ns(m.header.stamp), m.vector)
+    raw = {}
+    for r in first:
+        if cdr.decode_imu(r) is not None:
+            m = cdr.decode_imu(r)
+            raw.setdefault(m.t_ns, m.omega_flu)
+    checked = 0
+    for m in imu[:140]:  # the first half, before the restart repeats stamps
+        t_ns = convert.stamp_to_ns(m.header.stamp)
+        if t_ns in bias and t_ns in raw:
+            b, w = bias[t_ns], m.angular_velocity
+            assert (w.x, w.y, w.z) == (raw[t_ns][0] - b.x, raw[t_ns][1] - b.y,
+                                       raw[t_ns][2] - b.z)
+            checked += 1
+    assert checked > 50 and any(b.x != 0.0 for b in bias.values())
     assert low['summary'] == fast['summary'].replace(
         f"'nonfinite': {fast['counts']['nonfinite']}", f"'nonfinite': {want['nonfinite']}")
     assert low['diagnostics'] == dict(fast['diagnostics'], nonfinite=str(want['nonfinite']))

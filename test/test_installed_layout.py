@@ -82,7 +82,8 @@ print(g('auv_attitude'))")
         share=$prefix/share/auv_attitude
         "$prefix/lib/auv_attitude/launch_sim" --ros-args \\
             --params-file "$share/config/launch_sim.yaml" \\
-            -p real_time_factor:=0.0 -p scenario.duration:=0.5
+            -p real_time_factor:=0.0 -p scenario.duration:=0.5 -p wait_for_subscribers:=0 \\
+            -p "wait_for:=['ground_truth/pose=0']"
         """)
     assert result.returncode == 0, result.stdout + result.stderr
     assert 'launch_sim finished: 51 samples' in result.stdout + result.stderr
@@ -133,13 +134,15 @@ print(g('auv_attitude'))")
         share=$prefix/share/auv_attitude
         "$prefix/lib/auv_attitude/attitude_estimator" --ros-args \\
             --params-file "$share/config/attitude_estimator.yaml" -p method:=improved \\
-            -p "node.wait_for:=['imu/data=1']" > {tmp_path}/estimator.log 2>&1 &
+            -p init_mode:=launcher -p "node.wait_for:=['imu/data=1']" \\
+            > {tmp_path}/estimator.log 2>&1 &
         est=$!
         python3 {tmp_path}/counter.py 280 > {tmp_path}/counter.log 2>&1 &
         counter=$!
         "$prefix/lib/auv_attitude/launch_sim" --ros-args \\
             --params-file "$share/config/launch_sim.yaml" -p scenario.duration:=3.0 \\
-            -p real_time_factor:=1.0 -p wait_for_subscribers:=1 > {tmp_path}/sim.log 2>&1
+            -p real_time_factor:=1.0 -p wait_for_subscribers:=1 \\
+            -p "wait_for:=['ground_truth/pose=0']" > {tmp_path}/sim.log 2>&1
         wait $counter
         kill -INT $est; wait $est || true
         cat {tmp_path}/counter.log

@@ -32,6 +32,7 @@ G = 9.80665
 
 def run_sim(overrides, *, timeout=60.0):
     """Run launch_sim with the shipped config plus overrides; return what a probe received."""
+    overrides = {'wait_for': ['ground_truth/pose=1'], **overrides}  # the probe, no recorder
     context = rclpy.context.Context()
     rclpy.init(context=context)
     received = {'imu/data_raw': [], 'imu/data_true': [], 'ground_truth/pose': [], '/clock': [],

@@ -46,9 +46,9 @@ def config() -> LaunchConfig:
 
 @pytest.fixture(scope='module')
 def base() -> est.EstimatorParams:
-    """Return the shipped estimator parameters."""
+    """Return the shipped estimator parameters, started at the launcher (a launch)."""
     return estimator_file_params(load_parameter_file(
-        config_file('attitude_estimator.yaml'), 'attitude_estimator'))[0]
+        config_file('attitude_estimator.yaml'), 'attitude_estimator'), launch=True)[0]
 
 
 @pytest.fixture(scope='module')

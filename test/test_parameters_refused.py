@@ -49,9 +49,10 @@ STRUCTURAL = sorted(
 
 @pytest.fixture
 def node(context):
-    """Yield an attitude_estimator on the shipped configuration."""
+    """Yield an attitude_estimator on the shipped configuration, started at a launcher."""
     n = AttitudeEstimator(context=context, cli_args=[
-        '--ros-args', '--params-file', str(CONFIG / 'attitude_estimator.yaml')])
+        '--ros-args', '--params-file', str(CONFIG / 'attitude_estimator.yaml'),
+        '-p', 'init_mode:=launcher'])
     try:
         yield n
     finally:

@@ -46,9 +46,9 @@ RATE = 100.0
 
 
 def shipped(**changes):
-    """Return the shipped estimator parameters with ``changes``."""
+    """Return the shipped estimator parameters with ``changes`` (launcher start unless given)."""
     params, _ = estimator_file_params(load_parameter_file(CONFIG / 'attitude_estimator.yaml',
-                                                          'attitude_estimator'))
+                                                          'attitude_estimator'), launch=True)
     return estimators.EstimatorParams(**{**params.__dict__, **changes})
 
 
@@ -146,7 +146,8 @@ def test_a_rotated_mount_is_turned_into_the_body_frame():
                              samples)[-1]
     assert abs(math.degrees(res.euler_enu[0])) < 0.01
     out = msgs['imu/data']
-    assert out.header.frame_id == 'base_link' and msgs['/tf'].child_frame_id == 'base_link'
+    # the outputs in the body frame; /tf on the IMU's frame, as imu_filter_madgwick's
+    assert out.header.frame_id == 'base_link' and msgs['/tf'].child_frame_id == 'imu_link'
     a = out.linear_acceleration
     np.testing.assert_allclose([a.x, a.y, a.z], [0.0, 0.0, G], atol=1e-9)
     with pytest.raises(ConfigError, match='base_frame'):
