@@ -40,7 +40,8 @@ def _estimator(ns: str, *extra: str) -> list:
         '--ros-args', '-r', f'__ns:=/{ns}', '-r', 'imu/data_raw:=/imu/data_raw',
         '--params-file', str(config_file('attitude_estimator.yaml')),
         '-p', 'method:=weighted', '-p', 'node.reliability:=reliable', '-p', 'node.depth:=10000',
-        '-p', "node.wait_for:=['imu/data=1']", *extra]
+        '-p', "node.wait_for:=['imu/data=1']",
+        '-p', 'init_mode:=launcher', *extra]  # fed a launch; the restarted one: accel_window
 
 
 def _input_subscriptions(probe: GraphProbe) -> set:
