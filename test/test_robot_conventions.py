@@ -27,6 +27,7 @@ from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams
 from auv_attitude.core.params import ConfigError, load_parameter_file
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
+from auv_attitude.nodes.attitude_evaluator import AttitudeEvaluator
 from auv_attitude.nodes.launch_sim import LaunchSim
 from auv_attitude.ros import convert, estimates, frame_ids, graph
 from auv_attitude.ros.boundary import EstimatorBoundary
@@ -344,6 +345,28 @@ def test_qos_overrides_change_the_input_and_the_outputs(context, tmp_path):
                 for p in ('history', 'depth', 'reliability')} <= names
 
 
+def test_launch_sim_and_the_evaluator_take_qos_overrides_too(context):
+    """launch_sim's publishers and the evaluator's data subscriptions: rclpy's names."""
+    sim = LaunchSim(context=context, parameter_overrides=[
+        Parameter('scenario.duration', value=0.5),
+        Parameter('qos_overrides./imu/data_raw.publisher.reliability', value='best_effort'),
+        Parameter('qos_overrides./ground_truth/pose.publisher.depth', value=7)])
+    try:
+        assert sim.pub_raw.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+        assert sim.pub_pose.qos_profile.depth == 7
+        assert sim.pub_true.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+    finally:
+        sim.destroy_node()
+    evaluator = AttitudeEvaluator(context=context, parameter_overrides=[
+        Parameter('qos_overrides./imu/data.subscription.reliability', value='best_effort')])
+    try:
+        subs = {sub.topic_name: sub.qos_profile for sub in evaluator.subscriptions}
+        assert subs['/imu/data'].reliability == ReliabilityPolicy.BEST_EFFORT
+        assert subs['/ground_truth/pose'].reliability == ReliabilityPolicy.RELIABLE
+    finally:
+        evaluator.destroy_node()
+
+
 def test_a_wrong_qos_override_is_refused_in_one_line():
     """A reliability that is not one: exit 2, the parameter and the values it takes."""
     line = one_line(estimator_process(
@@ -368,3 +391,24 @@ def test_imu_data_carries_the_bias_corrected_rate_from_a_method_that_estimates_i
     weighted = run(node_boundary(method='weighted'), samples[:50])[-1][1]
     w = weighted['imu/data'].angular_velocity
     assert (w.x, w.y, w.z) == bias and 'imu/gyro_bias' not in weighted
+
+
+# --- restart (the node's ~/reset; the process test is in test_robot_processes.py) ----------
+
+def test_restart_starts_over_as_at_start_and_keeps_the_input_counters():
+    """Launcher start: the tube attitude again at the next sample; accel_window: unknown."""
+    samples = tilted_rest(2.0, w_flu=(0.05, 0.0, 0.0))  # gyro only: the roll integrates
+    b = node_boundary(method='gyro', **LAUNCH_START)
+    before = run(b, samples[:100])[-1][1]['imu/data']
+    assert roll_deg(before) == pytest.approx(math.degrees(0.05 * 0.99), abs=1e-6)
+    accepted = b.stream.counts['accepted']
+    b.restart()
+    after = run(b, samples[100:101])[-1][1]['imu/data']
+    assert roll_deg(after) == pytest.approx(math.degrees(0.05 * 0.01), abs=1e-6)  # one step
+    assert b.stream.counts['accepted'] == accepted + 1  # the counters went on
+    window = node_boundary(method='weighted')
+    run(window, tilted_rest(1.0))
+    window.restart()
+    res, msgs = run(window, [(1.0 + k / RATE, f, w) for k, (_, f, w)
+                             in enumerate(tilted_rest(0.2))])[0]
+    assert not res.valid and msgs['imu/data'].orientation_covariance[0] == -1.0
