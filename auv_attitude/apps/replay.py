@@ -21,6 +21,7 @@ removed: nothing is left that looks complete.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -37,8 +38,9 @@ from auv_attitude.core.files import write_json
 from auv_attitude.ros import graph
 from auv_attitude.ros.boundary import EstimatorBoundary
 from auv_attitude.ros.estimates import TF
-from auv_attitude.ros.node_params import FrameParams
-from auv_attitude.ros.recording import load_recording, Recording, truth_arrays
+from auv_attitude.ros.node_params import FrameParams, LAUNCH_START
+from auv_attitude.ros.recording import is_simulated_launch, load_recording, Recording
+from auv_attitude.ros.recording import truth_arrays
 import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu
@@ -168,7 +170,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                    storage: str = 'mcap', tolerance_s: float = 0.0, plots: bool = True,
                    allow_incomplete: bool = False, meta: dict | None = None,
                    replace: bool = False, sensor: SensorRange | None = None,
-                   say: Callable[[str], None] | None = None) -> dict:
+                   say: Callable[[str], None] | None = None,
+                   launch_start: bool = False) -> dict:
     """
     Run one estimator over a bag; write ``out_dir/bag`` and, with truth, ``out_dir/report``.
 
@@ -194,6 +197,9 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     :param sensor: the IMU's full-scale ranges (``imu.*``; default: the node's defaults).
     :param say: receives one progress line per phase, and every few seconds within a long one
         (``auv-attitude replay`` prints them on stderr; None: silent).
+    :param launch_start: a bag that is a simulated launch (it holds launch_sim's end marker,
+        :func:`auv_attitude.ros.recording.is_simulated_launch`) starts the estimator at the
+        launcher attitude (``init_mode: launcher``) whatever ``params`` say.
     :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters (with
         ``missing`` and ``expected_rate``, :meth:`StreamEstimator.input_report`),
         'estimates': number of estimates, 'evaluation': Evaluation or None}.
@@ -214,6 +220,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     with bags.reading_progress(reading if say is not None else None):
         rec = load_recording(bag, imu_topic=imu_topic, truth_topic=truth_topic,
                              allow_incomplete=allow_incomplete)
+    if launch_start and is_simulated_launch(rec.info):
+        params = dataclasses.replace(params, **LAUNCH_START)
     total = rec.info.message_count
     tell(f'{bag}: {total} messages on {len(rec.info.topics)} topics, {len(rec.imu)} on '
          f'{imu_topic}; running {params.method}')
@@ -275,7 +283,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
             report_paths = report.write_report(
                 out_dir / 'report', [evaluation], plots=plots,
                 meta={'source_bag': str(rec.info.path), 'mode': 'offline replay',
-                      'method': params.method, 'imu_topic': imu_topic,
+                      'method': params.method, 'init_mode': params.init_mode,
+                      'imu_topic': imu_topic,
                       'truth_topic': rec.truth_topic, 'input_counts': stream.input_report(),
                       **(meta or {})})
         write_json(out_dir / MANIFEST, {'kind': _KIND, 'files': _files(out_dir)})
@@ -283,4 +292,4 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
         shutil.rmtree(out_dir, ignore_errors=True)
         raise
     return {'bag': bag_path, 'report': report_paths, 'counts': stream.input_report(),
-            'estimates': len(outputs), 'evaluation': evaluation}
+            'estimates': len(outputs), 'evaluation': evaluation, 'init_mode': params.init_mode}
