@@ -41,32 +41,43 @@ attitude_estimator:
     weighted_gyro: fused          # '', fused: from the fused estimate | independent: eq. 8 literally
     maneuver_gyro_below: 0.1      # '', accel weight below which a sample is 'high maneuver'
     maneuver_accel_above: 0.9     # '', accel weight above which a sample is 'stable'
-    # Improved: error-state Kalman filter of attitude, gyro bias and accelerometer
-    # misalignment (core/estimation/methods/improved.py).  Sensor figures default to the paper's Table 1.
-    improved_gyro_noise: 4.4e-4   # rad/s/sqrt(Hz), gyro noise density; Table 1 0.25 deg/s at 100 Hz
-    improved_gyro_bias_sigma: 0.0044  # rad/s, 1-sigma bias at a launcher start; Table 1 0.25 deg/s per run
-    improved_gyro_bias_walk: 2.5e-4 # rad/s/sqrt(s), bias random walk; 0.1 deg/s * sqrt(2 / 100 s), vqf's
-    improved_gyro_scale: 0.02     # '', scale-factor + misalignment error per unit rate; Table 1
-    improved_accel_noise: 1.0e-3   # m/s^2/sqrt(Hz), accelerometer noise density; Table 1 1 mg
-    improved_accel_misalignment: 0.01  # rad, 1-sigma accelerometer misalignment; Table 1
-    improved_init_sigma: 0.0035   # rad, 1-sigma launcher attitude; design (0.2 deg)
-    improved_disturbance_time: 1.0  # s, correlation time of sustained acceleration (norm, centripetal)
-    improved_vibration_time: 0.1  # s, correlation time of varying accelerations; 1-10 Hz motion
-    improved_lever_arm: 0.1       # m, distance to the rotation centre (centripetal term)
-    improved_norm_tau: 0.2        # s, low-pass of the signed norm error; design
-    improved_norm_reject: 0.05    # '', low-passed norm error above which accel is rejected
-    improved_hold_time: 0.5       # s, accel rejected this long after a high maneuver; design
-    improved_bias_limit: 0.035    # rad/s, clip of each bias estimate; 2 deg/s as VQF
-    improved_innovation_gate: 5.0  # sigma, measurements beyond this are rejected
-    improved_speed: 0.0           # m/s, nominal speed for omega x v compensation (0 = off)
-    # From rest (init_mode accel_window) the gravity measurement is the world-frame low-pass.
-    improved_accel_lp_time: 3.0   # s, its time constant (0 = instantaneous); vqf's default
-    improved_accel_lp_floor: 0.05  # m/s^2, acceleration left in it; 0.15 m/s over 3 s, design
+    # The launcher attitude's uncertainty (improved's start, the orientation covariance).
+    init_attitude_sigma: 0.0035   # rad, 1-sigma launcher attitude; design (0.2 deg)
+    # The sensor, in physical units (docs/SENSORS.md).  These defaults are the `default`
+    # profile, safe from consumer MEMS to FOG grade; a sensor profile of config/sensors/
+    # (a second --params-file) describes a sensor better.
+    sensor_gyro_noise_density: 2.6e-4  # rad/s/sqrt(Hz), angle random walk; 0.015 deg/s/sqrt(Hz)
+    sensor_gyro_bias_instability: 1.5e-4  # rad/s, bias instability (Allan floor); 30 deg/h
+    sensor_gyro_bias_time: 100.0  # s, correlation time of the bias instability
+    sensor_gyro_turn_on_bias: 0.035  # rad/s, 1-sigma bias at power-on; 2 deg/s
+    sensor_gyro_scale_factor: 0.01  # '', 1-sigma scale-factor error; 1 %
+    sensor_gyro_misalignment: 0.01  # rad, 1-sigma of each cross-axis term; 1 %
+    sensor_accel_noise_density: 2.0e-3  # m/s^2/sqrt(Hz), velocity random walk; 200 ug/sqrt(Hz)
+    sensor_accel_bias: 0.0        # m/s^2, 1-sigma accelerometer turn-on bias; 0 = not described
+    sensor_accel_misalignment: 0.0  # rad, 1-sigma accelerometer misalignment; 0 = not described
+    gyro_bias_limit: 0.035        # rad/s, largest bias (rest detector, improved's clip); VQF's 2 deg/s
+    # Improved: a tilt error-state Kalman filter that measures gravity through the velocity
+    # (core/estimation/methods/improved.py); its priors come from the sensor_* figures, these
+    # are the motion of the platform (docs/SENSORS.md).
+    improved_start_tilt_sigma: 0.1  # rad, accel_window: 1-sigma tilt of the first estimate
+    improved_velocity_floor: 0.02  # m/s, smallest velocity fluctuation at apparent rest
+    improved_velocity_time: 1.0   # s, correlation time of the velocity fluctuation
+    improved_motion_release: 1.0  # s, release of the peak-held fluctuation
+    improved_launch_velocity: 0.2  # m/s, launcher: fluctuation above which the velocity is restarted
+    improved_slow_turn_rate: 0.001745  # rad/s, undetected turn about gravity at rest; 0.1 deg/s
+    improved_slow_turn_time: 10.0  # s, its correlation time
+    improved_cross_axis_angle: 1.0  # rad, angle over which an unestimated cross-axis error adds up
+    improved_cross_axis_states: false  # '', estimate the six gyro cross-axis terms
+    improved_innovation_gate: 5.0  # sigma, velocity innovation beyond which the velocity restarts
+    improved_kf_period: 0.1       # s, covariance prediction and measurement interval
     # Rest detector (init_mode accel_window, and improved's bias at rest); VQF's defaults.
     rest_tau: 0.5                 # s, low-pass of gyro and accelerometer
     rest_min_time: 1.5            # s, within the thresholds before rest is declared
     rest_gyro_threshold: 0.035    # rad/s, max gyro deviation from its low-pass (2 deg/s)
     rest_accel_threshold: 0.5     # m/s^2, max accelerometer deviation from its low-pass
+    # The orientation covariance of the methods without a Kalman filter (attitude_covariance).
+    covariance_disturbance_time: 1.0  # s, correlation time of sustained acceleration
+    covariance_lever_arm: 0.1     # m, distance to the rotation centre (centripetal term)
     # Frames and outputs under imu_tools' names (auv_attitude/ros/node_params.py, FrameParams;
     # the README's robot-stack section compares them with imu_tools').
     world_frame: enu              # '', world frame of the published orientation: enu | ned | nwu

@@ -110,8 +110,9 @@ _M_SENS, _M_TH, _M_WH, _M_INIT = _M['sens'], _M['theta'], _M['white'], _M['init'
 _M_ACC, _M_WOUT, _M_WAS, _M_WIN = _M['acc'], _M['w_out'], _M['was_valid'], _M['window']
 _M_DVAR, _M_DCOV, _M_DIST = _M['dist_var'], _M['dist_cov'], _M['dist']
 
-_P_G, _P_GN, _P_BSIG, _P_SCALE = common.P_G, common.P_GN, common.P_BSIG, common.P_SCALE
-_P_AN, _P_MIS, _P_ISIG = common.P_AN, common.P_MIS, common.P_ISIG
+_P_G, _P_GN, _P_B0 = common.P_G, common.P_GN, common.P_B0
+_P_SF, _P_GMIS = common.P_SF, common.P_GMIS
+_P_AN, _P_AB, _P_MIS, _P_ISIG = common.P_AN, common.P_AB, common.P_MIS, common.P_ISIG
 _P_LEVER, _P_WINDOW, _P_TDIST = common.P_LEVER, common.P_INIT_WINDOW, common.P_TDIST
 _P_KIND, _P_COV = common.P_COV_KIND, common.P_COV_SLOT
 _FUSED, _OUTPUT_BLEND, _GYRO_ONLY, _KALMAN = (
@@ -163,6 +164,12 @@ def reset(p, m, window):
 
 
 @_jit
+def _accel_floor(p):
+    """Return the variance of the accelerometer's constant tilt error, rad^2."""
+    return p[_P_MIS] * p[_P_MIS] + (p[_P_AB] / p[_P_G]) ** 2
+
+
+@_jit
 def _accel_sigma(p, dt):
     """Return the per-sample accelerometer noise, m/s^2 (density / sqrt(dt))."""
     return p[_P_AN] / math.sqrt(dt) if dt > 0.0 else p[_P_AN]
@@ -181,7 +188,7 @@ def accel_tilt_sigma(p, fx, fy, fz, wx, wy, wz, lx, ly, lz, dt):
     """
     g = p[_P_G]
     sig_a = _accel_sigma(p, dt)
-    base = p[_P_MIS] * p[_P_MIS] + (sig_a / g) ** 2
+    base = _accel_floor(p) + (sig_a / g) ** 2
     rate2 = wx * wx + wy * wy + wz * wz
     dw = 0.0
     if dt > 0.0:
@@ -223,7 +230,7 @@ def update(p, s, m, valid, w_accel, fx, fy, fz, wx, wy, wz, lx, ly, lz, dt):
         reset(p, m, True)
         n = max(p[_P_WINDOW] / dt, 1.0) if dt > 0.0 else 1.0
         sig_a = _accel_sigma(p, dt)
-        m[_M_INIT] = m[_M_INIT + 1] = p[_P_MIS] * p[_P_MIS] + sig_a * sig_a / n
+        m[_M_INIT] = m[_M_INIT + 1] = _accel_floor(p) + (sig_a / p[_P_G]) ** 2 / n
         m[_M_INIT + 2] = YAW_UNKNOWN
     m[_M_WAS] = 1.0
     kind = int(p[_P_KIND])
@@ -285,17 +292,18 @@ def covariance(p, s, m, out):
         cov = int(p[_P_COV])
         for i in range(3):
             for j in range(3):
-                c[i, j] = 0.5 * (s[cov + 9 * i + j] + s[cov + 9 * j + i])
+                c[i, j] = s[cov + 3 * i + j]
     else:
-        b2 = p[_P_BSIG] * p[_P_BSIG]
-        k2 = p[_P_SCALE] * p[_P_SCALE]
+        b2 = p[_P_B0] * p[_P_B0]
+        k2 = p[_P_GMIS] * p[_P_GMIS]
+        s2 = p[_P_SF] * p[_P_SF]
         th2 = m[_M_TH] ** 2 + m[_M_TH + 1] ** 2 + m[_M_TH + 2] ** 2
         for i in range(3):
             for j in range(3):
                 acc = 0.0
                 for k in range(3):
                     acc += m[_M_SENS + 3 * i + k] * m[_M_SENS + 3 * j + k]
-                c[i, j] = b2 * acc - k2 * m[_M_TH + i] * m[_M_TH + j]
+                c[i, j] = b2 * acc + (s2 - k2) * m[_M_TH + i] * m[_M_TH + j]
             c[i, i] += m[_M_WH + i] + m[_M_INIT + i] + k2 * th2
         if kind != _GYRO_ONLY:
             var_r = m[_M_ACC] ** 2 + m[_M_DVAR]

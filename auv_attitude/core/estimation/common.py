@@ -60,12 +60,21 @@ PITCH_MAX = 0.5 * math.pi - 1e-6  # rad, Euler-integration pitch clip
 SIG_CLIP = 60.0  # exp() argument clip of the sigmoid
 F_MIN = 0.1  # fraction of g below which a specific force reading carries no tilt
 
-_TM = 'Table 1 via the error model of the covariance (and improved)'
+#: Where the default sensor figures come from (docs/SENSORS.md, profile ``default``).
+_DEFAULT = 'default profile (docs/SENSORS.md)'
 
 
 @dataclasses.dataclass(frozen=True)
 class CommonParams:
-    """The parameters every estimator reads: gravity, start, rest detector, the sensor."""
+    """
+    The parameters every estimator reads: gravity, start, rest detector, the sensor.
+
+    The ``sensor_*`` fields describe the IMU in physical units, from a datasheet or a
+    calibration (a profile of ``config/sensors/``, docs/SENSORS.md); ``improved`` takes its
+    noise, bias and misalignment priors from them, and the orientation covariance model of
+    the other methods its error model.  The defaults are a profile safe from consumer MEMS to
+    FOG grade.
+    """
 
     gravity: float = param(
         STANDARD_GRAVITY, unit='m/s^2', low=9.7, high=9.9, source='standard gravity',
@@ -109,37 +118,48 @@ class CommonParams:
     maneuver_accel_above: float = param(
         0.9, unit='', low=0.0, high=1.0, source='design',
         description='accel weight above which the sample is classed stable')
-    improved_gyro_noise: float = param(
-        4.4e-4, unit='rad/s/sqrt(Hz)', low=1e-7, high=1.0,
-        source='Table 1: 0.25 deg/s at 100 Hz',
-        description='improved: gyro white-noise density (angle random walk)')
-    improved_gyro_bias_sigma: float = param(
-        0.0044, unit='rad/s', low=1e-6, high=1.0,
-        source='0.25 deg/s: Table 1 random noise read as a turn-on offset (per run)',
-        description='improved: 1-sigma gyro bias before any measurement (launcher start)')
-    improved_gyro_scale: float = param(
-        0.02, unit='', low=0.0, high=1.0,
-        source='Table 1: 5000 ppm scale factor and 1 deg misalignment',
-        description='improved: gyro scale-factor and misalignment error per unit rate')
-    improved_accel_noise: float = param(
-        1e-3, unit='m/s^2/sqrt(Hz)', low=1e-6, high=10.0, source='Table 1: 1 mg at 100 Hz',
-        description='improved: accelerometer white-noise density')
-    improved_accel_misalignment: float = param(
-        0.01, unit='rad', low=0.0, high=0.5, source='Table 1: 10 mrad',
-        description='improved: 1-sigma accelerometer misalignment (estimated)')
-    improved_init_sigma: float = param(
+    init_attitude_sigma: float = param(
         0.0035, unit='rad', low=1e-6, high=3.0, source='design: launcher attitude to 0.2 deg',
-        description='improved: 1-sigma launcher attitude at the first sample')
-    improved_disturbance_time: float = param(
-        1.0, unit='s', low=1e-3, high=100.0, source='design',
-        description='improved: correlation time of sustained non-gravitational acceleration '
-                    '(norm error, centripetal)')
-    improved_lever_arm: float = param(
-        0.1, unit='m', low=0.0, high=10.0, source='design',
-        description='improved: distance from the rotation centre for the centripetal term')
-    improved_bias_limit: float = param(
-        0.035, unit='rad/s', low=0.0, high=1.0, source='2 deg/s, as VQF clips its bias',
-        description='improved: clip of each gyro-bias estimate')
+        description='launcher: 1-sigma of the launcher attitude at the first sample '
+                    '(improved, and the orientation covariance)')
+    sensor_gyro_noise_density: float = param(
+        2.6e-4, unit='rad/s/sqrt(Hz)', low=1e-8, high=1.0,
+        source=_DEFAULT + ': 0.015 deg/s/sqrt(Hz), the worst of consumer MEMS gyros',
+        description='sensor: gyro white noise, the angle random walk (Allan deviation at '
+                    '1 s; a sample of interval dt has sigma = this / sqrt(dt))')
+    sensor_gyro_bias_instability: float = param(
+        1.5e-4, unit='rad/s', low=0.0, high=1.0, source=_DEFAULT + ': 30 deg/h',
+        description='sensor: gyro bias instability, 1-sigma of the wandering part of the bias '
+                    '(the Allan floor)')
+    sensor_gyro_bias_time: float = param(
+        100.0, unit='s', low=0.1, high=1e6, source=_DEFAULT + ': 100 s',
+        description='sensor: correlation time of the bias instability')
+    sensor_gyro_turn_on_bias: float = param(
+        0.035, unit='rad/s', low=1e-7, high=1.0, source=_DEFAULT + ': 2 deg/s',
+        description='sensor: 1-sigma gyro bias at power-on, per axis')
+    sensor_gyro_scale_factor: float = param(
+        0.01, unit='', low=0.0, high=0.5, source=_DEFAULT + ': 1 %',
+        description='sensor: 1-sigma gyro scale-factor error per axis')
+    sensor_gyro_misalignment: float = param(
+        0.01, unit='rad', low=0.0, high=0.5, source=_DEFAULT + ': 1 % cross-axis sensitivity',
+        description='sensor: 1-sigma of each of the six gyro cross-axis (misalignment) terms')
+    sensor_accel_noise_density: float = param(
+        2e-3, unit='m/s^2/sqrt(Hz)', low=1e-8, high=10.0,
+        source=_DEFAULT + ': 200 ug/sqrt(Hz), the worst of consumer MEMS accelerometers',
+        description='sensor: accelerometer white noise, the velocity random walk (a sample of '
+                    'interval dt has sigma = this / sqrt(dt))')
+    sensor_accel_bias: float = param(
+        0.0, unit='m/s^2', low=0.0, high=10.0,
+        source=_DEFAULT + ': not described (0)',
+        description='sensor: 1-sigma accelerometer turn-on bias per axis (0: not described)')
+    sensor_accel_misalignment: float = param(
+        0.0, unit='rad', low=0.0, high=0.5, source=_DEFAULT + ': not described (0)',
+        description='sensor: 1-sigma accelerometer misalignment against the gyro axes, each '
+                    'rotation component (0: not described)')
+    gyro_bias_limit: float = param(
+        0.035, unit='rad/s', low=0.0, high=1.0, source='VQF biasClip (2 deg/s)',
+        description='largest gyro bias: the rest detector requires the low-passed rate below '
+                    'it, and improved clips its bias estimate to it')
     rest_tau: float = param(
         0.5, unit='s', low=1e-3, high=60.0, source='VQF restFilterTau',
         description='rest detector: low-pass time constant of gyro and accelerometer')
@@ -152,13 +172,25 @@ class CommonParams:
     rest_accel_threshold: float = param(
         0.5, unit='m/s^2', low=1e-6, high=100.0, source='VQF restThAcc',
         description='rest detector: max deviation of an accelerometer sample from its low-pass')
+    covariance_disturbance_time: float = param(
+        1.0, unit='s', low=1e-3, high=100.0, source='design',
+        description='orientation covariance of the methods without a Kalman filter: '
+                    'correlation time of sustained non-gravitational acceleration')
+    covariance_lever_arm: float = param(
+        0.1, unit='m', low=0.0, high=10.0, source='design',
+        description='orientation covariance of the methods without a Kalman filter: distance '
+                    'from the rotation centre (centripetal and angular acceleration)')
 
 
 #: Common parameters that may change while a node runs (besides every method's own).
-COMMON_TUNABLE = ('maneuver_gyro_below', 'maneuver_accel_above', 'improved_gyro_noise',
-                  'improved_gyro_bias_sigma', 'improved_gyro_scale', 'improved_accel_noise',
-                  'improved_accel_misalignment', 'improved_init_sigma',
-                  'improved_disturbance_time', 'improved_lever_arm', 'improved_bias_limit')
+COMMON_TUNABLE = ('maneuver_gyro_below', 'maneuver_accel_above', 'init_attitude_sigma',
+                  'covariance_disturbance_time', 'covariance_lever_arm', 'gyro_bias_limit'
+                  ) + tuple(f.name for f in dataclasses.fields(CommonParams)
+                            if f.name.startswith('sensor_'))
+#: The sensor figures (a profile sets them, :func:`auv_attitude.core.estimation.estimators.
+#: load_profile`).
+SENSOR_FIELDS = tuple(f.name for f in dataclasses.fields(CommonParams)
+                      if f.name.startswith('sensor_'))
 
 #: What the kernel derives from the declaration into the parameter vector, after the common
 #: fields: the method's code, where its state keeps the gyro bias and the Kalman covariance
@@ -174,12 +206,15 @@ P_INIT_ROLL, P_INIT_PITCH, P_INIT_YAW = (_PI['init_roll_deg'], _PI['init_pitch_d
                                          _PI['init_yaw_deg'])
 P_INIT_NORM, P_INIT_RATE = _PI['init_norm_threshold'], _PI['init_rate_threshold']
 P_GYRO_BELOW, P_ACCEL_ABOVE = _PI['maneuver_gyro_below'], _PI['maneuver_accel_above']
-P_GN, P_BSIG, P_SCALE = (_PI['improved_gyro_noise'], _PI['improved_gyro_bias_sigma'],
-                         _PI['improved_gyro_scale'])
-P_AN, P_MIS, P_ISIG = (_PI['improved_accel_noise'], _PI['improved_accel_misalignment'],
-                       _PI['improved_init_sigma'])
-P_TDIST, P_LEVER = _PI['improved_disturbance_time'], _PI['improved_lever_arm']
-P_BIAS_LIMIT = _PI['improved_bias_limit']
+P_ISIG = _PI['init_attitude_sigma']
+P_GN, P_BI, P_BT = (_PI['sensor_gyro_noise_density'], _PI['sensor_gyro_bias_instability'],
+                    _PI['sensor_gyro_bias_time'])
+P_B0, P_SF, P_GMIS = (_PI['sensor_gyro_turn_on_bias'], _PI['sensor_gyro_scale_factor'],
+                      _PI['sensor_gyro_misalignment'])
+P_AN, P_AB, P_MIS = (_PI['sensor_accel_noise_density'], _PI['sensor_accel_bias'],
+                     _PI['sensor_accel_misalignment'])
+P_TDIST, P_LEVER = _PI['covariance_disturbance_time'], _PI['covariance_lever_arm']
+P_BIAS_LIMIT = _PI['gyro_bias_limit']
 P_R_TAU, P_R_MIN = _PI['rest_tau'], _PI['rest_min_time']
 P_R_GYRO, P_R_ACCEL = _PI['rest_gyro_threshold'], _PI['rest_accel_threshold']
 P_METHOD, P_BIAS_SLOT, P_COV_SLOT, P_COV_KIND = (_PI['method'], _PI['bias_slot'],

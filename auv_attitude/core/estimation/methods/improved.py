@@ -2,31 +2,45 @@
 # SPDX-License-Identifier: Apache-2.0
 
 """
-``improved``: an error-state Kalman filter of attitude, gyro bias and accelerometer misalignment.
+``improved``: a tilt error-state Kalman filter that measures gravity through the velocity.
 
-Nine error states: the attitude error (world frame), the gyro bias and the accelerometer
-misalignment (body frame).  The bias-corrected gyro is propagated exactly; the covariance grows
-with the gyro's noise density, its scale and misalignment error times the rate, and the bias
-random walk, and carries how a bias error turns into attitude error (``d(att)/dt = -R
-d(bias)``), so that once the slope of the accelerometer-minus-gyro tilt shows the bias, the
-drift it caused is taken back too.  The gravity direction corrects roll and pitch (never yaw)
-with a variance made of the sensor's noise plus coloured disturbances: sustained accelerations
-seen in the low-passed norm error and the lever-arm centripetal term, and varying ones seen as
-the deviation of the world-frame specific force from its low-pass.  Gross maneuvers
-(low-passed norm error above ``improved_norm_reject``) reject the accelerometer for
-``improved_hold_time``; measurements beyond ``improved_innovation_gate`` sigmas are dropped.
-On records that start at rest (``init_mode: accel_window``) the rest detector adds the
-zero-rate measurement of the bias, and the gravity measurement is instead the specific force
-low-passed in the world frame over ``improved_accel_lp_time`` (as the ``vqf`` peer does in its
-gyro-integrated frame), kept through gross maneuvers: motions of a body that starts at rest
-average out in it, with an error of about the velocity change over the low-pass time
-(``improved_accel_lp_floor``, and the low-pass's own norm error).  A launched vehicle's
-velocity change does not average out, so from a launcher the instantaneous direction with its
-disturbance model is used.  The accelerometer misalignment is what a filter that follows the
-accelerometer's level cannot see: here it is a state with Table 1's 10 mrad prior, so a
-constant offset between the accelerometer and the gyro attitude is split between the two by
-their uncertainties instead of being copied into the estimate.  From an ``accel_window`` start
-the window's mean rate is the first bias estimate, its mean norm the gravity it learns.
+Attitude ``q = q_c (x) q_i``: ``q_i`` integrates the gyro, corrected for its bias, scale
+factors (and cross-axis terms), from identity at the start; ``q_c`` holds the start attitude
+(the launcher's, or the accelerometer window's) and every correction (VQF's split).  Nothing
+is low-passed in a frame that could be wrong, so the first estimate needs no restart of
+anything (a low-pass of the specific force in the world frame, started before the tilt is
+known, remembers the wrong vertical and walks a tilted rest off by degrees).
+
+Error state: the attitude (rad, world NED; heading is carried but never measured), the
+horizontal velocity (m/s, north, east), the gyro bias (rad/s, body), the gyro scale factors,
+and, when the sensor description gives their priors, the six gyro cross-axis terms and the
+accelerometer misalignment (rad, body rotation vector).  The velocity is the integral of the
+horizontal world-frame specific force: a tilt error ``e`` makes it grow as ``g e t``, while a
+platform's velocity stays bounded.  The measurement is the pseudo-measurement ``v = 0`` with
+the variance of the platform's velocity fluctuation (white-equivalent over its correlation
+time ``improved_velocity_time``), estimated on line from the velocity itself (its part faster
+than that time, peak-held, released over ``improved_motion_release``) above
+``improved_velocity_floor``: a zero-velocity update at rest, weak in violent motion.  Through
+the double integration the tilt answers linear accelerations as a second-order low-pass
+would, with the gain from the covariances: the better the gyro, the longer it averages.  An
+innovation beyond ``improved_innovation_gate`` means the velocity really changed: the
+velocity restarts and the tilt is not pulled.  From a launcher the velocity is also held
+restarted while its fluctuation exceeds ``improved_launch_velocity`` (the launch itself).
+
+Priors and noises come from the sensor figures (``sensor_*``, docs/SENSORS.md): the attitude
+noise from the angle random walk, plus, when the cross-axis terms are not states, the
+cross-axis error as noise coherent over ``improved_cross_axis_angle`` turned; the bias random
+walk ``2 sigma_bi^2 / T`` from the bias instability and its time, capped at the turn-on
+prior; the velocity random walk from the accelerometer noise.
+
+At rest (the rest detector of ``accel_window`` records) only the bias along gravity is
+measured, from the mean rate, with a variance that allows an undetected slow turn
+(``improved_slow_turn_rate`` correlated over ``improved_slow_turn_time``); the horizontal bias
+comes from the zero-velocity update as everywhere, so a vehicle cruising at constant velocity
+does not give its slow pitch and roll rates away as bias, and no bias is taken from the start
+window.  The quaternions, the velocity and a few integrals run every sample; the covariance
+and the measurements every ``improved_kf_period`` from those integrals (first order in the
+interval: the filter's own dynamics are below 1 Hz).
 """
 
 from __future__ import annotations
@@ -35,404 +49,358 @@ import dataclasses
 import math
 
 from auv_attitude.core.estimation.common import (
-    Estimator, jit, P_AN, P_BIAS_LIMIT, P_BSIG, P_G, P_GN, P_INIT_MODE, P_ISIG, P_LEVER, P_MIS,
-    P_R_TAU, P_SCALE, P_TDIST, param_index, S_ICOUNT, S_IGSUM, S_ISUM, S_ITIME, S_Q, S_RGLP,
-    state_index)
-from auv_attitude.core.frames import clip, qeuler, qexp, qintegrate, qmul, qunit
+    Estimator, jit, P_B0, P_BI, P_BIAS_LIMIT, P_BT, P_GN, P_GMIS, P_INIT_MODE, P_ISIG, param_index,
+    P_AB, P_AN, P_G, P_MIS, P_SF, S_INIT, S_Q, state_index)
+from auv_attitude.core.estimation.methods import improved_kalman as kf
+from auv_attitude.core.frames import qeuler, qmul, qunit
 from auv_attitude.core.params import param
+
+_DESIGN = 'platform motion, docs/SENSORS.md'
 
 
 @dataclasses.dataclass(frozen=True)
 class ImprovedParams:
-    """The parameters of ``improved`` (the sensor's figures are common: CommonParams)."""
+    """The platform-motion constants of ``improved`` (the sensor's figures are common)."""
 
-    improved_gyro_bias_walk: float = param(
-        2.5e-4, unit='rad/s/sqrt(s)', low=0.0, high=1.0,
-        source="the vqf peer's bias model in motion (0.1 deg/s, forgotten over 100 s): "
-               '0.1 deg/s * sqrt(2 / 100 s)',
-        description='improved: gyro bias random walk')
-    improved_vibration_time: float = param(
-        0.1, unit='s', low=1e-4, high=100.0, source='design: motion and vibration of 1-10 Hz',
-        description='improved: correlation time of varying accelerations (deviation from '
-                    'the low-pass)')
-    improved_norm_tau: float = param(
-        0.2, unit='s', low=0.0, high=10.0, source='design (the paper has no low-pass)',
-        description='improved: low-pass time constant of the signed norm error')
-    improved_norm_reject: float = param(
-        0.05, unit='', low=0.0, high=10.0, source='design',
-        description='improved: low-passed |norm(f) - g| / g above which the accelerometer '
-                    'is rejected (high maneuver)')
-    improved_hold_time: float = param(
-        0.5, unit='s', low=0.0, high=60.0, source='design',
-        description='improved: accelerometer rejected this long after a high maneuver')
+    improved_start_tilt_sigma: float = param(
+        0.1, unit='rad', low=1e-4, high=1.0,
+        source='an accelerometer tilt under an unknown acceleration of about 1 m/s^2',
+        description='improved, accel_window: 1-sigma tilt of the first estimate')
+    improved_velocity_floor: float = param(
+        0.02, unit='m/s', low=1e-4, high=10.0, source=_DESIGN,
+        description='improved: smallest velocity fluctuation of a platform at apparent rest '
+                    '(sway, vibration): how hard a zero-velocity update pulls')
+    improved_velocity_time: float = param(
+        1.0, unit='s', low=0.01, high=100.0, source=_DESIGN,
+        description='improved: correlation time of the velocity fluctuation (faster motions '
+                    'are fluctuation, slower ones the trend)')
+    improved_motion_release: float = param(
+        1.0, unit='s', low=0.0, high=100.0, source=_DESIGN + ': about one stroke of a manoeuvre',
+        description='improved: release time of the peak-held velocity fluctuation')
+    improved_launch_velocity: float = param(
+        0.2, unit='m/s', low=0.0, high=100.0, source=_DESIGN + ': tube exit, first seconds',
+        description='improved, launcher: velocity fluctuation above which the velocity carries '
+                    'no tilt and is held restarted (0 = off)')
+    improved_slow_turn_rate: float = param(
+        0.001745, unit='rad/s', low=0.0, high=1.0, source=_DESIGN + ': 0.1 deg/s',
+        description='improved: rate a platform at apparent rest may turn about gravity unseen '
+                    '(the variance of the rest measurement of the bias along gravity)')
+    improved_slow_turn_time: float = param(
+        10.0, unit='s', low=0.0, high=1000.0, source=_DESIGN,
+        description='improved: correlation time of that undetected turn')
+    improved_cross_axis_angle: float = param(
+        1.0, unit='rad', low=0.0, high=100.0,
+        source='a cross-axis error is coherent over about one manoeuvre (a radian turned)',
+        description='improved, cross-axis terms not estimated: the angle turned over which '
+                    'their error adds coherently (attitude noise sensor_gyro_misalignment^2 '
+                    'times this times the angle turned)')
+    improved_cross_axis_states: bool = param(
+        False, unit='', source='design',
+        description='improved: estimate the six gyro cross-axis terms (prior '
+                    'sensor_gyro_misalignment) instead of taking them as attitude noise')
     improved_innovation_gate: float = param(
         5.0, unit='sigma', low=1.0, high=1e6, source='design',
-        description='improved: accelerometer and rest measurements beyond this are rejected')
-    improved_speed: float = param(
-        0.0, unit='m/s', low=0.0, high=50.0, source='design (0 = off)',
-        description='improved: nominal forward speed for the omega x v compensation')
-    improved_accel_lp_time: float = param(
-        3.0, unit='s', low=0.0, high=60.0,
-        source="the vqf peer's default accelerometer low-pass (0 = the instantaneous gravity "
-               'direction)',
-        description='improved, from rest (accel_window): time constant of the world-frame '
-                    'low-pass of the specific force that is the gravity measurement')
-    improved_accel_lp_floor: float = param(
-        0.05, unit='m/s^2', low=1e-6, high=10.0,
-        source='design: a velocity change of 0.15 m/s over the 3 s low-pass',
-        description='improved, from rest: linear acceleration assumed left in a full-length '
-                    'low-pass (a velocity change of this times improved_accel_lp_time)')
+        description='improved: normalised velocity innovation beyond which the velocity is '
+                    'taken to have changed (restarted) instead of pulling the tilt')
+    improved_kf_period: float = param(
+        0.1, unit='s', low=0.0, high=1.0,
+        source='design: the correction dynamics are below 1 Hz',
+        description='improved: interval of the covariance prediction and the measurements')
 
 
-#: Error state: attitude (rad, world NED), gyro bias (rad/s, FRD), accelerometer
-#: misalignment (rad, FRD).
-N_KF = 9
-
-#: Own state: bias (rad/s FRD) the gyro-bias estimate; norm_lp the low-passed signed norm
-#: error; hold (s) of accelerometer rejection left; g_ref (m/s^2) the specific-force norm
-#: learned at rest; misalignment (rad, FRD) the accelerometer misalignment estimate;
-#: accel_world_lp (m/s^2, NED) the low-passed specific force in the world frame and
-#: accel_dev_lp ((m/s^2)^2) the low-passed squared deviation from it; accel_inertial_lp
-#: (m/s^2, NED, two stages) the specific force low-passed in the world frame over
-#: improved_accel_lp_time, turned with every correction, and accel_lp_age (s) its age since
-#: the last reset; cov (N_KF x N_KF, row-major) the error covariance.  Last, kf_dx, kf_h and
-#: kf_ph are the work vectors of one step's Kalman update (error state, measurement row, P h):
-#: they carry nothing from one sample to the next, and keep the step free of heap allocations.
-STATE = (('bias', 3), ('norm_lp', 1), ('hold', 1), ('g_ref', 1), ('misalignment', 3),
-         ('accel_world_lp', 3), ('accel_dev_lp', 1), ('accel_inertial_lp', 6),
-         ('accel_lp_age', 1), ('cov', N_KF * N_KF), ('kf_dx', N_KF), ('kf_h', N_KF),
-         ('kf_ph', N_KF))
+#: Own state: q_i, q_c (xyzw) the gyro integral and the start-and-corrections attitude;
+#: bias (rad/s FRD), scale (''), cross (the gyro cross-axis terms xy xz yx yz zx zy, ''),
+#: misalignment (rad FRD) the estimates; velocity (m/s NED north, east) and velocity_lp its
+#: low-pass; motion ((m/s)^2) the peak-held velocity fluctuation; trust the accelerometer
+#: trust of the last correction; layout the error-state size and where the cross-axis and
+#: misalignment blocks start (-1: none); acc_* what the Kalman step needs, accumulated since
+#: the last one (time, integrals of R, R w, R w_j, the vertical specific force, the
+#: misalignment coupling, the attitude noise, the rate, the rest time, the accelerometer
+#: samples); kf the error covariance (row-major, the layout's size) and the work rows of one
+#: Kalman step; cov the attitude block (3 x 3, world NED) the covariance model reads.
+STATE = (('q_i', 4), ('q_c', 4), ('bias', 3), ('scale', 3), ('cross', 6),
+         ('misalignment', 3), ('velocity', 2), ('velocity_lp', 2), ('motion', 1), ('trust', 1),
+         ('layout', 3), ('acc_t', 1), ('acc_r', 9), ('acc_s', 9), ('acc_x', 18),
+         ('acc_az', 1), ('acc_m', 6), ('acc_q', 1), ('acc_w', 3), ('acc_rest', 1),
+         ('acc_f', 1), ('kf', kf.NX * kf.NX), ('kf_dx', kf.NX), ('kf_ph', kf.NX),
+         ('kf_ap', 5 * kf.NX), ('cov', 9))
 
 _P = param_index(ImprovedParams)
-_P_I_BWALK, _P_I_TVIB = _P['improved_gyro_bias_walk'], _P['improved_vibration_time']
-_P_I_TAU, _P_I_REJECT = _P['improved_norm_tau'], _P['improved_norm_reject']
-_P_I_HOLD, _P_I_GATE = _P['improved_hold_time'], _P['improved_innovation_gate']
-_P_I_SPEED = _P['improved_speed']
-_P_I_LPT, _P_I_LPF = _P['improved_accel_lp_time'], _P['improved_accel_lp_floor']
+_P_TILT0, _P_VFL, _P_TV = (_P['improved_start_tilt_sigma'], _P['improved_velocity_floor'],
+                           _P['improved_velocity_time'])
+_P_MREL, _P_VMAX = _P['improved_motion_release'], _P['improved_launch_velocity']
+_P_SLOW, _P_TSLOW = _P['improved_slow_turn_rate'], _P['improved_slow_turn_time']
+_P_XANG, _P_XST = _P['improved_cross_axis_angle'], _P['improved_cross_axis_states']
+_P_GATE, _P_KFDT = _P['improved_innovation_gate'], _P['improved_kf_period']
 _S = state_index(STATE)
-_S_BIAS, _S_NLP, _S_HOLD, _S_GREF = _S['bias'], _S['norm_lp'], _S['hold'], _S['g_ref']
-_S_MU, _S_AWLP, _S_ADEV = _S['misalignment'], _S['accel_world_lp'], _S['accel_dev_lp']
-_S_ILP, _S_LAGE, _S_P = _S['accel_inertial_lp'], _S['accel_lp_age'], _S['cov']
-_S_DX, _S_H, _S_PH = _S['kf_dx'], _S['kf_h'], _S['kf_ph']
-
-#: The norm of the world-frame low-pass sees the linear acceleration along gravity only: its
-#: error squared times this is the isotropic guess of all three axes.
-_LP_AXES = 3.0
+_S_QI, _S_QC, _S_B, _S_SC, _S_X = _S['q_i'], _S['q_c'], _S['bias'], _S['scale'], _S['cross']
+_S_MU, _S_V, _S_VLP, _S_MOT = _S['misalignment'], _S['velocity'], _S['velocity_lp'], _S['motion']
+_S_TRUST, _S_LAY, _S_AT, _S_AR = _S['trust'], _S['layout'], _S['acc_t'], _S['acc_r']
+_S_AS, _S_AX, _S_AZ, _S_AM = _S['acc_s'], _S['acc_x'], _S['acc_az'], _S['acc_m']
+_S_AQ, _S_AW, _S_AREST, _S_AF = _S['acc_q'], _S['acc_w'], _S['acc_rest'], _S['acc_f']
+_S_KF, _S_DX, _S_PH, _S_AP, _S_COV = (_S['kf'], _S['kf_dx'], _S['kf_ph'], _S['kf_ap'],
+                                      _S['cov'])
+#: The cross-axis pairs (rate error axis, rate axis) in the order of the ``cross`` slot.
+_PAIRS = ((0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1))
+#: Variance of a heading known only as init_yaw_deg (uniform over the circle), rad^2.
+_YAW_UNKNOWN = math.pi ** 2 / 3.0
 
 
 @jit
-def _kf_reset(p, s, sig_att, sig_bias):
-    """Set the error covariance of ``improved``: attitude, bias, misalignment 1-sigma."""
-    for i in range(N_KF * N_KF):
-        s[_S_P + i] = 0.0
+def _rotvec_q(rx, ry, rz):
+    """Return the xyzw quaternion of a rotation vector (series below 0.1 rad, exact to 1e-15)."""
+    a2 = rx * rx + ry * ry + rz * rz
+    if a2 < 1e-2:
+        k = 0.5 + a2 * (-1.0 / 48.0 + a2 * (1.0 / 3840.0 - a2 / 645120.0))
+        c = 1.0 + a2 * (-0.125 + a2 * (1.0 / 384.0 - a2 / 46080.0))
+        return rx * k, ry * k, rz * k, c
+    a = math.sqrt(a2)
+    k = math.sin(0.5 * a) / a
+    return rx * k, ry * k, rz * k, math.cos(0.5 * a)
+
+
+@jit
+def _clear_acc(s):
+    for i in range(_S_AT, _S_AF + 1):
+        s[i] = 0.0
+
+
+@jit
+def _start(p, s, launcher):
+    """Start the filter at the attitude in the common state (launcher or window)."""
+    s[_S_QC], s[_S_QC + 1], s[_S_QC + 2], s[_S_QC + 3] = s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3]
+    s[_S_QI], s[_S_QI + 1], s[_S_QI + 2], s[_S_QI + 3] = 0.0, 0.0, 0.0, 1.0
+    for i in range(_S_B, _S_TRUST + 1):
+        s[i] = 0.0
+    s[_S_TRUST] = 1.0
+    _clear_acc(s)
+    # The error-state layout: the cross-axis terms as states when asked and given a prior,
+    # the accelerometer misalignment when the sensor description gives one.
+    n = kf.IX
+    ix = -1
+    if p[_P_XST] != 0.0 and p[P_GMIS] > 0.0:
+        ix = n
+        n += 6
+    mis0 = math.hypot(p[P_MIS], p[P_AB] / p[P_G])
+    im = -1
+    if mis0 > 0.0:
+        im = n
+        n += 3
+    s[_S_LAY], s[_S_LAY + 1], s[_S_LAY + 2] = n, ix, im
+    for i in range(n * n):
+        s[_S_KF + i] = 0.0
+    d = n + 1
+    b0 = max(p[P_B0], p[P_BI])
     for i in range(3):
-        s[_S_P + i * (N_KF + 1)] = sig_att * sig_att
-        s[_S_P + (3 + i) * (N_KF + 1)] = sig_bias * sig_bias
-        s[_S_P + (6 + i) * (N_KF + 1)] = p[P_MIS] * p[P_MIS]
-
-
-@jit
-def _kf_gain_row(s, dx, i, k, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8):
-    """Add ``k * innov`` to dx[i]; subtract ``k * (a0, ..., a8)`` from covariance row i."""
-    dx[i] += k * innov
-    row = _S_P + i * N_KF
-    s[row] -= k * a0
-    s[row + 1] -= k * a1
-    s[row + 2] -= k * a2
-    s[row + 3] -= k * a3
-    s[row + 4] -= k * a4
-    s[row + 5] -= k * a5
-    s[row + 6] -= k * a6
-    s[row + 7] -= k * a7
-    s[row + 8] -= k * a8
-
-
-@jit
-def _kf_scalar_update(s, h, resid, var, dx, gate):
-    """
-    One scalar measurement ``resid = h . dx_true + noise(var)`` into the error state dx.
-
-    Returns False (and changes nothing) when the innovation exceeds ``gate`` sigmas.  The
-    products P h are summed over the non-zero entries of h in column order, into nine
-    locals (a0..a8 = P h), so that the compiled step keeps them in registers.
-    """
-    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = 0.0
-    for j in range(N_KF):
-        hj = h[j]
-        if hj != 0.0:
-            c = _S_P + j
-            a0 += s[c] * hj
-            a1 += s[c + N_KF] * hj
-            a2 += s[c + 2 * N_KF] * hj
-            a3 += s[c + 3 * N_KF] * hj
-            a4 += s[c + 4 * N_KF] * hj
-            a5 += s[c + 5 * N_KF] * hj
-            a6 += s[c + 6 * N_KF] * hj
-            a7 += s[c + 7 * N_KF] * hj
-            a8 += s[c + 8 * N_KF] * hj
-    sv = (var + h[0] * a0 + h[1] * a1 + h[2] * a2 + h[3] * a3 + h[4] * a4 + h[5] * a5
-          + h[6] * a6 + h[7] * a7 + h[8] * a8)
-    innov = resid
-    for j in range(N_KF):
-        innov -= h[j] * dx[j]
-    if not (sv > 0.0) or innov * innov > gate * gate * sv:
-        return False
-    _kf_gain_row(s, dx, 0, a0 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    _kf_gain_row(s, dx, 1, a1 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    _kf_gain_row(s, dx, 2, a2 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    _kf_gain_row(s, dx, 3, a3 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    _kf_gain_row(s, dx, 4, a4 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    _kf_gain_row(s, dx, 5, a5 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    _kf_gain_row(s, dx, 6, a6 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    _kf_gain_row(s, dx, 7, a7 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    _kf_gain_row(s, dx, 8, a8 / sv, innov, a0, a1, a2, a3, a4, a5, a6, a7, a8)
-    return True
-
-
-@jit
-def _filter(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f, rest):
-    """
-    Error-state Kalman filter of attitude, gyro bias and accelerometer misalignment.
-
-    Propagates the bias-corrected gyro exactly (exp map), grows the covariance with the
-    gyro's noise, scale/misalignment and bias walk; corrects with the gravity direction,
-    whose variance is the sensor's plus a coloured disturbance from the low-passed norm error
-    and the lever-arm centripetal acceleration; rejects the accelerometer (with a hold) during
-    gross maneuvers; at rest adds the zero-rate measurement of the bias.  Writes q, bias,
-    misalignment and covariance into s; returns (accelerometer trust in [0, 1], norm_lp, hold).
-    """
-    bx, by, bz = s[_S_BIAS], s[_S_BIAS + 1], s[_S_BIAS + 2]
-    wcx, wcy, wcz = wx - bx, wy - by, wz - bz
-    rate = math.sqrt(wcx * wcx + wcy * wcy + wcz * wcz)
-    x, y, z, w = qintegrate(s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3],
-                            ix - bx, iy - by, iz - bz, dt)
-    # R_ned_frd of the prediction.
-    r00, r01, r02 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)
-    r10, r11, r12 = 2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)
-    r20, r21, r22 = 2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)
-
-    # Covariance: P <- Phi P Phi^T + Q with d(att)/dt = -R d(bias).
-    if dt > 0.0:
-        for c in range(N_KF):
-            t0 = s[_S_P + 3 * N_KF + c]
-            t1 = s[_S_P + 4 * N_KF + c]
-            t2 = s[_S_P + 5 * N_KF + c]
-            s[_S_P + c] -= dt * (r00 * t0 + r01 * t1 + r02 * t2)
-            s[_S_P + N_KF + c] -= dt * (r10 * t0 + r11 * t1 + r12 * t2)
-            s[_S_P + 2 * N_KF + c] -= dt * (r20 * t0 + r21 * t1 + r22 * t2)
-        for r in range(N_KF):
-            t0 = s[_S_P + r * N_KF + 3]
-            t1 = s[_S_P + r * N_KF + 4]
-            t2 = s[_S_P + r * N_KF + 5]
-            s[_S_P + r * N_KF] -= dt * (r00 * t0 + r01 * t1 + r02 * t2)
-            s[_S_P + r * N_KF + 1] -= dt * (r10 * t0 + r11 * t1 + r12 * t2)
-            s[_S_P + r * N_KF + 2] -= dt * (r20 * t0 + r21 * t1 + r22 * t2)
-        sf = p[P_SCALE] * rate * dt
-        q_att = p[P_GN] * p[P_GN] * dt + sf * sf
-        q_bias = p[_P_I_BWALK] * p[_P_I_BWALK] * dt
+        s[_S_KF + (kf.IB + i) * d] = b0 * b0
+        s[_S_KF + (kf.IS + i) * d] = p[P_SF] * p[P_SF]
+    if ix >= 0:
+        for i in range(6):
+            s[_S_KF + (ix + i) * d] = p[P_GMIS] * p[P_GMIS]
+    v0 = p[_P_VFL] * p[_P_VFL]
+    s[_S_KF + kf.IV * d] = v0
+    s[_S_KF + (kf.IV + 1) * d] = v0
+    if launcher:  # the known attitude; a launch is under way
+        a0 = p[P_ISIG] * p[P_ISIG]
         for i in range(3):
-            s[_S_P + i * (N_KF + 1)] += q_att
-            s[_S_P + (3 + i) * (N_KF + 1)] += q_bias
+            s[_S_KF + i * d] = a0
+        s[_S_MOT] = 4.0 * p[_P_VMAX] * p[_P_VMAX]
+    else:  # from the accelerometer: its tilt error is R mu, correlated with mu
+        a0 = p[_P_TILT0] * p[_P_TILT0]
+        s[_S_KF] = a0
+        s[_S_KF + d] = a0
+        s[_S_KF + 2 * d] = _YAW_UNKNOWN
+    if im >= 0:
+        m0 = mis0 * mis0
+        for i in range(3):
+            s[_S_KF + (im + i) * d] = m0
+        if not launcher:
+            x, y, z, w = s[_S_QC], s[_S_QC + 1], s[_S_QC + 2], s[_S_QC + 3]
+            r0 = (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w))
+            r1 = (2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w))
+            for i in range(2):
+                ri = r0 if i == 0 else r1
+                for j in range(2):
+                    rj = r0 if j == 0 else r1
+                    s[_S_KF + i * n + j] += m0 * (ri[0] * rj[0] + ri[1] * rj[1] + ri[2] * rj[2])
+                for k in range(3):
+                    s[_S_KF + i * n + im + k] = m0 * ri[k]
+                    s[_S_KF + (im + k) * n + i] = m0 * ri[k]
+    kf.write_cov(s, _S_KF, n, _S_COV)
 
-    # Maneuver detection on the low-passed signed norm error against the learned gravity.
-    g_ref = s[_S_GREF]
-    norm_lp = s[_S_NLP]
-    if ok_f:
-        e_n = (f_norm - g_ref) / g_ref
-        tau = p[_P_I_TAU]
-        alpha = dt / (tau + dt) if tau > 0.0 else 1.0
-        norm_lp = norm_lp + alpha * (e_n - norm_lp)
-    dist = abs(norm_lp)
-    dev = s[_S_ADEV]
-    if ok_f:
-        # Varying accelerations, also those perpendicular to gravity that leave the norm
-        # unchanged: the squared deviation of the specific force, in the world frame (where
-        # gravity stands still while the body turns), from its low-pass.
-        awx = r00 * fx + r01 * fy + r02 * fz
-        awy = r10 * fx + r11 * fy + r12 * fz
-        awz = r20 * fx + r21 * fy + r22 * fz
-        if s[_S_AWLP + 2] == 0.0:
-            s[_S_AWLP], s[_S_AWLP + 1], s[_S_AWLP + 2] = awx, awy, awz
-        a_r = dt / (p[P_R_TAU] + dt)
-        s[_S_AWLP] += a_r * (awx - s[_S_AWLP])
-        s[_S_AWLP + 1] += a_r * (awy - s[_S_AWLP + 1])
-        s[_S_AWLP + 2] += a_r * (awz - s[_S_AWLP + 2])
-        ex = awx - s[_S_AWLP]
-        ey = awy - s[_S_AWLP + 1]
-        ez = awz - s[_S_AWLP + 2]
-        tau = p[_P_I_TAU]
-        alpha = dt / (tau + dt) if tau > 0.0 else 1.0
-        dev = dev + alpha * (ex * ex + ey * ey + ez * ez - dev)
-        s[_S_ADEV] = dev
-    if ok_f and dist > p[_P_I_REJECT]:
-        hold = p[_P_I_HOLD]
-    else:
-        hold = max(s[_S_HOLD] - dt, 0.0)
 
-    dx = s[_S_DX:_S_DX + N_KF]
-    h = s[_S_H:_S_H + N_KF]
-    for i in range(N_KF):
-        dx[i] = 0.0
-        h[i] = 0.0
-    trust = 0.0
-    if ok_f and dt > 0.0:
-        u = p[_P_I_SPEED]
-        if u > 0.0:  # transport acceleration omega x (u, 0, 0) of a vehicle moving forward
-            fy = fy - wcz * u
-            fz = fz + wcy * u
-            f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
-        t_lp = p[_P_I_LPT]
-        # From rest (accel_window) the gravity measurement is the low-pass; from a launcher
-        # it is the instantaneous direction: a launched vehicle's velocity change (tube
-        # exit, deceleration) does not average out, so there the low-pass carries a bias.
-        use_lp = t_lp > 0.0 and int(p[P_INIT_MODE]) == 1
-        if use_lp and f_norm > 0.0:
-            # The misalignment-corrected specific force (I - [mu x]) f, low-passed in the
-            # world frame (two stages, restarted after a sample without a usable specific
-            # force, turned with every correction): the body's turning is taken out by the
-            # attitude, so what the low-pass removes is the linear acceleration, whose
-            # integral (the velocity) stays bounded.  Its error, the low-passed acceleration,
-            # is estimated from the low-pass's own norm error and a velocity-change floor,
-            # correlated over its age.
-            mx, my, mz = s[_S_MU], s[_S_MU + 1], s[_S_MU + 2]
-            cx = fx - (my * fz - mz * fy)
-            cy = fy - (mz * fx - mx * fz)
-            cz = fz - (mx * fy - my * fx)
-            cw = (r00 * cx + r01 * cy + r02 * cz, r10 * cx + r11 * cy + r12 * cz,
-                  r20 * cx + r21 * cy + r22 * cz)
-            age = s[_S_LAGE]
-            t_st = 0.5 * t_lp  # two first-order stages of half the time each
-            a_l = dt / (min(age, t_st) + dt)
-            for i in range(3):
-                s[_S_ILP + 3 + i] += a_l * (cw[i] - s[_S_ILP + 3 + i])
-                s[_S_ILP + i] += a_l * (s[_S_ILP + 3 + i] - s[_S_ILP + i])
-            age += dt
-            s[_S_LAGE] = age
-            t_eff = min(age, t_lp)
-            mx_, my_, mz_ = s[_S_ILP], s[_S_ILP + 1], s[_S_ILP + 2]
-            m_norm = math.sqrt(mx_ * mx_ + my_ * my_ + mz_ * mz_)
-            if m_norm > 0.0:
-                k = g_ref / m_norm
-                e_lp = m_norm - g_ref
-                # A velocity change dv leaves about dv / t_eff in a low-pass of age t_eff.
-                dv = p[_P_I_LPF] * t_lp
-                v_lp = _LP_AXES * e_lp * e_lp + (dv / t_eff) ** 2
-                cen = rate * rate * p[P_LEVER]
-                var_s = p[P_AN] * p[P_AN] / dt
-                var = var_s + (2.0 * v_lp * t_eff + cen * cen * p[P_TDIST]) / dt
-                trust = (dv / t_lp) ** 2 / v_lp
-                # m = -g e_z + g dtheta x e_z: x = g dtheta_y, y = -g dtheta_x.
-                h[1] = g_ref
-                _kf_scalar_update(s, h, mx_ * k, var, dx, p[_P_I_GATE])
-                h[1] = 0.0
-                h[0] = -g_ref
-                _kf_scalar_update(s, h, my_ * k, var, dx, p[_P_I_GATE])
-                h[0] = 0.0
-        if f_norm > 0.0 and hold <= 0.0 and not use_lp:
-            k = g_ref / f_norm
-            zx, zy, zz = fx * k, fy * k, fz * k
-            vx, vy, vz = r20, r21, r22  # R^T e_down, predicted 'down' in body axes
-            mx, my, mz = s[_S_MU], s[_S_MU + 1], s[_S_MU + 2]
-            # predicted f = -g (I + [mu x]) v
-            px = -g_ref * (vx + my * vz - mz * vy)
-            py = -g_ref * (vy + mz * vx - mx * vz)
-            pz = -g_ref * (vz + mx * vy - my * vx)
-            var_s = p[P_AN] * p[P_AN] / dt
-            cen = rate * rate * p[P_LEVER]
-            d_acc = g_ref * dist
-            # Sustained accelerations (seen in the norm, and the centripetal term) stay
-            # correlated for improved_disturbance_time, varying ones (the deviation from
-            # the low-pass) for improved_vibration_time: per-sample variance = density / dt.
-            var = var_s + ((d_acc * d_acc + cen * cen) * p[P_TDIST]
-                           + dev * p[_P_I_TVIB]) / dt
-            trust = var_s / var
-            res = (zx - px, zy - py, zz - pz)
-            rows = ((r10, r00, 0.0, -vz, vy), (r11, r01, vz, 0.0, -vx),
-                    (r12, r02, -vy, vx, 0.0))
-            for kk in range(3):
-                a0, a1, m0, m1, m2 = rows[kk]
-                h[0] = -g_ref * a0
-                h[1] = g_ref * a1
-                h[6] = g_ref * m0
-                h[7] = g_ref * m1
-                h[8] = g_ref * m2
-                _kf_scalar_update(s, h, res[kk], var, dx, p[_P_I_GATE])
-            h[0] = h[1] = h[6] = h[7] = h[8] = 0.0
-    if not (ok_f and dt > 0.0):
-        s[_S_LAGE] = 0.0
-    if rest:
-        # At rest the true rate is zero: the low-passed gyro measures the bias.
-        tau_r = p[P_R_TAU]
-        var_r = p[P_GN] * p[P_GN] / (2.0 * tau_r)
-        for kk in range(3):
-            h[3 + kk] = 1.0
-            _kf_scalar_update(s, h, s[S_RGLP + kk] - s[_S_BIAS + kk], var_r, dx,
-                              p[_P_I_GATE])
-            h[3 + kk] = 0.0
-        if ok_f:
-            g_ref = g_ref + dt / (tau_r + dt) * (f_norm - g_ref)
-    # Inject the error state: attitude on the left (world frame), bias and misalignment added.
-    dqx, dqy, dqz, dqw = qexp(dx[0], dx[1], dx[2])
-    x, y, z, w = qunit(*qmul(dqx, dqy, dqz, dqw, x, y, z, w))
-    s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3] = x, y, z, w
-    # The world-frame low-pass turns with the estimate (first order: m += dtheta x m).
-    for j in (_S_ILP, _S_ILP + 3):
-        mx_, my_, mz_ = s[j], s[j + 1], s[j + 2]
-        s[j] += dx[1] * mz_ - dx[2] * my_
-        s[j + 1] += dx[2] * mx_ - dx[0] * mz_
-        s[j + 2] += dx[0] * my_ - dx[1] * mx_
+@jit
+def _kalman(p, s, r2x, r2y, r2z, bx, by, bz):
+    """Predict the covariance over the accumulated interval, measure, inject; clear the sums."""
+    n = int(s[_S_LAY])
+    ix = int(s[_S_LAY + 1])
+    im = int(s[_S_LAY + 2])
+    t = s[_S_AT]
+    kf.predict(s, _S_KF, n, ix, im, _S_AP, _S_AR, _S_AS, _S_AX, _S_AZ, _S_AM)
+    for i in range(3):
+        s[_S_KF + i * (n + 1)] += s[_S_AQ]
+    qv = p[P_AN] * p[P_AN] * t
+    s[_S_KF + kf.IV * (n + 1)] += qv
+    s[_S_KF + (kf.IV + 1) * (n + 1)] += qv
+    cap = max(p[P_B0], p[P_BI]) ** 2
+    qb = 2.0 * p[P_BI] * p[P_BI] / p[P_BT] * t
+    for i in range(3):
+        j = _S_KF + (kf.IB + i) * (n + 1)
+        if s[j] < cap:
+            s[j] += qb
+    for i in range(n):
+        s[_S_DX + i] = 0.0
+    if s[_S_AF] > 0.0:
+        # The velocity's fluctuation (its part faster than improved_velocity_time), peak-held.
+        t_v = p[_P_TV]
+        a_l = t / (t_v + t)
+        s[_S_VLP] += a_l * (s[_S_V] - s[_S_VLP])
+        s[_S_VLP + 1] += a_l * (s[_S_V + 1] - s[_S_VLP + 1])
+        ex, ey = s[_S_V] - s[_S_VLP], s[_S_V + 1] - s[_S_VLP + 1]
+        e_m = 0.5 * (ex * ex + ey * ey)
+        if e_m > s[_S_MOT]:
+            s[_S_MOT] = e_m
+        else:
+            s[_S_MOT] += t / (p[_P_MREL] + t) * (e_m - s[_S_MOT])
+        floor2 = p[_P_VFL] * p[_P_VFL]
+        sig_v2 = floor2 + s[_S_MOT]
+        var_v = sig_v2 * max(1.0, 2.0 * t_v / t)
+        gate2 = p[_P_GATE] * p[_P_GATE]
+        r0, r1 = -s[_S_V], -s[_S_V + 1]
+        nis0 = r0 * r0 / (s[_S_KF + kf.IV * (n + 1)] + var_v)
+        nis1 = r1 * r1 / (s[_S_KF + (kf.IV + 1) * (n + 1)] + var_v)
+        vmax = p[_P_VMAX]
+        if (nis0 > gate2 or nis1 > gate2
+                or (vmax > 0.0 and int(p[P_INIT_MODE]) == 0 and sig_v2 > vmax * vmax)):
+            # The velocity really changed: forget it, the tilt is not pulled.
+            s[_S_V] = s[_S_V + 1] = s[_S_VLP] = s[_S_VLP + 1] = 0.0
+            kf.forget(s, _S_KF, n, kf.IV, sig_v2)
+            kf.forget(s, _S_KF, n, kf.IV + 1, sig_v2)
+            s[_S_TRUST] = 0.0
+        else:
+            kf.unit_update(s, _S_KF, n, kf.IV, r0, var_v, _S_DX, _S_PH)
+            kf.unit_update(s, _S_KF, n, kf.IV + 1, r1, var_v, _S_DX, _S_PH)
+            s[_S_TRUST] = floor2 / sig_v2
+    if s[_S_AREST] > 0.0 and s[_S_AREST] >= 0.999 * t:
+        # At rest the mean rate along gravity is the bias along gravity.
+        resid = (r2x * (s[_S_AW] / t - bx) + r2y * (s[_S_AW + 1] / t - by)
+                 + r2z * (s[_S_AW + 2] / t - bz))
+        var = (p[P_GN] * p[P_GN] + 2.0 * p[_P_SLOW] * p[_P_SLOW] * p[_P_TSLOW]) / t
+        kf.vec3_update(s, _S_KF, n, kf.IB, r2x, r2y, r2z, resid, var, _S_DX, _S_PH)
+    # Inject: the attitude on the left (world frame), the rest added.
+    x, y, z, w = qunit(s[_S_QI], s[_S_QI + 1], s[_S_QI + 2], s[_S_QI + 3])
+    s[_S_QI], s[_S_QI + 1], s[_S_QI + 2], s[_S_QI + 3] = x, y, z, w
+    dx = _S_DX
+    if s[dx] != 0.0 or s[dx + 1] != 0.0 or s[dx + 2] != 0.0:
+        dqx, dqy, dqz, dqw = _rotvec_q(s[dx], s[dx + 1], s[dx + 2])
+        x, y, z, w = qunit(*qmul(dqx, dqy, dqz, dqw, s[_S_QC], s[_S_QC + 1], s[_S_QC + 2],
+                                 s[_S_QC + 3]))
+        s[_S_QC], s[_S_QC + 1], s[_S_QC + 2], s[_S_QC + 3] = x, y, z, w
     lim = p[P_BIAS_LIMIT]
     for i in range(3):
-        s[_S_BIAS + i] = clip(s[_S_BIAS + i] + dx[3 + i], -lim, lim)
-        s[_S_MU + i] += dx[6 + i]
-    s[_S_GREF] = g_ref
-    return trust, norm_lp, hold
+        v = s[_S_B + i] + s[dx + kf.IB + i]
+        s[_S_B + i] = -lim if v < -lim else lim if v > lim else v
+        s[_S_SC + i] += s[dx + kf.IS + i]
+    if ix >= 0:
+        for i in range(6):
+            s[_S_X + i] += s[dx + ix + i]
+    if im >= 0:
+        for i in range(3):
+            s[_S_MU + i] += s[dx + im + i]
+    s[_S_V] += s[dx + kf.IV]
+    s[_S_V + 1] += s[dx + kf.IV + 1]
+    kf.write_cov(s, _S_KF, n, _S_COV)
+    _clear_acc(s)
 
 
 @jit
 def reset(p, s):
-    """Write the state before the first sample: gravity as configured, the prior covariance."""
-    s[_S_GREF] = p[P_G]
-    _kf_reset(p, s, p[P_ISIG], p[P_BSIG])
+    """Write the state before the first sample: started at the launcher attitude."""
+    _start(p, s, True)
 
 
 @jit
 def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_error, rate,
            t_roll, t_pitch, rest):
     """Advance one sample (see :class:`~auv_attitude.core.estimation.common.Estimator`)."""
-    trust, norm_lp, hold = _filter(p, s, fx, fy, fz, f_norm, wx, wy, wz, ix, iy, iz, dt, ok_f,
-                                   rest)
-    s[_S_NLP] = norm_lp
-    s[_S_HOLD] = hold
-    x, y, z, w = s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3]
+    if s[S_INIT] == 0.0:  # an accel_window start still waits: keep the placeholder
+        x, y, z, w = s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3]
+        roll, pitch, yaw = qeuler(x, y, z, w)
+        return x, y, z, w, roll, pitch, yaw, 0.0
+    bx, by, bz = s[_S_B], s[_S_B + 1], s[_S_B + 2]
+    has_x = s[_S_LAY + 1] >= 0.0
+    cx = ix - bx - s[_S_SC] * ix
+    cy = iy - by - s[_S_SC + 1] * iy
+    cz = iz - bz - s[_S_SC + 2] * iz
+    if has_x:
+        cx -= s[_S_X] * iy + s[_S_X + 1] * iz
+        cy -= s[_S_X + 2] * ix + s[_S_X + 3] * iz
+        cz -= s[_S_X + 4] * ix + s[_S_X + 5] * iy
+    if dt > 0.0:
+        dqx, dqy, dqz, dqw = _rotvec_q(cx * dt, cy * dt, cz * dt)
+        # A product of unit quaternions stays unit to rounding; renormalised at the Kalman step.
+        x, y, z, w = qmul(s[_S_QI], s[_S_QI + 1], s[_S_QI + 2], s[_S_QI + 3], dqx, dqy, dqz, dqw)
+        s[_S_QI], s[_S_QI + 1], s[_S_QI + 2], s[_S_QI + 3] = x, y, z, w
+    x, y, z, w = qmul(s[_S_QC], s[_S_QC + 1], s[_S_QC + 2], s[_S_QC + 3],
+                      s[_S_QI], s[_S_QI + 1], s[_S_QI + 2], s[_S_QI + 3])
+    if dt > 0.0:
+        r00, r01, r02 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)
+        r10, r11, r12 = 2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)
+        r20, r21, r22 = 2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)
+        kf.accumulate(s, _S_AR, _S_AS, r00, r01, r02, r10, r11, r12, r20, r21, r22, ix, iy, iz,
+                      dt)
+        if has_x:
+            kf.accumulate_cross(s, _S_AX, r00, r01, r02, r10, r11, r12, r20, r21, r22, ix, iy,
+                                iz, dt)
+        s[_S_AT] += dt
+        turn = math.sqrt(cx * cx + cy * cy + cz * cz) * dt
+        s[_S_AQ] += p[P_GN] * p[P_GN] * dt
+        if not has_x:
+            s[_S_AQ] += p[P_GMIS] * p[P_GMIS] * p[_P_XANG] * turn
+        s[_S_AW] += ix * dt
+        s[_S_AW + 1] += iy * dt
+        s[_S_AW + 2] += iz * dt
+        if rest:
+            s[_S_AREST] += dt
+        if ok_f:
+            im = int(s[_S_LAY + 2])
+            if im >= 0:
+                mx, my, mz = s[_S_MU], s[_S_MU + 1], s[_S_MU + 2]
+                fx, fy, fz = (fx - (my * fz - mz * fy), fy - (mz * fx - mx * fz),
+                              fz - (mx * fy - my * fx))
+            awx = r00 * fx + r01 * fy + r02 * fz
+            awy = r10 * fx + r11 * fy + r12 * fz
+            awz = r20 * fx + r21 * fy + r22 * fz
+            # The velocity: the integral of the horizontal specific force (gravity is vertical).
+            s[_S_V] += dt * awx
+            s[_S_V + 1] += dt * awy
+            s[_S_AZ] += awz * dt
+            if im >= 0:
+                kf.accumulate_misalignment(s, _S_AM, r00, r01, r02, r10, r11, r12, r20, r21,
+                                           r22, awx, awy, awz, dt)
+            s[_S_AF] += 1.0
+        else:
+            s[_S_AZ] -= p[P_G] * dt  # no reading: the velocity learns nothing from this sample
+        if s[_S_AT] >= p[_P_KFDT] - 0.5 * dt:
+            _kalman(p, s, r20, r21, r22, bx, by, bz)
+            x, y, z, w = qmul(s[_S_QC], s[_S_QC + 1], s[_S_QC + 2], s[_S_QC + 3],
+                              s[_S_QI], s[_S_QI + 1], s[_S_QI + 2], s[_S_QI + 3])
     roll, pitch, yaw = qeuler(x, y, z, w)
-    return x, y, z, w, roll, pitch, yaw, trust
+    return x, y, z, w, roll, pitch, yaw, s[_S_TRUST]
 
 
 @jit
 def initialise(p, s, ready, dt):
-    """Hold the filter at its start until the window ends; then start from the window."""
-    for i in range(3):
-        s[_S_BIAS + i] = 0.0
-        s[_S_MU + i] = 0.0
-    s[_S_HOLD] = 0.0
-    s[_S_NLP] = 0.0
+    """Start the filter from the accelerometer window's attitude when the window ends."""
     if ready:
-        # The window was a rest: its mean rate is the gyro bias, its mean norm g.
-        n = max(s[S_ICOUNT], 1.0)
-        lim = p[P_BIAS_LIMIT]
-        for i in range(3):
-            s[_S_BIAS + i] = clip(s[S_IGSUM + i] / n, -lim, lim)
-        s[_S_GREF] = math.sqrt(s[S_ISUM] ** 2 + s[S_ISUM + 1] ** 2 + s[S_ISUM + 2] ** 2) / n
-        t_win = max(s[S_ITIME], dt)
-        sig_b = min(p[P_BSIG], 3.0 * p[P_GN] / math.sqrt(t_win))
-        _kf_reset(p, s, p[P_MIS], sig_b)
+        _start(p, s, False)
 
 
 ESTIMATOR = Estimator(
     name='improved',
-    summary='an error-state Kalman filter of attitude, gyro bias and accelerometer '
-            'misalignment, with a coloured model of the accelerations and, from rest, a '
-            'world-frame low-pass of gravity',
+    summary='a tilt error-state Kalman filter that measures gravity through the velocity it '
+            'implies, with gyro bias and scale factors (and cross-axis terms, accelerometer '
+            'misalignment when the sensor description gives them) as states, its priors from '
+            'the sensor figures',
     params=ImprovedParams, state=STATE, reset=reset, update=update, initialise=initialise,
     bias='bias', covariance='kalman')
