@@ -51,7 +51,8 @@ attitude_estimator:
     sensor_gyro_bias_time: 100.0  # s, correlation time of the bias instability
     sensor_gyro_turn_on_bias: 0.035  # rad/s, 1-sigma bias at power-on; 2 deg/s
     sensor_gyro_scale_factor: 0.01  # '', 1-sigma scale-factor error; 1 %
-    sensor_gyro_misalignment: 0.01  # rad, 1-sigma of each cross-axis term; 1 %
+    sensor_gyro_misalignment: 0.0  # rad, 1-sigma of each constant cross-axis term; 0 = not described
+    sensor_gyro_rate_error: 0.01  # '', rate-proportional error left (nonlinearity, ...); 1 %
     sensor_accel_noise_density: 2.0e-3  # m/s^2/sqrt(Hz), velocity random walk; 200 ug/sqrt(Hz)
     sensor_accel_bias: 0.0        # m/s^2, 1-sigma accelerometer turn-on bias; 0 = not described
     sensor_accel_misalignment: 0.0  # rad, 1-sigma accelerometer misalignment; 0 = not described
@@ -66,8 +67,7 @@ attitude_estimator:
     improved_launch_velocity: 0.2  # m/s, launcher: fluctuation above which the velocity is restarted
     improved_slow_turn_rate: 0.001745  # rad/s, undetected turn about gravity at rest; 0.1 deg/s
     improved_slow_turn_time: 10.0  # s, its correlation time
-    improved_cross_axis_angle: 1.0  # rad, angle over which an unestimated cross-axis error adds up
-    improved_cross_axis_states: false  # '', estimate the six gyro cross-axis terms
+    improved_rate_error_angle: 1.0  # rad, angle turned over which sensor_gyro_rate_error adds up
     improved_innovation_gate: 5.0  # sigma, velocity innovation beyond which the velocity restarts
     improved_kf_period: 0.1       # s, covariance prediction and measurement interval
     # Rest detector (init_mode accel_window, and improved's bias at rest); VQF's defaults.

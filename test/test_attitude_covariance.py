@@ -22,10 +22,15 @@ G = 9.80665
 RATE = 100.0
 
 
+#: The shipped launch's sensor (Table 1, its random noise read per run: launch_sim's reading), as
+#: its profile describes it: the estimator is told the sensor it runs on.
+SENSOR = estimators.load_profile(config_file('sensors/table1_per_run.yaml'))
+
+
 def _params(method: str, **kw) -> estimators.EstimatorParams:
     base = estimator_file_params(
         load_parameter_file(config_file('attitude_estimator.yaml'), 'attitude_estimator'))[0]
-    return dataclasses.replace(base, method=method, **kw)
+    return dataclasses.replace(base, method=method, **{**SENSOR, **kw})
 
 
 def _feed(stream, f_flu, w_flu, seconds: float, start_ns: int = 0) -> np.ndarray:
@@ -66,12 +71,12 @@ def test_enu_axes_are_the_ned_axes_swapped_and_up_is_down():
 
 def test_gyro_only_at_rest_grows_as_the_bias_and_the_random_walk_say():
     """Level, no rotation: sigma^2 = init^2 + bias^2 t^2 + N^2 t on every axis."""
-    p = _params('gyro')
+    p = _params('gyro', **estimators.load_profile(config_file('sensors/table1_per_sample.yaml')))
     stream = StreamEstimator(p, GuardParams())
     t = 5.0
     cov = _feed(stream, [0.0, 0.0, G], [0.0, 0.0, 0.0], t).reshape(3, 3)
-    want = (p.improved_init_sigma ** 2 + (p.improved_gyro_bias_sigma * t) ** 2
-            + p.improved_gyro_noise ** 2 * t)
+    want = (p.init_attitude_sigma ** 2 + (p.sensor_gyro_turn_on_bias * t) ** 2
+            + p.sensor_gyro_noise_density ** 2 * t)
     assert np.allclose(np.diag(cov), want, rtol=1e-6)
     assert np.allclose(cov - np.diag(np.diag(cov)), 0.0, atol=1e-12)
 
@@ -79,7 +84,7 @@ def test_gyro_only_at_rest_grows_as_the_bias_and_the_random_walk_say():
 def test_accel_only_pitch_sigma_is_the_surge_tilt_and_a_low_norm_adds_nothing():
     """A forward 2 m/s^2 on a level vehicle: pitch sigma about atan(2 / g); norm < g: floor."""
     p = _params('accel')
-    floor = p.improved_accel_misalignment
+    floor = math.hypot(p.sensor_accel_misalignment, p.sensor_accel_bias / G)
     surge = StreamEstimator(p, GuardParams())
     cov = _feed(surge, [2.0, 0.0, G], [0.0, 0.0, 0.0], 0.2).reshape(3, 3)
     # Level, yaw 0 (north): pitch is about NED east = ENU x; roll about north = ENU y.

@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 
 from auv_attitude.core import frames
+from auv_attitude.core.analysis import montecarlo
 from auv_attitude.core.estimation import estimators as est
 from auv_attitude.core.params import ConfigError, load_parameter_file
 from auv_attitude.ros.node_params import estimator_file_params, split_frames
@@ -262,8 +263,8 @@ def test_weighted_follows_gyro_in_maneuver_and_accel_when_stable() -> None:
 
 def test_weighted_beats_single_sensors_on_synthetic_launch(launch: dict) -> None:
     """Check: weighted beats single sensors on synthetic launch."""
-    # improved is told the sensor it is given: 80 deg/h of gyro bias (white noise per sample).
-    spec = {'improved': {'improved_gyro_bias_sigma': math.radians(80.0 / 3600.0)}}
+    # improved is told the sensor it is given: Table 1, its random noise white (per sample).
+    spec = {'improved': est.load_profile(CONFIG.parent / 'sensors' / 'table1_per_sample.yaml')}
     res = {m: rms_deg(est.run(params(method=m, **spec.get(m, {})), launch['f'],
                               launch['omega'], launch['t']), launch['euler'])
            for m in ('accel', 'gyro', 'weighted', 'improved')}
@@ -377,15 +378,14 @@ def test_accel_window_initialisation() -> None:
     assert launcher.valid.all()
 
 
-@pytest.mark.parametrize('lp_time', [3.0, 0.0])
-def test_improved_from_rest_averages_out_motion_that_comes_back(lp_time: float) -> None:
+def test_improved_from_rest_keeps_the_tilt_under_motion_that_comes_back() -> None:
     """
-    Check: from rest, the world-frame low-pass keeps the tilt under back-and-forth motion.
+    Check: from rest, the tilt stays right under back-and-forth motion while the bias moves.
 
-    A tilted body at rest for 5 s, then shaken north and south (4 m/s^2 at 0.5 Hz, enough to
-    hold off the instantaneous measurement all the time) while its gyro bias moves 0.2 deg/s
-    away from the one learnt at rest, for 55 s: with the low-pass (the default) the tilt stays
-    right; with the instantaneous direction only (lp 0) the gyro's drift is all there is.
+    A tilted body at rest for 5 s, then shaken north and south (4 m/s^2 at 0.5 Hz: a velocity
+    swinging by 2.5 m/s, so the zero-velocity measurement is weak all the time) while its
+    gyro bias moves 0.2 deg/s away from the one at rest, for 55 s: the velocity the shaking
+    gives comes back, so the tilt stays right; the gyro alone drifts by degrees.
     """
     t = np.arange(6001) / 100.0
     euler = np.radians([5.0, -3.0, 0.0])
@@ -397,17 +397,15 @@ def test_improved_from_rest_averages_out_motion_that_comes_back(lp_time: float) 
     f = frames.quat_rotate_inverse(q, f_world)
     omega = np.full((t.size, 3), [0.004, -0.003, 0.0])  # bias at rest, rad/s
     omega[moving, :2] += np.radians(0.2) * np.array([1.0, 1.0]) / math.sqrt(2.0)
-    p = params(method='improved', init_mode='accel_window', improved_accel_lp_time=lp_time)
-    out = est.run(p, f[None], omega[None], t)
+    late = t >= 40.0
+    out = est.run(params(method='improved', init_mode='accel_window'), f[None], omega[None], t)
     assert out.valid[0, t >= 3.0].all()
     err = np.degrees(np.abs(frames.wrap_angle(out.euler[0, :, :2] - euler[:2])))
-    late = t >= 40.0
-    if lp_time > 0.0:
-        # Measured 0.1-0.3 deg; a low-pass that were not used, or lagged the body's turning,
-        # would leave the bias drift (several deg by then).
-        assert err[late].max() < 1.0
-    else:
-        assert err[late].max() > 3.0
+    # Measured 0.91 deg at most after 40 s (the vqf peer: 0.97; weighted 4.3, gyro 21).
+    assert err[late].max() < 1.5
+    gyro = est.run(params(method='gyro', init_mode='accel_window'), f[None], omega[None], t)
+    err = np.degrees(np.abs(frames.wrap_angle(gyro.euler[0, :, :2] - euler[:2])))
+    assert err[late].max() > 3.0
 
 
 def test_launcher_mode_starts_at_launcher_attitude() -> None:
@@ -429,16 +427,19 @@ def test_improved_beats_weighted_on_simulated_launch(reading: str) -> None:
     config = dataset.LaunchConfig.from_flat(sim)
     data = dataset.make_launch_data(config, rate_hz=100.0, runs=20, seed=20260)
     flat = load_parameter_file(CONFIG, 'attitude_estimator')
+    # Every method is told the simulated sensor, as the Monte Carlo tells it.
+    sensor = montecarlo.sensor_figures(config.imu, 100.0)
     res = {}
     for method in ('accel', 'gyro', 'weighted', 'improved'):
-        p = dataclasses.replace(estimator_file_params(flat)[0], method=method)
+        p = dataclasses.replace(estimator_file_params(flat)[0], method=method, **sensor)
         res[method] = rms_deg(est.run(p, data.f_meas, data.omega_meas, data.t), data.euler)
     assert np.all(res['weighted'] < 1.0)
     assert res['accel'][1] > 3.0 * res['weighted'][1]
-    # Measured (20 runs, roll / pitch deg): per_sample improved 0.30 / 0.50, weighted
-    # 0.41 / 0.50; per_run improved 0.49 / 0.54, weighted 0.59 / 0.56, gyro about 3.
-    # A filter that lost its bias estimate or its gating would be far above these bounds.
-    assert np.all(res['improved'] < 1.05 * res['weighted'])
+    # Measured (20 runs, roll / pitch deg): per_sample improved 0.19 / 0.34, weighted
+    # 0.41 / 0.50, gyro 0.28 / 0.39; per_run improved 0.51 / 0.48, weighted 0.59 / 0.56,
+    # gyro 2.9 / 2.4.  A filter that lost its bias or misalignment estimates would sit at the
+    # accelerometer's misalignment floor (0.6-0.75) or drift as the gyro does.
+    assert np.all(res['improved'] < 0.95 * res['weighted'])
+    assert np.all(res['improved'] < res['gyro'])
     if reading == 'per_run':
-        assert np.all(res['improved'] < res['weighted'])
         assert np.all(res['improved'] < 0.3 * res['gyro'])

@@ -231,7 +231,7 @@ def run_mode(mode: str, first: list, second: list) -> dict:
             spin_until(lambda: node.stream.guard.counts['accepted'] + sum(
                 node.stream.rejects().values()) > before and _settled(node, got, executor))
             if half is first:
-                result = node.set_parameters([Parameter('improved_norm_reject', value=0.08)])
+                result = node.set_parameters([Parameter('improved_velocity_floor', value=0.03)])
                 assert result[0].successful
         diagnostics.clear()
         spin_until(lambda: diagnostics, timeout=5.0)

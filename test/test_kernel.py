@@ -36,7 +36,8 @@ def _launch_like(samples: int = 900, seed: int = 4) -> tuple[np.ndarray, ...]:
 
 
 CASES = [{'method': m, 'gyro_integration': g, 'init_mode': i, 'init_norm_threshold': 0.05,
-          'init_rate_threshold': 2.0, 'improved_disturbance_time': 0.3, 'weighted_norm_tau': 0.05}
+          'init_rate_threshold': 2.0, 'covariance_disturbance_time': 0.3,
+          'weighted_norm_tau': 0.05}
          for m, g, i in itertools.product(est.METHODS, est.GYRO_INTEGRATIONS, est.INIT_MODES)]
 
 
@@ -74,7 +75,7 @@ def test_reference_loop_equals_batch_and_runs_are_independent():
     t, f, omega = _launch_like(300)
     f2 = np.stack([f, f[::-1], f])
     w2 = np.stack([omega, -omega, omega])
-    params = est.EstimatorParams(method='improved', improved_gyro_bias_walk=1e-3)
+    params = est.EstimatorParams(method='improved', sensor_gyro_bias_instability=1e-3)
     batch = est.run(params, f2, w2, t)
     np.testing.assert_array_equal(est.run_reference(params, f2, w2, t), batch.euler)
     np.testing.assert_array_equal(batch.euler[0], batch.euler[2])

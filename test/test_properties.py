@@ -101,8 +101,10 @@ options_strategy = st.fixed_dictionaries({
     'gyro_integration': st.sampled_from(estimators.GYRO_INTEGRATIONS),
     'rate_interpolation': st.sampled_from(estimators.RATE_INTERPOLATIONS),
     'weighted_norm_tau': st.sampled_from((0.0, 0.1)),
-    'improved_disturbance_time': st.sampled_from((0.1, 1.0)),
-    'improved_speed': st.sampled_from((0.0, 5.0)),
+    'covariance_disturbance_time': st.sampled_from((0.1, 1.0)),
+    # improved's optional states: the gyro cross-axis terms, the accelerometer misalignment
+    'sensor_gyro_misalignment': st.sampled_from((0.0, 0.01)),
+    'sensor_accel_misalignment': st.sampled_from((0.0, 0.01)),
 })
 
 
@@ -195,7 +197,8 @@ def feed_stream(method: str, options: dict, t0: int, samples: list) -> tuple:
 CALM = [(10_000_000, (0.0, 0.0, G), (0.0, 0.0, 0.0))]
 DEFAULTS = {'init_mode': 'launcher', 'gyro_integration': 'quaternion',
             'rate_interpolation': 'trapezoid', 'weighted_norm_tau': 0.1,
-            'improved_disturbance_time': 1.0, 'improved_speed': 0.0}
+            'covariance_disturbance_time': 1.0, 'sensor_gyro_misalignment': 0.0,
+            'sensor_accel_misalignment': 0.0}
 
 
 @pytest.mark.parametrize('method', estimators.METHODS)

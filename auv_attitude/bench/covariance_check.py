@@ -21,10 +21,10 @@ with the actual wrapped error of the estimate:
   normalised by the reported covariance of the two horizontal world axes, divided by 2 (its
   expectation for an honest Gaussian covariance is 1).
 
-The estimator is told the gyro bias of the sensor it runs on (:func:`sensor_bias_sigma`):
-``improved_gyro_bias_sigma`` is set, per reading, from the launch_sim IMU spec, Table 1's bias
-with, under the per-run reading, its random noise (a per-run offset is a bias to the
-estimator); under the per-run reading that is the shipped 0.0044 rad/s within 1 %.
+The estimator is told the sensor it runs on, as the Monte Carlo tells it: the ``sensor_*``
+figures are set, per reading, from the launch_sim IMU spec
+(:func:`auv_attitude.core.analysis.montecarlo.sensor_figures`: under the per-run reading the
+random noise is a turn-on bias, under the per-sample reading a noise density).
 
 Criterion (:func:`verdict`): the sigma brackets the error when ``RATIO_LOW <= ratio <=
 RATIO_HIGH`` (0.5 to 2) in both axes and ``nees`` is within ``[RATIO_LOW^2, RATIO_HIGH^2]``.
@@ -49,7 +49,7 @@ from auv_attitude.core.estimation import attitude_covariance, estimators
 from auv_attitude.core.estimation.input_guard import GuardParams
 from auv_attitude.core.estimation.stream import StreamEstimator
 from auv_attitude.core.params import load_parameter_file
-from auv_attitude.core.simulation import dataset, imu_model
+from auv_attitude.core.simulation import dataset
 from auv_attitude.ros.node_params import estimator_file_params
 import numpy as np
 
@@ -106,20 +106,6 @@ def _tilt_nees(q_est: np.ndarray, q_true: np.ndarray, cov_enu: np.ndarray) -> np
     cov_ned = attitude_covariance.ned_to_enu_covariance(cov_enu)  # C is its own inverse
     h = cov_ned[:, :2, :2]
     return np.einsum('si,sij,sj->s', e_ned[:, :2], np.linalg.inv(h), e_ned[:, :2])
-
-
-def sensor_bias_sigma(imu: imu_model.ImuSpec, rate_hz: float) -> float:
-    """
-    Return the 1-sigma gyro bias per axis a run of this sensor has, rad/s.
-
-    :param imu: the IMU spec (``spec_is: sigma``).
-    :param rate_hz: IMU rate, Hz.
-    :return: Table 1's bias, root-sum-squared with the random noise when that is read per run.
-    """
-    bias = imu_model.spec_si(imu).gyro_bias
-    offset = imu_model.noise_sigma(imu, rate_hz)[1][0] if imu.gyro_noise_reading == 'per_run' \
-        else 0.0
-    return float(np.hypot(bias, offset))
 
 
 def check(data: dataset.LaunchData, params: estimators.EstimatorParams) -> dict:
@@ -203,13 +189,14 @@ def run(launch_config: dataset.LaunchConfig, params: estimators.EstimatorParams,
         cfg = montecarlo.with_noise_reading(launch_config, reading)
         data = dataset.make_launch_data(cfg, rate_hz=rate_hz, runs=runs, seed=seed)
         results[reading] = {}
-        bias = sensor_bias_sigma(cfg.imu, rate_hz)
+        sensor = montecarlo.sensor_figures(cfg.imu, rate_hz)
         for method in methods:
             t0 = time.perf_counter()
-            p = dataclasses.replace(params, method=method, improved_gyro_bias_sigma=bias)
+            p = dataclasses.replace(params, method=method, **sensor)
             results[reading][method] = check(data, p)
             if progress is not None:
-                progress(f'{reading} {method} (improved_gyro_bias_sigma {bias:.3g} rad/s): '
+                progress(f'{reading} {method} (gyro turn-on bias '
+                         f'{sensor["sensor_gyro_turn_on_bias"]:.3g} rad/s): '
                          f'{time.perf_counter() - t0:.1f} s')
     return results
 

@@ -96,7 +96,7 @@ def cmd_montecarlo(args) -> int:
         extra['by_noise_reading'] = {
             r: {k: v for k, v in montecarlo_report.to_json_dict(
                 res, extra={'error_budget': budgets[r]} if r in budgets else None).items()
-                if k in ('noise_reading', 'rms_deg', 'rms_at_end_deg', 'tables',
+                if k in ('noise_reading', 'sensor_told', 'rms_deg', 'rms_at_end_deg', 'tables',
                          'invalid_samples', 'error_budget')}
             for r, res in results.items()}
     if args.plots is not None:

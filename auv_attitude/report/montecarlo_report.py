@@ -25,7 +25,7 @@ from typing import Any, Mapping
 
 from auv_attitude.core import frames
 from auv_attitude.core.analysis import metrics
-from auv_attitude.core.analysis.montecarlo import MonteCarloResult, rms_at_end
+from auv_attitude.core.analysis.montecarlo import MonteCarloResult, rms_at_end, SENSOR_DERIVATION
 from auv_attitude.core.analysis.paper import PAPER_TABLE2
 from auv_attitude.core.files import write_atomic
 import numpy as np
@@ -59,6 +59,16 @@ def reading_text(gyro: str, accel: str) -> str:
     return f'random noise: gyro {gyro}, accel {accel}'
 
 
+def sensor_text(sensor: Mapping[str, float]) -> str:
+    """
+    Return the sensor figures told to the estimators, short.
+
+    :param sensor: {sensor field: value} (:func:`montecarlo.sensor_figures`).
+    :return: one line.
+    """
+    return ', '.join(f'{k[len("sensor_"):]} {v:.3g}' for k, v in sensor.items())
+
+
 def format_table(result: MonteCarloResult) -> str:
     """
     Return the paper-shaped Table 2 with the paper's numbers, per-phase RMS and spread.
@@ -78,6 +88,8 @@ def format_table(result: MonteCarloResult) -> str:
         *(['  weighted_eq8 = weighted with weighted_gyro=independent (eq. 8 read literally: '
            'the gyro attitude integrated on its own from t = 0)'] if 'weighted_eq8' in methods
           else []),
+        *([f'  every estimator is told the simulated sensor ({sensor_text(result.sensor)})']
+          if result.sensor is not None else []),
         f'{"":8}' + ''.join(f'{m:>{w}}' for m in methods),
     ]
     for axis in metrics.AXES:
@@ -241,7 +253,9 @@ def to_json_dict(result: MonteCarloResult, *,
     Keys: runs, seed, rate_hz, duration_s, samples, disperse, noise_reading ({gyro, accel}),
     methods, rms_deg ({method: {roll, pitch}}), rms_at_end_deg (the same across runs at the
     last sample), paper_rms_deg, tables (the full per-phase and per-run statistics of
-    :func:`metrics.rms_table`), invalid_samples, timings_s, estimator_params, and ``extra``.
+    :func:`metrics.rms_table`), invalid_samples, timings_s, estimator_params, sensor_told (the
+    sensor figures the estimators were told and how each follows from the simulated IMU, or
+    None), and ``extra``.
 
     :param result: the Monte Carlo.
     :param extra: more keys (e.g. the configuration files used).
@@ -268,6 +282,8 @@ def to_json_dict(result: MonteCarloResult, *,
         'invalid_samples': result.invalid_samples,
         'timings_s': result.timings,
         'estimator_params': {m: dataclasses.asdict(p) for m, p in result.params.items()},
+        'sensor_told': ({'figures': result.sensor, 'derivation': SENSOR_DERIVATION}
+                        if result.sensor is not None else None),
     }
     if extra:
         out.update(extra)

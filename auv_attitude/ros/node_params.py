@@ -132,7 +132,7 @@ IMU_TOOLS_ONLY = {
     'mag_bias_z': 'there is no magnetometer input',
     'declination': 'there is no magnetometer input',
     'yaw_offset': 'use start_yaw and init_yaw_deg',
-    'bias_alpha': 'improved estimates the gyro bias (improved_gyro_bias_*)',
+    'bias_alpha': 'improved estimates the gyro bias (its prior: the sensor_gyro_* figures)',
     'do_bias_estimation': 'method:=improved estimates the gyro bias',
     'do_adaptive_gain': 'the weighted and improved methods weigh the accelerometer by the '
                         'maneuver',

@@ -22,6 +22,12 @@ default).  Table 1's random noise can be read per sample (white) or once per run
 offset, ``ImuSpec.gyro_noise_reading`` / ``accel_noise_reading``); :func:`with_noise_reading`
 sets both sensors to one reading, so the same Monte Carlo can be run under each.
 
+Every estimator is told the sensor it runs on (``tell_sensor``, the default): the ``sensor_*``
+figures of the estimator parameters are replaced by :func:`sensor_figures` of the simulated IMU
+under its noise reading (:data:`SENSOR_DERIVATION` says how each follows from the
+:class:`~auv_attitude.core.simulation.imu_model.ImuSpec`), as a user gives a sensor profile;
+only ``improved`` (and the orientation covariance, not scored here) reads them.
+
 Nothing here is tuned to the paper's Table 2
 (:data:`auv_attitude.core.analysis.paper.PAPER_TABLE2`,
 for comparison only).  :func:`error_budget` re-runs the Monte Carlo with one IMU error term at a
@@ -74,8 +80,9 @@ class MonteCarloResult:
     ``tables`` {method: :func:`metrics.rms_table` dict}; ``invalid_samples`` {method: number of
     (run, sample) pairs left out}; ``timings`` seconds: 'data' and one per method;
     ``params`` {method: EstimatorParams}; ``gyro_noise_reading`` and ``accel_noise_reading``
-    the readings of Table 1's random noise the data were drawn with.  Methods are the names
-    run (the five methods and the :data:`VARIANTS`).
+    the readings of Table 1's random noise the data were drawn with; ``sensor`` the sensor
+    figures the estimators were told (:func:`sensor_figures`), None when they kept their own.
+    Methods are the names run (the five methods and the :data:`VARIANTS`).
     """
 
     t: np.ndarray
@@ -92,6 +99,7 @@ class MonteCarloResult:
     disperse: bool
     gyro_noise_reading: str = 'per_sample'
     accel_noise_reading: str = 'per_sample'
+    sensor: dict[str, float] | None = None
 
     @property
     def methods(self) -> tuple[str, ...]:
@@ -194,6 +202,65 @@ def with_noise_reading(launch_config: dataset.LaunchConfig,
     return dataclasses.replace(launch_config, imu=imu)
 
 
+#: How each sensor figure told to the estimators follows from the simulated IMU (ImuSpec, in
+#: SI; a 'max' figure of ``spec_is`` is a uniform bound, 1-sigma = figure / sqrt(3)).
+SENSOR_DERIVATION = {
+    'sensor_gyro_noise_density': 'white part of gyro_noise: per-sample sigma * sqrt(1 / rate) '
+                                 '(0 when read per run)',
+    'sensor_gyro_bias_instability': '0: the simulated bias is constant over a run',
+    'sensor_gyro_bias_time': 'the default (no instability to correlate)',
+    'sensor_gyro_turn_on_bias': 'gyro_bias, root-sum-squared with gyro_noise when it is read per '
+                                'run (a constant offset is a bias)',
+    'sensor_gyro_scale_factor': 'gyro_scale_factor',
+    'sensor_gyro_misalignment': 'gyro_misalignment (each of the six terms)',
+    'sensor_gyro_rate_error': '0: the simulated gyro error is its scale factor and misalignment',
+    'sensor_accel_noise_density': 'white part of accel_noise: per-sample sigma * sqrt(1 / rate) '
+                                  '(0 when read per run)',
+    'sensor_accel_bias': 'accel_bias, root-sum-squared with accel_noise when it is read per run',
+    'sensor_accel_misalignment': 'accel_misalignment (accel_scale_factor, 300 ppm, is left out: '
+                                 'its tilt error is below 0.02 deg)',
+}
+
+
+def sensor_figures(spec: imu_model.ImuSpec, rate_hz: float) -> dict[str, float]:
+    """
+    Return the ``sensor_*`` estimator parameters that describe a simulated IMU.
+
+    :data:`SENSOR_DERIVATION` gives each figure's derivation: what a user would write in a
+    profile of this sensor, read the way the simulation draws it.
+
+    :param spec: the simulated IMU (its noise readings included).
+    :param rate_hz: IMU rate, Hz.
+    :return: {sensor field: value}, in the units of the estimator parameters.
+    """
+    si = imu_model.spec_si(spec)
+    k = 1.0 if spec.spec_is == 'sigma' else 1.0 / math.sqrt(3.0)
+    accel_sigma, gyro_sigma = imu_model.noise_sigma(spec, rate_hz)
+    accel_white, gyro_white = imu_model.white_noise_sigma(spec, rate_hz)
+    gyro_offset = float(gyro_sigma[0]) if spec.gyro_noise_reading == 'per_run' else 0.0
+    accel_offset = float(accel_sigma[0]) if spec.accel_noise_reading == 'per_run' else 0.0
+    root_dt = math.sqrt(1.0 / float(rate_hz))
+    default = estimators.EstimatorParams()
+    return {
+        'sensor_gyro_noise_density': float(gyro_white[0]) * root_dt,
+        'sensor_gyro_bias_instability': 0.0,
+        'sensor_gyro_bias_time': default.sensor_gyro_bias_time,
+        'sensor_gyro_turn_on_bias': math.hypot(k * si.gyro_bias, gyro_offset),
+        'sensor_gyro_scale_factor': k * si.gyro_scale_factor,
+        'sensor_gyro_misalignment': k * si.gyro_misalignment,
+        'sensor_gyro_rate_error': 0.0,
+        'sensor_accel_noise_density': float(accel_white[0]) * root_dt,
+        'sensor_accel_bias': math.hypot(k * si.accel_bias, accel_offset),
+        'sensor_accel_misalignment': k * si.accel_misalignment,
+    }
+
+
+def told_sensor(params: Mapping[str, estimators.EstimatorParams],
+                figures: Mapping[str, float]) -> dict[str, estimators.EstimatorParams]:
+    """Return the parameters with their sensor figures replaced by ``figures``."""
+    return {m: dataclasses.replace(p, **figures) for m, p in params.items()}
+
+
 def rms_at_end(result: MonteCarloResult) -> dict[str, dict[str, float]]:
     """
     Return the RMS across runs of the error at the last sample (the paper's Fig. 6 at 20 s).
@@ -273,8 +340,8 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                    | Mapping[str, estimators.EstimatorParams], *,
                    runs: int, seed: int, rate_hz: float, disperse: bool = False,
                    methods: Sequence[str] = DEFAULT_METHODS,
-                   progress: Progress | None = None, parallel: bool = True
-                   ) -> MonteCarloResult:
+                   progress: Progress | None = None, parallel: bool = True,
+                   tell_sensor: bool = True) -> MonteCarloResult:
     """
     Simulate ``runs`` launches and run every method on the same draws.
 
@@ -288,12 +355,19 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
     :param progress: optional callable receiving lines of progress text.
     :param parallel: spread each estimator's runs over numba's threads (``NUMBA_NUM_THREADS``
         caps them; the same numbers to the bit either way).
+    :param tell_sensor: give the estimators the simulated sensor's figures
+        (:func:`sensor_figures`) instead of the ``sensor_*`` of their parameters.
     :return: the result.
     """
     if int(runs) < 1:
         raise ValueError('runs must be >= 1')
     plist = params_by_method(estimator_params, methods)
     imu = launch_config.imu
+    sensor = sensor_figures(imu, rate_hz) if tell_sensor else None
+    if sensor is not None:
+        plist = told_sensor(plist, sensor)
+        _say(progress, 'estimators told the simulated sensor: ' + ', '.join(
+            f'{k} {v:.4g}' for k, v in sensor.items()))
     _say(progress, f'simulating {runs} launches at {rate_hz:g} Hz (seed {seed}, '
                    f'dispersions {"on" if disperse else "off"}, random noise: gyro '
                    f'{imu.gyro_noise_reading}, accel {imu.accel_noise_reading}) ...')
@@ -309,7 +383,7 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                             params=plist, runs=int(runs), seed=int(seed),
                             rate_hz=float(rate_hz), disperse=bool(disperse),
                             gyro_noise_reading=imu.gyro_noise_reading,
-                            accel_noise_reading=imu.accel_noise_reading)
+                            accel_noise_reading=imu.accel_noise_reading, sensor=sensor)
 
 
 def error_budget(launch_config: dataset.LaunchConfig,
@@ -317,7 +391,8 @@ def error_budget(launch_config: dataset.LaunchConfig,
                  | Mapping[str, estimators.EstimatorParams], *,
                  runs: int, seed: int, rate_hz: float, disperse: bool = False,
                  methods: Sequence[str] = DEFAULT_METHODS, terms: Sequence[str] = ERROR_TERMS,
-                 progress: Progress | None = None, parallel: bool = True) -> dict[str, Any]:
+                 progress: Progress | None = None, parallel: bool = True,
+                 tell_sensor: bool = True) -> dict[str, Any]:
     """
     Measure how much of each RMS figure each IMU error term produces.
 
@@ -328,7 +403,9 @@ def error_budget(launch_config: dataset.LaunchConfig,
     roughly: ``rss_of_terms`` is ``sqrt(none^2 + sum(term^2 - none^2))``, to compare with
     ``all``; a large departure flags an interaction between terms.  The readings of the
     random noise (``imu.gyro_noise_reading``, ``imu.accel_noise_reading``) are kept in every
-    case, so the noise terms are white noise or per-run offsets as configured.
+    case, so the noise terms are white noise or per-run offsets as configured.  The
+    estimators are the same in every case: told the full sensor (``tell_sensor``), not each
+    case's.
 
     :param launch_config: vehicle, scenario, autopilot and IMU (the full error spec).
     :param estimator_params: base parameters or {method: params}.
@@ -340,6 +417,7 @@ def error_budget(launch_config: dataset.LaunchConfig,
     :param terms: error terms to isolate (fields of ImuSpec).
     :param progress: optional callable receiving lines of progress text.
     :param parallel: spread each estimator's runs over numba's threads.
+    :param tell_sensor: give the estimators the full spec's :func:`sensor_figures`.
     :return: {'runs', 'seed', 'rate_hz', 'terms', 'gyro_noise_reading',
         'accel_noise_reading', 'rms_deg': {case: {method: {roll, pitch}}},
         'rss_of_terms': {method: {roll, pitch}}} with cases 'none', each term and 'all'.
@@ -351,6 +429,8 @@ def error_budget(launch_config: dataset.LaunchConfig,
         cases.append((term, dataclasses.replace(spec, **{**off, term: getattr(spec, term)})))
     cases.append(('all', spec))
     plist = params_by_method(estimator_params, methods)
+    if tell_sensor:
+        plist = told_sensor(plist, sensor_figures(spec, rate_hz))
     rms_deg = {}
     for i, (name, imu) in enumerate(cases):
         t0 = time.perf_counter()

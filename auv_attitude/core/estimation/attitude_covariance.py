@@ -13,38 +13,42 @@ as REP 145 reads sensor_msgs/Imu; the z entry is the yaw variance.  Computed in 
 ``C dtheta_ned``.
 
 ``improved``
-    The attitude block of its Kalman error covariance (kernel state slot ``cov``, the first
-    three of the N_KF error states: attitude error in world NED, injected on the left).
+    The attitude block of its Kalman error covariance (its state slot ``cov``, 3 x 3, the
+    attitude error in world NED, injected on the left; the heading error is carried there but
+    never measured).
 
 ``accel``, ``gyro``, ``complementary``, ``weighted``
     These carry no covariance, so :func:`update` propagates one beside them, per sample,
     from the physics of the two sensors and the figures of the sensor the estimator
-    parameters describe (the ``improved_*`` sensor figures, Table 1 of the paper):
+    parameters describe (the ``sensor_*`` figures, docs/SENSORS.md; the same that
+    ``improved`` is told):
 
     * the gyro: its errors accumulate from the start.  A bias ``b`` (1-sigma
-      ``improved_gyro_bias_sigma``, per body axis; Table 1 has no bias instability, so
-      ``improved_gyro_bias_walk``, a design figure of that filter, is not used) gives the
+      ``sensor_gyro_turn_on_bias``, per body axis; the bias instability, a random walk of
+      ``2 sigma^2 / T``, adds less than 2 % of it over a launch and is left out) gives the
       world error ``-int(R b dt)``: its sensitivity
       ``S = int(R dt)`` (3x3) is carried, and the variance is ``sigma_b^2 S S^T``
       (``sigma_b^2 t^2`` while the body does not turn); white noise of density
-      ``improved_gyro_noise`` adds ``N^2 dt`` per sample (the angle random walk); the
-      misalignment and scale error (``improved_gyro_scale`` per unit rate; Table 1's 1 deg
-      misalignment, 17500 ppm, is most of it, its 5000 ppm scale factor the rest) turns a
-      rotation ``Theta`` (the world-frame integral of the rate, signed: a roll that comes
-      back leaves no error, as for a fixed error matrix) into an error perpendicular to it,
-      ``k^2 (|Theta|^2 I - Theta Theta^T)``; the launcher attitude starts at
-      ``improved_init_sigma``.
-    * the accelerometer: its tilt has the misalignment (``improved_accel_misalignment``) and
-      the noise (``improved_accel_noise / sqrt(dt) / g``) on each axis, plus what the
-      non-gravity specific force does: the lever arm (``improved_lever_arm``) turns the
+      ``sensor_gyro_noise_density`` adds ``N^2 dt`` per sample (the angle random walk); the
+      cross-axis error (``sensor_gyro_misalignment`` and ``sensor_gyro_rate_error``
+      root-sum-squared, ``k``) turns a rotation ``Theta`` (the world-frame integral of the
+      rate, signed: a roll that comes back leaves no error, as for a fixed error matrix)
+      into an error perpendicular to it, ``k^2 (|Theta|^2 I - Theta Theta^T)``, and the
+      scale factor (``sensor_gyro_scale_factor``, ``s``) into one along it,
+      ``s^2 Theta Theta^T``; the launcher attitude starts at ``init_attitude_sigma``.
+    * the accelerometer: its tilt has the misalignment and the turn-on bias over g
+      (``sensor_accel_misalignment``, ``sensor_accel_bias / g``, root-sum-squared) and the
+      noise (``sensor_accel_noise_density / sqrt(dt) / g``) on each axis, plus what the
+      non-gravity specific force does: the lever arm (``covariance_lever_arm``) turns the
       angular acceleration and the centripetal acceleration into a tilt of about
       ``l (|omega_dot| + |omega|^2) / g`` on either axis (``omega_dot`` from the difference
       of two rate samples, less three sigmas of their white noise); a surge acceleration
       (thrust, drag, the tube exit: a launched vehicle's linear accelerations are along its
       axis) tilts pitch by ``atan(a / g)``, and changes the norm only in second order,
       ``|f|^2 = g^2 + a^2``: so ``a^2 = 2 g e + e^2`` is taken from the norm excess ``e``,
-      ``|f| - g`` less three noise sigmas, when positive.  A vertical acceleration changes
-      the norm (either way) and tilts nothing, and a horizontal one only raises it: a norm
+      ``|f| - g`` less three sigmas of the noise and the turn-on bias, when positive.  A
+      vertical acceleration changes the norm (either way) and tilts nothing, and a horizontal
+      one only raises it: a norm
       below g is taken for a vertical acceleration (a horizontal acceleration hidden by a
       downward one is not seen).
     * the fusion: each method corrects roll and pitch (never yaw) with its accelerometer
@@ -54,8 +58,8 @@ as REP 145 reads sensor_msgs/Imu; the z entry is the yaw variance.  Computed in 
       tilt error enters with ``w``.  Both sensors' errors are taken as coherent (the bias,
       the misalignment last for the run; only white noise averages, and it is the smallest
       term): amplitudes, not variances, are blended.  The accelerations (lever arm, surge)
-      are a coloured disturbance with the correlation time ``improved_disturbance_time``
-      (what ``improved`` assumes for sustained accelerations): the variance of its blend
+      are a coloured disturbance with the correlation time ``covariance_disturbance_time``:
+      the variance of its blend
       through the weights is carried exactly for a first-order (Gauss-Markov) disturbance,
       so the accelerometer method sees all of it, and a filter that trusts the
       accelerometer little (``complementary``) sees it averaged.
@@ -111,7 +115,7 @@ _M_ACC, _M_WOUT, _M_WAS, _M_WIN = _M['acc'], _M['w_out'], _M['was_valid'], _M['w
 _M_DVAR, _M_DCOV, _M_DIST = _M['dist_var'], _M['dist_cov'], _M['dist']
 
 _P_G, _P_GN, _P_B0 = common.P_G, common.P_GN, common.P_B0
-_P_SF, _P_GMIS = common.P_SF, common.P_GMIS
+_P_SF, _P_GMIS, _P_GRE = common.P_SF, common.P_GMIS, common.P_GRE
 _P_AN, _P_AB, _P_MIS, _P_ISIG = common.P_AN, common.P_AB, common.P_MIS, common.P_ISIG
 _P_LEVER, _P_WINDOW, _P_TDIST = common.P_LEVER, common.P_INIT_WINDOW, common.P_TDIST
 _P_KIND, _P_COV = common.P_COV_KIND, common.P_COV_SLOT
@@ -155,7 +159,7 @@ def reset(p, m, window):
     :param p: (N_PARAMS,) kernel parameters.
     :param m: (N_MEMORY,) memory, overwritten.
     :param window: True when the estimate starts from an accelerometer window (accel_window),
-        False from the launcher attitude (known to improved_init_sigma).
+        False from the launcher attitude (known to init_attitude_sigma).
     """
     m[:] = 0.0
     for i in range(3):
@@ -193,13 +197,13 @@ def accel_tilt_sigma(p, fx, fy, fz, wx, wy, wz, lx, ly, lz, dt):
     dw = 0.0
     if dt > 0.0:
         # The difference of two rate samples carries sqrt(2) x 3 axes of white noise
-        # (density improved_gyro_noise): NORM_SIGMAS of that are not taken for motion.
+        # (density sensor_gyro_noise_density): NORM_SIGMAS of that are not taken for motion.
         d = math.sqrt((wx - lx) ** 2 + (wy - ly) ** 2 + (wz - lz) ** 2)
         floor = NORM_SIGMAS * math.sqrt(6.0) * p[_P_GN] / math.sqrt(dt)
         dw = max(d - floor, 0.0) / dt
     lever = (p[_P_LEVER] * (dw + rate2) / g) ** 2
     f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
-    e = max(f_norm - g - NORM_SIGMAS * sig_a, 0.0)
+    e = max(f_norm - g - NORM_SIGMAS * math.hypot(sig_a, p[_P_AB]), 0.0)
     surge = math.atan(math.sqrt(2.0 * g * e + e * e) / g) ** 2
     return math.sqrt(base), math.sqrt(lever), math.sqrt(lever + surge)
 
@@ -295,7 +299,7 @@ def covariance(p, s, m, out):
                 c[i, j] = s[cov + 3 * i + j]
     else:
         b2 = p[_P_B0] * p[_P_B0]
-        k2 = p[_P_GMIS] * p[_P_GMIS]
+        k2 = p[_P_GMIS] * p[_P_GMIS] + p[_P_GRE] * p[_P_GRE]
         s2 = p[_P_SF] * p[_P_SF]
         th2 = m[_M_TH] ** 2 + m[_M_TH + 1] ** 2 + m[_M_TH + 2] ** 2
         for i in range(3):

@@ -123,7 +123,7 @@ class CommonParams:
         description='launcher: 1-sigma of the launcher attitude at the first sample '
                     '(improved, and the orientation covariance)')
     sensor_gyro_noise_density: float = param(
-        2.6e-4, unit='rad/s/sqrt(Hz)', low=1e-8, high=1.0,
+        2.6e-4, unit='rad/s/sqrt(Hz)', low=0.0, high=1.0,
         source=_DEFAULT + ': 0.015 deg/s/sqrt(Hz), the worst of consumer MEMS gyros',
         description='sensor: gyro white noise, the angle random walk (Allan deviation at '
                     '1 s; a sample of interval dt has sigma = this / sqrt(dt))')
@@ -135,16 +135,23 @@ class CommonParams:
         100.0, unit='s', low=0.1, high=1e6, source=_DEFAULT + ': 100 s',
         description='sensor: correlation time of the bias instability')
     sensor_gyro_turn_on_bias: float = param(
-        0.035, unit='rad/s', low=1e-7, high=1.0, source=_DEFAULT + ': 2 deg/s',
+        0.035, unit='rad/s', low=0.0, high=1.0, source=_DEFAULT + ': 2 deg/s',
         description='sensor: 1-sigma gyro bias at power-on, per axis')
     sensor_gyro_scale_factor: float = param(
         0.01, unit='', low=0.0, high=0.5, source=_DEFAULT + ': 1 %',
         description='sensor: 1-sigma gyro scale-factor error per axis')
     sensor_gyro_misalignment: float = param(
-        0.01, unit='rad', low=0.0, high=0.5, source=_DEFAULT + ': 1 % cross-axis sensitivity',
-        description='sensor: 1-sigma of each of the six gyro cross-axis (misalignment) terms')
+        0.0, unit='rad', low=0.0, high=0.5, source=_DEFAULT + ': not described (0)',
+        description='sensor: 1-sigma of each of the six constant gyro cross-axis '
+                    '(misalignment) terms of the unit (0: not described, not estimated)')
+    sensor_gyro_rate_error: float = param(
+        0.01, unit='', low=0.0, high=0.5,
+        source=_DEFAULT + ': 1 %, the cross-axis sensitivity of consumer MEMS gyros',
+        description='sensor: 1-sigma of the rate-proportional gyro error that the scale '
+                    'factor and a described misalignment leave (nonlinearity, g-sensitivity, '
+                    'filter lag, an undescribed misalignment), per unit rate')
     sensor_accel_noise_density: float = param(
-        2e-3, unit='m/s^2/sqrt(Hz)', low=1e-8, high=10.0,
+        2e-3, unit='m/s^2/sqrt(Hz)', low=0.0, high=10.0,
         source=_DEFAULT + ': 200 ug/sqrt(Hz), the worst of consumer MEMS accelerometers',
         description='sensor: accelerometer white noise, the velocity random walk (a sample of '
                     'interval dt has sigma = this / sqrt(dt))')
@@ -211,6 +218,7 @@ P_GN, P_BI, P_BT = (_PI['sensor_gyro_noise_density'], _PI['sensor_gyro_bias_inst
                     _PI['sensor_gyro_bias_time'])
 P_B0, P_SF, P_GMIS = (_PI['sensor_gyro_turn_on_bias'], _PI['sensor_gyro_scale_factor'],
                       _PI['sensor_gyro_misalignment'])
+P_GRE = _PI['sensor_gyro_rate_error']
 P_AN, P_AB, P_MIS = (_PI['sensor_accel_noise_density'], _PI['sensor_accel_bias'],
                      _PI['sensor_accel_misalignment'])
 P_TDIST, P_LEVER = _PI['covariance_disturbance_time'], _PI['covariance_lever_arm']

@@ -37,6 +37,7 @@ good rate; a non-finite, masked or near-zero specific force gives no acceleromet
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 import threading
 from typing import Any, Mapping
 
@@ -46,7 +47,8 @@ from auv_attitude.core.estimation.common import (GYRO_INTEGRATIONS, INIT_MODES,
                                                  MANEUVER_STABLE, RATE_INTERPOLATIONS,
                                                  STANDARD_GRAVITY)
 from auv_attitude.core.estimation.methods import weighted as _weighted
-from auv_attitude.core.params import ConfigError, from_mapping, param, validate
+from auv_attitude.core.params import (ConfigError, from_mapping, load_parameter_file, param,
+                                      validate)
 import numpy as np
 
 METHODS = registry.METHODS
@@ -55,7 +57,8 @@ WEIGHTED_GYRO = _weighted.WEIGHTED_GYRO
 __all__ = ['BatchOutput', 'EstimatorParams', 'GYRO_INTEGRATIONS', 'INIT_MODES',
            'MANEUVER_BLEND', 'MANEUVER_HIGH', 'MANEUVER_INIT', 'MANEUVER_STABLE', 'METHODS',
            'RATE_INTERPOLATIONS', 'STANDARD_GRAVITY', 'State', 'StepOutput', 'WEIGHTED_GYRO',
-           'init_state', 'load_estimator_params', 'run', 'run_reference', 'step']
+           'init_state', 'load_estimator_params', 'load_profile', 'run', 'run_reference',
+           'step']
 
 
 def _fields(cls: type) -> list:
@@ -103,6 +106,34 @@ def load_estimator_params(flat: Mapping[str, Any], *, prefix: str = '') -> Estim
     :raises ConfigError: naming the offending parameter.
     """
     return from_mapping(EstimatorParams, flat, prefix=prefix)
+
+
+#: The folder of the shipped sensor profiles (``config/sensors/<name>.yaml``).
+PROFILE_FOLDER = 'sensors'
+
+
+def load_profile(path: str | Path) -> dict[str, float]:
+    """
+    Return the sensor figures of a sensor profile, validated.
+
+    A profile is a ROS parameter file whose ``/**`` (or ``attitude_estimator``) section sets
+    only ``sensor_*`` parameters (docs/SENSORS.md); apply it with
+    ``dataclasses.replace(params, **load_profile(path))``, or give it to a node as a second
+    ``--params-file``.  A shipped profile's path is
+    ``auv_attitude.apps.runner.config_file('sensors/<name>.yaml')``.
+
+    :param path: the YAML file.
+    :return: {sensor field: value} of the figures the file sets.
+    :raises ConfigError: a file that cannot be read, a key that is not a sensor figure, or a
+        value out of its range.
+    """
+    flat = load_parameter_file(path, 'attitude_estimator')
+    unknown = sorted(set(flat) - set(common.SENSOR_FIELDS))
+    if unknown:
+        raise ConfigError(f'sensor profile {path}: not a sensor figure: {", ".join(unknown)} '
+                          f'(a profile sets only {", ".join(common.SENSOR_FIELDS)})')
+    checked = from_mapping(EstimatorParams, flat)
+    return {k: getattr(checked, k) for k in flat}
 
 
 @dataclasses.dataclass(frozen=True)

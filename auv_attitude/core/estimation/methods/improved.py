@@ -49,8 +49,8 @@ import dataclasses
 import math
 
 from auv_attitude.core.estimation.common import (
-    Estimator, jit, P_B0, P_BI, P_BIAS_LIMIT, P_BT, P_GN, P_GMIS, P_INIT_MODE, P_ISIG, param_index,
-    P_AB, P_AN, P_G, P_MIS, P_SF, S_INIT, S_Q, state_index)
+    Estimator, jit, P_AB, P_AN, P_B0, P_BI, P_BIAS_LIMIT, P_BT, P_G, P_GMIS, P_GN, P_GRE,
+    P_INIT_MODE, P_ISIG, P_MIS, P_SF, param_index, S_INIT, S_Q, state_index)
 from auv_attitude.core.estimation.methods import improved_kalman as kf
 from auv_attitude.core.frames import qeuler, qmul, qunit
 from auv_attitude.core.params import param
@@ -88,16 +88,13 @@ class ImprovedParams:
     improved_slow_turn_time: float = param(
         10.0, unit='s', low=0.0, high=1000.0, source=_DESIGN,
         description='improved: correlation time of that undetected turn')
-    improved_cross_axis_angle: float = param(
+    improved_rate_error_angle: float = param(
         1.0, unit='rad', low=0.0, high=100.0,
-        source='a cross-axis error is coherent over about one manoeuvre (a radian turned)',
-        description='improved, cross-axis terms not estimated: the angle turned over which '
-                    'their error adds coherently (attitude noise sensor_gyro_misalignment^2 '
-                    'times this times the angle turned)')
-    improved_cross_axis_states: bool = param(
-        False, unit='', source='design',
-        description='improved: estimate the six gyro cross-axis terms (prior '
-                    'sensor_gyro_misalignment) instead of taking them as attitude noise')
+        source='a rate-proportional error is coherent over about one manoeuvre (a radian '
+               'turned)',
+        description='improved: the angle turned over which sensor_gyro_rate_error adds '
+                    'coherently (attitude noise: its square times this times the angle '
+                    'turned)')
     improved_innovation_gate: float = param(
         5.0, unit='sigma', low=1.0, high=1e6, source='design',
         description='improved: normalised velocity innovation beyond which the velocity is '
@@ -130,7 +127,7 @@ _P_TILT0, _P_VFL, _P_TV = (_P['improved_start_tilt_sigma'], _P['improved_velocit
                            _P['improved_velocity_time'])
 _P_MREL, _P_VMAX = _P['improved_motion_release'], _P['improved_launch_velocity']
 _P_SLOW, _P_TSLOW = _P['improved_slow_turn_rate'], _P['improved_slow_turn_time']
-_P_XANG, _P_XST = _P['improved_cross_axis_angle'], _P['improved_cross_axis_states']
+_P_XANG = _P['improved_rate_error_angle']
 _P_GATE, _P_KFDT = _P['improved_innovation_gate'], _P['improved_kf_period']
 _S = state_index(STATE)
 _S_QI, _S_QC, _S_B, _S_SC, _S_X = _S['q_i'], _S['q_c'], _S['bias'], _S['scale'], _S['cross']
@@ -144,6 +141,11 @@ _S_KF, _S_DX, _S_PH, _S_AP, _S_COV = (_S['kf'], _S['kf_dx'], _S['kf_ph'], _S['kf
 _PAIRS = ((0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1))
 #: Variance of a heading known only as init_yaw_deg (uniform over the circle), rad^2.
 _YAW_UNKNOWN = math.pi ** 2 / 3.0
+#: Readings beyond these are faults, not motion (no IMU measures 100 rev/s or 1000 g): such a
+#: sample propagates nothing (a rate) or gives no velocity (a specific force), so that a
+#: finite but absurd value cannot overflow the covariance.
+_RATE_MAX = 200.0 * math.pi  # rad/s
+_F_MAX = 1000.0 * 9.80665  # m/s^2
 
 
 @jit
@@ -174,11 +176,11 @@ def _start(p, s, launcher):
         s[i] = 0.0
     s[_S_TRUST] = 1.0
     _clear_acc(s)
-    # The error-state layout: the cross-axis terms as states when asked and given a prior,
-    # the accelerometer misalignment when the sensor description gives one.
+    # The error-state layout: the gyro cross-axis terms and the accelerometer misalignment
+    # when the sensor description gives their priors.
     n = kf.IX
     ix = -1
-    if p[_P_XST] != 0.0 and p[P_GMIS] > 0.0:
+    if p[P_GMIS] > 0.0:
         ix = n
         n += 6
     mis0 = math.hypot(p[P_MIS], p[P_AB] / p[P_G])
@@ -327,6 +329,9 @@ def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_erro
         x, y, z, w = s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3]
         roll, pitch, yaw = qeuler(x, y, z, w)
         return x, y, z, w, roll, pitch, yaw, 0.0
+    if not (abs(ix) < _RATE_MAX and abs(iy) < _RATE_MAX and abs(iz) < _RATE_MAX):
+        dt = 0.0
+    ok_f = ok_f and f_norm < _F_MAX
     bx, by, bz = s[_S_B], s[_S_B + 1], s[_S_B + 2]
     has_x = s[_S_LAY + 1] >= 0.0
     cx = ix - bx - s[_S_SC] * ix
@@ -354,9 +359,7 @@ def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_erro
                                 iz, dt)
         s[_S_AT] += dt
         turn = math.sqrt(cx * cx + cy * cy + cz * cz) * dt
-        s[_S_AQ] += p[P_GN] * p[P_GN] * dt
-        if not has_x:
-            s[_S_AQ] += p[P_GMIS] * p[P_GMIS] * p[_P_XANG] * turn
+        s[_S_AQ] += p[P_GN] * p[P_GN] * dt + p[P_GRE] * p[P_GRE] * p[_P_XANG] * turn
         s[_S_AW] += ix * dt
         s[_S_AW + 1] += iy * dt
         s[_S_AW + 2] += iz * dt
