@@ -49,7 +49,7 @@ import dataclasses
 import math
 
 from auv_attitude.core.estimation.common import (
-    Estimator, jit, P_AB, P_AN, P_B0, P_BI, P_BIAS_LIMIT, P_BT, P_G, P_GMIS, P_GN, P_GRE,
+    Estimator, P_AB, P_AN, P_B0, P_BI, P_BIAS_LIMIT, P_BT, P_G, P_GMIS, P_GN, P_GRE,
     P_INIT_MODE, P_ISIG, P_MIS, P_SF, param_index, S_INIT, S_Q, state_index)
 from auv_attitude.core.estimation.methods import improved_kalman as kf
 from auv_attitude.core.frames import qeuler, qmul, qunit
@@ -119,7 +119,7 @@ STATE = (('q_i', 4), ('q_c', 4), ('bias', 3), ('scale', 3), ('cross', 6),
          ('misalignment', 3), ('velocity', 2), ('velocity_lp', 2), ('motion', 1), ('trust', 1),
          ('layout', 3), ('acc_t', 1), ('acc_r', 9), ('acc_s', 9), ('acc_x', 18),
          ('acc_az', 1), ('acc_m', 6), ('acc_q', 1), ('acc_w', 3), ('acc_rest', 1),
-         ('acc_f', 1), ('kf', kf.NX * kf.NX), ('kf_dx', kf.NX), ('kf_ph', kf.NX),
+         ('acc_f', 1), ('kf', kf.NX * kf.NX), ('kf_dx', kf.NX), ('kf_ph', 2 * kf.NX),
          ('kf_ap', 5 * kf.NX), ('cov', 9))
 
 _P = param_index(ImprovedParams)
@@ -148,7 +148,7 @@ _RATE_MAX = 200.0 * math.pi  # rad/s
 _F_MAX = 1000.0 * 9.80665  # m/s^2
 
 
-@jit
+@kf.fast
 def _rotvec_q(rx, ry, rz):
     """Return the xyzw quaternion of a rotation vector (series below 0.1 rad, exact to 1e-15)."""
     a2 = rx * rx + ry * ry + rz * rz
@@ -161,13 +161,13 @@ def _rotvec_q(rx, ry, rz):
     return rx * k, ry * k, rz * k, math.cos(0.5 * a)
 
 
-@jit
+@kf.fast
 def _clear_acc(s):
     for i in range(_S_AT, _S_AF + 1):
         s[i] = 0.0
 
 
-@jit
+@kf.fast
 def _start(p, s, launcher):
     """Start the filter at the attitude in the common state (launcher or window)."""
     s[_S_QC], s[_S_QC + 1], s[_S_QC + 2], s[_S_QC + 3] = s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3]
@@ -231,7 +231,7 @@ def _start(p, s, launcher):
     kf.write_cov(s, _S_KF, n, _S_COV)
 
 
-@jit
+@kf.fast
 def _kalman(p, s, r2x, r2y, r2z, bx, by, bz):
     """Predict the covariance over the accumulated interval, measure, inject; clear the sums."""
     n = int(s[_S_LAY])
@@ -280,8 +280,7 @@ def _kalman(p, s, r2x, r2y, r2z, bx, by, bz):
             kf.forget(s, _S_KF, n, kf.IV + 1, sig_v2)
             s[_S_TRUST] = 0.0
         else:
-            kf.unit_update(s, _S_KF, n, kf.IV, r0, var_v, _S_DX, _S_PH)
-            kf.unit_update(s, _S_KF, n, kf.IV + 1, r1, var_v, _S_DX, _S_PH)
+            kf.pair_update(s, _S_KF, n, kf.IV, r0, r1, var_v, _S_DX, _S_PH)
             s[_S_TRUST] = floor2 / sig_v2
     if s[_S_AREST] > 0.0 and s[_S_AREST] >= 0.999 * t:
         # At rest the mean rate along gravity is the bias along gravity.
@@ -315,13 +314,13 @@ def _kalman(p, s, r2x, r2y, r2z, bx, by, bz):
     _clear_acc(s)
 
 
-@jit
+@kf.fast
 def reset(p, s):
     """Write the state before the first sample: started at the launcher attitude."""
     _start(p, s, True)
 
 
-@jit
+@kf.fast
 def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_error, rate,
            t_roll, t_pitch, rest):
     """Advance one sample (see :class:`~auv_attitude.core.estimation.common.Estimator`)."""
@@ -392,7 +391,7 @@ def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_erro
     return x, y, z, w, roll, pitch, yaw, s[_S_TRUST]
 
 
-@jit
+@kf.fast
 def initialise(p, s, ready, dt):
     """Start the filter from the accelerometer window's attitude when the window ends."""
     if ready:
