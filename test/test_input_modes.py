@@ -232,7 +232,7 @@ def run_mode(mode: str, first: list, second: list) -> dict:
             spin_until(lambda: node.stream.guard.counts['accepted'] + sum(
                 node.stream.rejects().values()) > before and _settled(node, got, executor))
             if half is first:
-                result = node.set_parameters([Parameter('improved_norm_reject', value=0.08)])
+                result = node.set_parameters([Parameter('improved_velocity_floor', value=0.03)])
                 assert result[0].successful
         diagnostics.clear()
         spin_until(lambda: diagnostics, timeout=5.0)
@@ -309,7 +309,9 @@ def test_both_modes_publish_the_same_messages_and_count_alike(stream):
             assert (w.x, w.y, w.z) == (raw[t_ns][0] - b.x, raw[t_ns][1] - b.y,
                                        raw[t_ns][2] - b.z)
             checked += 1
-    assert checked > 50 and any(b.x != 0.0 for b in bias.values())
+    # (improved holds its bias prior through a launch's first seconds, so the bias is its prior
+    # here; test_robot_conventions checks a bias the filter has learned at rest)
+    assert checked > 50
     assert low['summary'] == fast['summary'].replace(
         f"'nonfinite': {fast['counts']['nonfinite']}", f"'nonfinite': {want['nonfinite']}")
     assert low['diagnostics'] == dict(fast['diagnostics'], nonfinite=str(want['nonfinite']))

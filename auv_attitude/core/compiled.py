@@ -141,3 +141,10 @@ jit = _decorator(cache=True, nogil=True)
 inline = _decorator(cache=True, nogil=True, inline='always')
 #: A compiled loop whose ``numba.prange`` runs on numba's threads.
 parallel = _decorator(cache=True, nogil=True, parallel=True)
+#: :data:`jit` with numpy's error model: a division by zero gives inf or NaN, which the caller
+#: checks, instead of raising (and the division needs no zero test).  No ``fastmath``: the
+#: numbers must not depend on the CPU the code was compiled for (the ahead-of-time module is
+#: built for any x86-64, numba for this one; test_aot checks they agree to the bit).
+jit_np = _decorator(cache=True, nogil=True, error_model='numpy')
+#: :data:`jit_np`, inlined into its caller.
+inline_np = _decorator(cache=True, nogil=True, error_model='numpy', inline='always')

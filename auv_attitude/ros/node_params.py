@@ -251,7 +251,7 @@ IMU_TOOLS_ONLY = {
     'zeta': f"imu_filter_madgwick's bias gain; {_GAINS}",
     'gain_acc': f"imu_complementary_filter's gain; {_GAINS}",
     'gain_mag': 'there is no magnetometer input',
-    'bias_alpha': 'improved estimates the gyro bias (improved_gyro_bias_*)',
+    'bias_alpha': 'improved estimates the gyro bias (its prior: the sensor_gyro_* figures)',
     'do_adaptive_gain': 'the weighted and improved methods weigh the accelerometer by the '
                         'maneuver: choose the method',
 }
