@@ -18,7 +18,7 @@ from auv_attitude.core.estimation.stream import StreamEstimator
 from auv_attitude.nodes.attitude_estimator import AttitudeEstimator
 from auv_attitude.ros import convert
 from auv_attitude.ros.node_params import LAUNCH_START
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Vector3Stamped
 import numpy as np
 import pytest
@@ -157,6 +157,19 @@ def test_bad_input_is_counted_and_never_published_as_nan(stream):
     assert out['imu/data'][-30].orientation_covariance[0] > 0.0
     diag = {kv.key: kv.value for kv in out['/diagnostics'][-1].status[0].values}
     assert diag['nonfinite'] == '2' and diag['resets'] == '2'
+
+
+def test_an_accelerometer_in_g_is_named_in_the_log_and_counted_in_diagnostics(stream):
+    """The stream in g instead of m/s^2: a warning naming g, WARN, suspect_units 1."""
+    t_ns, f, w = stream
+    samples = [(t_ns[k], f[k] / 9.80665, w[k]) for k in range(250)]
+    node, out = feed(samples, LOSSLESS, expect=250)
+    assert node.stream.guard.unit_warnings and 'that is g' in node.stream.guard.unit_warnings[0]
+    status = out['/diagnostics'][-1].status[0]
+    diag = {kv.key: kv.value for kv in status.values}
+    assert diag['suspect_units'] == '1' and 'input units suspect' in status.message
+    assert status.level == DiagnosticStatus.WARN
+    assert "'suspect_units': 1" in node.summary()
 
 
 def test_gains_change_at_run_time_and_bad_values_are_refused(stream):

@@ -31,14 +31,19 @@ ROOT = Path(__file__).resolve().parents[1]
 HEADER = 'time,gyro_x,gyro_y,gyro_z,accel_x,accel_y,accel_z'
 
 
-def _import(tmp_path, src, *extra):
-    """Run import into tmp_path/bag; return (rc, stdout, stderr)."""
+def _cli(argv):
+    """Run the command line in this process; return (rc, stdout, stderr)."""
     import contextlib
     import io
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = cli.main(['import', str(src), '--out', str(tmp_path / 'bag'), *extra])
+        rc = cli.main(argv)
     return rc, out.getvalue(), err.getvalue()
+
+
+def _import(tmp_path, src, *extra):
+    """Run import into tmp_path/bag; return (rc, stdout, stderr)."""
+    return _cli(['import', str(src), '--out', str(tmp_path / 'bag'), *extra])
 
 
 def _refused(tmp_path, src, message, *extra):
@@ -177,6 +182,11 @@ def test_an_accelerometer_in_g_and_a_gyro_in_deg_s_are_named_and_counted(tmp_pat
     assert bags.bag_info(tmp_path / 'bag').custom['auv_attitude.import.warnings'] == '2'
     (tmp_path / 'first').mkdir()
     os.rename(tmp_path / 'bag', tmp_path / 'first' / 'bag')
+    # replayed as it was imported, the estimator's input check names both units too
+    rc, out, err = _cli(['replay', str(tmp_path / 'first' / 'bag'), '--out',
+                         str(tmp_path / 'replayed'), '--method', 'weighted'])
+    assert rc == 0, err
+    assert 'that is g, not m/s^2' in err and 'most likely deg/s' in err, err
     rc, out, err = _import(tmp_path, path, '--accel-unit', 'g', '--gyro-unit', 'deg/s')
     assert rc == 0 and 'warning' not in out, out
     t_ns, f, w = convert.imu_arrays(_imu(tmp_path / 'bag')[0])

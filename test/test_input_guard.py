@@ -9,7 +9,7 @@ import math
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import (GAP, GuardParams, InputGuard, RESET,
                                                       SensorRange)
-from auv_attitude.core.estimation.input_guard import SKIP, USE
+from auv_attitude.core.estimation.input_guard import SKIP, UNIT_SAMPLES, USE
 from auv_attitude.core.estimation.stream import StreamEstimator
 import numpy as np
 import pytest
@@ -300,3 +300,31 @@ def test_a_node_lagging_behind_a_burst_keeps_runs_and_loses_runs():
     _feed(g, [10 * k for k in got])
     assert g.expected_rate() == pytest.approx(100.0, rel=1e-6)
     assert g.missing == got[-1] - got[0] + 1 - len(got)
+
+
+@pytest.mark.parametrize('scale, rate_scale, kinds', [
+    (1.0, 1.0, []), (1.0 / 9.80665, 1.0, ['g, not m/s^2']),
+    (1000.0 / 9.80665, 1.0, ['mg or raw counts']), (1.0, math.degrees(1.0), ['deg/s']),
+    (1.0 / 9.80665, math.degrees(1.0), ['g, not m/s^2', 'deg/s'])])
+def test_the_first_samples_name_a_sensor_in_the_wrong_unit(scale, rate_scale, kinds):
+    """|a| near 1 (g), near 1000 (mg); rates of hundreds (deg/s): named once, after 200."""
+    guard = InputGuard(GuardParams(), SensorRange(gyro_range=1e5, accel_range=1e4))
+    rng = np.random.default_rng(3)
+    for k in range(300):
+        w = np.array([0.5 * math.sin(k / 10.0), 0.0, 0.6]) + rng.normal(0.0, 0.01, 3)
+        guard.check(k * 10 * MS, F * scale, w * rate_scale)
+        if k < 198:
+            assert guard.unit_warnings == []
+    assert len(guard.unit_warnings) == len(kinds)
+    for text, kind in zip(guard.unit_warnings, kinds):
+        assert kind in text
+    assert guard.counts['accepted'] == 300  # a warning, the samples are still used
+
+
+def test_samples_beyond_the_range_still_count_for_the_unit_check():
+    """A gyro in deg/s beyond the default full scale: skipped and counted, and named."""
+    guard = InputGuard(GuardParams())
+    for k in range(UNIT_SAMPLES):
+        guard.check(k * 10 * MS, F, np.array([90.0, 0.0, 0.0]))  # 90 deg/s read as rad/s
+    assert guard.counts['gyro_over_range'] == UNIT_SAMPLES
+    assert any('deg/s' in text for text in guard.unit_warnings)

@@ -63,8 +63,26 @@ def bad_values(name: str) -> list:
     """Return values of a double parameter that must be refused: range, NaN, Inf, type."""
     low, high = FIELDS[name].metadata['low'], FIELDS[name].metadata['high']
     return [math.nextafter(low, -math.inf), low - 1.0, -1e300, math.nextafter(high, math.inf),
-            high + 1.0, 1e300, math.nan, math.inf, -math.inf, 'fast', True, 1, [0.5, 0.5],
-            ['a']]
+            high + 1.0, 1e300, math.nan, math.inf, -math.inf, 'fast', True, [0.5, 0.5],
+            ['a'], int(math.floor(low)) - 1]
+
+
+def test_a_whole_number_is_taken_for_a_double_at_start_and_at_run_time(context, node):
+    """``-p real_time_factor:=0`` (ROS reads an integer) and ``ros2 param set ... 1``."""
+    sim = LaunchSim(context=context, parameter_overrides=[
+        Parameter('real_time_factor', value=0), Parameter('scenario.duration', value=1)])
+    try:
+        assert sim.get_parameter('real_time_factor').value == 0.0
+        assert sim.get_parameter('real_time_factor').type_ == Parameter.Type.DOUBLE
+        assert sim.get_parameter('scenario.duration').value == 1.0
+    finally:
+        sim.destroy_node()
+    name = 'weighted_rate_threshold'
+    whole = int(math.ceil(FIELDS[name].metadata['low'] + 1e-9))
+    assert node.set_parameters([Parameter(name, value=whole)])[0].successful
+    assert node.get_parameter(name).value == float(whole)
+    assert node.get_parameter(name).type_ == Parameter.Type.DOUBLE
+    assert node.params.weighted_rate_threshold == float(whole)
 
 
 def valid_change(name: str, current: float) -> float:

@@ -53,6 +53,7 @@ import stat
 
 from auv_attitude import bags
 from auv_attitude.bags import clip
+from auv_attitude.core.estimation import input_guard
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.node_params import LaunchSimParams
 import numpy as np
@@ -721,33 +722,24 @@ GYRO_UNITS = {'rad/s': 1.0, 'deg/s': math.pi / 180.0}
 ACCEL_UNITS = {'m/s^2': 1.0, 'g': 9.80665}
 
 
+#: The option that reads a log in the unit :func:`input_guard.unit_suspicions` suspects.
+UNIT_OPTIONS = {input_guard.ACCEL_IN_G: '; pass --accel-unit g if it is',
+                input_guard.ACCEL_IN_COUNTS: '',
+                input_guard.GYRO_IN_DEG_S: ', pass --gyro-unit deg/s if it is'}
+
+
 def unit_warnings(log: ImuLog) -> list[str]:
     """
     Return a warning per sensor whose values look like another unit than the format's.
 
-    At rest a specific force reads about 9.81 m/s^2: a median norm near 1 is an accelerometer
-    in g.  A gyro in deg/s reads 57 times its rad/s value: rates whose 99th percentile is above
-    20 rad/s (1150 deg/s, beyond what a hand or a vehicle turns) are most likely deg/s.
+    The rule is the estimator input's (:func:`input_guard.unit_suspicions`); each warning names
+    the import option that reads the log in the suspected unit.
 
     :param log: the first samples of a recording (the first chunk is enough).
     :return: one sentence per suspect sensor, naming the likely unit and the option.
     """
-    out = []
-    if not len(log):
-        return out
-    norm = float(np.median(np.linalg.norm(log.f_flu, axis=1)))
-    if 0.5 <= norm <= 2.0:
-        out.append(f'the accelerometer reads a median |a| of {norm:.3f}: that is g, not m/s^2 '
-                   '(about 9.81 at rest); pass --accel-unit g if it is')
-    elif 500.0 <= norm <= 20000.0:
-        out.append(f'the accelerometer reads a median |a| of {norm:.0f}: that looks like mg '
-                   'or raw counts, not m/s^2 (about 9.81 at rest)')
-    rate = float(np.percentile(np.linalg.norm(log.omega_flu, axis=1), 99))
-    if rate > 20.0:
-        out.append(f'the gyro reads rates up to {rate:.1f} (99th percentile): as rad/s that is '
-                   f'{math.degrees(rate):.0f} deg/s; most likely deg/s, pass --gyro-unit deg/s '
-                   'if it is')
-    return out
+    return [text + UNIT_OPTIONS[kind] for kind, text in input_guard.unit_suspicions(
+        np.linalg.norm(log.f_flu, axis=1), np.linalg.norm(log.omega_flu, axis=1))]
 
 
 def write_bag(log, out, *, storage: str = 'mcap', frame_id: str = _DEFAULTS.frame_id,

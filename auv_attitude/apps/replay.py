@@ -202,7 +202,8 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
         launcher attitude (``init_mode: launcher``) whatever ``params`` say.
     :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters (with
         ``missing`` and ``expected_rate``, :meth:`StreamEstimator.input_report`),
-        'estimates': number of estimates, 'evaluation': Evaluation or None}.
+        'estimates': number of estimates, 'evaluation': Evaluation or None, 'init_mode': the
+        start used, 'unit_warnings': the input's suspected units (``InputGuard.unit_warnings``)}.
     :raises bags.BagError: on a bad input bag (nothing is left in out_dir).
     :raises auv_attitude.apps.outputs.OutputError: ``out_dir`` is the bag, holds it or lies inside
         it (checked before anything is read or removed).
@@ -292,4 +293,5 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
         shutil.rmtree(out_dir, ignore_errors=True)
         raise
     return {'bag': bag_path, 'report': report_paths, 'counts': stream.input_report(),
-            'estimates': len(outputs), 'evaluation': evaluation, 'init_mode': params.init_mode}
+            'estimates': len(outputs), 'evaluation': evaluation, 'init_mode': params.init_mode,
+            'unit_warnings': list(stream.guard.unit_warnings)}

@@ -77,6 +77,8 @@ def _replay_offline(args) -> int:
     counts = {k: v for k, v in result['counts'].items() if v}
     print(f'auv-attitude replay: {args.bag} -> {result["bag"]}: {result["estimates"]} '
           f'estimates ({params.method}, init_mode {result["init_mode"]}); input {counts}')
+    for text in result['unit_warnings']:
+        print(f'warning: {args.imu_topic}: {text}', file=sys.stderr)
     if result['evaluation'] is not None:
         from auv_attitude.report import evaluation_report as report
         print(report.format_table([result['evaluation']]))

@@ -176,6 +176,7 @@ class EstimatorNode(NamedRefusals):
         #: Held while the low_cpu input thread handles a batch (see auv_attitude.ros.periodic).
         self.lock = threading.Lock()
         self.reset_requests = 0
+        self._units_said = False  # the input's unit warnings were logged
         self.estimated = 0  # estimates made (published to the outputs that have subscribers)
         self.batch_now_ns = 0  # the node clock when the batch being handled had arrived
         self.last_result = None
@@ -395,19 +396,27 @@ class EstimatorNode(NamedRefusals):
         status.hardware_id = self.params.method
         rejects = self.stream.rejects()
         report = self.stream.input_report()
+        units = self.stream.guard.unit_warnings
+        if units and not self._units_said:
+            self._units_said = True
+            for text in units:
+                self.get_logger().warning(f'input {graph.ESTIMATOR_INPUT.name}: {text}; '
+                                          'sensor_msgs/Imu is in m/s^2 and rad/s (REP 145)')
         if report['accepted'] == 0:
             status.level, status.message = DiagnosticStatus.WARN, 'no IMU sample yet'
-        elif rejects or report['missing']:
+        elif rejects or report['missing'] or units:
             status.level = DiagnosticStatus.WARN
             status.message = ', '.join(
                 (['input samples rejected'] if rejects else [])
-                + (['input samples missing'] if report['missing'] else []))
+                + (['input samples missing'] if report['missing'] else [])
+                + (['input units suspect'] if units else []))
         else:
             status.level, status.message = DiagnosticStatus.OK, 'ok'
         if report['expected_rate'] is None:
             report['expected_rate'] = 'learning'
         values = {'method': self.params.method, 'estimated': self.estimated, **report,
-                  'reset_requests': self.reset_requests, **self.boundary.frame_counts}
+                  'reset_requests': self.reset_requests, **self.boundary.frame_counts,
+                  'suspect_units': len(units)}
         if self.last_result is not None:
             values.update({'valid': self.last_result.valid,
                            'maneuver': self.last_result.maneuver,
@@ -437,7 +446,9 @@ class EstimatorNode(NamedRefusals):
             return f'attitude_estimator: not configured ({self._params.method})'
         valid = None if self.last_result is None else self.last_result.valid
         extra = {k: v for k, v in {'reset_requests': self.reset_requests,
-                                   **self.boundary.frame_counts}.items() if v}
+                                   **self.boundary.frame_counts,
+                                   'suspect_units': len(self.stream.guard.unit_warnings)}.items()
+                 if v}
         return (f'attitude_estimator: {self.estimated} estimates ({self.params.method}), last '
                 f'valid={valid}; input {self.stream.input_report()}'
                 + (f'; {extra}' if extra else ''))

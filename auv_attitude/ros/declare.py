@@ -27,6 +27,7 @@ from auv_attitude.core.params import ConfigError, shown, SHOWN_LIMIT
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rclpy.exceptions import ParameterNotDeclaredException
+from rclpy.parameter import Parameter
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
@@ -80,8 +81,11 @@ def declare_dataclass(node, cls: type, *, prefix: str, tunable: tuple[str, ...] 
     :return: flat mapping of the declared names to their values.
     """
     values = {}
+    overrides = getattr(node, '_parameter_overrides', {})  # rclpy's, from --ros-args -p
     for field in dataclasses.fields(cls):
         name = prefix + field.name
+        if isinstance(field.default, float) and name in overrides:
+            overrides[name] = as_double(overrides[name])
         read_only = field.name not in tunable or field.metadata.get('choices') is not None
         default = (defaults or {}).get(field.name, field.default)
         default = list(default) if isinstance(default, tuple) else default
@@ -90,6 +94,18 @@ def declare_dataclass(node, cls: type, *, prefix: str, tunable: tuple[str, ...] 
                                       read_only=read_only)).value
         values[name] = value
     return values
+
+
+def as_double(parameter: Parameter) -> Parameter:
+    """
+    Return an integer parameter as the same value in a double (``-p real_time_factor:=0``).
+
+    ROS reads ``0`` as an integer and refuses it for a double parameter; every figure here that
+    is a double takes a whole number too.  Any other parameter is returned as it is.
+    """
+    if parameter.type_ == Parameter.Type.INTEGER:
+        return Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
+    return parameter
 
 
 #: Longest message line; a longer one keeps its start and end (where rclpy names the parameter).
@@ -195,10 +211,12 @@ class NamedRefusals:
     refusal's reason.
     """
 
-    def _refuse_undeclared_set(self, parameter_list) -> None:
+    def _refuse_undeclared_set(self, parameter_list) -> list:
         unknown = [p.name for p in parameter_list if not self.has_parameter(p.name)]
         if unknown:
             raise UndeclaredParameter(unknown, declared_names(self))
+        return [as_double(p) if self.get_parameter(p.name).type_ == Parameter.Type.DOUBLE
+                else p for p in parameter_list]
 
     def set_parameters(self, parameter_list) -> list:
         """
@@ -210,7 +228,7 @@ class NamedRefusals:
         """
         results = []
         for p in parameter_list:
-            self._refuse_undeclared_set([p])
+            p = self._refuse_undeclared_set([p])[0]
             results.append(name_refusal([p], super().set_parameters([p])[0]))
         return results
 
@@ -222,5 +240,5 @@ class NamedRefusals:
         :return: the aggregate SetParametersResult.
         :raises UndeclaredParameter: when any is undeclared (none is set).
         """
-        self._refuse_undeclared_set(parameter_list)
+        parameter_list = self._refuse_undeclared_set(parameter_list)
         return name_refusal(parameter_list, super().set_parameters_atomically(parameter_list))

@@ -90,6 +90,45 @@ BURST_RATIO = 0.4
 MAX_DROPOUT = 60.0
 #: m/s^2 of one g, for the accelerometer's full scale in g.
 G_SI = 9.80665
+#: The first finite samples whose norms the unit check reads.
+UNIT_SAMPLES = 200
+#: The units a sensor's readings may be in by mistake, keyed as :func:`unit_suspicions` names
+#: them.
+ACCEL_IN_G, ACCEL_IN_COUNTS, GYRO_IN_DEG_S = 'accel_g', 'accel_counts', 'gyro_deg_s'
+
+
+def unit_suspicions(f_norms, w_norms) -> list[tuple[str, str]]:
+    """
+    Return (kind, sentence) per sensor whose readings look like another unit than SI.
+
+    At rest a specific force reads about 9.81 m/s^2, and in any motion a vehicle survives its
+    median stays within a few m/s^2 of that: a median norm near 1 is an accelerometer in g, one
+    of hundreds or thousands mg or raw counts.  A gyro in deg/s reads 57 times its rad/s value:
+    rates whose 99th percentile is above 20 rad/s (1150 deg/s, beyond what a hand or a vehicle
+    turns) are most likely deg/s.
+
+    :param f_norms: norms of the specific force of the first samples, as read.
+    :param w_norms: norms of the body rate of the same samples, as read.
+    :return: ``[(kind, sentence)]``, kind one of :data:`ACCEL_IN_G`, :data:`ACCEL_IN_COUNTS`,
+        :data:`GYRO_IN_DEG_S`; empty when both look like m/s^2 and rad/s (or no sample).
+    """
+    out = []
+    if not len(f_norms):
+        return out
+    norm = float(np.median(f_norms))
+    if 0.5 <= norm <= 2.0:
+        out.append((ACCEL_IN_G, f'the accelerometer reads a median |a| of {norm:.3f}: that is '
+                                'g, not m/s^2 (about 9.81 at rest)'))
+    elif 500.0 <= norm <= 20000.0:
+        out.append((ACCEL_IN_COUNTS, f'the accelerometer reads a median |a| of {norm:.0f}: that '
+                                     'looks like mg or raw counts, not m/s^2 (about 9.81 at '
+                                     'rest)'))
+    rate = float(np.percentile(w_norms, 99))
+    if rate > 20.0:
+        out.append((GYRO_IN_DEG_S, f'the gyro reads rates up to {rate:.1f} (99th percentile): '
+                                   f'as rad/s that is {math.degrees(rate):.0f} deg/s; most '
+                                   'likely deg/s'))
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -257,6 +296,10 @@ class InputGuard:
         self.last_reset_reason: str | None = None
         #: Length of the last gap, s.
         self.last_gap: float = 0.0
+        #: :func:`unit_suspicions` of the first :data:`UNIT_SAMPLES` finite samples (empty
+        #: until they have come, or when the units look right).
+        self.unit_warnings: list[str] = []
+        self._unit_norms: list[tuple[float, float]] | None = []
 
     def check(self, t_ns: int, f: np.ndarray, omega: np.ndarray) -> tuple[str, float | None]:
         """
@@ -286,6 +329,8 @@ class InputGuard:
             # estimator's norm tests would turn them into NaN that poisons its state.
             self.counts['nonfinite'] += 1
             return SKIP, None
+        if self._unit_norms is not None:
+            self._check_units(f_norm, w_norm)
         if max(abs(wx), abs(wy), abs(wz)) > self._w_max:
             self.counts['gyro_over_range'] += 1
             return SKIP, None
@@ -320,6 +365,14 @@ class InputGuard:
             self.last_gap = dt
             return GAP, dt
         return USE, dt
+
+    def _check_units(self, f_norm: float, w_norm: float) -> None:
+        """Keep the norms of the first samples; judge their units once there are enough."""
+        self._unit_norms.append((f_norm, w_norm))
+        if len(self._unit_norms) >= UNIT_SAMPLES:
+            f_norms, w_norms = zip(*self._unit_norms)
+            self.unit_warnings = [text for _, text in unit_suspicions(f_norms, w_norms)]
+            self._unit_norms = None
 
     def _count_missing(self, t_ns: int) -> None:
         """Count the samples missing before this received one (any values, any action)."""
