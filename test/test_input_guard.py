@@ -328,3 +328,23 @@ def test_samples_beyond_the_range_still_count_for_the_unit_check():
         guard.check(k * 10 * MS, F, np.array([90.0, 0.0, 0.0]))  # 90 deg/s read as rad/s
     assert guard.counts['gyro_over_range'] == UNIT_SAMPLES
     assert any('deg/s' in text for text in guard.unit_warnings)
+
+
+@pytest.mark.parametrize('jitter_ms, lost', [(2.0, 0.1), (2.0, 0.03), (3.0, 0.1)])
+def test_jittered_stamps_with_losses_count_what_was_lost(jitter_ms, lost):
+    """
+    Host-clock stamps (every stamp jittered, uniform) at 100 Hz, a fraction lost at random.
+
+    The period is the single intervals', not a block's length over its intervals (that
+    learned 10.6 ms and counted 1164 of 2626 lost samples at 2 ms and 10 %).
+    """
+    rng = np.random.default_rng(2)
+    n = 26000
+    t = np.arange(n) * 10 * MS + (rng.uniform(-jitter_ms, jitter_ms, n) * MS).astype(np.int64)
+    keep = rng.random(n) > lost
+    guard = InputGuard(GuardParams())
+    for k in np.nonzero(keep)[0]:
+        guard.check(int(t[k]), F, W)
+    dropped = int(np.count_nonzero(~keep))
+    assert guard.period == pytest.approx(0.01, rel=3e-3)
+    assert abs(guard.missing - dropped) <= 0.06 * dropped, (guard.missing, dropped)

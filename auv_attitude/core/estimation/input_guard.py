@@ -213,13 +213,43 @@ def _regular_period(intervals: np.ndarray) -> float | None:
     return float(intervals.sum() / spans.sum())
 
 
-def _pooled(blocks: list) -> float:
+def _single_interval(intervals: np.ndarray) -> float | None:
+    """
+    Return the period that jittered stamps' single intervals cluster around, or None.
+
+    With every stamp jittered (a host clock) an interval is one period plus the difference of
+    two stamps' jitter, and a lost sample adds a whole period: the intervals within half a
+    period of the median (most are single while fewer than half the samples are lost) are the
+    single ones, and their median is the period, unbiased by the loss (the median of all
+    intervals, or a block's length over its intervals, is not).  Bursty stamps (the median far
+    below the mean) have no such cluster: None.
+    """
+    if intervals.size < 4 * BLOCK:
+        return None
+    median = float(np.median(intervals))
+    if not median > BURST_RATIO * float(intervals.mean()):
+        return None
+    single = intervals[np.abs(intervals - median) < 0.5 * median]
+    if single.size < 0.5 * intervals.size:
+        return None
+    return float(np.median(single))
+
+
+def _pooled(blocks: list, step: float | None = None) -> float:
     """
     Return the sample period of recent blocks: their length over the periods they span.
 
     Pooled over the blocks whose own period is within :data:`POOL_TOLERANCE` of the median of
-    all (odd blocks left out), so the jitter of the blocks' end stamps averages out.
+    all (odd blocks left out), so the jitter of the blocks' end stamps averages out.  With
+    ``step`` (the single intervals' period of jittered stamps, :func:`_single_interval`) each
+    block spans its length in steps, rounded: a period learned from the blocks alone could
+    settle where each block's rounding agrees with it, off by the fraction of samples lost.
     """
+    if step is not None:
+        lengths = np.fromiter((b[1] for b in blocks), float, len(blocks))
+        spans = np.round(lengths / step)
+        spanned = float(spans.sum())
+        return float(lengths[spans > 0].sum()) / spanned if spanned > 0 else step
     median = statistics.median(b[0] for b in blocks)
     near = [b for b in blocks if abs(b[0] - median) <= POOL_TOLERANCE * median]
     spanned = sum(b[2] for b in near)
@@ -290,6 +320,7 @@ class InputGuard:
         self._since_change = 0  # blocks since the learned period last moved by SETTLED
         self._recent: collections.deque = collections.deque(maxlen=BLOCK * BLOCKS_KEPT)
         self._regular: float | None = None  # the period of regular stamps, when they are
+        self._single: float | None = None  # else the single intervals' (jittered stamps)
         self._blocks_seen = 0
         self._seen_ns: int | None = None  # stamp of the latest sample received
         #: Why the last RESET happened: 'restart' (a gap returns GAP).
@@ -404,9 +435,12 @@ class InputGuard:
                 self._blocks_seen += 1
                 if (self._since_change < BLOCKS_TO_SETTLE or self._regular is None
                         or self._blocks_seen % RECHECK == 0):
-                    self._regular = _regular_period(
-                        np.fromiter(self._recent, float, len(self._recent)))
-                period = self._regular if self._regular is not None else _pooled(self._means)
+                    recent = np.fromiter(self._recent, float, len(self._recent))
+                    self._regular = _regular_period(recent)
+                    self._single = None if self._regular is not None else _single_interval(
+                        recent)
+                period = (self._regular if self._regular is not None
+                          else _pooled(self._means, self._single))
                 if self.period is None or abs(period - self.period) > SETTLED * self.period:
                     self._since_change = 0
                 self._since_change += 1
