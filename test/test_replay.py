@@ -80,6 +80,23 @@ def test_offline_replay_gives_the_numbers_the_readme_states(method, tmp_path):
     assert info.topics['/imu/data_raw'].count == 2001  # the input is copied
 
 
+def test_a_sensor_profile_tells_improved_the_simulated_sensor(tmp_path):
+    """--sensor-profile: the Table 1 sensor's figures; lower roll and pitch than the defaults."""
+    told = cli('replay', EXAMPLE, '--method', 'improved', '--no-plots', '--out', tmp_path / 't',
+               '--sensor-profile', ROOT / 'config' / 'sensors' / 'table1_per_sample.yaml')
+    assert told.returncode == 0, told.stderr
+    (ev,) = json.loads((tmp_path / 't' / 'report' / 'report.json').read_text())['evaluations']
+    roll, pitch = stated_numbers()['improved']
+    assert ev['table']['roll']['rms'] < 0.5 * roll and ev['table']['pitch']['rms'] < 0.7 * pitch
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('/**:\n  ros__parameters:\n    weighted_rate_threshold: 0.2\n')
+    refused = cli('replay', EXAMPLE, '--method', 'improved', '--out', tmp_path / 'b',
+                  '--sensor-profile', bad)
+    assert refused.returncode == 2 and 'not a sensor figure' in refused.stderr
+    assert len(refused.stderr.strip().splitlines()) == 1, refused.stderr
+    assert not (tmp_path / 'b').exists()
+
+
 def test_offline_replay_takes_parameters_and_refuses_bad_ones(tmp_path):
     """Check that -p changes the result and that a wrong value is refused by name."""
     base = cli('replay', EXAMPLE, '--method', 'weighted', '--out', tmp_path / 'a', '--no-plots')

@@ -22,6 +22,7 @@ import sys
 import threading
 import time
 
+import distributed
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -115,7 +116,6 @@ def _one_line_refusal(done, out, *needles):
 def test_a_cluster_that_cannot_import_the_package_is_one_line(tmp_path):
     """Check a scheduler and workers without auv_attitude: one line, nothing left in --out."""
     with cluster(tmp_path, importable=False) as address:
-        time.sleep(3.0)  # the workers register
         done = sweep(tmp_path / 'out', '--scheduler', address)
     _one_line_refusal(done, tmp_path / 'out', 'cannot import auv_attitude',
                       "No module named 'auv_attitude'", 'docs/SWEEP.md')
@@ -124,7 +124,8 @@ def test_a_cluster_that_cannot_import_the_package_is_one_line(tmp_path):
 def test_the_documented_cluster_runs_a_sweep(tmp_path):
     """Check the commands of docs/SWEEP.md: a scheduler and two workers that import it."""
     with cluster(tmp_path, importable=True) as address:
-        time.sleep(3.0)
+        with distributed.Client(address, timeout=60) as client:  # both workers registered
+            client.wait_for_workers(2, timeout=300)
         done = sweep(tmp_path / 'out', '--scheduler', address)
     assert done.returncode == 0, done.stderr
     manifest = json.loads((tmp_path / 'out' / 'sweep.json').read_text())

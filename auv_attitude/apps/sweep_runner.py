@@ -428,6 +428,10 @@ def check_cluster_imports(client, address: str) -> int:
     hint = ("start `dask scheduler` and `dask worker` from a checkout's .venv (make venv "
             'installs the package into it) or with PYTHONPATH set to the checkout; '
             'docs/SWEEP.md')
+    try:  # workers started with the sweep may still be registering
+        client.wait_for_workers(1, timeout=SCHEDULER_TIMEOUT_S)
+    except Exception:  # distributed's TimeoutError (or the scheduler went away): said below
+        pass
     try:
         scheduler = client.run_on_scheduler(probe)
         workers = client.run(probe)
@@ -443,8 +447,9 @@ def check_cluster_imports(client, address: str) -> int:
         raise ConfigError(f'--scheduler {address}: the cluster cannot import auv_attitude: '
                           f'{"; ".join(bad)}; {hint}')
     if not workers:
-        raise ConfigError(f'--scheduler {address}: the scheduler has no worker; start '
-                          '`dask worker` processes (docs/SWEEP.md)')
+        raise ConfigError(f'--scheduler {address}: no worker joined the scheduler within '
+                          f'{SCHEDULER_TIMEOUT_S:g} s; start `dask worker` processes '
+                          '(docs/SWEEP.md)')
     return len(workers)
 
 

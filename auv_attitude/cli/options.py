@@ -348,15 +348,20 @@ def progress(prefix: str, hold_s: float = 0.0):
     Return a callable printing ``[<prefix> <elapsed> s] <text>`` lines to stderr.
 
     :param prefix: the command, e.g. ``'replay'``.
-    :param hold_s: lines said in the first ``hold_s`` seconds are held back and printed with
-        the first line after that, so a command that ends (or refuses its input) sooner
-        prints no progress at all; its one line of refusal stays the only line.
+    :param hold_s: lines said in the first ``hold_s`` seconds from the first one are held
+        back and printed with the first line after that, so a command that ends (or refuses
+        its input) sooner prints no progress at all; its one line of refusal stays the only
+        line.  The time runs from the first line (the work), not from the process's start
+        (its imports take seconds on a loaded machine).
     :return: the callable.
     """
-    start = time.monotonic()
+    start = None
     held = []
 
     def say(text: str) -> None:
+        nonlocal start
+        if start is None:
+            start = time.monotonic()
         now = time.monotonic() - start
         if now < hold_s:
             held.append((now, text))

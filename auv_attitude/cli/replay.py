@@ -51,6 +51,9 @@ def _replay_offline(args) -> int:
     from auv_attitude.ros.node_params import estimator_file_params
     path = args.config_estimator or config_file('attitude_estimator.yaml')
     flat = load_parameter_file(path, 'attitude_estimator')
+    if args.sensor_profile is not None:  # as a node's second --params-file
+        from auv_attitude.core.estimation.estimators import load_profile
+        flat.update(load_profile(args.sensor_profile))
     overrides = parameter_overrides(args.param, estimator_parameter_names(flat))
     flat.update(overrides)
     if args.method:
@@ -58,7 +61,7 @@ def _replay_offline(args) -> int:
     params, frames = estimator_file_params(flat)
     guard = from_mapping(GuardParams, flat, prefix='input.')
     sensor = from_mapping(SensorRange, flat, prefix='imu.')
-    inputs = input_paths(args.bag, path)
+    inputs = input_paths(args.bag, path, args.sensor_profile)
     if args.out is None:
         out = run_path(args.runs_dir, None, prefix='replay', inputs=inputs)
     else:
@@ -162,6 +165,10 @@ def add_parser(sub) -> None:
                      help='override an estimator parameter (repeatable), e.g. '
                           '-p weighted_norm_threshold=0.05 or, as ROS writes it, '
                           '-p weighted_norm_threshold:=0.05 (default: none)')
+    off.add_argument('--sensor-profile', type=Path, metavar='PROFILE',
+                     help='a sensor profile (config/sensors/*.yaml, or one written by '
+                          '`auv-attitude calibrate`): its sensor_* figures over the config, '
+                          "under -p (default: the config's figures)")
     off.add_argument('--namespace',
                      help='publish the estimates under /NAMESPACE/ in the bag (default: no '
                           'namespace)')
