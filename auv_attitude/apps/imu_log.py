@@ -163,13 +163,16 @@ class ImuLog:
                                    p_enu=cut(self.p_enu), movement=cut(self.movement))
 
 
-def _check(log: ImuLog, *, offset: int = 0, previous_ns: int | None = None) -> ImuLog:
+def _check(log: ImuLog, *, offset: int = 0, previous_ns: int | None = None,
+           finite: bool = True) -> ImuLog:
     """
     Check shapes and values of a log (or of one chunk of it); raise LogError on the first problem.
 
     :param log: the log or chunk.
     :param offset: index of the chunk's first sample in the whole recording (for messages).
     :param previous_ns: stamp of the sample before the chunk (None: the chunk is the start).
+    :param finite: refuse non-finite gyro and accelerometer values (False: keep them, for a
+        reader that counts and skips them).
     :return: the log.
     """
     n = len(log.t_ns)
@@ -183,7 +186,7 @@ def _check(log: ImuLog, *, offset: int = 0, previous_ns: int | None = None) -> I
             raise LogError(f'{src}: {name} has shape {arr.shape}, expected ({n}, {width})')
     if log.movement is not None and log.movement.shape != (n,):
         raise LogError(f'{src}: movement has shape {log.movement.shape}, expected ({n},)')
-    for name, arr in (('gyro', log.omega_flu), ('accel', log.f_flu)):
+    for name, arr in (('gyro', log.omega_flu), ('accel', log.f_flu)) if finite else ():
         bad = ~np.all(np.isfinite(arr), axis=1)
         if bad.any():
             k = int(np.flatnonzero(bad)[0])
@@ -288,6 +291,7 @@ class LogReader:
         self.rate_hz, self.info, self.total, self._size = rate_hz, info, total, size
         self.samples = 0
         self.window_s: tuple[float | None, float | None] = (None, None)
+        self.finite = True
 
     def window(self, start_s: float | None = None, end_s: float | None = None) -> LogReader:
         """
@@ -298,6 +302,11 @@ class LogReader:
         :return: this reader; iterating raises LogError when the window holds no sample.
         """
         self.window_s = (start_s, end_s)
+        return self
+
+    def keep_nonfinite(self) -> LogReader:
+        """Keep samples with non-finite gyro or accelerometer values (else refused): self."""
+        self.finite = False
         return self
 
     def progress(self) -> tuple[int, int, str]:
@@ -314,7 +323,7 @@ class LogReader:
         lo = None if start_s is None else int(round(start_s * convert.NS_PER_S))
         hi = None if end_s is None else int(round(end_s * convert.NS_PER_S))
         for chunk in self._chunks():
-            _check(chunk, offset=offset, previous_ns=previous)
+            _check(chunk, offset=offset, previous_ns=previous, finite=self.finite)
             n = len(chunk)
             if not n:
                 continue
@@ -612,11 +621,14 @@ def read_csv(path) -> ImuLog:
     return open_csv(path).read()
 
 
-def open_log(path) -> LogReader:
+def open_log(path, *, imu_topic: str = graph.IMU_RAW.absolute(),
+             finite: bool = True) -> LogReader:
     """
     Open a recording by its suffix: ``.hdf5``/``.h5`` BROAD, ``.csv``, else a bag.
 
     :param path: the file (or bag directory).
+    :param imu_topic: a bag's sensor_msgs/Imu topic.
+    :param finite: refuse non-finite gyro and accelerometer values (False: keep them).
     :return: the reader (a bag is read whole: it is checked whole anyway).
     :raises LogError: a missing path or a bad file.
     """
@@ -624,27 +636,32 @@ def open_log(path) -> LogReader:
     if not os.path.lexists(path):
         raise LogError(f'{path}: no such file or directory')
     if path.suffix.lower() in HDF5_SUFFIXES:
-        return open_broad(path)
-    if path.suffix.lower() == '.csv':
-        return open_csv(path)
-    log = read_bag(path)
-    return LogReader(log.source, chunks=lambda: iter([log]),
-                     has_truth=log.q_enu_flu is not None, has_movement=log.movement is not None,
-                     info=log.info, total=len(log))
+        reader = open_broad(path)
+    elif path.suffix.lower() == '.csv':
+        reader = open_csv(path)
+    else:
+        log = read_bag(path, imu_topic=imu_topic, finite=finite)
+        reader = LogReader(log.source, chunks=lambda: iter([log]),
+                           has_truth=log.q_enu_flu is not None,
+                           has_movement=log.movement is not None, info=log.info,
+                           total=len(log))
+    return reader if finite else reader.keep_nonfinite()
 
 
-def read_log(path) -> ImuLog:
+def read_log(path, *, imu_topic: str = graph.IMU_RAW.absolute(), finite: bool = True) -> ImuLog:
     """
     Read a recording by its suffix: ``.hdf5``/``.h5`` BROAD, ``.csv``, else a bag.
 
     :param path: the file (or bag directory).
+    :param imu_topic: a bag's sensor_msgs/Imu topic.
+    :param finite: refuse non-finite gyro and accelerometer values (False: keep them).
     :return: the log.
     :raises LogError: a missing path or a bad file.
     """
-    return open_log(path).read()
+    return open_log(path, imu_topic=imu_topic, finite=finite).read()
 
 
-def read_bag(path) -> ImuLog:
+def read_bag(path, *, imu_topic: str = graph.IMU_RAW.absolute(), finite: bool = True) -> ImuLog:
     """
     Read a bag made by :func:`write_bag` (or any bag with ``/imu/data_raw``).
 
@@ -652,6 +669,8 @@ def read_bag(path) -> ImuLog:
     the movement mask is rebuilt from ``/ground_truth/movement`` when present.
 
     :param path: bag directory or storage file.
+    :param imu_topic: the sensor_msgs/Imu topic.
+    :param finite: refuse non-finite gyro and accelerometer values (False: keep them).
     :return: the log.
     :raises LogError: a bad bag (the bag layer's message).
     """
@@ -660,7 +679,7 @@ def read_bag(path) -> ImuLog:
     from sensor_msgs.msg import Imu
     from std_msgs.msg import Header
     try:
-        rec = load_recording(path)
+        rec = load_recording(path, imu_topic=imu_topic)
         n = len(rec.imu)
         t_ns = np.empty(n, dtype=np.int64)
         f, w = np.empty((n, 3)), np.empty((n, 3))
@@ -691,7 +710,7 @@ def read_bag(path) -> ImuLog:
         raise LogError(f'{path}: IMU stamps are not in bag order')
     return _check(ImuLog(source=Path(path), t_ns=t_ns, omega_flu=w, f_flu=f, q_enu_flu=quat,
                          movement=movement, info=rec.info.custom.get('auv_attitude.import.info',
-                                                                     '')))
+                                                                     '')), finite=finite)
 
 
 def movement_mask(t_ns: np.ndarray, change_ns, states) -> np.ndarray:
