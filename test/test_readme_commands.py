@@ -26,7 +26,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / 'README.md', ROOT / 'bags' / 'README.md', ROOT / 'docs' / 'SWEEP.md',
-        ROOT / 'docs' / 'RESULTS.md']
+        ROOT / 'docs' / 'RESULTS.md', ROOT / 'docs' / 'SENSORS.md']
 COMMAND = ('.venv/bin/auv-attitude ', 'auv-attitude ')
 #: Placeholders the docs use, and what stands for them in the check.
 PLACEHOLDERS = {'<method>': 'weighted', 'N': '2', 'K': '1'}
