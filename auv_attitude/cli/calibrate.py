@@ -18,7 +18,7 @@ import shlex
 import sys
 
 from auv_attitude.apps.outputs import check_output, input_paths, OutputError
-from auv_attitude.cli.options import SECONDS
+from auv_attitude.cli.options import add_window, SECONDS
 from auv_attitude.core.estimation.common import STANDARD_GRAVITY
 from auv_attitude.ros import graph
 
@@ -110,11 +110,7 @@ def add_parser(sub) -> None:
                           'without --force)')
     cal.add_argument('--force', action='store_true',
                      help='replace an existing --out and its plot (default: refused)')
-    cal.add_argument('--start', type=float,
-                     help='use samples from this time, s: the start of the rest (default: from '
-                          'the first sample)')
-    cal.add_argument('--end', type=float,
-                     help='use samples before this time, s (default: to the last sample)')
+    add_window(cal, 'the start of the rest')
     cal.add_argument('--imu-topic', default=graph.IMU_RAW.absolute(),
                      help=f'IMU topic of a bag (default {graph.IMU_RAW.absolute()})')
     cal.add_argument('--gravity', type=SECONDS, default=STANDARD_GRAVITY,

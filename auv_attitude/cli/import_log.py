@@ -15,8 +15,8 @@ from pathlib import Path
 import sys
 
 from auv_attitude.apps.outputs import input_paths
-from auv_attitude.cli.options import (add_storage, check_bag_out, NONNEGATIVE, progress,
-                                      PROGRESS_HOLD_S)
+from auv_attitude.cli.options import (add_storage, add_window, check_bag_out, NONNEGATIVE,
+                                      progress, PROGRESS_HOLD_S)
 from auv_attitude.ros import graph
 
 
@@ -68,11 +68,7 @@ def add_parser(sub) -> None:
                      help='BROAD trial (.hdf5/.h5) or CSV (.csv) to read (required)')
     imp.add_argument('--out', type=Path, required=True,
                      help='bag directory to create (required; must not exist)')
-    imp.add_argument('--start', type=float,
-                     help='keep samples from this time, s (an excerpt; default: from the '
-                          'first sample)')
-    imp.add_argument('--end', type=float,
-                     help='keep samples before this time, s (default: to the last sample)')
+    add_window(imp, 'an excerpt')
     add_storage(imp, 'of the bag')
     imp.add_argument('--gyro-stddev', type=NONNEGATIVE, default=0.0,
                      help='per-sample gyro noise, rad/s, for the covariance (default 0: '

@@ -6,9 +6,10 @@ What the subcommands of ``auv-attitude`` share: option types, option groups and 
 
 The argparse types of numbers (:data:`POSITIVE`, :data:`SEED`, :data:`SECONDS`,
 :data:`NONNEGATIVE`), the options several subcommands take (the parameter files, ``--methods``,
-``--rate-hz``, ``--duration``, ``--storage``, ``--timeout``), the checks made before any work
-(an output path, a run folder, a folder of figures, the memory a computation needs) and the
-readers of the shipped or given parameter files, ``-p NAME=VALUE`` overrides and method lists.
+``--rate-hz``, ``--duration``, ``--storage``, ``--start``/``--end``, ``--timeout``), the
+checks made before any work (an output path, a run folder, a folder of figures, the memory a
+computation needs) and the readers of the shipped or given parameter files, ``-p NAME=VALUE``
+overrides and method lists.
 Every check refuses with one :class:`~auv_attitude.apps.outputs.OutputError` or
 :class:`~auv_attitude.core.params.ConfigError` line (exit code 2, see
 :mod:`auv_attitude.cli.command`).
@@ -145,6 +146,20 @@ def add_storage(parser, what: str) -> None:
     """
     parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
                         help=f'rosbag2 storage {what} (default mcap)')
+
+
+def add_window(parser, what: str) -> None:
+    """
+    Add ``--start`` and ``--end``: the part of a recording read, in its stamps' seconds.
+
+    :param parser: the subcommand's parser.
+    :param what: what the start selects, in the help: 'an excerpt', 'the start of the rest'.
+    """
+    parser.add_argument('--start', type=float,
+                        help=f'keep samples from this time, s ({what}; default: from the '
+                             'first sample)')
+    parser.add_argument('--end', type=float,
+                        help='keep samples before this time, s (default: to the last sample)')
 
 
 def add_timeout(parser) -> None:
