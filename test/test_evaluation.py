@@ -71,7 +71,7 @@ def test_interpolation_within_the_tolerance_is_a_slerp():
 def test_slerp_takes_the_short_arc_of_sign_flipped_quaternions():
     """Check that q and -q (the same attitude) interpolate to that attitude, not through 180."""
     q = frames.quat_from_rotvec(np.radians([0.0, 0.0, 40.0]))
-    out = evaluation.quat_slerp(q[None], -q[None], np.array([0.5]))
+    out = frames.quat_slerp(q[None], -q[None], np.array([0.5]))
     assert abs(np.dot(out[0], q)) == pytest.approx(1.0, abs=1e-12)
 
 

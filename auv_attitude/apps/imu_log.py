@@ -22,7 +22,7 @@ the up axis at rest, as ROS's FLU does), the truth is sensor -> ENU world.  Ever
 as read (float64 in, float64 in the CDR message): the bag equals the file bit for bit.
 
 **CSV format.**  One header line naming the columns (any order, comma-separated), then one row
-per sample (``nan`` allowed only in the optional truth and position columns):
+per sample (``nan`` or an empty cell allowed only in the optional truth and position columns):
 
 =====================================  ========================================================
 column                                 content
@@ -34,6 +34,11 @@ column                                 content
 ``pos_x``, ``pos_y``, ``pos_z``        optional: truth position, m, ENU (needs the quaternion)
 ``movement``                           optional: 1 for the samples to score, 0 for the rest
 =====================================  ========================================================
+
+**Sparse truth.**  The truth columns may be filled on some rows only, e.g. a reference INS at
+1 Hz beside a 100 Hz IMU: one row in 100 carries the quaternion, the others leave its four cells
+empty (``...,9.81,,,,``) or ``nan``.  Every row is an IMU sample; the bag gets a pose at the rows
+with truth only (``auv-attitude realdata`` scores such a log at those instants).
 
 A bad file is refused with one :class:`LogError` line naming the file and the problem; nothing
 is written then, and an existing output is never replaced.
@@ -498,6 +503,16 @@ def _csv_lines(fh, path: Path, state: dict):
             yield number, text
 
 
+_EMPTY_CELL = re.compile(r'(?:^|,)[ \t]*(?:,|$)')
+
+
+def _fill_empty(text: str) -> str:
+    """Return a CSV row with each empty cell read as ``nan`` (what a sparse truth column has)."""
+    if not _EMPTY_CELL.search(text.rstrip('\r\n')):
+        return text
+    return ','.join(c if c.strip() else 'nan' for c in text.rstrip('\r\n').split(','))
+
+
 def _csv_fields(text: str, path: Path, number: int) -> list[str]:
     try:
         return [c.strip() for c in next(csv.reader([text]), [])]
@@ -567,7 +582,7 @@ def open_csv(path) -> LogReader:
                 if not block:
                     return
                 try:
-                    data = np.loadtxt([text for _, text in block], delimiter=',',
+                    data = np.loadtxt([_fill_empty(text) for _, text in block], delimiter=',',
                                       quotechar='"', ndmin=2, dtype=float)
                 except ValueError as err:
                     raise LogError(f'{path}: {_loadtxt_problem(err, block)}') from None

@@ -23,7 +23,18 @@ defaults), and x-io Fusion (``imufusion``, with its gyroscope offset correction)
 are sensor -> a z-up world frame; BROAD's inclination error is blind to heading, so each filter's
 own heading reference does not matter.  Scores:
 :func:`auv_attitude.core.analysis.broad_metrics.score`
-(inclination RMSE over the movement samples, heading RMSE beside it).
+(inclination RMSE over the scored truth instants, heading RMSE beside it).
+
+**What is scored.**  Every estimate is taken at the truth instants
+(:func:`auv_attitude.core.analysis.broad_metrics.estimates_at`: the estimate of the sample at
+the instant, slerped between the two samples around an instant between them).  A recording with
+BROAD's movement mask is scored on its movement samples with truth, as BROAD does.  One without
+a mask (a CSV or a bag without ``movement``) is scored on every truth instant from
+``score_from_s`` after its first sample on (:data:`SCORE_FROM_S` by default, to let the filters
+converge), whether the truth is on every sample (optical truth) or sparse: a CSV whose truth
+columns are filled on some rows only (e.g. a reference INS at 1 Hz beside a 100 Hz IMU, one row
+in 100; the other rows' truth cells empty or ``nan``).  A truth row with some but not all of
+its four cells filled is skipped and counted (``truth_incomplete``).
 
 Output in ``--out``: ``results.json`` (every score and count), ``results.md`` (the tables) and
 ``<trial>_inclination.png`` (a bar chart per trial).
@@ -68,6 +79,7 @@ FUSION_ACCEL_REJECTION_DEG = 10.0
 FUSION_REJECTION_TIMEOUT_S = 5.0
 FUSION_GYRO_RANGE_DPS = 2000.0
 STANDARD_GRAVITY = 9.80665
+SCORE_FROM_S = broad_metrics.SCORE_FROM_S
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,9 +238,32 @@ def trial_name(path) -> str:
         path.name)
 
 
+def scored_samples(log: ImuLog, score_from_s: float | None = None) -> tuple[np.ndarray, str]:
+    """
+    Return the samples a recording is scored on, and a sentence saying which.
+
+    :param log: the recording.
+    :param score_from_s: score from this many seconds after the first sample on (None: from
+        the start with a movement mask, :data:`SCORE_FROM_S` without one).
+    :return: ((N,) bool, the movement mask and/or the time limit; a sentence).
+    """
+    t_rel = (log.t_ns - log.t_ns[0]) / 1e9
+    if log.movement is not None:
+        keep = log.movement.copy()
+        what = "BROAD's movement samples"
+        if score_from_s is not None:
+            keep &= t_rel >= score_from_s
+            what += f' at t >= {score_from_s:g} s after the first sample'
+        return keep, what
+    start = SCORE_FROM_S if score_from_s is None else score_from_s
+    return t_rel >= start, (f'every truth instant at t >= {start:g} s after the first sample '
+                            '(no movement mask)')
+
+
 def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None = None,
                     config: Path | None = None, peers: bool = True,
-                    progress: Callable[[str], None] | None = None) -> dict:
+                    progress: Callable[[str], None] | None = None,
+                    score_from_s: float | None = None) -> dict:
     """
     Score every method (both starts) and the installed peers on one recording.
 
@@ -238,15 +273,41 @@ def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None 
     :param config: attitude_estimator parameter file.
     :param peers: also run the public filters.
     :param progress: called with a line of text per estimator.
-    :return: {'trial', 'source', 'info', 'samples', 'rate_hz', 'movement', 'truth_missing',
-        'scores': {label: broad_metrics.score(...)}}.
+    :param score_from_s: see :func:`scored_samples`.
+    :return: {'trial', 'source', 'info', 'samples', 'rate_hz', 'movement' (samples selected),
+        'movement_mask', 'truth_missing', 'truth_instants', 'truth_incomplete',
+        'scored_instants', 'score_from_s', 'scored' (the sentence of :func:`scored_samples`),
+        'scores': {label: broad_metrics.score(...)}}; a score's 'samples' counts the truth
+        instants it was scored on.
     :raises auv_attitude.apps.imu_log.LogError: a bad recording.
-    :raises ValueError: a recording without truth or without a movement mask.
+    :raises ValueError: a recording without truth, or whose scored span holds no truth.
     """
     log = read_log(path)
     if log.q_enu_flu is None:
         raise ValueError(f'{path}: no truth quaternion: nothing to score against')
-    movement = log.movement if log.movement is not None else np.ones(len(log), dtype=bool)
+    finite = np.isfinite(log.q_enu_flu)
+    complete = finite.all(axis=1)
+    incomplete = int((finite.any(axis=1) & ~complete).sum())
+    if not complete.any():
+        raise ValueError(f'{path}: no sample has a complete truth quaternion'
+                         + (f' ({incomplete} rows have only some of q_w, q_x, q_y, q_z)'
+                            if incomplete else ' (the truth columns are empty)')
+                         + ': nothing to score against')
+    movement, scored = scored_samples(log, score_from_s)
+    if not (movement & complete).any():
+        raise ValueError(f'{path}: no truth instant among the scored samples ({scored}; the '
+                         f'{int(complete.sum())} truth instants span '
+                         f'{(log.t_ns[complete][0] - log.t_ns[0]) / 1e9:g} .. '
+                         f'{(log.t_ns[complete][-1] - log.t_ns[0]) / 1e9:g} s)')
+    instants = np.flatnonzero(complete)
+
+    def at_truth(q, valid=None):
+        """Return the estimates at the truth instants, as (N, 4) and (N,) per sample."""
+        q_at, ok = broad_metrics.estimates_at(log.t_ns, q, valid, log.t_ns[instants])
+        q_all = np.full((len(log), 4), np.nan)
+        ok_all = np.zeros(len(log), dtype=bool)
+        q_all[instants], ok_all[instants] = q_at, ok
+        return q_all, ok_all
     say = progress or (lambda text: None)
     rows = [(method, mode, {}, f'{method} ({mode})') for mode in MODES for method in methods]
     rows += [row for row in EXTRA_ROWS if row[0] in methods]
@@ -255,7 +316,7 @@ def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None 
         params, guard = estimator_config(method, mode=mode, log=log,
                                          overrides={**extra, **(overrides or {})},
                                          config=config)
-        q, valid = run_package(log, params, guard)
+        q, valid = at_truth(*run_package(log, params, guard))
         scores[label] = broad_metrics.score(q, log.q_enu_flu, movement, valid)
         say(f'{trial_name(path)}: {label}: {_fmt(scores[label])}')
     if peers:
@@ -263,22 +324,26 @@ def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None 
         for peer in PEERS:
             if peer.module in gone:
                 continue
-            q = peer.run(log)
-            scores[peer.label] = broad_metrics.score(q, log.q_enu_flu, movement)
+            q, valid = at_truth(peer.run(log))
+            scores[peer.label] = broad_metrics.score(q, log.q_enu_flu, movement, valid)
             say(f'{trial_name(path)}: {peer.label}: {_fmt(scores[peer.label])}')
     return {'trial': trial_name(path), 'source': str(path), 'info': log.info,
             'samples': len(log), 'rate_hz': _rate(log),
             'movement': int(movement.sum()), 'movement_mask': log.movement is not None,
-            'truth_missing': log.truth_missing, 'scores': scores}
+            'truth_missing': log.truth_missing, 'truth_instants': int(complete.sum()),
+            'truth_incomplete': incomplete, 'scored_instants': int((movement & complete).sum()),
+            'score_from_s': score_from_s if log.movement is not None or score_from_s is not None
+            else SCORE_FROM_S, 'scored': scored, 'scores': scores}
 
 
 def _fmt(s: dict) -> str:
     if not s['samples']:
-        return 'no estimate on the movement samples'
+        return 'no estimate at the scored truth instants'
     text = (f'inclination {s["inclination_rmse_deg"]:.2f} deg, heading '
             f'{s["heading_rmse_deg"]:.2f} deg')
     if s['missing']:
-        text += f' ({s["missing"]} of {s["movement"] - s["no_truth"]} samples without estimate)'
+        text += (f' ({s["missing"]} of {s["movement"] - s["no_truth"]} truth instants without '
+                 'estimate)')
     return text
 
 
@@ -328,9 +393,9 @@ def format_markdown(results: list, *, missing: list | None = None,
     if commit:
         lines += [f'Measured at commit `{commit}`.', '']
     names = [r['trial'] for r in results]
-    for key, title in (('inclination_rmse_deg', 'Inclination RMSE over the movement samples, '
-                        "deg (BROAD's score)"),
-                       ('heading_rmse_deg', 'Heading RMSE over the movement samples, deg '
+    for key, title in (('inclination_rmse_deg', 'Inclination RMSE over the scored truth '
+                        "instants (see Scored below), deg (BROAD's score)"),
+                       ('heading_rmse_deg', 'Heading RMSE over the scored truth instants, deg '
                         '(6D: heading is unobservable; for reference)')):
         lines += [f'{title}:', '', '| estimator | ' + ' | '.join(names) + ' | mean |',
                   '|---|' + '---|' * (len(names) + 1)]
@@ -344,18 +409,25 @@ def format_markdown(results: list, *, missing: list | None = None,
     starred = [(r['trial'], label, s) for r in results for label, s in r['scores'].items()
                if s['missing'] and s['samples']]
     if any(not s['samples'] for r in results for s in r['scores'].values()):
-        lines += ['`n/a`: no movement sample had an estimate (the method never initialised).',
-                  '']
+        lines += ['`n/a`: no scored truth instant had an estimate (the method never '
+                  'initialised).', '']
     if starred:
-        lines.append('`*`: some movement samples had no estimate (rejected input or not '
+        lines.append('`*`: some scored truth instants had no estimate (rejected input or not '
                      'initialised):')
         for trial, label, s in starred:
             lines.append(f'- {trial}, {label}: {s["missing"]} of '
-                         f'{s["movement"] - s["no_truth"]} movement samples without estimate')
+                         f'{s["movement"] - s["no_truth"]} truth instants without estimate')
         lines.append('')
+    lines.append('Scored: every estimate taken at the truth instants (slerped between the two '
+                 'samples around an instant between samples); ' + '; '.join(
+                     f'{r["trial"]}: {r["scored"]}, {r["scored_instants"]} of '
+                     f'{r["truth_instants"]} truth instants' for r in results) + '.')
+    lines.append('')
     lines.append('Samples: ' + '; '.join(
-        f'{r["trial"]} {r["samples"]} at {r["rate_hz"]:.3f} Hz, {r["movement"]} movement, '
-        f'{r["truth_missing"]} without truth' for r in results) + '.')
+        f'{r["trial"]} {r["samples"]} at {r["rate_hz"]:.3f} Hz, {r["movement"]} selected, '
+        f'{r["truth_missing"]} without truth'
+        + (f' ({r["truth_incomplete"]} truth rows incomplete, skipped)'
+           if r.get('truth_incomplete') else '') for r in results) + '.')
     if missing:
         lines += ['', f'Peers not installed (skipped): {", ".join(missing)}.']
     return '\n'.join(lines) + '\n'
@@ -388,7 +460,7 @@ def figure_trial(result: dict, path: Path) -> Path:
         ax.text(left if math.isnan(v) else v, yi,
                 ' n/a: no estimate' if math.isnan(v) else f' {v:.2f}', va='center',
                 fontsize=8)
-    ax.set_xlabel('inclination RMSE over the movement samples, deg')
+    ax.set_xlabel('inclination RMSE over the scored truth instants, deg')
     ax.set_title(f'{result["trial"]}: BROAD score\n(blue: accel_window, cyan: true start, '
                  'gray: public filters)', fontsize=9)
     ax.grid(axis='x', alpha=0.4)
@@ -425,7 +497,7 @@ def write_outputs(results: list, out: Path, *, command: str = '',
     doc = {'command': command, 'commit': commit,
            'date': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
            'metric': 'BROAD inclination/heading error of d = q_e * q_o^-1 (world frame), RMS '
-                     'over the movement samples, deg',
+                     'over the scored truth instants (each trial says which), deg',
            'missing_peers': missing or [], 'trials': results}
     written = [out / 'results.json', out / 'results.md']
     written[0].write_text(json.dumps(doc, indent=2, allow_nan=True) + '\n', encoding='utf-8')

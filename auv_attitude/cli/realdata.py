@@ -5,9 +5,10 @@
 ``auv-attitude realdata``: every method and the public peers scored on real recordings.
 
 Each recording runs through the replay path and the installed public filters (vqf, ahrs,
-imufusion) and is scored BROAD's way, the inclination RMSE over the movement samples
-(:mod:`auv_attitude.apps.realdata`); the Markdown table goes to stdout, OUT gets
-results.md, results.json and a bar chart per trial.
+imufusion) and is scored BROAD's way, the inclination RMSE at the truth instants (BROAD's
+movement samples; from ``--score-from`` on where the recording has no movement mask, e.g. a
+CSV whose truth is sparse; :mod:`auv_attitude.apps.realdata`); the Markdown table goes to
+stdout, OUT gets results.md, results.json and a bar chart per trial.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ import sys
 
 from auv_attitude.apps.outputs import check_output, input_paths
 from auv_attitude.cli.options import (add_config_estimator, add_methods,
-                                      estimator_parameter_names, parameter_overrides,
-                                      parse_methods, progress)
+                                      estimator_parameter_names, NONNEGATIVE,
+                                      parameter_overrides, parse_methods, progress)
+from auv_attitude.core.analysis.broad_metrics import SCORE_FROM_S
 from auv_attitude.core.estimation.estimators import METHODS
 
 
@@ -43,13 +45,15 @@ def cmd_realdata(args) -> int:
         for path in args.trials:
             results.append(realdata.score_recording(
                 path, methods=parse_methods(args.methods), overrides=overrides,
-                config=args.config_estimator, peers=not args.no_peers, progress=say))
+                config=args.config_estimator, peers=not args.no_peers, progress=say,
+                score_from_s=args.score_from))
     except (imu_log.LogError, ValueError) as err:
         print(f'auv-attitude realdata: {err}', file=sys.stderr)
         return 2
     words = ['realdata', *map(str, args.trials), '--out', str(args.out)]
     words += [] if args.methods == ','.join(METHODS) else ['--methods', args.methods]
     words += [w for item in args.param for w in ('-p', item)]
+    words += [] if args.score_from is None else ['--score-from', f'{args.score_from:g}']
     words += ['--no-peers'] * args.no_peers + ['--no-plots'] * args.no_plots
     command = 'auv-attitude ' + ' '.join(shlex.quote(w) for w in words)
     written = realdata.write_outputs(results, args.out, command=command, missing=missing,
@@ -80,6 +84,11 @@ def add_parser(sub) -> None:
                     help='override an estimator parameter for every method (repeatable; '
                          'NAME:=VALUE too; default: none)')
     add_config_estimator(rd)
+    rd.add_argument('--score-from', type=NONNEGATIVE, default=None, metavar='SECONDS',
+                    help='score the truth instants from SECONDS after the first sample on '
+                         f'(default: {SCORE_FROM_S:g} s on a recording without a movement '
+                         "mask, to let the filters converge; BROAD's movement samples from "
+                         'the start on one with it)')
     rd.add_argument('--no-peers', action='store_true',
                     help="only the package's methods (default: also the installed peers)")
     rd.add_argument('--no-plots', action='store_true',

@@ -155,6 +155,27 @@ def quat_integrate_body_rate(q_w_b: np.ndarray, omega_b: np.ndarray, dt) -> np.n
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
+def quat_slerp(q0: np.ndarray, q1: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """
+    Interpolate on the shortest arc between two attitudes.
+
+    :param q0: (N, 4) xyzw unit quaternions, the attitude at s = 0.
+    :param q1: (N, 4) xyzw unit quaternions, the attitude at s = 1.
+    :param s: (N,) interpolation fraction in [0, 1].
+    :return: (N, 4) xyzw, unit norm.
+    """
+    q0 = quat_normalize(q0)
+    q1 = quat_normalize(q1)
+    q1 = np.where(np.sum(q0 * q1, axis=-1, keepdims=True) < 0.0, -q1, q1)
+    dq = quat_normalize(quat_multiply(quat_conjugate(q0), q1))
+    v = dq[..., :3]
+    sin_half = np.linalg.norm(v, axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(sin_half, dq[..., 3:4])
+    axis = v / np.where(sin_half > 1e-15, sin_half, 1.0)
+    step = quat_from_rotvec(axis * angle * np.asarray(s, dtype=float)[..., None])
+    return quat_normalize(quat_multiply(q0, step))
+
+
 def euler_to_quat(euler: np.ndarray) -> np.ndarray:
     """
     Return the quaternion of ZYX Euler angles ``R = Rz(yaw) Ry(pitch) Rx(roll)``.

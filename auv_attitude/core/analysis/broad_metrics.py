@@ -24,6 +24,10 @@ from __future__ import annotations
 from auv_attitude.core import frames
 import numpy as np
 
+#: Where scoring starts on a recording without BROAD's movement mask, s after its first sample
+#: (the filters converge first; ``auv-attitude realdata --score-from``).
+SCORE_FROM_S = 10.0
+
 
 def error_quaternion(q_est: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     """
@@ -98,6 +102,47 @@ def score(q_est: np.ndarray, q_ref: np.ndarray, movement: np.ndarray,
         'no_truth': int((movement & ~has_truth).sum()),
         'missing': int((movement & has_truth & ~valid).sum()),
     }
+
+
+def estimates_at(t_ns: np.ndarray, q: np.ndarray, valid: np.ndarray | None,
+                 instants_ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the estimate at each truth instant, slerped between the two samples around it.
+
+    An instant equal to a sample's stamp takes that sample's estimate; one between two samples
+    takes the slerp (:func:`auv_attitude.core.frames.quat_slerp`) of their estimates at its
+    fraction of the interval, so a truth instant between IMU samples is not scored against an
+    estimate up to half a sample period away.  An instant outside the samples, or next to a
+    sample without an estimate, has none.
+
+    :param t_ns: (N,) sample stamps, ns, strictly increasing.
+    :param q: (N, 4) xyzw estimates (NaN where none).
+    :param valid: (N,) bool, whether each estimate exists (None: where finite).
+    :param instants_ns: (M,) truth instants, ns.
+    :return: (q (M, 4) xyzw, NaN where none; ok (M,) bool).
+    """
+    t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+    q = np.asarray(q, dtype=float).reshape(-1, 4)
+    inst = np.asarray(instants_ns, dtype=np.int64).reshape(-1)
+    have = np.all(np.isfinite(q), axis=1)
+    if valid is not None:
+        have &= np.asarray(valid, dtype=bool).reshape(-1)
+    out = np.full((inst.size, 4), np.nan)
+    ok = np.zeros(inst.size, dtype=bool)
+    if not t.size or not inst.size:
+        return out, ok
+    i = np.searchsorted(t, inst, side='left')  # t[i - 1] < instant <= t[i]
+    hi = np.minimum(i, t.size - 1)
+    exact = (i < t.size) & (t[hi] == inst) & have[hi]
+    out[exact] = q[hi[exact]]
+    lo = np.maximum(i - 1, 0)
+    between = (~exact & (i > 0) & (i < t.size) & (t[hi] != inst) & have[lo] & have[hi])
+    if between.any():
+        a, b = lo[between], hi[between]
+        s = (inst[between] - t[a]) / (t[b] - t[a]).astype(float)
+        out[between] = frames.quat_slerp(q[a], q[b], s)
+    ok = exact | between
+    return out, ok
 
 
 def launcher_euler_deg(q_enu_flu: np.ndarray) -> tuple[float, float, float]:

@@ -80,27 +80,6 @@ def quat_valid(q: np.ndarray) -> np.ndarray:
     return finite & (norm > 1e-9)
 
 
-def quat_slerp(q0: np.ndarray, q1: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """
-    Interpolate on the shortest arc between two attitudes.
-
-    :param q0: (N, 4) xyzw unit quaternions, the attitude at s = 0.
-    :param q1: (N, 4) xyzw unit quaternions, the attitude at s = 1.
-    :param s: (N,) interpolation fraction in [0, 1].
-    :return: (N, 4) xyzw, unit norm.
-    """
-    q0 = frames.quat_normalize(q0)
-    q1 = frames.quat_normalize(q1)
-    q1 = np.where(np.sum(q0 * q1, axis=-1, keepdims=True) < 0.0, -q1, q1)
-    dq = frames.quat_normalize(frames.quat_multiply(frames.quat_conjugate(q0), q1))
-    v = dq[..., :3]
-    sin_half = np.linalg.norm(v, axis=-1, keepdims=True)
-    angle = 2.0 * np.arctan2(sin_half, dq[..., 3:4])
-    axis = v / np.where(sin_half > 1e-15, sin_half, 1.0)
-    step = frames.quat_from_rotvec(axis * angle * np.asarray(s, dtype=float)[..., None])
-    return frames.quat_normalize(frames.quat_multiply(q0, step))
-
-
 def match_truth(est_t_ns, truth_t_ns, truth_q, *,
                 tolerance_ns: int) -> tuple[np.ndarray, np.ndarray]:
     """
@@ -146,7 +125,7 @@ def match_truth(est_t_ns, truth_t_ns, truth_q, *,
         if np.any(near):
             lo, hi = lo[near], hi[near]
             s = (est[near] - tt[lo]) / (tt[hi] - tt[lo]).astype(float)
-            out[near] = quat_slerp(tq[lo], tq[hi], s)
+            out[near] = frames.quat_slerp(tq[lo], tq[hi], s)
             matched |= near
     return out, matched
 
