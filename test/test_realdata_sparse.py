@@ -5,9 +5,10 @@
 ``realdata``, ``import`` and ``replay`` of a CSV whose truth is sparse (1 Hz beside a 100 Hz IMU).
 
 The recording is made here with numpy: a known attitude trajectory (4 s at rest, then roll and
-pitch swinging by up to 20 deg and a slow turn, no linear acceleration), its IMU samples at 100 Hz with a little
-noise, and the truth on every 100th row only (the other rows' truth cells empty, or ``nan`` on
-some); nothing depends on the shared data sets.  The commands run as real processes.
+pitch swinging by up to 20 deg and a slow turn, no linear acceleration), its IMU samples at
+100 Hz with a little noise, and the truth on every 100th row only (the other rows' truth cells
+empty, or ``nan`` on some); nothing depends on the shared data sets.  The commands run as real
+processes.
 """
 
 import json
