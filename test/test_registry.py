@@ -87,7 +87,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from auv_attitude.core.estimation.common import (Estimator, jit, param_index, propagate, S_E,
+from auv_attitude.core.estimation.common import (Estimator, inline, param_index, propagate, S_E,
                                                  S_Q, state_index, tilt_output)
 from auv_attitude.core.frames import wrap
 from auv_attitude.core.params import param
@@ -106,7 +106,7 @@ _P_TAU = param_index(LowpassParams)['lowpass_tau']
 _S_STARTED = state_index(STATE)['started']
 
 
-@jit
+@inline
 def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_error, rate,
            t_roll, t_pitch, rest):
     """Advance one sample."""
@@ -121,13 +121,13 @@ def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_erro
     return x, y, z, w, roll, pitch, yaw, a
 
 
-@jit
+@inline
 def reset(p, s):
     """Start with nothing low-passed."""
     s[_S_STARTED] = 0.0
 
 
-@jit
+@inline
 def initialise(p, s, ready, dt):
     """Start the low-pass at the first estimate."""
     s[_S_STARTED] = 0.0

@@ -33,7 +33,7 @@ import dataclasses
 import math
 from typing import Any, Callable
 
-from auv_attitude.core.compiled import jit
+from auv_attitude.core.compiled import inline
 from auv_attitude.core.frames import clip, eulerq, qeuler, qintegrate, wrap
 from auv_attitude.core.params import param
 
@@ -334,13 +334,13 @@ class Estimator:
         return N_COMMON_STATE + sum(n for _, n in self.state)
 
 
-@jit
+@inline
 def accel_tilt(fx, fy, fz):
     """Return roll, pitch (rad) from a specific force (FRD), eq. (5) with atan2."""
     return math.atan2(-fy, -fz), math.atan2(fx, math.sqrt(fy * fy + fz * fz))
 
 
-@jit
+@inline
 def euler_rates(roll, pitch, wx, wy, wz):
     """Return ZYX Euler-angle rates of a body rate (FRD), eq. (6), |cos(pitch)| floored."""
     sp, cp = math.sin(roll), math.cos(roll)
@@ -351,7 +351,7 @@ def euler_rates(roll, pitch, wx, wy, wz):
     return wx + a * st / ct, wy * cp - wz * sp, a / ct
 
 
-@jit
+@inline
 def propagate(p, s, iq, ie, ix, iy, iz, dt):
     """
     Return the gyro prediction (q xyzw, roll, pitch, yaw) of the attitude at s[iq], s[ie].
@@ -370,7 +370,7 @@ def propagate(p, s, iq, ie, ix, iy, iz, dt):
     return x, y, z, w, roll, pitch, yaw
 
 
-@jit
+@inline
 def tilt_output(roll, pitch, yaw):
     """Return (q, roll, pitch, yaw) of a roll and pitch blended on Euler angles, wrapped."""
     roll = wrap(roll)
@@ -379,13 +379,13 @@ def tilt_output(roll, pitch, yaw):
     return x, y, z, w, roll, pitch, yaw
 
 
-@jit
+@inline
 def no_reset(p, s):
     """Keep the state: the ``reset`` of a method without state of its own."""
     return None
 
 
-@jit
+@inline
 def no_initialise(p, s, ready, dt):
     """Keep the state: the ``initialise`` of a method without state of its own."""
     return None

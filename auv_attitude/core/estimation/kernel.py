@@ -32,9 +32,10 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from auv_attitude.core.compiled import jit
 from auv_attitude.core.estimation import registry
 from auv_attitude.core.estimation.common import (
-    accel_tilt, COMMON_PARAMS, CommonParams, COVARIANCE_KINDS, F_MIN, jit, MANEUVER_BLEND,
+    accel_tilt, COMMON_PARAMS, CommonParams, COVARIANCE_KINDS, F_MIN, MANEUVER_BLEND,
     MANEUVER_HIGH, MANEUVER_INIT, MANEUVER_STABLE, N_COMMON_PARAMS, N_OUT,
     O_BIAS, O_E, O_MAN, O_NERR, O_Q, O_TILT, O_VALID, O_WACC, O_WGYRO, P_ACCEL_ABOVE,
     P_BIAS_LIMIT, P_BIAS_SLOT, P_G, P_GYRO_BELOW, P_INIT_MODE, P_INIT_NORM, P_INIT_PITCH,

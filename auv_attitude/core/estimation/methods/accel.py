@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from auv_attitude.core.estimation.common import (Estimator, jit, no_initialise, no_reset,
+from auv_attitude.core.estimation.common import (Estimator, inline, no_initialise, no_reset,
                                                  propagate, S_E, S_Q, tilt_output)
 
 
@@ -23,7 +23,7 @@ class AccelParams:
     """``accel`` has no parameters of its own."""
 
 
-@jit
+@inline
 def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_error, rate,
            t_roll, t_pitch, rest):
     """Advance one sample (see :class:`~auv_attitude.core.estimation.common.Estimator`)."""

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from auv_attitude.core.estimation.common import (Estimator, jit, no_reset, param_index,
+from auv_attitude.core.estimation.common import (Estimator, inline, no_reset, param_index,
                                                  propagate, S_E, S_Q, state_index, tilt_output)
 from auv_attitude.core.frames import wrap
 from auv_attitude.core.params import param
@@ -40,7 +40,7 @@ _P_KP, _P_KI = _P['cf_kp'], _P['cf_ki']
 _S_XI = state_index(STATE)['x_i']
 
 
-@jit
+@inline
 def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_error, rate,
            t_roll, t_pitch, rest):
     """Advance one sample (see :class:`~auv_attitude.core.estimation.common.Estimator`)."""
@@ -56,7 +56,7 @@ def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_erro
     return x, y, z, w, roll, pitch, yaw, w_accel
 
 
-@jit
+@inline
 def initialise(p, s, ready, dt):
     """Keep the integrators at zero until the first estimate."""
     s[_S_XI] = s[_S_XI + 1] = 0.0

@@ -22,7 +22,7 @@ import dataclasses
 import math
 
 from auv_attitude.core.estimation.common import (
-    Estimator, jit, param_index, propagate, S_E, S_Q, SIG_CLIP, state_index, tilt_output)
+    Estimator, inline, param_index, propagate, S_E, S_Q, SIG_CLIP, state_index, tilt_output)
 from auv_attitude.core.frames import clip, wrap
 from auv_attitude.core.params import param
 
@@ -63,19 +63,19 @@ _S = state_index(STATE)
 _S_NLP, _S_QG, _S_EG = _S['norm_lp'], _S['q_gyro'], _S['euler_gyro']
 
 
-@jit
+@inline
 def sigmoid_weight(x, threshold, width):
     """Return the decreasing sigmoid 1 / (1 + exp((x - threshold) / width))."""
     return 1.0 / (1.0 + math.exp(clip((x - threshold) / width, -SIG_CLIP, SIG_CLIP)))
 
 
-@jit
+@inline
 def rate_weight(rate, threshold):
     """Return the linear rate weight clip(1 - rate / threshold, 0, 1)."""
     return clip(1.0 - rate / threshold, 0.0, 1.0)
 
 
-@jit
+@inline
 def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_error, rate,
            t_roll, t_pitch, rest):
     """Advance one sample (see :class:`~auv_attitude.core.estimation.common.Estimator`)."""
@@ -105,7 +105,7 @@ def update(p, s, fx, fy, fz, f_norm, ok_f, wx, wy, wz, ix, iy, iz, dt, norm_erro
     return x, y, z, w, roll, pitch, yaw, w_accel
 
 
-@jit
+@inline
 def reset(p, s):
     """Start the gyro-only attitude at the start attitude."""
     for i in range(4):
@@ -114,7 +114,7 @@ def reset(p, s):
         s[_S_EG + i] = s[S_E + i]
 
 
-@jit
+@inline
 def initialise(p, s, ready, dt):
     """Hold the gyro-only attitude and the norm low-pass at the start until the estimate."""
     reset(p, s)
