@@ -13,6 +13,10 @@ trees take turns, repeat after repeat, so that the load of the shared machine fa
 * ``stream``: the cost of one :meth:`StreamEstimator.process` call per method (a level IMU at
   100 Hz with noise, after a warm-up; the median of ``--blocks`` timed blocks per process), and
   the process's import and first-call times of the estimator;
+* ``batch``: the thread time per sample of each method's compiled batch loop
+  (``estimators.run`` over 20 runs x ``--samples``/20 samples of a random motion, the best of
+  ``--blocks`` calls after a warm-up; thread time, so that the other processes of a shared
+  machine count less than in a wall time);
 * ``montecarlo``: ``python -m auv_attitude.cli bench --runs N`` end to end (its JSON: launch
   data, the registry's batched estimators, the reference loop) and the wall time of the process;
 * ``startup``: the wall time from starting ``attitude_estimator`` to its ``imu/data_raw``
@@ -32,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 import statistics
@@ -90,11 +95,42 @@ def _stream_worker(samples: int, blocks: int) -> dict:
     return res
 
 
-def _run_stream(tree: Path, args) -> dict:
-    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), '_stream_worker',
+def _batch_worker(samples: int, blocks: int) -> dict:
+    """Time each method's batch loop in this process (the tree is on PYTHONPATH)."""
+    try:
+        from auv_attitude.core.estimation import estimators
+    except ImportError:  # a tree from before the layer folders
+        from auv_attitude.core import estimators
+    import numpy as np
+    runs = 20
+    n = max(samples // runs, 100)
+    rng = np.random.default_rng(1)
+    t = np.arange(n) / 100.0
+    f = rng.normal(0.0, 0.3, (runs, n, 3))
+    f[..., 2] -= 9.81
+    w = rng.normal(0.0, 0.2, (runs, n, 3))
+    res = {}
+    for m in estimators.METHODS:
+        params = estimators.EstimatorParams(method=m)
+        estimators.run(params, f[:1, :50], w[:1, :50], t[:50])  # compiled, or its cache loaded
+        best = math.inf
+        for _ in range(blocks):
+            t0 = time.thread_time()
+            estimators.run(params, f, w, t)
+            best = min(best, time.thread_time() - t0)
+        res[f'{m} ns'] = best / (runs * n) * 1e9
+    return res
+
+
+def _worker(tree: Path, name: str, args) -> dict:
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), name,
                           str(args.samples), str(args.blocks)], cwd=tree, env=_env(tree),
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _run_stream(tree: Path, args) -> dict:
+    return _worker(tree, '_stream_worker', args)
 
 
 def _run_montecarlo(tree: Path, args) -> dict:
@@ -179,17 +215,20 @@ def _flatten_stream(res: dict) -> dict:
 def main(argv: list[str] | None = None) -> int:
     """Run the before/after comparison named on the command line."""
     argv = sys.argv[1:] if argv is None else argv
-    if argv and argv[0] == '_stream_worker':
-        print(json.dumps(_stream_worker(int(argv[1]), int(argv[2]))))
+    workers = {'_stream_worker': _stream_worker, '_batch_worker': _batch_worker}
+    if argv and argv[0] in workers:
+        print(json.dumps(workers[argv[0]](int(argv[1]), int(argv[2]))))
         return 0
     p = argparse.ArgumentParser(prog='python -m auv_attitude.bench.before_after',
                                 description=__doc__.split('\n\n')[0])
-    p.add_argument('what', choices=('stream', 'montecarlo', 'startup'))
+    p.add_argument('what', choices=('stream', 'batch', 'montecarlo', 'startup'))
     p.add_argument('--tree', action='append', required=True, metavar='NAME=PATH',
                    help='a tree holding auv_attitude/ (repeat; the first is the reference)')
     p.add_argument('--repeats', type=int, default=5, help='processes per tree, alternated')
-    p.add_argument('--samples', type=int, default=20000, help='stream: timed samples')
-    p.add_argument('--blocks', type=int, default=5, help='stream: timed blocks per method')
+    p.add_argument('--samples', type=int, default=20000,
+                   help='stream, batch: timed samples')
+    p.add_argument('--blocks', type=int, default=5,
+                   help='stream: timed blocks per method; batch: timed calls (the best)')
     p.add_argument('--runs', type=int, default=500, help='montecarlo: runs')
     p.add_argument('--timeout', type=float, default=60.0, help='startup: give up after, s')
     p.add_argument('--json', type=Path, help='also write every repeat as JSON here')
@@ -209,6 +248,8 @@ def main(argv: list[str] | None = None) -> int:
             for t, path in trees.items():
                 if args.what == 'stream':
                     row = _flatten_stream(_run_stream(path, args))
+                elif args.what == 'batch':
+                    row = _worker(path, '_batch_worker', args)
                 elif args.what == 'montecarlo':
                     row = _run_montecarlo(path, args)
                 else:
