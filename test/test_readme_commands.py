@@ -33,13 +33,14 @@ PLACEHOLDERS = {'<method>': 'weighted', 'N': '2', 'K': '1'}
 
 
 def _blocks(text: str):
-    """Yield the lines of the fenced code blocks of a Markdown text."""
-    inside = False
+    """Yield the lines of the fenced code blocks of a Markdown text (not of ```text output)."""
+    inside = output = False
     for line in text.splitlines():
         if line.startswith('```'):
             inside = not inside
+            output = inside and line.strip() == '```text'
             continue
-        if inside:
+        if inside and not output:
             yield line.strip()
 
 
