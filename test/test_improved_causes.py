@@ -196,6 +196,54 @@ def test_c4_a_fast_spin_with_a_gyro_scale_error_keeps_its_tilt_accelerometer_swi
     assert rms <= 0.5, (rms, peak)
 
 
+# --- C5: a true start in motion ------------------------------------------------------------
+
+def moving_record(euler_ned: np.ndarray, accel_ned: np.ndarray, rate_hz: float, *,
+                  gyro_bias=(0.0, 0.0, 0.0)) -> dict[str, np.ndarray]:
+    """Return the IMU samples of a trajectory with its acceleration (m/s^2 NED), as record."""
+    q = frames.euler_to_quat(euler_ned)
+    rot = Rotation.from_quat(q)
+    f = rot.inv().apply(accel_ned - np.array([0.0, 0.0, G]))
+    w = np.zeros_like(f)
+    w[1:] = (rot[:-1].inv() * rot[1:]).as_rotvec() * rate_hz
+    w[0] = w[1]
+    w = w + np.asarray(gyro_bias)
+    return {'t_ns': np.round(np.arange(len(q)) * 1e9 / rate_hz).astype(np.int64),
+            'f_flu': f * FLU, 'w_flu': w * FLU, 'q_enu_flu': frames.q_ned_frd_to_enu_flu(q)}
+
+
+def test_c5_a_true_start_in_a_fast_turn_is_not_held_as_a_launch_for_the_whole_run():
+    """
+    C5: a vehicle turning at 37 deg/s from the first sample, started at its true attitude.
+
+    2 m/s (1.3 m/s^2 of centripetal acceleration), roll +-20 deg over 7 s, pitch +-15 deg
+    over 11 s, a gyro bias of 1 deg/s per axis (within the default sensor's turn-on prior),
+    exact otherwise, 80 s at 100 Hz, from the launcher attitude set to the truth: RMS <= 1.5
+    deg over 20-60 s (the former filter 5.83, the velocity held restarted at about half the
+    Kalman steps).  Cause: from a launcher the velocity was held restarted whenever its
+    fluctuation exceeded improved_launch_velocity, at any time of the run; in a fast turn
+    the acceleration and the tilt error the unmeasured bias makes read as that fluctuation,
+    so the hold came back again and again and the tilt was hardly ever measured.  Now the
+    launch ends for good when the fluctuation first falls to that value.
+    """
+    rate = 100.0
+    t = np.arange(8000) / rate
+    euler = np.zeros((t.size, 3))
+    euler[:, 0] = 20.0 * DEG * np.sin(2.0 * np.pi * t / 7.0 + 0.5)
+    euler[:, 1] = 15.0 * DEG * np.sin(2.0 * np.pi * t / 11.0 + 1.0)
+    turn = 37.0 * DEG
+    euler[:, 2] = turn * t
+    accel = np.zeros((t.size, 3))  # centripetal, at 2 m/s along the heading
+    accel[:, 0] = -2.0 * turn * np.sin(euler[:, 2])
+    accel[:, 1] = 2.0 * turn * np.cos(euler[:, 2])
+    rec = moving_record(euler, accel, rate, gyro_bias=np.full(3, 1.0 * DEG))
+    roll, pitch, yaw = np.degrees(euler[0])
+    true_start = dataclasses.replace(REPLAY, init_mode='launcher', init_roll_deg=roll,
+                                     init_pitch_deg=pitch, init_yaw_deg=yaw)
+    rms, peak = inclination_after_start(rec, scored=t >= 20.0, params=true_start)
+    assert rms <= 1.5, (rms, peak)
+
+
 # --- the launch, told its sensor --------------------------------------------------------------
 
 @pytest.mark.parametrize('reading', ['per_sample', 'per_run'])

@@ -25,7 +25,10 @@ the double integration the tilt answers linear accelerations as a second-order l
 would, with the gain from the covariances: the better the gyro, the longer it averages.  An
 innovation beyond ``improved_innovation_gate`` means the velocity really changed: the
 velocity restarts and the tilt is not pulled.  From a launcher the velocity is also held
-restarted while its fluctuation exceeds ``improved_launch_velocity`` (the launch itself).
+restarted while its fluctuation exceeds ``improved_launch_velocity`` (the launch itself),
+until it first falls to that value: then the launch is over for good (a hold that could come
+back would let the tilt error it leaves unmeasured read as acceleration and keep itself on,
+as in a fast turn from the first sample).
 
 Priors and noises come from the sensor figures (``sensor_*``, docs/SENSORS.md): the attitude
 noise from the angle random walk, plus, when the cross-axis terms are not states, the
@@ -50,7 +53,7 @@ import math
 
 from auv_attitude.core.estimation.common import (
     Estimator, P_AB, P_AN, P_B0, P_BI, P_BIAS_LIMIT, P_BT, P_G, P_GMIS, P_GN, P_GRE,
-    P_INIT_MODE, P_ISIG, P_MIS, P_SF, param_index, S_INIT, S_Q, state_index)
+    P_ISIG, P_MIS, P_SF, param_index, S_INIT, S_Q, state_index)
 from auv_attitude.core.estimation.methods import improved_kalman as kf
 from auv_attitude.core.frames import qeuler, qmul, qunit
 from auv_attitude.core.params import param
@@ -109,16 +112,17 @@ class ImprovedParams:
 #: bias (rad/s FRD), scale (''), cross (the gyro cross-axis terms xy xz yx yz zx zy, ''),
 #: misalignment (rad FRD) the estimates; velocity (m/s NED north, east) and velocity_lp its
 #: low-pass; motion ((m/s)^2) the peak-held velocity fluctuation; trust the accelerometer
-#: trust of the last correction; layout the error-state size and where the cross-axis and
-#: misalignment blocks start (-1: none); acc_* what the Kalman step needs, accumulated since
-#: the last one (time, integrals of R, R w, R w_j, the vertical specific force, the
-#: misalignment coupling, the attitude noise, the rate, the rest time, the accelerometer
+#: trust of the last correction; launch 1 from a launcher start until the launch is over
+#: (the velocity held restarted), else 0; layout the error-state size and where the
+#: cross-axis and misalignment blocks start (-1: none); acc_* what the Kalman step needs,
+#: accumulated since the last one (time, integrals of R, R w, R w_j, the vertical specific
+#: force, the misalignment coupling, the attitude noise, the rate, the rest time, the accelerometer
 #: samples); kf the error covariance (row-major, the layout's size) and the work rows of one
 #: Kalman step; cov the attitude block (3 x 3, world NED) the covariance model reads.
 STATE = (('q_i', 4), ('q_c', 4), ('bias', 3), ('scale', 3), ('cross', 6),
          ('misalignment', 3), ('velocity', 2), ('velocity_lp', 2), ('motion', 1), ('trust', 1),
-         ('layout', 3), ('acc_t', 1), ('acc_r', 9), ('acc_s', 9), ('acc_x', 18),
-         ('acc_az', 1), ('acc_m', 6), ('acc_q', 1), ('acc_w', 3), ('acc_rest', 1),
+         ('launch', 1), ('layout', 3), ('acc_t', 1), ('acc_r', 9), ('acc_s', 9),
+         ('acc_x', 18), ('acc_az', 1), ('acc_m', 6), ('acc_q', 1), ('acc_w', 3), ('acc_rest', 1),
          ('acc_f', 1), ('kf', kf.NX * kf.NX), ('kf_dx', kf.NX), ('kf_ph', 2 * kf.NX),
          ('kf_ap', 5 * kf.NX), ('cov', 9))
 
@@ -133,6 +137,7 @@ _S = state_index(STATE)
 _S_QI, _S_QC, _S_B, _S_SC, _S_X = _S['q_i'], _S['q_c'], _S['bias'], _S['scale'], _S['cross']
 _S_MU, _S_V, _S_VLP, _S_MOT = _S['misalignment'], _S['velocity'], _S['velocity_lp'], _S['motion']
 _S_TRUST, _S_LAY, _S_AT, _S_AR = _S['trust'], _S['layout'], _S['acc_t'], _S['acc_r']
+_S_LAUNCH = _S['launch']
 _S_AS, _S_AX, _S_AZ, _S_AM = _S['acc_s'], _S['acc_x'], _S['acc_az'], _S['acc_m']
 _S_AQ, _S_AW, _S_AREST, _S_AF = _S['acc_q'], _S['acc_w'], _S['acc_rest'], _S['acc_f']
 _S_KF, _S_DX, _S_PH, _S_AP, _S_COV = (_S['kf'], _S['kf_dx'], _S['kf_ph'], _S['kf_ap'],
@@ -172,7 +177,7 @@ def _start(p, s, launcher):
     """Start the filter at the attitude in the common state (launcher or window)."""
     s[_S_QC], s[_S_QC + 1], s[_S_QC + 2], s[_S_QC + 3] = s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3]
     s[_S_QI], s[_S_QI + 1], s[_S_QI + 2], s[_S_QI + 3] = 0.0, 0.0, 0.0, 1.0
-    for i in range(_S_B, _S_TRUST + 1):
+    for i in range(_S_B, _S_LAUNCH + 1):
         s[i] = 0.0
     s[_S_TRUST] = 1.0
     _clear_acc(s)
@@ -207,6 +212,7 @@ def _start(p, s, launcher):
         for i in range(3):
             s[_S_KF + i * d] = a0
         s[_S_MOT] = 4.0 * p[_P_VMAX] * p[_P_VMAX]
+        s[_S_LAUNCH] = 1.0 if p[_P_VMAX] > 0.0 else 0.0
     else:  # from the accelerometer: its tilt error is R mu, correlated with mu
         a0 = p[_P_TILT0] * p[_P_TILT0]
         s[_S_KF] = a0
@@ -271,9 +277,12 @@ def _kalman(p, s, r2x, r2y, r2z, bx, by, bz):
         r0, r1 = -s[_S_V], -s[_S_V + 1]
         nis0 = r0 * r0 / (s[_S_KF + kf.IV * (n + 1)] + var_v)
         nis1 = r1 * r1 / (s[_S_KF + (kf.IV + 1) * (n + 1)] + var_v)
-        vmax = p[_P_VMAX]
-        if (nis0 > gate2 or nis1 > gate2
-                or (vmax > 0.0 and int(p[P_INIT_MODE]) == 0 and sig_v2 > vmax * vmax)):
+        if s[_S_LAUNCH] > 0.0 and sig_v2 <= p[_P_VMAX] * p[_P_VMAX]:
+            # The launch is over, for good.  A hold that came back whenever the fluctuation
+            # rose again would leave the tilt unmeasured in every later manoeuvre, and the
+            # tilt error it lets grow reads as acceleration and keeps it on (a fast turn).
+            s[_S_LAUNCH] = 0.0
+        if nis0 > gate2 or nis1 > gate2 or s[_S_LAUNCH] > 0.0:
             # The velocity really changed: forget it, the tilt is not pulled.
             s[_S_V] = s[_S_V + 1] = s[_S_VLP] = s[_S_VLP + 1] = 0.0
             kf.forget(s, _S_KF, n, kf.IV, sig_v2)
