@@ -525,7 +525,10 @@ def benchmark(launch_config: dataset.LaunchConfig,
         keys None where unsupported).
     """
     import numba
-    plist = params_by_method(estimator_params, methods)
+    # Told the simulated sensor as run_montecarlo tells them, so that every timing and every
+    # comparison below runs the same filters as the Monte Carlo's.
+    plist = told_sensor(params_by_method(estimator_params, methods),
+                        sensor_figures(launch_config.imu, rate_hz))
     ref_runs = max(1, min(int(ref_runs), int(runs)))
     t_start = time.perf_counter()
     estimators.warm_kernel()
@@ -533,7 +536,8 @@ def benchmark(launch_config: dataset.LaunchConfig,
     _say(progress, f'compiled code loaded in {load_s:.2f} s')
     t0, c0 = time.perf_counter(), time.process_time()
     result = run_montecarlo(launch_config, plist, runs=int(runs), seed=int(seed),
-                            rate_hz=rate_hz, methods=tuple(plist), progress=progress)
+                            rate_hz=rate_hz, methods=tuple(plist), progress=progress,
+                            tell_sensor=False)
     table2_s, table2_cpu_s = time.perf_counter() - t0, time.process_time() - c0
     data = result.data
     samples = int(data.t.size)
