@@ -120,7 +120,9 @@
     # Node (auv_attitude/nodes/attitude_estimator.py, NodeParams)
     node:
       reliability: best_effort    # QoS of the imu/data_raw subscription: best_effort | reliable
-      depth: 5                    # messages, subscription depth (sensor-data QoS uses 5)
+      depth: 100                  # messages, subscription depth: 1 s at 100 Hz of history for a
+                                  # held-up node (rclpy's sensor-data QoS uses 5, which a loaded
+                                  # machine's 50 ms pause overflows at 100 Hz: samples lost)
       diagnostics_period: 1.0     # s, period of /diagnostics
       # Input checks of /diagnostics, as diagnostic_updater's FrequencyStatus, TimeStampStatus
       rate_tolerance: 0.1         # '', WARN outside expected_rate * (1 +- this); 0 = no rate check

@@ -10,7 +10,7 @@ Implausible samples and dropped input, through a real ``attitude_estimator`` pro
 * Samples missing from the stamps are counted under ``missing`` in ``/diagnostics`` and in the
   node's closing report; a gap at rest is bridged, so the five good samples after it are
   estimated (a re-initialisation needs 0.5 s of them: the node ended ``valid=False``).
-* A 20,000-message burst under the default QoS (best effort, depth 5): every sample is either
+* A 20,000-message burst under the default QoS (best effort, depth 100): every sample is either
   processed or counted missing, and the node ends valid.
 
 Every wait is on the graph or on messages, with a time-out; nothing asserts on wall time.
@@ -166,7 +166,7 @@ def test_a_burst_under_the_default_qos_is_accounted_for_and_ends_valid(tmp_path)
     client = Client(reliable=False)
     try:
         with ProcessGroup(tmp_path) as group:
-            _start(group, client)  # best effort, depth 5: the defaults
+            _start(group, client)  # best effort, depth 100: the defaults
             k = 0
 
             def paced_until_estimated(limit: int) -> None:

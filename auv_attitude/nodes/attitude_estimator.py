@@ -58,7 +58,7 @@ declared and checked at construction; ``configure`` builds the estimator, its pu
 
 The messages are built by :mod:`auv_attitude.ros.estimates` (the offline replay uses the same
 builder).  QoS (:mod:`auv_attitude.ros.qos`) and batches (:mod:`auv_attitude.ros.queued`): the
-subscription is sensor-data (best effort, depth 5) by default, as imu_tools does;
+subscription is best effort, as imu_tools, with a depth of 100 by default;
 ``node.reliability: reliable`` and a larger ``node.depth`` make it lossless behind a reliable
 publisher (replay, the pipeline).  Publishers are reliable with a depth of
 ``max(100, node.depth)``.  Each callback also handles what else is already queued, up to

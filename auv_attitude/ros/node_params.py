@@ -39,8 +39,10 @@ class InputParams:
     reliability: str = param('best_effort', unit='', choices=('best_effort', 'reliable'),
                              description='QoS reliability of the imu/data_raw subscription: '
                                          'best_effort (sensor data) or reliable')
-    depth: int = param(5, unit='messages', low=1, high=100000,
-                       description='QoS depth of the imu/data_raw subscription')
+    depth: int = param(100, unit='messages', low=1, high=100000,
+                       description='QoS depth of the imu/data_raw subscription (100: 1 s at '
+                                   '100 Hz; a best-effort reader drops what its history cannot '
+                                   'hold while the node is held up)')
     max_batch: int = param(
         100, unit='messages', low=1, high=100000,
         description='Most queued imu/data_raw messages handled in one executor wake-up '

@@ -4,8 +4,9 @@
 """
 The QoS profiles of the graph, chosen once and written down here.
 
-* IMU input (:func:`input_qos`): sensor data (best effort, depth 5) by default, as imu_tools
-  does; ``node.reliability: reliable`` and a larger ``node.depth`` make it lossless behind a
+* IMU input (:func:`input_qos`): best effort, as imu_tools, with a depth of 100 (1 s at 100 Hz of
+  history for a held-up node) by default; ``node.reliability: reliable`` and a larger
+  ``node.depth`` make it lossless behind a
   reliable publisher (replay, the pipeline).
 * Estimator and relay outputs (:func:`output_qos`): reliable, depth ``max(100, node.depth)``.
   Reliable publishers serve reliable and best-effort subscribers alike (a best-effort
