@@ -1,3 +1,8 @@
+# Copyright 2026 The auv_attitude authors
+# SPDX-License-Identifier: Apache-2.0
+
+"""Build and install of the auv_attitude package (colcon, pip): the compiled estimator too."""
+
 from glob import glob
 import os
 import subprocess
