@@ -86,8 +86,9 @@ def test_a_bad_value_names_the_parameter():
 def test_a_broken_file_gets_a_clear_message(tmp_path):
     bad = tmp_path / 'bad.yaml'
     bad.write_text('launch_sim: [1, 2')
-    with pytest.raises(ConfigError, match='not valid YAML'):
+    with pytest.raises(ConfigError, match='not valid YAML') as refused:
         load_parameter_file(bad, 'launch_sim')
+    assert '\n' not in str(refused.value) and '(line 1, column ' in str(refused.value)
     with pytest.raises(ConfigError, match='cannot read'):
         load_parameter_file(tmp_path / 'missing.yaml', 'launch_sim')
     other = tmp_path / 'other.yaml'

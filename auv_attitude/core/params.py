@@ -240,8 +240,12 @@ def load_parameter_file(path: str | Path, node_name: str) -> dict[str, Any]:
         tree = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as err:
         raise ConfigError(f'cannot read parameter file {path}: {err.strerror}') from err
-    except yaml.YAMLError as err:
-        raise ConfigError(f'parameter file {path} is not valid YAML: {err}') from err
+    except yaml.YAMLError as err:  # one line: the problem and where (PyYAML's is several)
+        mark = getattr(err, 'problem_mark', None)
+        where = f' (line {mark.line + 1}, column {mark.column + 1})' if mark is not None else ''
+        problem = getattr(err, 'problem', None) or str(err)
+        raise ConfigError(f'parameter file {path} is not valid YAML: '
+                          f'{" ".join(str(problem).split())}{where}') from err
     if not isinstance(tree, Mapping):
         raise ConfigError(f'parameter file {path}: expected a mapping at the top level')
     out: dict[str, Any] = {}

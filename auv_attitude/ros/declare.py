@@ -211,7 +211,8 @@ class NamedRefusals:
     refusal's reason.
     """
 
-    def _refuse_undeclared_set(self, parameter_list) -> list:
+    def _checked_set(self, parameter_list) -> list:
+        """Refuse undeclared names; return the list with whole numbers for doubles as doubles."""
         unknown = [p.name for p in parameter_list if not self.has_parameter(p.name)]
         if unknown:
             raise UndeclaredParameter(unknown, declared_names(self))
@@ -228,7 +229,7 @@ class NamedRefusals:
         """
         results = []
         for p in parameter_list:
-            p = self._refuse_undeclared_set([p])[0]
+            p = self._checked_set([p])[0]
             results.append(name_refusal([p], super().set_parameters([p])[0]))
         return results
 
@@ -240,5 +241,5 @@ class NamedRefusals:
         :return: the aggregate SetParametersResult.
         :raises UndeclaredParameter: when any is undeclared (none is set).
         """
-        parameter_list = self._refuse_undeclared_set(parameter_list)
+        parameter_list = self._checked_set(parameter_list)
         return name_refusal(parameter_list, super().set_parameters_atomically(parameter_list))
