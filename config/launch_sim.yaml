@@ -161,3 +161,26 @@
       clip_to_range: true         # bool, saturate at full scale; typical MEMS IMU
       gyro_range: 2000.0          # deg/s, +-full scale per axis; typical MEMS IMU
       accel_range: 16.0           # g, +-full scale per axis; typical MEMS IMU
+    mag:
+      # Magnetometer beside the IMU (auv_attitude/core/simulation/mag_model.py,
+      # docs/IMU_MODEL.md section 7): m = A R_bw (B_earth + B_tube(d)) + h + B_thruster(t) + n,
+      # tesla, FRD; published on imu/mag in FLU. SI units.
+      enabled: true               # -; a magnetometer (false: none, no imu/mag); design
+      rate_hz: 50.0               # Hz, at most the IMU rate; assumed, MEMS magnetometers 10-100 Hz
+      # The earth field at the place: assumed mid-latitude (25-65 uT, dip 60-70 deg at 45-60 deg)
+      total_intensity: 5.0e-05    # T; source above
+      inclination_deg: 60.0       # deg, dip, positive down (NED); source above
+      declination_deg: 0.0        # deg, east of true north; assumed 0, the estimators' default
+      noise: 3.0e-07              # T, white, 1-sigma per axis and sample; MEMS datasheets 0.1-0.6 uT
+      hard_iron: 1.0e-06          # T, 1-sigma per axis, drawn per run; assumed small
+      soft_iron: 0.01             # -, 1-sigma of each symmetric term of A - I, per run; assumed
+      # The launch tube's steel: tube_fraction * F in a direction drawn per run, times
+      # exp(-d / tube_decay_length), d the distance from the tube mouth
+      tube_disturbance: true      # -; false: no tube field (the undisturbed case)
+      tube_fraction: 0.5          # -, of the total intensity at the mouth; assumed
+      tube_decay_length: 2.0      # m; assumed, a few tube diameters
+      # The motor current's body-fixed field from scenario.motor_start_time, with a slow ripple
+      thruster_disturbance: true  # -; false: no thruster field (the undisturbed case)
+      thruster_field: 2.0e-06     # T, direction drawn per run; assumed, tens of A at decimetres
+      thruster_ripple: 0.1        # -, relative amplitude of the ripple; assumed
+      thruster_ripple_hz: 0.5     # Hz, phase drawn per run; assumed, slow load changes

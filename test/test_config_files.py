@@ -18,7 +18,7 @@ from pathlib import Path
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
-from auv_attitude.core.simulation import imu_model, vehicle
+from auv_attitude.core.simulation import imu_model, mag_model, vehicle
 from auv_attitude.ros.node_params import ESTIMATOR_NODE_DEFAULTS, EstimatorNodeParams
 from auv_attitude.ros.node_params import EvaluatorParams, FrameParams, ImuToolsParams
 from auv_attitude.ros.node_params import LAUNCH_SIM_NODE_DEFAULTS, LaunchSimParams
@@ -30,7 +30,7 @@ CONFIG = Path(__file__).resolve().parents[1] / 'config'
 
 LAUNCH_SIM = [(LaunchSimParams, ''), (PacingParams, ''), (vehicle.VehicleParams, 'vehicle.'),
               (vehicle.ScenarioParams, 'scenario.'), (vehicle.AutopilotParams, 'autopilot.'),
-              (imu_model.ImuSpec, 'imu.')]
+              (imu_model.ImuSpec, 'imu.'), (mag_model.MagSpec, 'mag.')]
 ESTIMATOR = [(estimators.EstimatorParams, ''), (FrameParams, ''), (ImuToolsParams, ''),
              (EstimatorNodeParams, 'node.'), (GuardParams, 'input.'), (SensorRange, 'imu.')]
 EVALUATOR = [(EvaluatorParams, '')]

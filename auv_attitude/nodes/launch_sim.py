@@ -14,6 +14,13 @@ Topics (relative names, so a namespace or a remap moves them):
   m/s^2 (+g on z when level at rest), rad/s, ``orientation_covariance[0] = -1``, diagonal
   per-sample covariances from the noise model (REP 145).
 * ``imu/data_true`` (sensor_msgs/Imu): the same sample without sensor errors.
+* ``imu/mag`` (sensor_msgs/MagneticField), with ``mag.enabled`` (the default): the
+  magnetometer's samples (:mod:`auv_attitude.core.simulation.mag_model`: the earth field, the
+  launch tube's and the thruster's fields, hard and soft iron, noise), tesla, FLU, the IMU's
+  ``frame_id`` (REP 145), ``magnetic_field_covariance`` diagonal from the noise; one message per
+  magnetometer sample (``mag.rate_hz``, fewer than the IMU's), stamped with its own time and
+  sent with the IMU sample it goes to (the first at or after it).  Not counted by the end
+  marker's ``samples=<N>``.
 * ``ground_truth/pose`` (geometry_msgs/PoseStamped): true attitude of the body (FLU) in the
   world (ENU) and position, same stamps as the IMU samples.
 * ``/clock`` (rosgraph_msgs/Clock): simulation time, for nodes with ``use_sim_time``.
@@ -43,7 +50,7 @@ import time
 
 from auv_attitude.core import frames
 from auv_attitude.core.params import ConfigError, from_mapping
-from auv_attitude.core.simulation import imu_model, vehicle
+from auv_attitude.core.simulation import imu_model, mag_model, vehicle
 from auv_attitude.core.simulation.dataset import LaunchConfig, make_launch_data
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.declare import declare_dataclass, refuse_undeclared
@@ -55,7 +62,7 @@ from auv_attitude.ros.qos import overridable, source_qos
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, MagneticField
 
 
 class LaunchSim(PacedPublisher):
@@ -67,7 +74,8 @@ class LaunchSim(PacedPublisher):
         for cls, prefix in ((vehicle.VehicleParams, 'vehicle.'),
                             (vehicle.ScenarioParams, 'scenario.'),
                             (vehicle.AutopilotParams, 'autopilot.'),
-                            (imu_model.ImuSpec, 'imu.')):
+                            (imu_model.ImuSpec, 'imu.'),
+                            (mag_model.MagSpec, 'mag.')):
             flat.update(declare_dataclass(self, cls, prefix=prefix))
         flat.update(declare_dataclass(self, PacingParams, prefix='',
                                       defaults=LAUNCH_SIM_NODE_DEFAULTS))
@@ -82,6 +90,11 @@ class LaunchSim(PacedPublisher):
                for t in graph.SIM_DATA}
         refuse_undeclared(self)
         self.config = LaunchConfig.from_flat(flat)
+        mag = self.config.mag
+        if mag.enabled:
+            qos[graph.IMU_MAG.name] = overridable(
+                self, graph.IMU_MAG.name, 'publisher',
+                source_qos(mag.rate_hz, self.pacing.real_time_factor))
         t0 = time.monotonic()
         data = make_launch_data(self.config, rate_hz=p.rate_hz, runs=1, seed=p.seed,
                                 disperse=p.disperse, sensor_errors=p.sensor_errors)
@@ -90,7 +103,11 @@ class LaunchSim(PacedPublisher):
             f'launch_sim: {self.n_samples} samples at {p.rate_hz:g} Hz '
             f'({self.t_ns[-1] / 1e9:.2f} s, computed in {time.monotonic() - t0:.1f} s), '
             f'real_time_factor={self.pacing.real_time_factor:g}, seed={p.seed}, '
-            f'sensor_errors={p.sensor_errors}, disperse={p.disperse}, frame_id={p.frame_id}')
+            f'sensor_errors={p.sensor_errors}, disperse={p.disperse}, frame_id={p.frame_id}, '
+            + (f'{graph.IMU_MAG.name}: {self.n_mag} samples at {mag.rate_hz:g} Hz (tube '
+               f'{"on" if mag.tube_disturbance else "off"}, thruster '
+               f'{"on" if mag.thruster_disturbance else "off"}, hard iron '
+               f'{self.hard_iron_ut} uT)' if mag.enabled else f'no {graph.IMU_MAG.name}'))
 
         self.pub_raw = self.create_publisher(Imu, graph.IMU_RAW.name, qos[graph.IMU_RAW.name])
         self.pub_true = self.create_publisher(Imu, graph.IMU_TRUE.name,
@@ -100,6 +117,12 @@ class LaunchSim(PacedPublisher):
         self.pub_clock = self.create_publisher(Clock, graph.CLOCK.name, qos[graph.CLOCK.name])
         pubs = dict(zip((t.name for t in graph.SIM_DATA),
                         (self.pub_raw, self.pub_true, self.pub_pose, self.pub_clock)))
+        self.pub_mag = None
+        if mag.enabled:
+            self.pub_mag = self.create_publisher(MagneticField, graph.IMU_MAG.name,
+                                                 qos[graph.IMU_MAG.name])
+            pubs[graph.IMU_MAG.name] = self.pub_mag
+        self.mag_published = 0
         self.start_pacing(t_ns=self.t_ns, pacing=self.pacing, publishers=pubs)
 
     def _prepare(self, data) -> None:
@@ -117,6 +140,22 @@ class LaunchSim(PacedPublisher):
         self.gyro_var = np.asarray(data.gyro_var, dtype=float)
         if not (np.all(np.isfinite(self.f_raw)) and np.all(np.isfinite(self.q_enu_flu))):
             raise ConfigError('the simulation produced non-finite values; check the parameters')
+        self.n_mag = 0
+        self.mag_row = np.zeros(self.n_samples, dtype=bool)
+        if data.mag is not None:
+            # Rows without a magnetometer sample are NaN in the data and are not published.
+            self.mag_row = np.isfinite(data.mag_t)
+            self.n_mag = int(np.count_nonzero(self.mag_row))
+            self.mag_flu = frames.frd_to_flu(data.mag[0])
+            self.mag_t_ns = np.where(self.mag_row, np.round(np.nan_to_num(data.mag_t) * 1e9),
+                                     0).astype(np.int64)
+            cov = np.zeros(9)
+            cov[[0, 4, 8]] = data.mag_var
+            self.mag_cov = cov
+            self.hard_iron_ut = ', '.join(f'{v * 1e6:.2f}' for v in data.mag_errors.hard_iron[0])
+            if not np.all(np.isfinite(self.mag_flu[self.mag_row])):
+                raise ConfigError('the magnetometer model produced non-finite values; check '
+                                  'the mag.* parameters')
         self.summary = {
             'samples': int(self.n_samples),
             'duration_s': float(data.t[-1]),
@@ -142,11 +181,21 @@ class LaunchSim(PacedPublisher):
         self.send(self.pub_raw, raw)
         self.send(self.pub_true, true)
         self.send(self.pub_pose, pose)
+        if self.pub_mag is not None and self.mag_row[k]:
+            mag = MagneticField()
+            convert.set_stamp(mag.header.stamp, int(self.mag_t_ns[k]))
+            mag.header.frame_id = p.frame_id
+            convert.set_vector3(mag.magnetic_field, self.mag_flu[k])
+            mag.magnetic_field_covariance = self.mag_cov
+            self.send(self.pub_mag, mag)
+            self.mag_published += 1
 
     def finished_text(self, wall_s: float) -> str:
         """Return the INFO line logged at the end."""
         return (f'launch_sim finished: {self.published} samples on each of '
-                + ', '.join(t.name for t in graph.SIM_DATA) + f' in {wall_s:.2f} s wall '
+                + ', '.join(t.name for t in graph.SIM_DATA)
+                + (f', {self.mag_published} on {graph.IMU_MAG.name}' if self.pub_mag else '')
+                + f' in {wall_s:.2f} s wall '
                 f'(peak |roll| {self.summary["peak_abs_roll_deg"]:.1f} deg)')
 
 
