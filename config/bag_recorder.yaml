@@ -17,6 +17,7 @@
       - imu/data_true:sensor_msgs/msg/Imu
       - ground_truth/pose:geometry_msgs/msg/PoseStamped
       - /clock:rosgraph_msgs/msg/Clock
+      - imu/mag:sensor_msgs/msg/MagneticField
       - launch_sim/finished:std_msgs/msg/Header
     all_topics: false           # '', also record every topic discovered (ros2 bag record -a)
     discovery_period: 0.5       # s, graph polls: topics to discover, publishers to check

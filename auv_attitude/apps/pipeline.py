@@ -224,7 +224,7 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
     run_dir = Path(run_dir)
     estimator_config = estimator_config or config_file('attitude_estimator.yaml')
     cfg = run_dir / 'config'
-    recorded = list(graph.SIM_DATA) + [graph.END_MARKER]
+    recorded = list(graph.SIM_DATA) + [graph.IMU_MAG, graph.END_MARKER]
     recorded = [(t, '') for t in recorded] + [(t, m) for m in methods
                                               for t in graph.ESTIMATOR_OUTPUTS]
     recorded += [(graph.DIAGNOSTICS, '')] + [(graph.evaluation_rms(m), '') for m in methods]

@@ -49,13 +49,15 @@ def cmd_montecarlo(args) -> int:
     if args.plots is not None:
         figure_folder('--plots', args.plots, inputs=inputs, force=args.force)
     samples = sample_count(config, args.rate_hz)
+    if args.mag and not config.mag.enabled:
+        raise OutputError(f'--mag: {sim_path} has no magnetometer (mag.enabled: false)')
     readings = 2 if args.noise_reading == 'both' else 1
     if args.budget_runs is not None and not args.budget:
         raise OutputError('--budget-runs is given without --budget; add --budget or drop it')
     budget_runs = (args.runs if args.budget_runs is None else args.budget_runs) if args.budget \
         else 0
     check_memory(montecarlo.memory_estimate(args.runs, samples, readings=readings,
-                                            budget_runs=budget_runs),
+                                            budget_runs=budget_runs, mag=args.mag),
                  f'montecarlo --runs {args.runs} ({samples} samples per run, '
                  f'{len(montecarlo.DEFAULT_METHODS)} estimators, {readings} noise '
                  f'reading{"s" if readings > 1 else ""})')
@@ -76,8 +78,11 @@ def cmd_montecarlo(args) -> int:
             print(flush=True)
         results[reading] = montecarlo.run_montecarlo(
             cfg, params, runs=args.runs, seed=args.seed, rate_hz=args.rate_hz,
-            disperse=args.disperse, progress=say)
+            disperse=args.disperse, progress=say, use_mag=args.mag)
         print(montecarlo_report.format_table(results[reading]), flush=True)
+        if args.mag:
+            print()
+            print(montecarlo_report.format_heading(results[reading]), flush=True)
     if len(results) > 1:
         print()
         print(montecarlo_report.format_readings(results), flush=True)
@@ -97,7 +102,7 @@ def cmd_montecarlo(args) -> int:
             r: {k: v for k, v in montecarlo_report.to_json_dict(
                 res, extra={'error_budget': budgets[r]} if r in budgets else None).items()
                 if k in ('noise_reading', 'sensor_told', 'rms_deg', 'rms_at_end_deg', 'tables',
-                         'invalid_samples', 'error_budget')}
+                         'invalid_samples', 'error_budget', 'heading')}
             for r, res in results.items()}
     if args.plots is not None:
         from auv_attitude.report import plots
@@ -148,6 +153,11 @@ def add_parser(sub) -> None:
                          'default: not measured)')
     mc.add_argument('--budget-runs', type=POSITIVE,
                     help='with --budget: runs per budget case (default --runs)')
+    mc.add_argument('--mag', action='store_true',
+                    help='run every method with the magnetometer (use_mag, the mag.* of the '
+                         'launch_sim file, its iron removed) and print the heading RMS per '
+                         'phase beside the same runs without the fields of the launch tube '
+                         'and the thruster (default: no magnetometer; Table 2 as without one)')
     mc.add_argument('--noise-reading', choices=('both', 'per_sample', 'per_run', 'config'),
                     default='both',
                     help="how Table 1's random noise is read, for both sensors: per_sample "

@@ -137,6 +137,65 @@ def format_table(result: MonteCarloResult) -> str:
     return '\n'.join(line.rstrip() for line in lines)
 
 
+def format_heading(result: MonteCarloResult) -> str:
+    """
+    Return the heading table of a Monte Carlo run with the magnetometer.
+
+    Per method and phase the RMS of the wrapped yaw error with the launch tube's and the
+    thruster's fields (disturbed), without them (undisturbed, the same draws otherwise) and
+    the difference; when the tube's field has decayed and the heading after it; the share of
+    samples the filter called disturbed.
+
+    :param result: a Monte Carlo run with ``use_mag``.
+    :return: multi-line text ('' without the magnetometer).
+    """
+    if not result.use_mag or result.heading is None:
+        return ''
+    mag = result.mag
+    spec = mag['spec']
+    names = list(metrics.PHASES)
+    lines = [
+        f'Heading: RMS of the wrapped yaw error (deg), every method with use_mag, the '
+        f'magnetometer at {spec["rate_hz"]:g} Hz (F {spec["total_intensity"] * 1e6:g} uT, dip '
+        f'{spec["inclination_deg"]:g} deg, noise {spec["noise"] * 1e6:g} uT, iron removed)',
+        f'  disturbed: the field of the launch tube ({spec["tube_fraction"]:g} F at the mouth, '
+        f'exp(-d / {spec["tube_decay_length"]:g} m)'
+        f'{"" if spec["tube_disturbance"] else ", off"}) and of the thruster '
+        f'({spec["thruster_field"] * 1e6:g} uT from motor start'
+        f'{"" if spec["thruster_disturbance"] else ", off"}); undisturbed: the same runs '
+        'without both',
+        f'{"method":15}{"case":13}' + ''.join(f'{n:>11}' for n in names) + f'{"all":>11}',
+    ]
+    for m in result.methods:
+        dist, calm = result.heading[m], result.heading_undisturbed[m]
+        for case, row in (('disturbed', dist), ('undisturbed', calm)):
+            lines.append(f'{m if case == "disturbed" else "":15}{case:13}'
+                         + ''.join(_fmt(row['phases'][n], 11) for n in names)
+                         + _fmt(row['rms'], 11))
+        lines.append(f'{"":15}{"difference":13}'
+                     + ''.join(_fmt(dist['phases'][n] - calm['phases'][n], 11) for n in names)
+                     + _fmt(dist['rms'] - calm['rms'], 11))
+    ratio = mag['ratio_at_phase_start']
+    lines.append('')
+    lines.append(f'The field of the tube over the horizontal earth field '
+                 f'({mag["horizontal_field_uT"]:.3g} uT) at the start of each phase, largest of '
+                 'the runs: ' + ', '.join(f'{n} {ratio[n]:.3g}' for n in names)
+                 + f'; below {mag["decayed_below"]:g} from t = {mag["decayed_s"]:g} s.')
+    lines.append(f'Heading RMS (deg) from t = {mag["decayed_s"]:g} s, the field of the tube '
+                 'decayed:')
+    lines.append(f'{"method":15}{"disturbed":>12}{"undisturbed":>12}{"difference":>12}')
+    for m, v in mag['after_decay'].items():
+        lines.append(f'{m:15}{_fmt(v["disturbed"], 12)}{_fmt(v["undisturbed"], 12)}'
+                     f'{_fmt(v["difference"], 12)}')
+    fractions = {m: f for m, f in mag['disturbed_fraction'].items() if f is not None}
+    if fractions:
+        lines.append('Share of samples the filter called the field disturbed (mag_state 2):')
+        lines.append(f'{"method":15}' + ''.join(f'{n:>11}' for n in names))
+        for m, f in fractions.items():
+            lines.append(f'{m:15}' + ''.join(_fmt(f.get(n, math.nan), 11) for n in names))
+    return '\n'.join(lines)
+
+
 def format_readings(results: Mapping[str, MonteCarloResult]) -> str:
     """
     Return Table 2 under each reading of Table 1's random noise, side by side with the paper's.
@@ -255,7 +314,9 @@ def to_json_dict(result: MonteCarloResult, *,
     last sample), paper_rms_deg, tables (the full per-phase and per-run statistics of
     :func:`metrics.rms_table`), invalid_samples, timings_s, estimator_params, sensor_told (the
     sensor figures the estimators were told and how each follows from the simulated IMU, or
-    None), and ``extra``.
+    None), with the magnetometer ``heading`` ({disturbed, undisturbed: {method: the yaw
+    error's rms_table entry}, mag: the magnetometer, the tube's decay and the heading after
+    it}), and ``extra``.
 
     :param result: the Monte Carlo.
     :param extra: more keys (e.g. the configuration files used).
@@ -285,6 +346,10 @@ def to_json_dict(result: MonteCarloResult, *,
         'sensor_told': ({'figures': result.sensor, 'derivation': SENSOR_DERIVATION}
                         if result.sensor is not None else None),
     }
+    if result.use_mag:
+        out['heading'] = {'metric': 'the same, of the wrapped yaw error',
+                          'disturbed': result.heading, 'undisturbed': result.heading_undisturbed,
+                          'mag': result.mag}
     if extra:
         out.update(extra)
     return out

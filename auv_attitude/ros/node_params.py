@@ -337,7 +337,7 @@ class RecorderParams:
     storage: str = param('mcap', unit='', choices=STORAGES,
                          description='rosbag2 storage: mcap (the Jazzy default) or sqlite3')
     topics: tuple = param(tuple(f'{t.name}:{t.msgtype}' for t in graph.SIM_DATA + (
-                              graph.END_MARKER,)), unit='', items=str,
+                              graph.IMU_MAG, graph.END_MARKER)), unit='', items=str,
                           description="Topics to record: 'name:pkg/msg/Type' (subscribed at "
                                       "start) or 'name' (type discovered from the graph)")
     all_topics: bool = param(False, unit='',

@@ -20,6 +20,8 @@ import numpy as np
 #: Phases of the launch (s since IMU power-on), as the paper describes Fig. 8.
 PHASES = {'transient': (0.0, 4.0), 'blending': (4.0, 6.0), 'steady': (6.0, np.inf)}
 AXES = ('roll', 'pitch')
+#: The columns of an Euler error array (roll, pitch, yaw): what :func:`rms_table` may summarise.
+EULER_AXES = ('roll', 'pitch', 'yaw')
 
 
 def euler_error_deg(euler_est: np.ndarray, euler_true: np.ndarray) -> np.ndarray:
@@ -75,21 +77,22 @@ def rms(x: np.ndarray, axis=None) -> np.ndarray:
     return np.sqrt(np.nanmean(np.square(x), axis=axis))
 
 
-def rms_table(t: np.ndarray, err_deg: np.ndarray) -> dict:
+def rms_table(t: np.ndarray, err_deg: np.ndarray, *, axes: tuple = AXES) -> dict:
     """
-    Summarise roll and pitch errors of R runs: overall, per phase, spread across runs.
+    Summarise roll and pitch (or other) errors of R runs: overall, per phase, spread across runs.
 
     :param t: (S,) s since IMU power-on.
     :param err_deg: (R, S, 2 or 3) wrapped errors, deg (roll, pitch[, yaw]).
-    :return: {'roll': {...}, 'pitch': {...}} each with rms (all runs and samples),
-        phases ({name: rms}), run_rms_mean, run_rms_std, run_rms_p95,
+    :param axes: the columns summarised, names of :data:`EULER_AXES` (default roll, pitch).
+    :return: {'roll': {...}, 'pitch': {...}} (one entry per axis) each with rms (all runs and
+        samples), phases ({name: rms}), run_rms_mean, run_rms_std, run_rms_p95,
         max_abs.
     """
     t = np.asarray(t)
     err = np.asarray(err_deg)
     out = {}
-    for i, axis in enumerate(AXES):
-        e = err[..., i]
+    for axis in axes:
+        e = err[..., EULER_AXES.index(axis)]
         per_run = rms(e, axis=1)
         phases = {}
         for name, (lo, hi) in PHASES.items():

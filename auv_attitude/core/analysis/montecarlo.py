@@ -28,6 +28,15 @@ under its noise reading (:data:`SENSOR_DERIVATION` says how each follows from th
 :class:`~auv_attitude.core.simulation.imu_model.ImuSpec`), as a user gives a sensor profile;
 only ``improved`` (and the orientation covariance, not scored here) reads them.
 
+With the magnetometer (``use_mag``, :mod:`auv_attitude.core.simulation.mag_model`) every
+method runs with ``use_mag`` on the calibrated field (the simulated iron removed) and is told
+the place's declination; the heading (the wrapped yaw error) is scored per phase as roll and
+pitch are, and the same runs are repeated with the launch tube's and the thruster's fields
+switched off (:func:`undisturbed`, the same draws otherwise), so that the heading error once
+the tube's field has decayed can be set beside the undisturbed one (:func:`tube_decay`).
+Without it the magnetometer is left out of the data (:func:`without_mag`): the outputs are
+those of a Monte Carlo without one, to the bit.
+
 Nothing here is tuned to the paper's Table 2
 (:data:`auv_attitude.core.analysis.paper.PAPER_TABLE2`,
 for comparison only).  :func:`error_budget` re-runs the Monte Carlo with one IMU error term at a
@@ -49,7 +58,7 @@ import warnings
 
 from auv_attitude.core.analysis import metrics
 from auv_attitude.core.estimation import estimators, kernel
-from auv_attitude.core.simulation import dataset, imu_model
+from auv_attitude.core.simulation import dataset, imu_model, mag_model
 import numpy as np
 
 #: IMU error terms of Table 1, in the order of the error budget.
@@ -64,6 +73,13 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
 DEFAULT_METHODS = tuple(estimators.METHODS) + tuple(VARIANTS)
 #: The readings of Table 1's random noise (see :mod:`auv_attitude.core.simulation.imu_model`).
 NOISE_READINGS = imu_model.NOISE_READING_CHOICES
+#: The magnetometer's disturbances that the undisturbed comparison switches off.
+MAG_DISTURBANCES = ('tube_disturbance', 'thruster_disturbance')
+#: The tube's field has decayed once it stays below this fraction of the horizontal earth
+#: field (a heading error of at most atan(0.01) = 0.57 deg if the filter followed it).
+TUBE_DECAYED = 0.01
+#: The heading's error axis (the yaw column of the Euler errors).
+HEADING = 'yaw'
 
 Progress = Callable[[str], None]
 
@@ -82,7 +98,11 @@ class MonteCarloResult:
     ``params`` {method: EstimatorParams}; ``gyro_noise_reading`` and ``accel_noise_reading``
     the readings of Table 1's random noise the data were drawn with; ``sensor`` the sensor
     figures the estimators were told (:func:`sensor_figures`), None when they kept their own.
-    Methods are the names run (the registry's methods and the :data:`VARIANTS`).
+    Methods are the names run (the registry's methods and the :data:`VARIANTS`).  With the
+    magnetometer (``use_mag``): ``heading`` and ``heading_undisturbed`` {method: the
+    :func:`metrics.rms_table` entry of the wrapped yaw error, deg}, of these runs and of the
+    same runs without the tube's and the thruster's fields; ``mag`` the magnetometer's
+    summary (:func:`tube_decay` and the heading after it); all None without it.
     """
 
     t: np.ndarray
@@ -100,6 +120,10 @@ class MonteCarloResult:
     gyro_noise_reading: str = 'per_sample'
     accel_noise_reading: str = 'per_sample'
     sensor: dict[str, float] | None = None
+    use_mag: bool = False
+    heading: dict[str, dict] | None = None
+    heading_undisturbed: dict[str, dict] | None = None
+    mag: dict[str, Any] | None = None
 
     @property
     def methods(self) -> tuple[str, ...]:
@@ -124,10 +148,12 @@ _DATA_PEAK = 3 * 3 * 8
 _PER_METHOD = 8 * kernel.N_OUT + 8 + 1 + 3 * 8
 #: Bytes per (run, sample) alive while one method is scored (the wrapped-error temporaries).
 _SCORING = 2 * 3 * 8
+#: ... held with the magnetometer: its readings and their calibrated copy, (R, S, 3) float64.
+_MAG_HELD = 2 * 3 * 8
 
 
 def memory_estimate(runs: int, samples: int, *, methods: Sequence[str] = DEFAULT_METHODS,
-                    readings: int = 1, budget_runs: int = 0) -> int:
+                    readings: int = 1, budget_runs: int = 0, mag: bool = False) -> int:
     """
     Estimate the peak memory of :func:`run_montecarlo` (and :func:`error_budget`), bytes.
 
@@ -141,10 +167,15 @@ def memory_estimate(runs: int, samples: int, *, methods: Sequence[str] = DEFAULT
     :param methods: the methods and variants run.
     :param readings: Monte Carlo results held at once.
     :param budget_runs: runs per error-budget case (0: no budget).
+    :param mag: with the magnetometer (its readings held, and the undisturbed runs, one method
+        at a time, beside them).
     :return: bytes.
     """
-    held = (_DATA_HELD + len(methods) * _PER_METHOD) * int(runs) * int(samples)
+    held = (_DATA_HELD + len(methods) * _PER_METHOD + (_MAG_HELD if mag else 0)) \
+        * int(runs) * int(samples)
     transient = max(_DATA_PEAK - _DATA_HELD, _SCORING if methods else 0)
+    if mag:
+        transient += _MAG_HELD + _PER_METHOD
     budget = (_DATA_PEAK + _PER_METHOD + _SCORING) * int(budget_runs) * int(samples)
     return int(readings) * held + transient * int(runs) * int(samples) + budget
 
@@ -181,6 +212,30 @@ def params_by_method(params: estimators.EstimatorParams
             raise ValueError(f'no estimator parameters for method {m!r}')
         out[m] = dataclasses.replace(p, method=method, **overrides)
     return out
+
+
+def without_mag(launch_config: dataset.LaunchConfig) -> dataset.LaunchConfig:
+    """Return the configuration with no magnetometer (``mag.enabled`` off)."""
+    return dataclasses.replace(launch_config,
+                               mag=dataclasses.replace(launch_config.mag, enabled=False))
+
+
+def undisturbed(spec: mag_model.MagSpec) -> mag_model.MagSpec:
+    """Return the magnetometer with the :data:`MAG_DISTURBANCES` switched off."""
+    return dataclasses.replace(spec, **dict.fromkeys(MAG_DISTURBANCES, False))
+
+
+def with_mag(params: Mapping[str, estimators.EstimatorParams],
+             spec: mag_model.MagSpec) -> dict[str, estimators.EstimatorParams]:
+    """
+    Return the parameters with ``use_mag`` on and the place's declination told.
+
+    :param params: {method: parameters}.
+    :param spec: the simulated magnetometer (its ``declination_deg``).
+    :return: {method: parameters with use_mag and mag_declination_deg set}.
+    """
+    return {m: dataclasses.replace(p, use_mag=True, mag_declination_deg=spec.declination_deg)
+            for m, p in params.items()}
 
 
 def with_noise_reading(launch_config: dataset.LaunchConfig,
@@ -297,10 +352,71 @@ def errors_deg(output: estimators.BatchOutput, euler_true: np.ndarray) -> np.nda
     return err
 
 
-def _table(t: np.ndarray, err: np.ndarray) -> dict:
+def _table(t: np.ndarray, err: np.ndarray, axes: tuple = metrics.AXES) -> dict:
     with warnings.catch_warnings():  # runs that are all NaN give empty-slice warnings
         warnings.simplefilter('ignore', RuntimeWarning)
-        return metrics.rms_table(t, err)
+        return metrics.rms_table(t, err, axes=axes)
+
+
+def heading_table(t: np.ndarray, err: np.ndarray) -> dict:
+    """
+    Return the heading's statistics: :func:`metrics.rms_table` of the wrapped yaw error.
+
+    :param t: (S,) s.
+    :param err: (R, S, 3) wrapped roll, pitch, yaw errors, deg (:func:`errors_deg`).
+    :return: {rms, phases {phase: rms}, run_rms_mean, run_rms_std, run_rms_p95, max_abs}, deg.
+    """
+    return _table(t, err, (HEADING,))[HEADING]
+
+
+def _window_rms(t: np.ndarray, err: np.ndarray, t_from: float) -> float:
+    sel = np.asarray(t) >= t_from
+    if not sel.any():
+        return float('nan')
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', RuntimeWarning)
+        return float(metrics.rms(err[:, sel, metrics.EULER_AXES.index(HEADING)]))
+
+
+def tube_decay(spec: mag_model.MagSpec, data: dataset.LaunchData) -> dict[str, Any]:
+    """
+    Say when the launch tube's field has decayed, from the launches' distances from the mouth.
+
+    :param spec: the simulated magnetometer.
+    :param data: the launches (with their magnetometer draws).
+    :return: {'horizontal_field_uT', 'ratio_at_phase_start' {phase: the largest over the runs
+        of the tube's field over the horizontal earth field at the phase's first sample},
+        'decayed_s': the first IMU time after which that ratio stays below
+        :data:`TUBE_DECAYED` (0 with the tube's field off; NaN if it never does)}.
+    """
+    horizontal = spec.total_intensity * math.cos(math.radians(spec.inclination_deg))
+    distance = np.linalg.norm(data.trajectory.p_ned - data.trajectory.p_ned[:, :1], axis=-1)
+    field = mag_model.tube_field_ned(spec, data.mag_errors, distance)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        ratio = np.max(np.linalg.norm(field, axis=-1), axis=0) / horizontal
+    t = data.t
+    above = np.flatnonzero(~(ratio < TUBE_DECAYED))
+    if above.size == 0:
+        decayed = float(t[0])
+    elif above[-1] + 1 < t.size:
+        decayed = float(t[above[-1] + 1])
+    else:
+        decayed = float('nan')
+    starts = {name: int(np.searchsorted(t, lo)) for name, (lo, _) in metrics.PHASES.items()}
+    return {'horizontal_field_uT': horizontal * 1e6,
+            'ratio_at_phase_start': {name: float(ratio[k]) if k < t.size else float('nan')
+                                     for name, k in starts.items()},
+            'decayed_s': decayed, 'decayed_below': TUBE_DECAYED}
+
+
+def _disturbed_fraction(t: np.ndarray, output: Any) -> dict[str, float] | None:
+    """Return the fraction of samples per phase the filter called disturbed (mag_state 2)."""
+    state = getattr(output, 'mag_state', None)
+    if state is None:
+        return None
+    state = np.asarray(state)
+    return {name: float(np.mean(state[:, (t >= lo) & (t < hi)] == 2))
+            for name, (lo, hi) in metrics.PHASES.items() if np.any((t >= lo) & (t < hi))}
 
 
 def _say(progress: Progress | None, text: str) -> None:
@@ -308,9 +424,19 @@ def _say(progress: Progress | None, text: str) -> None:
         progress(text)
 
 
+def _run(p: estimators.EstimatorParams, data: dataset.LaunchData, mag_frd: np.ndarray | None,
+         parallel: bool) -> estimators.BatchOutput:
+    """Run one method over the launches, with the magnetometer's field when given."""
+    if mag_frd is None:
+        return estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=parallel)
+    return estimators.run(p, data.f_meas, data.omega_meas, data.t, mag_frd=mag_frd,
+                          parallel=parallel)
+
+
 def run_estimators(data: dataset.LaunchData,
                    params: Mapping[str, estimators.EstimatorParams], *,
-                   progress: Progress | None = None, parallel: bool = True
+                   progress: Progress | None = None, parallel: bool = True,
+                   mag_frd: np.ndarray | None = None
                    ) -> tuple[dict, dict, dict, dict, dict]:
     """
     Run every method on the same data and score it.
@@ -319,12 +445,14 @@ def run_estimators(data: dataset.LaunchData,
     :param params: {name: parameters}, run in this order.
     :param progress: optional callable receiving one line of text per method.
     :param parallel: spread the runs over numba's threads (the same numbers either way).
+    :param mag_frd: (R, S, 3) calibrated magnetic field, tesla, FRD, NaN rows without a
+        sample, for the methods run with ``use_mag`` (None: no magnetometer).
     :return: (outputs, errors_deg, tables, invalid_samples, timings) keyed by method.
     """
     outputs, errs, tables, invalid, timings = {}, {}, {}, {}, {}
     for i, (m, p) in enumerate(params.items()):
         t0 = time.perf_counter()
-        out = estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=parallel)
+        out = _run(p, data, mag_frd, parallel)
         timings[m] = time.perf_counter() - t0
         outputs[m] = out
         errs[m] = errors_deg(out, data.euler)
@@ -341,7 +469,7 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                    runs: int, seed: int, rate_hz: float, disperse: bool = False,
                    methods: Sequence[str] = DEFAULT_METHODS,
                    progress: Progress | None = None, parallel: bool = True,
-                   tell_sensor: bool = True) -> MonteCarloResult:
+                   tell_sensor: bool = True, use_mag: bool = False) -> MonteCarloResult:
     """
     Simulate ``runs`` launches and run every method on the same draws.
 
@@ -357,11 +485,21 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
         caps them; the same numbers to the bit either way).
     :param tell_sensor: give the estimators the simulated sensor's figures
         (:func:`sensor_figures`) instead of the ``sensor_*`` of their parameters.
+    :param use_mag: run every method with the magnetometer (``launch_config.mag``, which must
+        be enabled), score the heading and repeat the runs undisturbed (module docstring);
+        else the magnetometer is left out of the data.
     :return: the result.
+    :raises ValueError: for no run, or ``use_mag`` without a magnetometer.
     """
     if int(runs) < 1:
         raise ValueError('runs must be >= 1')
+    if use_mag and not launch_config.mag.enabled:
+        raise ValueError('use_mag needs the magnetometer: mag.enabled is false')
+    if not use_mag:
+        launch_config = without_mag(launch_config)
     plist = params_by_method(estimator_params, methods)
+    if use_mag:
+        plist = with_mag(plist, launch_config.mag)
     imu = launch_config.imu
     sensor = sensor_figures(imu, rate_hz) if tell_sensor else None
     if sensor is not None:
@@ -376,14 +514,59 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                                     seed=int(seed), disperse=disperse)
     t_data = time.perf_counter() - t0
     _say(progress, f'launch data: {data.t.size} samples x {runs} runs in {t_data:.2f} s')
+    mag_frd = data.mag_calibrated() if use_mag else None
     outputs, errs, tables, invalid, timings = run_estimators(data, plist, progress=progress,
-                                                             parallel=parallel)
+                                                             parallel=parallel, mag_frd=mag_frd)
+    del mag_frd
+    heading = calm = mag = None
+    if use_mag:
+        heading = {m: heading_table(data.t, e) for m, e in errs.items()}
+        t0 = time.perf_counter()
+        calm, calm_errs = _undisturbed_heading(launch_config.mag, data, plist, runs=int(runs),
+                                               seed=int(seed), parallel=parallel,
+                                               progress=progress)
+        timings['undisturbed'] = time.perf_counter() - t0
+        mag = tube_decay(launch_config.mag, data)
+        mag['after_decay'] = {m: {'disturbed': _window_rms(data.t, errs[m], mag['decayed_s']),
+                                  'undisturbed': calm_errs[m]}
+                              for m in plist}
+        for v in mag['after_decay'].values():
+            v['difference'] = v['disturbed'] - v['undisturbed']
+        mag['disturbed_fraction'] = {m: _disturbed_fraction(data.t, outputs[m]) for m in plist}
+        mag['spec'] = dataclasses.asdict(launch_config.mag)
     return MonteCarloResult(t=data.t, data=data, outputs=outputs, errors_deg=errs, tables=tables,
                             invalid_samples=invalid, timings={'data': t_data, **timings},
                             params=plist, runs=int(runs), seed=int(seed),
                             rate_hz=float(rate_hz), disperse=bool(disperse),
                             gyro_noise_reading=imu.gyro_noise_reading,
-                            accel_noise_reading=imu.accel_noise_reading, sensor=sensor)
+                            accel_noise_reading=imu.accel_noise_reading, sensor=sensor,
+                            use_mag=bool(use_mag), heading=heading, heading_undisturbed=calm,
+                            mag=mag)
+
+
+def _undisturbed_heading(spec: mag_model.MagSpec, data: dataset.LaunchData,
+                         params: Mapping[str, estimators.EstimatorParams], *, runs: int,
+                         seed: int, parallel: bool, progress: Progress | None
+                         ) -> tuple[dict[str, dict], dict[str, float]]:
+    """
+    Run every method on the same launches and IMU samples, the magnetometer undisturbed.
+
+    The magnetometer is sampled again with :func:`undisturbed` (the same iron and noise, the
+    seed's own streams); one method's output is alive at a time.
+
+    :return: ({method: :func:`heading_table`}, {method: heading RMS after the tube's field has
+        decayed (:func:`tube_decay`), deg}).
+    """
+    mag = dataset.magnetometer(undisturbed(spec), data.trajectory, runs=runs, seed=seed)
+    mag_frd = mag_model.remove_iron(mag['mag'], mag['mag_errors'])
+    decayed = tube_decay(spec, data)['decayed_s']
+    tables, after = {}, {}
+    for m, p in params.items():
+        err = errors_deg(_run(p, data, mag_frd, parallel), data.euler)
+        tables[m] = heading_table(data.t, err)
+        after[m] = _window_rms(data.t, err, decayed)
+        _say(progress, f'undisturbed {m}: heading RMS {tables[m]["rms"]:.4f} deg')
+    return tables, after
 
 
 def error_budget(launch_config: dataset.LaunchConfig,
@@ -434,7 +617,7 @@ def error_budget(launch_config: dataset.LaunchConfig,
     rms_deg = {}
     for i, (name, imu) in enumerate(cases):
         t0 = time.perf_counter()
-        cfg = dataclasses.replace(launch_config, imu=imu)
+        cfg = without_mag(dataclasses.replace(launch_config, imu=imu))
         data = dataset.make_launch_data(cfg, rate_hz=rate_hz, runs=runs, seed=seed,
                                         disperse=disperse)
         rms_deg[name] = {}
