@@ -33,6 +33,8 @@ rest)::
     disperse: false
     methods: [accel, gyro, complementary, weighted, improved]
     threshold: 1.0
+    magnetometer: false     # true: every method with use_mag, the heading scored (and
+                            # undisturbed beside it); axes sim.mag.* vary the magnetometer
 """
 
 from __future__ import annotations
@@ -76,7 +78,7 @@ DEFAULT_MAX_HOURS = 2.0
 #: axis, or below it over the whole axis.
 STATUS_WORDS = {'below_grid': 'above', 'beyond_grid': 'below'}
 FILE_KEYS = ('design', 'axes', 'cells', 'runs', 'seed', 'rate_hz', 'duration', 'disperse',
-             'methods', 'threshold')
+             'methods', 'threshold', 'magnetometer')
 
 Say = Callable[[str], None]
 
@@ -95,6 +97,7 @@ class SweepSpec:
     disperse: bool = False
     methods: tuple = tuple(estimators.METHODS)
     threshold: float = 1.0
+    magnetometer: bool = False
 
 
 def _cell_entry(entry: Any, where: str) -> dict:
@@ -167,8 +170,9 @@ def load_sweep_file(path: Path) -> dict[str, Any]:
             elif not (number and math.isfinite(v) and v > 0):
                 raise ConfigError(f'sweep file {path}: {key} {shown(v)} is not a finite '
                                   'number > 0')
-    if 'disperse' in out and not isinstance(out['disperse'], bool):
-        raise ConfigError(f'sweep file {path}: disperse is true or false')
+    for key in ('disperse', 'magnetometer'):
+        if key in out and not isinstance(out[key], bool):
+            raise ConfigError(f'sweep file {path}: {key} is true or false')
     return out
 
 
@@ -263,9 +267,12 @@ def make_tasks(spec: SweepSpec, flat_sim: Mapping[str, Any],
     tasks, seen = [], {}  # key -> cell: the duplicate check is linear in the cells
     for cell in cells:
         cfg, par = sweep.apply_cell(cell, flat_sim, params)
+        if spec.magnetometer and not cfg.mag.enabled:
+            raise ConfigError(f'cell {sweep.describe(cell)}: the sweep has the magnetometer on '
+                              'but mag.enabled is false')
         task = sweep.CellTask(cell=cell, config=cfg, params=par, runs=spec.runs, seed=spec.seed,
                               rate_hz=spec.rate_hz, disperse=spec.disperse,
-                              methods=tuple(spec.methods))
+                              methods=tuple(spec.methods), use_mag=spec.magnetometer)
         key = sweep.cell_key(task, version=__version__, digest=digest)
         if key in seen:
             raise ConfigError(f'cells {sweep.describe(seen[key])} and {sweep.describe(cell)} '
@@ -652,7 +659,7 @@ def write_outputs(out: Path, spec: SweepSpec, tasks: Sequence[sweep.CellTask],
                 'baseline': dict(base), 'runs': spec.runs, 'seed': spec.seed,
                 'rate_hz': spec.rate_hz, 'duration_override_s': spec.duration,
                 'disperse': spec.disperse, 'methods': list(spec.methods),
-                'threshold': spec.threshold,
+                'threshold': spec.threshold, 'magnetometer': spec.magnetometer,
                 'cells': [{'key': t.key, **t.cell} for t in tasks],
                 'last_run': this_run, 'history': history}
     figures = []

@@ -42,7 +42,7 @@ def cmd_sweep(args) -> int:
     spec = sweep_runner.SweepSpec(axes=axes, cells=cells,
                                   design=args.design or given.get('design')
                                   or ('cells' if cells else 'grid'))
-    for key in ('runs', 'seed', 'rate_hz', 'duration', 'threshold', 'disperse'):
+    for key in ('runs', 'seed', 'rate_hz', 'duration', 'threshold', 'disperse', 'magnetometer'):
         value = getattr(args, key)
         if value is not None or key in given:
             setattr(spec, key, value if value is not None else given[key])
@@ -64,7 +64,8 @@ def cmd_sweep(args) -> int:
     if args.scheduler is not None:  # before any work: an address, a Dask scheduler, imports
         sweep_runner.check_cluster(args.scheduler)
     tasks, base = sweep_runner.make_tasks(spec, flat, params)
-    per_cell = montecarlo.memory_estimate(spec.runs, samples, methods=spec.methods)
+    per_cell = montecarlo.memory_estimate(spec.runs, samples, methods=spec.methods,
+                                          mag=spec.magnetometer)
     check_memory(per_cell * (max(workers, 1) if args.scheduler is None else 1),
                  f'sweep --runs {spec.runs} ({samples} samples per run, '
                  f'{len(spec.methods)} methods, {max(workers, 1)} cell(s) at once)')
@@ -84,7 +85,8 @@ def cmd_sweep(args) -> int:
                 'workers', 'scheduler', 'config_sim', 'config_estimator'):
         if getattr(args, key) is not None:
             words += ['--' + key.replace('_', '-'), str(getattr(args, key))]
-    words += ['--disperse'] * bool(args.disperse) + ['--no-plots'] * args.no_plots
+    words += ['--disperse'] * bool(args.disperse) + ['--mag'] * bool(args.magnetometer)
+    words += ['--no-plots'] * args.no_plots
     written = sweep_runner.write_outputs(
         args.out, spec, tasks, base, result, command='auv-attitude ' + shlex.join(words),
         config_files={'launch_sim': str(sim_path), 'attitude_estimator': str(est_path)},
@@ -135,6 +137,10 @@ def add_parser(sub) -> None:
     sw.add_argument('--disperse', action='store_const', const=True,
                     help='also draw launch dispersions per run (scenario.sigma_*; default: '
                          "one nominal launch, or the sweep file's disperse)")
+    sw.add_argument('--mag', dest='magnetometer', action='store_const', const=True,
+                    help='run every method with the magnetometer (use_mag) and add the heading '
+                         'per phase, undisturbed beside it, to the tables; sim.mag.* axes vary '
+                         "it (default: no magnetometer, or the sweep file's magnetometer)")
     sw.add_argument('--methods', help=f'comma-separated methods (default the '
                                       f'{count_word(len(METHODS))}; '
                                       f'{", ".join(VARIANTS) or "no variant"} may be added)')

@@ -23,6 +23,8 @@ from auv_attitude.core.analysis import sweep
 from auv_attitude.report.plots import plt, save_figure
 
 PANELS = (('tilt_rms', 'RMS tilt'), ('roll_rms', 'RMS roll'), ('pitch_rms', 'RMS pitch'))
+#: The panel added when the rows have the heading (a sweep with the magnetometer).
+HEADING_PANEL = ('heading_rms', 'RMS heading')
 
 
 def _numeric(rows, axis: str) -> bool:
@@ -57,7 +59,9 @@ def _plain_ticks(ax, xs=None) -> None:
 def figure_axis(rows, axis: str, axes: Sequence[str], base: Mapping[str, Any], path: Path, *,
                 threshold: float = 1.0) -> Path | None:
     """
-    Write RMS tilt, roll and pitch against one axis, one line per method.
+    Write RMS tilt, roll and pitch (and heading, with the magnetometer) against one axis.
+
+    One line per method.
 
     :param rows: the tidy rows (:func:`auv_attitude.core.analysis.sweep.tidy_rows`).
     :param axis: a numeric axis.
@@ -72,11 +76,12 @@ def figure_axis(rows, axis: str, axes: Sequence[str], base: Mapping[str, Any], p
     if len(xs) < 2:
         return None
     methods = list(dict.fromkeys(r['method'] for r in sel))
-    fig, panels = plt.subplots(1, 3, figsize=(12, 3.8), sharex=True)
-    for ax, (col, title) in zip(panels, PANELS):
+    shown = PANELS + ((HEADING_PANEL,) if any(HEADING_PANEL[0] in r for r in sel) else ())
+    fig, panels = plt.subplots(1, len(shown), figsize=(4 * len(shown), 3.8), sharex=True)
+    for ax, (col, title) in zip(panels, shown):
         for m in methods:
             pts = sorted((r[axis], r[col]) for r in sel if r['method'] == m and
-                         r[col] is not None)
+                         r.get(col) is not None)
             ax.plot([p[0] for p in pts], [p[1] for p in pts], marker='o', markersize=3,
                     label=m)
         ax.axhline(threshold, color='k', linestyle='--', linewidth=1.0,

@@ -19,7 +19,15 @@ A sweep varies named *axes*; a *cell* gives each axis one value.  The axes are:
 - ``est.<name>``: the value of an estimator parameter (:class:`EstimatorParams` field, for every
   method);
 - ``sim.<section>.<name>``: the value of a launch_sim parameter (``vehicle.``, ``scenario.``,
-  ``autopilot.`` or ``imu.``, the flat names of config/launch_sim.yaml).
+  ``autopilot.``, ``imu.`` or ``mag.``, the flat names of config/launch_sim.yaml): e.g. the
+  magnetometer's disturbances ``sim.mag.tube_fraction``, ``sim.mag.tube_decay_length``,
+  ``sim.mag.thruster_field``, its noise ``sim.mag.noise``, or ``sim.mag.tube_disturbance`` with
+  true, false.
+
+A sweep with the magnetometer (:attr:`CellTask.use_mag`) runs every method with ``use_mag``
+and adds the heading (the wrapped yaw error, per phase, and beside it the same runs without the
+tube's and the thruster's fields: :func:`auv_attitude.core.analysis.montecarlo.run_montecarlo`)
+to each cell and row.
 
 Every cell is a Monte Carlo with the same seed (:func:`run_cell`): cells differ only by what
 their axes change, so they are comparable.  Everything that determines a cell (its
@@ -60,11 +68,14 @@ EST_PREFIX = 'est.'
 #: Prefix of a launch_sim-parameter axis.
 SIM_PREFIX = 'sim.'
 #: Sections of launch_sim a ``sim.`` axis may name.
-SIM_SECTIONS = ('vehicle', 'scenario', 'autopilot', 'imu')
+SIM_SECTIONS = ('vehicle', 'scenario', 'autopilot', 'imu', 'mag')
 #: Ways of making cells from axes.
 DESIGNS = ('grid', 'oneway', 'cells')
 #: Metrics of the tidy table: the three errors, and what is computed of each.
 ERRORS = ('roll', 'pitch', 'tilt')
+#: The crossing metrics of every sweep, and of a sweep with the magnetometer.
+CROSSING_METRICS = ('tilt_rms', 'max_roll_pitch_rms', 'roll_rms', 'pitch_rms')
+HEADING_METRICS = ('heading_rms',)
 PERCENTILES = (50, 95)
 #: Version of the cell-file layout (part of every key).
 CELL_FORMAT = 1
@@ -337,7 +348,8 @@ class CellTask:
     Everything a worker needs to compute one cell (picklable; no file is read by the worker).
 
     ``cell`` {axis: value}; ``config`` and ``params`` with the axes applied; ``key`` the
-    cell's :func:`cell_key`.
+    cell's :func:`cell_key`; ``use_mag`` every method with the magnetometer, the heading
+    scored (the configuration's ``mag`` must be enabled).
     """
 
     cell: dict
@@ -349,6 +361,7 @@ class CellTask:
     disperse: bool
     methods: tuple
     key: str = ''
+    use_mag: bool = False
 
 
 def cell_key(task: CellTask, *, version: str, digest: str) -> str:
@@ -364,7 +377,8 @@ def cell_key(task: CellTask, *, version: str, digest: str) -> str:
             'config': jsonable(task.config, nan_as_null=False),
             'params': jsonable(task.params, nan_as_null=False),
             'runs': int(task.runs), 'seed': int(task.seed), 'rate_hz': float(task.rate_hz),
-            'disperse': bool(task.disperse), 'methods': list(task.methods)}
+            'disperse': bool(task.disperse), 'methods': list(task.methods),
+            'use_mag': bool(task.use_mag)}
     text = json.dumps(what, sort_keys=True, allow_nan=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
@@ -387,14 +401,17 @@ def run_cell(task: CellTask) -> dict[str, Any]:
     :return: the cell record: key, cell, runs, seed, rate_hz, disperse, seconds (compute time)
         and methods {method: {rms {roll, pitch, tilt}, phases {phase: {roll, pitch, tilt}},
         per_run {roll, pitch, tilt: list of the R per-run RMS}, invalid_samples}}, deg
-        (None where a method has no valid sample).
+        (None where a method has no valid sample); with ``use_mag`` each method also has
+        heading {rms, phases {phase: rms}, per_run, undisturbed {rms, phases}, after_decay
+        {disturbed, undisturbed, from_s}}, deg.
     """
     t0 = time.perf_counter()
     # One thread per cell: the sweep spreads cells over the workers (the Monte Carlo's own
     # thread pool would only oversubscribe their cores; the numbers are the same either way).
     res = montecarlo.run_montecarlo(task.config, task.params, runs=task.runs, seed=task.seed,
                                     rate_hz=task.rate_hz, disperse=task.disperse,
-                                    methods=task.methods, parallel=False)
+                                    methods=task.methods, parallel=False,
+                                    use_mag=task.use_mag)
     t = res.t
     methods = {}
     for m in res.methods:
@@ -412,6 +429,17 @@ def run_cell(task: CellTask) -> dict[str, Any]:
                       'phases': phases,
                       'per_run': {k: _listed(_rms(e, axis=1)) for k, e in err.items()},
                       'invalid_samples': int(res.invalid_samples[m])}
+        if res.use_mag:
+            head, calm = res.heading[m], res.heading_undisturbed[m]
+            after = res.mag['after_decay'][m]
+            methods[m]['heading'] = {
+                'rms': head['rms'], 'phases': head['phases'],
+                'per_run': _listed(_rms(res.errors_deg[m][
+                    ..., metrics.EULER_AXES.index(montecarlo.HEADING)], axis=1)),
+                'undisturbed': {'rms': calm['rms'], 'phases': calm['phases']},
+                'after_decay': {'disturbed': after['disturbed'],
+                                'undisturbed': after['undisturbed'],
+                                'from_s': res.mag['decayed_s']}}
         del out, tilt, err
     return {'format': CELL_FORMAT, 'key': task.key,
             'cell': jsonable(task.cell, nan_as_null=False),
@@ -432,7 +460,11 @@ def tidy_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     ``<error>_rms`` (roll, pitch, tilt; all runs and samples), ``<error>_rms_<phase>``,
     ``max_roll_pitch_rms`` (the larger of roll and pitch: the paper's criterion is each axis),
     ``<error>_run_p50`` / ``_p95`` (percentiles across runs of the per-run RMS) and
-    ``invalid_samples``; deg, None where there is no valid sample.
+    ``invalid_samples``; with the magnetometer also ``heading_rms``, ``heading_rms_<phase>``,
+    ``heading_undisturbed_rms``, ``heading_undisturbed_rms_<phase>``, ``heading_run_p50`` /
+    ``_p95``, ``heading_after_decay``, ``heading_after_decay_undisturbed`` (from
+    ``heading_decayed_s``, the tube's field decayed) and their difference
+    ``heading_after_decay_excess``; deg, None where there is no valid sample.
 
     :param records: cell records (:func:`run_cell`), in cell order.
     :return: the rows.
@@ -450,14 +482,38 @@ def tidy_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             rp = (row['roll_rms'], row['pitch_rms'])
             row['max_roll_pitch_rms'] = None if None in rp else max(rp)
             for e in ERRORS:
-                per_run = np.array([np.nan if v is None else v for v in r['per_run'][e]])
                 for p in PERCENTILES:
-                    with warnings.catch_warnings():
-                        warnings.simplefilter('ignore', RuntimeWarning)
-                        row[f'{e}_run_p{p}'] = _finite(float(np.nanpercentile(per_run, p)))
+                    row[f'{e}_run_p{p}'] = _percentile(r['per_run'][e], p)
             row['invalid_samples'] = r['invalid_samples']
+            if 'heading' in r:
+                row.update(_heading_columns(r['heading']))
             rows.append(row)
     return rows
+
+
+def _percentile(values: Sequence[float | None], p: float) -> float | None:
+    per_run = np.array([np.nan if v is None else v for v in values])
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', RuntimeWarning)
+        return _finite(float(np.nanpercentile(per_run, p)))
+
+
+def _heading_columns(h: Mapping[str, Any]) -> dict[str, Any]:
+    """Return the heading columns of a row (:func:`tidy_rows`) from a cell's heading record."""
+    row = {'heading_rms': _finite(h['rms'])}
+    row.update({f'heading_rms_{ph}': _finite(h['phases'][ph]) for ph in metrics.PHASES})
+    row['heading_undisturbed_rms'] = _finite(h['undisturbed']['rms'])
+    row.update({f'heading_undisturbed_rms_{ph}': _finite(h['undisturbed']['phases'][ph])
+                for ph in metrics.PHASES})
+    for p in PERCENTILES:
+        row[f'heading_run_p{p}'] = _percentile(h['per_run'], p)
+    after = h['after_decay']
+    row['heading_decayed_s'] = _finite(after['from_s'])
+    row['heading_after_decay'] = _finite(after['disturbed'])
+    row['heading_after_decay_undisturbed'] = _finite(after['undisturbed'])
+    both = (row['heading_after_decay'], row['heading_after_decay_undisturbed'])
+    row['heading_after_decay_excess'] = None if None in both else both[0] - both[1]
+    return row
 
 
 def crossing(xs: Sequence[float], ys: Sequence[float | None], threshold: float, *,
@@ -496,8 +552,7 @@ def crossing(xs: Sequence[float], ys: Sequence[float | None], threshold: float, 
 
 def crossings(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], *,
               threshold: float = 1.0,
-              metrics_: Iterable[str] = ('tilt_rms', 'max_roll_pitch_rms', 'roll_rms',
-                                         'pitch_rms'),
+              metrics_: Iterable[str] | None = None,
               base: Mapping[str, Any] | None = None) -> list[dict[str, Any]]:
     """
     Return, along each numeric axis, where each method's metric crosses the threshold.
@@ -509,12 +564,16 @@ def crossings(rows: Sequence[Mapping[str, Any]], axes: Sequence[str], *,
     :param rows: :func:`tidy_rows`.
     :param axes: the sweep's axes.
     :param threshold: deg.
-    :param metrics_: the row columns to look at.
+    :param metrics_: the row columns to look at (default :data:`CROSSING_METRICS`, and
+        :data:`HEADING_METRICS` when the rows have the heading).
     :param base: {axis: baseline value}.
     :return: rows {axis, metric, method, <other axes>, at_baseline, threshold, crossing,
         status, points}.
     """
     base = dict(base or {})
+    if metrics_ is None:
+        metrics_ = CROSSING_METRICS + (HEADING_METRICS if any('heading_rms' in r for r in rows)
+                                       else ())
     out = []
     for a in axes:
         values = [r[a] for r in rows]
