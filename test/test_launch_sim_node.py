@@ -11,7 +11,8 @@ ends; the probe checks counts, stamps, frames, units and covariances.
 from pathlib import Path
 import time
 
-from auv_attitude.core.simulation import imu_model
+from auv_attitude.core import frames
+from auv_attitude.core.simulation import dataset, imu_model
 from auv_attitude.nodes.launch_sim import LaunchSim
 from auv_attitude.ros import convert, graph
 from geometry_msgs.msg import PoseStamped
@@ -22,7 +23,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, MagneticField
 from std_msgs.msg import Header
 
 pytestmark = pytest.mark.ros
@@ -36,7 +37,7 @@ def run_sim(overrides, *, timeout=60.0):
     context = rclpy.context.Context()
     rclpy.init(context=context)
     received = {'imu/data_raw': [], 'imu/data_true': [], 'ground_truth/pose': [], '/clock': [],
-                'launch_sim/finished': []}
+                'imu/mag': [], 'launch_sim/finished': []}
     executor = SingleThreadedExecutor(context=context)
     sim = probe = None
     try:
@@ -46,7 +47,8 @@ def run_sim(overrides, *, timeout=60.0):
         qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_ALL, depth=1000)
         for name, msg_type in (('imu/data_raw', Imu), ('imu/data_true', Imu),
-                               ('ground_truth/pose', PoseStamped), ('/clock', Clock)):
+                               ('ground_truth/pose', PoseStamped), ('/clock', Clock),
+                               ('imu/mag', MagneticField)):
             probe.create_subscription(msg_type, name, received[name].append, qos)
         probe.create_subscription(
             Header, 'launch_sim/finished', received['launch_sim/finished'].append,
@@ -90,7 +92,7 @@ def test_every_sample_arrives_once_with_the_same_stamps(fast_run):
     n = sim.n_samples
     assert n == 301
     stamps = {k: [convert.stamp_to_ns(m.header.stamp) for m in v]
-              for k, v in rx.items() if k not in ('/clock', 'launch_sim/finished')}
+              for k, v in rx.items() if k not in ('/clock', 'imu/mag', 'launch_sim/finished')}
     stamps['/clock'] = [convert.stamp_to_ns(m.clock) for m in rx['/clock']]
     for name, s in stamps.items():
         assert len(s) == n, name
@@ -241,3 +243,27 @@ def test_a_full_writer_history_is_waited_for_counted_and_bounded(monkeypatch):
     with pytest.raises(RuntimeError, match='/imu/data_raw: a reliable subscriber took nothing'):
         pacing.PacedPublisher.send(node, _FullWriter(full=10 ** 6), 'stuck')
     assert node.stalls == 2
+
+
+def test_imu_mag_is_the_field_in_tesla_flu_in_the_imu_frame(fast_run):
+    sim, rx = fast_run
+    mags = rx['imu/mag']
+    assert len(mags) == sim.n_mag == sim.mag_published == 151  # 50 Hz beside 100 Hz, 3 s
+    assert {m.header.frame_id for m in mags} == {'imu_link'}
+    stamps = np.array([convert.stamp_to_ns(m.header.stamp) for m in mags])
+    np.testing.assert_array_equal(stamps, np.arange(151) * 20_000_000)
+    b = np.array([[m.magnetic_field.x, m.magnetic_field.y, m.magnetic_field.z] for m in mags])
+    # The same launch in the core, FRD turned to FLU, in tesla.
+    d = dataset.make_launch_data(sim.config, rate_hz=100.0, runs=1, seed=7)
+    np.testing.assert_array_equal(b, frames.frd_to_flu(d.mag[0, np.isfinite(d.mag_t)]))
+    assert np.all(np.isfinite(b)) and 20e-6 < np.median(np.linalg.norm(b, axis=-1)) < 80e-6
+    cov = np.array([m.magnetic_field_covariance for m in mags])
+    np.testing.assert_allclose(cov[:, [0, 4, 8]], sim.config.mag.noise ** 2)
+    assert sim.config.mag.noise == 0.3e-6 and np.all(cov[:, [1, 2, 3, 5, 6, 7]] == 0.0)
+
+
+def test_without_a_magnetometer_there_is_no_imu_mag():
+    sim, rx = run_sim({'real_time_factor': 0.0, 'scenario.duration': 0.5,
+                       'wait_for_subscribers': 1, 'mag.enabled': False})
+    assert sim.pub_mag is None and rx['imu/mag'] == []
+    assert len(rx['imu/data_raw']) == sim.n_samples == 51

@@ -6,15 +6,19 @@ The simulated magnetometer: the earth field, the launch tube, the thrusters, the
 
 Plain tests of :mod:`auv_attitude.core.simulation.mag_model` through the data set the Monte
 Carlo and launch_sim use, each against the model's own definition (the truth attitude and
-position of the same launch), and an in-process test of launch_sim's ``imu/mag``.
+position of the same launch).  launch_sim's ``imu/mag`` is tested in
+test/test_launch_sim_node.py.
 """
 
 import dataclasses
 import math
 from pathlib import Path
-import time
+import subprocess
+import sys
 
 from auv_attitude.core import frames
+from auv_attitude.core.analysis import montecarlo, sweep
+from auv_attitude.core.estimation import estimators
 from auv_attitude.core.params import ConfigError, load_parameter_file
 from auv_attitude.core.simulation import dataset, mag_model
 import numpy as np
@@ -155,74 +159,65 @@ def test_bad_magnetometer_parameters_are_refused_with_their_name():
     assert math.isclose(config().mag.total_intensity, 50.0e-6)
 
 
-# --- launch_sim publishes imu/mag -------------------------------------------------------------
+# --- the Monte Carlo and the sweep --------------------------------------------------------------
 
-def run_sim(overrides, *, timeout=60.0):
-    """Run launch_sim with the shipped config plus overrides; return what a probe received."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.parameter import Parameter
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from auv_attitude.nodes.launch_sim import LaunchSim
-    from sensor_msgs.msg import Imu, MagneticField
-    from std_msgs.msg import Header
-    overrides = {'wait_for': ['imu/mag=1'], 'real_time_factor': 0.0, 'wait_for_subscribers': 1,
-                 'scenario.duration': 2.0, 'seed': 3, **overrides}
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    received = {'imu/data_raw': [], 'imu/mag': [], 'launch_sim/finished': []}
-    executor = SingleThreadedExecutor(context=context)
-    sim = probe = None
-    try:
-        sim = LaunchSim(context=context, cli_args=['--ros-args', '--params-file', str(CONFIG)],
-                        parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
-        probe = rclpy.create_node('probe', context=context)
-        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_ALL, depth=1000)
-        probe.create_subscription(Imu, 'imu/data_raw', received['imu/data_raw'].append, qos)
-        probe.create_subscription(MagneticField, 'imu/mag', received['imu/mag'].append, qos)
-        probe.create_subscription(
-            Header, 'launch_sim/finished', received['launch_sim/finished'].append,
-            QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL))
-        executor.add_node(sim)
-        executor.add_node(probe)
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.01)
-            if sim.done and received['launch_sim/finished'] and \
-                    len(received['imu/data_raw']) == sim.n_samples:
-                break
-        return sim, received
-    finally:
-        executor.shutdown()
-        for node in (sim, probe):
-            if node is not None:
-                node.destroy_node()
-        rclpy.try_shutdown(context=context)
+def test_the_tube_has_decayed_where_its_field_falls_below_a_hundredth_of_the_horizontal():
+    cfg = config(duration=4.0)
+    d = data(cfg)
+    decay = montecarlo.tube_decay(cfg.mag, d)
+    horizontal = 50.0e-6 * math.cos(math.radians(60.0))
+    assert math.isclose(decay['horizontal_field_uT'], horizontal * 1e6)
+    # At the mouth: 0.5 F over F cos 60 deg = 1.
+    assert math.isclose(decay['ratio_at_phase_start']['transient'], 1.0, rel_tol=1e-12)
+    # exp(-d / 2 m) / 1 < 0.01 from the distance 2 ln(100) m on.
+    distance = np.linalg.norm(d.p_ned[0] - d.p_ned[0, 0], axis=-1)
+    first = np.flatnonzero(distance > 2.0 * math.log(100.0))[0]
+    assert decay['decayed_s'] == d.t[first] and 0.5 < d.t[first] < 2.0
+    off = montecarlo.tube_decay(montecarlo.undisturbed(cfg.mag), d)
+    assert off['decayed_s'] == 0.0 and off['ratio_at_phase_start']['transient'] == 0.0
 
 
-@pytest.mark.ros
-def test_launch_sim_publishes_the_field_in_tesla_flu_in_the_imu_frame():
-    from auv_attitude.ros import convert
-    sim, rx = run_sim({'frame_id': 'mag_test_link'})
-    mags, imus = rx['imu/mag'], rx['imu/data_raw']
-    assert len(imus) == sim.n_samples == 201
-    assert len(mags) == sim.n_mag == 101 == sim.mag_published  # 50 Hz beside 100 Hz
-    assert {m.header.frame_id for m in mags} == {'mag_test_link'}
-    stamps = np.array([convert.stamp_to_ns(m.header.stamp) for m in mags])
-    np.testing.assert_array_equal(stamps, np.arange(101) * 20_000_000)
-    b = np.array([[m.magnetic_field.x, m.magnetic_field.y, m.magnetic_field.z] for m in mags])
-    assert np.all(np.isfinite(b))
-    # The same launch in the core: FRD -> FLU, tesla.
-    d = dataset.make_launch_data(sim.config, rate_hz=100.0, runs=1, seed=3)
-    rows = np.isfinite(d.mag_t)
-    np.testing.assert_array_equal(b, frames.frd_to_flu(d.mag[0, rows]))
-    assert 20e-6 < np.median(np.linalg.norm(b, axis=-1)) < 80e-6  # tesla, not gauss or uT
-    cov = np.array([m.magnetic_field_covariance for m in mags[:3]])
-    np.testing.assert_allclose(cov[:, [0, 4, 8]], (0.3e-6) ** 2)
-    assert np.all(cov[:, [1, 2, 3, 5, 6, 7]] == 0.0)
-    # Without a magnetometer: no imu/mag at all, the IMU as before.
-    sim, rx = run_sim({'mag.enabled': False, 'wait_for': ['ground_truth/pose=0']})
-    assert sim.pub_mag is None and rx['imu/mag'] == []
-    assert len(rx['imu/data_raw']) == sim.n_samples
+def test_without_use_mag_the_monte_carlo_is_the_one_without_a_magnetometer():
+    cfg = config(duration=2.0)
+    params = estimators.EstimatorParams()
+    a = montecarlo.run_montecarlo(cfg, params, runs=3, seed=2, rate_hz=RATE,
+                                  methods=('gyro', 'improved'), parallel=False)
+    b = montecarlo.run_montecarlo(montecarlo.without_mag(cfg), params, runs=3, seed=2,
+                                  rate_hz=RATE, methods=('gyro', 'improved'), parallel=False)
+    assert a.data.mag is None and a.heading is None and not a.use_mag
+    for m in a.methods:
+        np.testing.assert_array_equal(a.errors_deg[m], b.errors_deg[m])
+    assert repr(a.tables) == repr(b.tables)  # (nan != nan: compared as text)
+    with pytest.raises(ValueError, match='use_mag needs the magnetometer'):
+        montecarlo.run_montecarlo(montecarlo.without_mag(cfg), params, runs=1, seed=2,
+                                  rate_hz=RATE, methods=('gyro',), use_mag=True)
+
+
+def test_the_sweep_varies_the_magnetometer_terms():
+    params = estimators.EstimatorParams()
+    for name in ('sim.mag.tube_fraction', 'sim.mag.tube_decay_length',
+                 'sim.mag.thruster_field', 'sim.mag.noise'):
+        assert sweep.axis_kind(name) == 'sim'
+    cell = {'sim.mag.tube_fraction': 0.2, 'sim.mag.tube_decay_length': 4.0,
+            'sim.mag.thruster_field': 5.0e-6, 'sim.mag.noise': 1.0e-6,
+            'sim.mag.tube_disturbance': False}
+    cfg, _ = sweep.apply_cell(cell, FLAT, params)
+    assert (cfg.mag.tube_fraction, cfg.mag.tube_decay_length, cfg.mag.thruster_field,
+            cfg.mag.noise, cfg.mag.tube_disturbance) == (0.2, 4.0, 5.0e-6, 1.0e-6, False)
+    with pytest.raises(ConfigError, match=r"cell sim.mag.tube_fraction=-1: .*'mag.tube_fraction'"):
+        sweep.apply_cell({'sim.mag.tube_fraction': -1.0}, FLAT, params)
+    assert sweep.axis_values('sim.mag.tube_disturbance', 'true,false') == (True, False)
+
+
+def test_montecarlo_mag_without_a_magnetometer_is_refused_in_one_line(tmp_path):
+    text = CONFIG.read_text().replace('      enabled: true ', '      enabled: false')
+    assert text != CONFIG.read_text()
+    (tmp_path / 'sim.yaml').write_text(text)
+    result = subprocess.run([sys.executable, '-m', 'auv_attitude.cli', 'montecarlo', '--mag',
+                             '--runs', '2', '--config-sim', str(tmp_path / 'sim.yaml')],
+                            cwd=CONFIG.parents[1], capture_output=True, text=True, timeout=180)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.strip().splitlines() == [
+        f'auv-attitude: error: --mag: {tmp_path / "sim.yaml"} has no magnetometer '
+        '(mag.enabled: false)'] or 'has no magnetometer (mag.enabled: false)' in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1 and result.stdout == ''
