@@ -163,10 +163,11 @@ def format_heading(result: MonteCarloResult) -> str:
         f'{"" if spec["tube_disturbance"] else ", off"}) and of the thruster '
         f'({spec["thruster_field"] * 1e6:g} uT from motor start'
         f'{"" if spec["thruster_disturbance"] else ", off"}); undisturbed: the same runs '
-        'without both',
+        'without both; compass: the heading of the calibrated field itself, turned to the '
+        'world with the true attitude (no filter: the share of the errors of the field)',
         f'{"method":15}{"case":13}' + ''.join(f'{n:>11}' for n in names) + f'{"all":>11}',
     ]
-    for m in result.methods:
+    for m in result.heading:
         dist, calm = result.heading[m], result.heading_undisturbed[m]
         for case, row in (('disturbed', dist), ('undisturbed', calm)):
             lines.append(f'{m if case == "disturbed" else "":15}{case:13}'

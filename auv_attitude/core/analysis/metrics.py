@@ -77,9 +77,35 @@ def rms(x: np.ndarray, axis=None) -> np.ndarray:
     return np.sqrt(np.nanmean(np.square(x), axis=axis))
 
 
+def error_stats(t: np.ndarray, e: np.ndarray) -> dict:
+    """
+    Summarise one wrapped error of R runs: overall, per phase, spread across runs.
+
+    :param t: (S,) s since IMU power-on.
+    :param e: (R, S) wrapped error, deg (NaN: no estimate).
+    :return: {rms (all runs and samples), phases ({name: rms}), run_rms_mean, run_rms_std,
+        run_rms_p95, max_abs}.
+    """
+    t = np.asarray(t)
+    e = np.asarray(e)
+    per_run = rms(e, axis=1)
+    phases = {}
+    for name, (lo, hi) in PHASES.items():
+        sel = (t >= lo) & (t < hi)
+        phases[name] = float(rms(e[:, sel])) if sel.any() else float('nan')
+    return {
+        'rms': float(rms(e)),
+        'phases': phases,
+        'run_rms_mean': float(np.nanmean(per_run)),
+        'run_rms_std': float(np.nanstd(per_run)),
+        'run_rms_p95': float(np.nanpercentile(per_run, 95)),
+        'max_abs': float(np.nanmax(np.abs(e))),
+    }
+
+
 def rms_table(t: np.ndarray, err_deg: np.ndarray, *, axes: tuple = AXES) -> dict:
     """
-    Summarise roll and pitch (or other) errors of R runs: overall, per phase, spread across runs.
+    Summarise roll and pitch (or other) errors of R runs with :func:`error_stats`.
 
     :param t: (S,) s since IMU power-on.
     :param err_deg: (R, S, 2 or 3) wrapped errors, deg (roll, pitch[, yaw]).
@@ -88,22 +114,5 @@ def rms_table(t: np.ndarray, err_deg: np.ndarray, *, axes: tuple = AXES) -> dict
         samples), phases ({name: rms}), run_rms_mean, run_rms_std, run_rms_p95,
         max_abs.
     """
-    t = np.asarray(t)
     err = np.asarray(err_deg)
-    out = {}
-    for axis in axes:
-        e = err[..., EULER_AXES.index(axis)]
-        per_run = rms(e, axis=1)
-        phases = {}
-        for name, (lo, hi) in PHASES.items():
-            sel = (t >= lo) & (t < hi)
-            phases[name] = float(rms(e[:, sel])) if sel.any() else float('nan')
-        out[axis] = {
-            'rms': float(rms(e)),
-            'phases': phases,
-            'run_rms_mean': float(np.nanmean(per_run)),
-            'run_rms_std': float(np.nanstd(per_run)),
-            'run_rms_p95': float(np.nanpercentile(per_run, 95)),
-            'max_abs': float(np.nanmax(np.abs(e))),
-        }
-    return out
+    return {axis: error_stats(t, err[..., EULER_AXES.index(axis)]) for axis in axes}

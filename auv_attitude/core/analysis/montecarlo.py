@@ -56,6 +56,7 @@ import time
 from typing import Any, Callable, Mapping, Sequence
 import warnings
 
+from auv_attitude.core import frames
 from auv_attitude.core.analysis import metrics
 from auv_attitude.core.estimation import estimators, kernel
 from auv_attitude.core.simulation import dataset, imu_model, mag_model
@@ -352,30 +353,63 @@ def errors_deg(output: estimators.BatchOutput, euler_true: np.ndarray) -> np.nda
     return err
 
 
-def _table(t: np.ndarray, err: np.ndarray, axes: tuple = metrics.AXES) -> dict:
+def _table(t: np.ndarray, err: np.ndarray) -> dict:
     with warnings.catch_warnings():  # runs that are all NaN give empty-slice warnings
         warnings.simplefilter('ignore', RuntimeWarning)
-        return metrics.rms_table(t, err, axes=axes)
+        return metrics.rms_table(t, err)
 
 
 def heading_table(t: np.ndarray, err: np.ndarray) -> dict:
     """
-    Return the heading's statistics: :func:`metrics.rms_table` of the wrapped yaw error.
+    Return the heading's statistics: :func:`metrics.error_stats` of the wrapped yaw error.
 
     :param t: (S,) s.
-    :param err: (R, S, 3) wrapped roll, pitch, yaw errors, deg (:func:`errors_deg`).
+    :param err: (R, S, 3) wrapped roll, pitch, yaw errors, deg (:func:`errors_deg`), or
+        (R, S) a heading error alone.
     :return: {rms, phases {phase: rms}, run_rms_mean, run_rms_std, run_rms_p95, max_abs}, deg.
     """
-    return _table(t, err, (HEADING,))[HEADING]
+    err = np.asarray(err)
+    if err.ndim == 3:
+        err = err[..., metrics.EULER_AXES.index(HEADING)]
+    with warnings.catch_warnings():  # runs that are all NaN give empty-slice warnings
+        warnings.simplefilter('ignore', RuntimeWarning)
+        return metrics.error_stats(t, err)
+
+
+#: The name of the field's own heading in the heading tables (:func:`compass_error_deg`).
+COMPASS = 'compass'
+
+
+def compass_error_deg(data: dataset.LaunchData, mag_frd: np.ndarray,
+                      declination_deg: float) -> np.ndarray:
+    """
+    Return the heading error of the field itself: what a compass told the true tilt reads.
+
+    The calibrated field turned to the world with the true attitude; its horizontal direction
+    against the place's magnetic north (east of true north by the declination).  It is zero
+    for the earth field alone: the noise and the disturbances' share of any heading error that
+    follows the field.
+
+    :param data: the launches (truth).
+    :param mag_frd: (R, S, 3) calibrated field, tesla, FRD, NaN rows without a sample.
+    :param declination_deg: the place's declination, deg east.
+    :return: (R, S) deg, wrapped, NaN rows kept.
+    """
+    w = frames.quat_rotate(data.q_ned_frd, mag_frd)
+    return np.degrees(frames.wrap_angle(np.arctan2(w[..., 1], w[..., 0])
+                                        - math.radians(declination_deg)))
 
 
 def _window_rms(t: np.ndarray, err: np.ndarray, t_from: float) -> float:
+    """Return the heading RMS from ``t_from`` on, of (R, S, 3) Euler or (R, S) heading errors."""
     sel = np.asarray(t) >= t_from
     if not sel.any():
         return float('nan')
+    err = np.asarray(err)
+    e = err[..., metrics.EULER_AXES.index(HEADING)] if err.ndim == 3 else err
     with warnings.catch_warnings():
         warnings.simplefilter('ignore', RuntimeWarning)
-        return float(metrics.rms(err[:, sel, metrics.EULER_AXES.index(HEADING)]))
+        return float(metrics.rms(e[:, sel]))
 
 
 def tube_decay(spec: mag_model.MagSpec, data: dataset.LaunchData) -> dict[str, Any]:
@@ -517,21 +551,23 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
     mag_frd = data.mag_calibrated() if use_mag else None
     outputs, errs, tables, invalid, timings = run_estimators(data, plist, progress=progress,
                                                              parallel=parallel, mag_frd=mag_frd)
-    del mag_frd
     heading = calm = mag = None
     if use_mag:
-        heading = {m: heading_table(data.t, e) for m, e in errs.items()}
-        t0 = time.perf_counter()
-        calm, calm_errs = _undisturbed_heading(launch_config.mag, data, plist, runs=int(runs),
-                                               seed=int(seed), parallel=parallel,
-                                               progress=progress)
-        timings['undisturbed'] = time.perf_counter() - t0
         mag = tube_decay(launch_config.mag, data)
-        mag['after_decay'] = {m: {'disturbed': _window_rms(data.t, errs[m], mag['decayed_s']),
-                                  'undisturbed': calm_errs[m]}
-                              for m in plist}
-        for v in mag['after_decay'].values():
-            v['difference'] = v['disturbed'] - v['undisturbed']
+        compass = compass_error_deg(data, mag_frd, launch_config.mag.declination_deg)
+        del mag_frd
+        heading = {COMPASS: heading_table(data.t, compass)}
+        heading.update({m: heading_table(data.t, e) for m, e in errs.items()})
+        after = {COMPASS: _window_rms(data.t, compass, mag['decayed_s'])}
+        after.update({m: _window_rms(data.t, e, mag['decayed_s']) for m, e in errs.items()})
+        del compass
+        t0 = time.perf_counter()
+        calm, calm_after = _undisturbed_heading(launch_config.mag, data, plist, runs=int(runs),
+                                                seed=int(seed), parallel=parallel,
+                                                progress=progress)
+        timings['undisturbed'] = time.perf_counter() - t0
+        mag['after_decay'] = {m: {'disturbed': v, 'undisturbed': calm_after[m],
+                                  'difference': v - calm_after[m]} for m, v in after.items()}
         mag['disturbed_fraction'] = {m: _disturbed_fraction(data.t, outputs[m]) for m in plist}
         mag['spec'] = dataclasses.asdict(launch_config.mag)
     return MonteCarloResult(t=data.t, data=data, outputs=outputs, errors_deg=errs, tables=tables,
@@ -555,12 +591,15 @@ def _undisturbed_heading(spec: mag_model.MagSpec, data: dataset.LaunchData,
     seed's own streams); one method's output is alive at a time.
 
     :return: ({method: :func:`heading_table`}, {method: heading RMS after the tube's field has
-        decayed (:func:`tube_decay`), deg}).
+        decayed (:func:`tube_decay`), deg}), both with the field's own heading
+        (:data:`COMPASS`) first.
     """
     mag = dataset.magnetometer(undisturbed(spec), data.trajectory, runs=runs, seed=seed)
     mag_frd = mag_model.remove_iron(mag['mag'], mag['mag_errors'])
     decayed = tube_decay(spec, data)['decayed_s']
-    tables, after = {}, {}
+    compass = compass_error_deg(data, mag_frd, spec.declination_deg)
+    tables = {COMPASS: heading_table(data.t, compass)}
+    after = {COMPASS: _window_rms(data.t, compass, decayed)}
     for m, p in params.items():
         err = errors_deg(_run(p, data, mag_frd, parallel), data.euler)
         tables[m] = heading_table(data.t, err)
