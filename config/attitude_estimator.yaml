@@ -64,6 +64,22 @@
     sensor_accel_bias: 0.0        # m/s^2, 1-sigma accelerometer turn-on bias; 0 = not described
     sensor_accel_misalignment: 0.0  # rad, 1-sigma accelerometer misalignment; 0 = not described
     gyro_bias_limit: 0.035        # rad/s, largest bias (rest detector, improved's clip); VQF's 2 deg/s
+    # Heading from the magnetometer (imu/mag; core/estimation/heading.py, docs/HEADING.md):
+    # every method's yaw corrected by the horizontal field, never its tilt.
+    use_mag: false                # '', subscribe imu/mag and correct the heading (imu_tools' name)
+    mag_declination_deg: 0.0      # deg, east positive, added for true north; 0 = magnetic north
+    sensor_mag_noise: 1.0e-6      # T, 1-sigma white noise of one magnetometer sample per axis
+    sensor_mag_rate: 100.0        # Hz, the magnetometer's own output rate
+    sensor_mag_delay: 0.01        # s, age of a magnetometer sample against its gyro sample
+    mag_field_error: 0.01         # '', 1-sigma error of a calibrated field, fraction of its norm
+    mag_error_time: 10.0          # s, correlation time of that error
+    mag_reference_norm: 0.0       # T, the undisturbed field's intensity; 0 = learn it (and the dip)
+    mag_reference_dip_deg: 0.0    # deg, its inclination, down positive (read when the norm > 0)
+    mag_norm_tolerance: 0.1       # '', a norm this fraction off the reference is disturbed; VQF
+    mag_dip_tolerance_deg: 10.0   # deg, a dip this far off the reference is disturbed; VQF
+    mag_reference_time: 5.0       # s, steady field that becomes the reference (x4 to replace one)
+    mag_innovation_gate: 5.0      # sigma, heading innovation beyond which the field is disturbed
+    mag_reacquire_time: 20.0      # s, gate-only rejection after which the field is taken again
     # Improved: a tilt error-state Kalman filter that measures gravity through the velocity
     # (core/estimation/methods/improved.py); its priors come from the sensor_* figures, these
     # are the motion of the platform (docs/SENSORS.md).

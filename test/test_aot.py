@@ -17,7 +17,8 @@ import subprocess
 import sys
 
 from auv_attitude.core import compiled
-from auv_attitude.core.estimation import aot, attitude_covariance as ac, estimators, kernel
+from auv_attitude.core.estimation import (aot, attitude_covariance as ac, common, estimators,
+                                          kernel)
 from auv_attitude.core.estimation.input_guard import GuardParams
 from auv_attitude.core.estimation.stream import StreamEstimator
 import numpy as np
@@ -41,10 +42,16 @@ def module(tmp_path_factory):
 
 @pytest.mark.parametrize('method', estimators.METHODS)
 @pytest.mark.parametrize('mode', estimators.INIT_MODES)
-def test_the_ahead_of_time_step_gives_numbas_bits(module, method, mode):
-    """Every method, both starts, 3000 noisy samples with a maneuver: states and outputs equal."""
+@pytest.mark.parametrize('use_mag', [False, True])
+def test_the_ahead_of_time_step_gives_numbas_bits(module, method, mode, use_mag):
+    """
+    Every method, both starts, with and without the magnetometer: the same bits.
+
+    3000 noisy samples with a maneuver (and a field that changes for good): states and outputs.
+    """
     compiled.materialize()
-    p = kernel.pack_params(estimators.EstimatorParams(method=method, init_mode=mode))
+    p = kernel.pack_params(estimators.EstimatorParams(method=method, init_mode=mode,
+                                                      use_mag=use_mag))
     s_jit, s_aot = np.empty(kernel.N_STATE), np.empty(kernel.N_STATE)
     o_jit, o_aot = np.empty(kernel.N_OUT), np.empty(kernel.N_OUT)
     m_jit, m_aot = np.empty(ac.N_MEMORY), np.empty(ac.N_MEMORY)
@@ -59,12 +66,14 @@ def test_the_ahead_of_time_step_gives_numbas_bits(module, method, mode):
     for k in range(3000):
         f = rng.normal(0.0, 0.05, 3) + [0.0, 0.0, -9.80665]
         w = rng.normal(0.0, 0.01, 3) + ([1.5, 0.0, 0.3] if 1500 < k < 1700 else 0.0)
-        args = (*f, *w, 0.01 if k else 0.0, k != 900)
+        m = rng.normal(0.0, 0.3e-6, 3) + ([20e-6, 0.0, 45e-6] if k < 2000 else [0.0, 60e-6, 9e-6])
+        m = m if k % 4 == 0 else [math.nan] * 3  # a magnetometer at a quarter of the rate
+        args = (*f, *w, *m, 0.01 if k else 0.0, k != 900)
         kernel.step(p, s_jit, *args, o_jit)
         module.step(p, s_aot, *args, o_aot)
         kernel.world_pose(o_jit, q_world, pose_jit)
         module.world_pose(o_aot, q_world, pose_aot)
-        cov = (True, o_jit[kernel.N_OUT - 9], *f, *w, 0.0, 0.0, 0.0, 0.01)
+        cov = (True, o_jit[common.O_WACC], *f, *w, 0.0, 0.0, 0.0, 0.01)
         ac.update(p, s_jit, m_jit, *cov)
         module.cov_update(p, s_aot, m_aot, *cov)
         ac.covariance(p, s_jit, m_jit, c_jit)

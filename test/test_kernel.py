@@ -15,6 +15,8 @@ from auv_attitude.core.estimation.stream import StreamEstimator
 import numpy as np
 import pytest
 
+NO_MAG = (math.nan, math.nan, math.nan)  # no magnetometer sample
+
 G0 = est.STANDARD_GRAVITY
 RATE = 128.0  # Hz: the stamps' dt (ns * 1e-9) and diff(t) are then the same double
 
@@ -173,13 +175,13 @@ def test_step_input_rules_nan_and_dt():
     out = np.empty(kernel.N_OUT)
     kernel.reset(p, s)
     roll = common.OUTPUT_SLOTS['euler'].start
-    kernel.step(p, s, 0.0, 0.0, -G0, 1.0, 0.0, 0.0, math.nan, True, out)
+    kernel.step(p, s, 0.0, 0.0, -G0, 1.0, 0.0, 0.0, *NO_MAG, math.nan, True, out)
     assert out[roll] == 0.0
-    kernel.step(p, s, 0.0, 0.0, -G0, 1.0, 0.0, 0.0, 0.01, True, out)
+    kernel.step(p, s, 0.0, 0.0, -G0, 1.0, 0.0, 0.0, *NO_MAG, 0.01, True, out)
     assert out[roll] == pytest.approx(0.01, abs=1e-12)
-    kernel.step(p, s, 0.0, 0.0, -G0, math.nan, 0.0, 0.0, 0.01, True, out)
+    kernel.step(p, s, 0.0, 0.0, -G0, math.nan, 0.0, 0.0, *NO_MAG, 0.01, True, out)
     assert out[roll] == pytest.approx(0.02, abs=1e-12)
-    kernel.step(p, s, math.inf, 0.0, -G0, 5.0, 0.0, 0.0, 0.01, False, out)
+    kernel.step(p, s, math.inf, 0.0, -G0, 5.0, 0.0, 0.0, *NO_MAG, 0.01, False, out)
     assert out[roll] == pytest.approx(0.03, abs=1e-12)  # invalid: last good rate, no accel
     assert np.isfinite(out).all()
 

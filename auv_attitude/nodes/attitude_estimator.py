@@ -141,6 +141,9 @@ class EstimatorNode(NamedRefusals):
         tools = declare_dataclass(self, ImuToolsParams, prefix='')
         self.est_flat = dict(flat)
         self._params = estimators.load_estimator_params(flat)
+        if self._params.use_mag:
+            raise ConfigError("parameter 'use_mag': True is refused, only False: there is no "
+                              'magnetometer input (yaw follows the gyro from start_yaw)')
         bias = self._params.method in estimators.BIAS_METHODS
         tools[DO_BIAS_ESTIMATION] = self.declare_parameter(
             DO_BIAS_ESTIMATION, bias, descriptor(

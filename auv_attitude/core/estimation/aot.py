@@ -67,9 +67,9 @@ def build(output_dir: Path | None = None) -> Path:
     cc.verbose = False
     v = 'f8[::1]'
 
-    @cc.export('step', f'void({v}, {v}, f8, f8, f8, f8, f8, f8, f8, b1, {v})')
-    def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out_):
-        kernel.step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out_)
+    @cc.export('step', f'void({v}, {v}, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8, b1, {v})')
+    def step(p, s, fx, fy, fz, wx, wy, wz, mx, my, mz, dt, valid, out_):
+        kernel.step(p, s, fx, fy, fz, wx, wy, wz, mx, my, mz, dt, valid, out_)
 
     @cc.export('reset', f'void({v}, {v})')
     def reset(p, s):

@@ -49,6 +49,11 @@ RATE_INTERPOLATIONS = ('trapezoid', 'hold')
 #: covariance (its ``cov`` state slot, attitude block first).
 COVARIANCE_KINDS = ('fused', 'output_blend', 'gyro_only', 'kalman')
 
+#: The heading stage's state per sample: no measurement (use_mag off, or none yet), heading
+#: corrected by the field, field disturbed (heading coasting on the gyro).
+MAG_STATES = ('none', 'corrected', 'disturbed')
+MAG_NONE, MAG_CORRECTED, MAG_DISTURBED = 0, 1, 2
+
 # Maneuver classes reported per sample.
 MANEUVER_INIT = 0  # initialising, no estimate
 MANEUVER_HIGH = 1  # high maneuver: gyro only
@@ -163,6 +168,73 @@ class CommonParams:
         0.0, unit='rad', low=0.0, high=0.5, source=_DEFAULT + ': not described (0)',
         description='sensor: 1-sigma accelerometer misalignment against the gyro axes, each '
                     'rotation component (0: not described)')
+    use_mag: bool = param(
+        False, unit='', source="imu_tools' use_mag",
+        description="heading from the magnetometer (imu/mag): every method's yaw corrected "
+                    'by the horizontal field, never its tilt (docs/HEADING.md)')
+    mag_declination_deg: float = param(
+        0.0, unit='deg', low=-180.0, high=180.0,
+        source='the place: a magnetic model or a chart (0: magnetic north)',
+        description='magnetic declination, east positive: added to the magnetic heading for '
+                    'true north')
+    sensor_mag_noise: float = param(
+        1.0e-6, unit='T', low=0.0, high=1e-3,
+        source=_DEFAULT + ': 1 uT, the worst of consumer MEMS magnetometers at 100 Hz',
+        description='sensor: 1-sigma white noise of one magnetometer sample, per axis')
+    sensor_mag_rate: float = param(
+        100.0, unit='Hz', low=0.1, high=1e5,
+        source=_DEFAULT + ': the output rate of consumer MEMS magnetometers',
+        description="sensor: the magnetometer's own output rate: samples given faster "
+                    '(repeated or interpolated to the IMU rate) carry no new noise and are '
+                    'weighted so')
+    sensor_mag_delay: float = param(
+        0.01, unit='s', low=0.0, high=1.0,
+        source=(_DEFAULT + ': one interval of a 100 Hz magnetometer (its sample is that old '
+                'when the IMU sample beside it is taken)'),
+        description='sensor: age of a magnetometer sample against the gyro sample it is paired '
+                    'with; the field is turned forward by the rate over it, and a turn makes the '
+                    'heading measurement that much less certain (rate times this)')
+    mag_field_error: float = param(
+        0.01, unit='', low=0.0, high=1.0,
+        source='what an ellipsoid calibration leaves of the iron and a quiet place adds: '
+               'about 1 % of the field (docs/HEADING.md)',
+        description='1-sigma error of a calibrated field in an undisturbed place, a fraction '
+                    'of its norm, correlated over mag_error_time (seen against the horizontal '
+                    'field: 1.7 deg of heading at a dip of 70 deg)')
+    mag_error_time: float = param(
+        10.0, unit='s', low=0.01, high=1e5,
+        source='docs/HEADING.md: about the time a manoeuvring platform takes to turn a '
+               'radian, which changes the iron residual it sees',
+        description='correlation time of mag_field_error')
+    mag_reference_norm: float = param(
+        0.0, unit='T', low=0.0, high=1e-3,
+        source='the place: a magnetic model (0: learned from a steady field)',
+        description='total intensity of the undisturbed field (0: learn it, and the dip, '
+                    'from the first mag_reference_time of steady field)')
+    mag_reference_dip_deg: float = param(
+        0.0, unit='deg', low=-90.0, high=90.0, source='the place: a magnetic model',
+        description='inclination (dip) of the undisturbed field, down positive (read only '
+                    'when mag_reference_norm > 0)')
+    mag_norm_tolerance: float = param(
+        0.1, unit='', low=0.0, high=10.0, source='VQF magNormTh',
+        description='a field whose norm differs from the reference by more than this '
+                    'fraction is disturbed')
+    mag_dip_tolerance_deg: float = param(
+        10.0, unit='deg', low=0.0, high=180.0, source='VQF magDipTh',
+        description='a field whose dip differs from the reference by more than this is '
+                    'disturbed')
+    mag_reference_time: float = param(
+        5.0, unit='s', low=0.0, high=600.0, source='VQF magNewFirstTime',
+        description='time of a steady field (norm and dip within the tolerances) that makes '
+                    'it the reference; four times this for a new field to replace a reference')
+    mag_innovation_gate: float = param(
+        5.0, unit='sigma', low=1.0, high=1e6, source='design, as improved_innovation_gate',
+        description='heading innovation beyond which a field that passed the norm and dip '
+                    'tests is still taken as disturbed')
+    mag_reacquire_time: float = param(
+        20.0, unit='s', low=0.0, high=600.0, source='VQF magNewTime',
+        description='time of steady, reference-like field rejected by the innovation gate '
+                    'alone, after which it is taken (the heading, not the field, was wrong)')
     gyro_bias_limit: float = param(
         0.035, unit='rad/s', low=0.0, high=1.0, source='VQF biasClip (2 deg/s)',
         description='largest gyro bias: the rest detector requires the low-passed rate below '
@@ -193,7 +265,7 @@ class CommonParams:
 COMMON_TUNABLE = ('maneuver_gyro_below', 'maneuver_accel_above', 'init_attitude_sigma',
                   'covariance_disturbance_time', 'covariance_lever_arm', 'gyro_bias_limit'
                   ) + tuple(f.name for f in dataclasses.fields(CommonParams)
-                            if f.name.startswith('sensor_'))
+                            if f.name.startswith(('sensor_', 'mag_')))
 #: The sensor figures (a profile sets them, :func:`auv_attitude.core.estimation.estimators.
 #: load_profile`).
 SENSOR_FIELDS = tuple(f.name for f in dataclasses.fields(CommonParams)
@@ -225,6 +297,13 @@ P_TDIST, P_LEVER = _PI['covariance_disturbance_time'], _PI['covariance_lever_arm
 P_BIAS_LIMIT = _PI['gyro_bias_limit']
 P_R_TAU, P_R_MIN = _PI['rest_tau'], _PI['rest_min_time']
 P_R_GYRO, P_R_ACCEL = _PI['rest_gyro_threshold'], _PI['rest_accel_threshold']
+P_USE_MAG, P_DECL, P_MN = _PI['use_mag'], _PI['mag_declination_deg'], _PI['sensor_mag_noise']
+P_MDELAY, P_MRATE = _PI['sensor_mag_delay'], _PI['sensor_mag_rate']
+P_MFE, P_MET = _PI['mag_field_error'], _PI['mag_error_time']
+P_MRN, P_MRD = _PI['mag_reference_norm'], _PI['mag_reference_dip_deg']
+P_MNT, P_MDT, P_MRT = (_PI['mag_norm_tolerance'], _PI['mag_dip_tolerance_deg'],
+                       _PI['mag_reference_time'])
+P_MGATE, P_MREACQ = _PI['mag_innovation_gate'], _PI['mag_reacquire_time']
 P_METHOD, P_BIAS_SLOT, P_COV_SLOT, P_COV_KIND = (_PI['method'], _PI['bias_slot'],
                                                  _PI['cov_slot'], _PI['covariance_kind'])
 
@@ -246,7 +325,16 @@ def slots(fields: tuple[tuple[str, int], ...], start: int = 0) -> dict[str, slic
 COMMON_STATE = (('q_ned_frd', 4), ('euler', 3), ('omega_last', 3), ('has_omega', 1),
                 ('initialised', 1), ('init_time', 1), ('init_sum', 3), ('init_count', 1),
                 ('init_gyro_sum', 3), ('rest_gyro_lp', 3), ('rest_accel_lp', 3),
-                ('rest_time', 1))
+                ('rest_time', 1)) + (
+    # The heading stage (core/estimation/heading.py): heading the correction about the world
+    # vertical and the magnetometer's correlated heading error (rad), heading_bias (rad/s FRD)
+    # the gyro bias the method's yaw still carries, heading_cov their covariance (5 x 5,
+    # row-major), mag_ref the reference
+    # field's norm (the readings' unit, 0: none yet) and dip (rad), mag_cand a steady field's
+    # running norm, dip and time (s), mag_track acquired (0/1), the last state code, time
+    # since the last measurement (s), time rejected by the innovation alone (s).
+    ('heading', 2), ('heading_bias', 3), ('heading_cov', 25), ('mag_ref', 2),
+    ('mag_cand', 3), ('mag_track', 4))
 COMMON_SLOTS = slots(COMMON_STATE)
 N_COMMON_STATE = max(s.stop for s in COMMON_SLOTS.values())
 _S = {name: slot.start for name, slot in COMMON_SLOTS.items()}
@@ -255,18 +343,22 @@ S_INIT, S_ITIME, S_ISUM, S_ICOUNT = (_S['initialised'], _S['init_time'], _S['ini
                                      _S['init_count'])
 S_IGSUM = _S['init_gyro_sum']
 S_RGLP, S_RALP, S_RTIME = _S['rest_gyro_lp'], _S['rest_accel_lp'], _S['rest_time']
+S_HD, S_HB, S_HP = _S['heading'], _S['heading_bias'], _S['heading_cov']
+S_MREF, S_MCAND, S_MTRK = _S['mag_ref'], _S['mag_cand'], _S['mag_track']
 
 #: Output row of one sample: euler (rad; yaw gyro-propagated), q_ned_frd (xyzw), euler_accel
 #: (accelerometer roll, pitch rad), w_accel, w_gyro (sum 1), maneuver (class code), valid
-#: (0/1), norm_error (|norm(f) - g| / g), bias (rad/s FRD; zeros for a method without one).
+#: (0/1), norm_error (|norm(f) - g| / g), bias (rad/s FRD; zeros for a method without one),
+#: mag_state (:data:`MAG_STATES`' index) and heading_sigma (rad, 1-sigma of the heading).
 OUTPUT_SLOTS = slots((('euler', 3), ('q_ned_frd', 4), ('euler_accel', 2), ('w_accel', 1),
                       ('w_gyro', 1), ('maneuver', 1), ('valid', 1), ('norm_error', 1),
-                      ('bias', 3)))
+                      ('bias', 3), ('mag_state', 1), ('heading_sigma', 1)))
 N_OUT = max(s.stop for s in OUTPUT_SLOTS.values())
 _O = {name: slot.start for name, slot in OUTPUT_SLOTS.items()}
 O_E, O_Q, O_TILT = _O['euler'], _O['q_ned_frd'], _O['euler_accel']
 O_WACC, O_WGYRO, O_MAN = _O['w_accel'], _O['w_gyro'], _O['maneuver']
 O_VALID, O_NERR, O_BIAS = _O['valid'], _O['norm_error'], _O['bias']
+O_MAGS, O_HSIG = _O['mag_state'], _O['heading_sigma']
 
 
 def param_index(params: type) -> dict[str, int]:

@@ -16,8 +16,9 @@ listed by :mod:`auv_attitude.core.estimation.registry`; each module describes it
 :class:`EstimatorParams` is made from their declarations: ``method``, the common parameters
 (:class:`~auv_attitude.core.estimation.common.CommonParams`), then each method's own.
 
-Yaw is never observable here (no magnetometer): every method carries the gyro-propagated
-yaw, which drifts with the gyro bias.
+Yaw is not observable from gravity: every method carries the gyro-propagated yaw, which drifts
+with the gyro bias, unless ``use_mag`` corrects it from the magnetometer (``mag_frd``; the
+heading stage of :mod:`auv_attitude.core.estimation.heading`, which never changes the tilt).
 
 Initialisation (``init_mode``): ``launcher`` (default) starts from the known tube attitude
 at the first sample (the IMU powers on mid-deceleration, when the accelerometer tilt is tens
@@ -37,12 +38,13 @@ good rate; a non-finite, masked or near-zero specific force gives no acceleromet
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 import threading
 from typing import Any, Mapping
 
 from auv_attitude.core.estimation import common, kernel, registry
-from auv_attitude.core.estimation.common import (GYRO_INTEGRATIONS, INIT_MODES,
+from auv_attitude.core.estimation.common import (GYRO_INTEGRATIONS, INIT_MODES, MAG_STATES,
                                                  MANEUVER_BLEND, MANEUVER_HIGH, MANEUVER_INIT,
                                                  MANEUVER_STABLE, RATE_INTERPOLATIONS,
                                                  STANDARD_GRAVITY)
@@ -52,9 +54,10 @@ from auv_attitude.core.params import (ConfigError, from_mapping, load_parameter_
 import numpy as np
 
 METHODS = registry.METHODS
+_NAN = math.nan
 WEIGHTED_GYRO = _weighted.WEIGHTED_GYRO
 
-__all__ = ['BatchOutput', 'EstimatorParams', 'GYRO_INTEGRATIONS', 'INIT_MODES',
+__all__ = ['BatchOutput', 'EstimatorParams', 'GYRO_INTEGRATIONS', 'INIT_MODES', 'MAG_STATES',
            'MANEUVER_BLEND', 'MANEUVER_HIGH', 'MANEUVER_INIT', 'MANEUVER_STABLE', 'METHODS',
            'RATE_INTERPOLATIONS', 'STANDARD_GRAVITY', 'State', 'StepOutput', 'WEIGHTED_GYRO',
            'init_state', 'load_estimator_params', 'load_profile', 'run', 'run_reference',
@@ -183,7 +186,10 @@ class StepOutput:
     ``q_ned_frd`` (R, 4) xyzw; ``euler_accel`` (R, 2) accelerometer roll, pitch rad;
     ``w_accel`` and ``w_gyro`` (R,) with ``w_accel + w_gyro = 1``; ``maneuver`` (R,) int
     (0 initialising, 1 high maneuver, 2 blending, 3 stable); ``valid`` (R,) bool;
-    ``norm_error`` (R,) |norm(f) - g| / g; ``bias`` (R, 3) rad/s gyro-bias estimate.
+    ``norm_error`` (R,) |norm(f) - g| / g; ``bias`` (R, 3) rad/s gyro-bias estimate;
+    ``mag_state`` (R,) int, the heading stage's (:data:`MAG_STATES`: 0 no measurement, 1
+    corrected by the field, 2 field disturbed, coasting); ``heading_sigma`` (R,) rad, 1-sigma
+    of the heading (pi / sqrt(3), a uniform heading, without ``use_mag``).
     """
 
     euler: np.ndarray
@@ -195,6 +201,8 @@ class StepOutput:
     valid: np.ndarray
     norm_error: np.ndarray
     bias: np.ndarray
+    mag_state: np.ndarray
+    heading_sigma: np.ndarray
 
 
 @dataclasses.dataclass(frozen=True)
@@ -215,6 +223,8 @@ class BatchOutput:
     valid: np.ndarray
     norm_error: np.ndarray
     bias: np.ndarray
+    mag_state: np.ndarray
+    heading_sigma: np.ndarray
     state: State
 
 
@@ -225,7 +235,7 @@ def _unpack(out: np.ndarray) -> dict[str, np.ndarray]:
         v = out[..., slot]
         if slot.stop - slot.start == 1:
             v = v[..., 0]
-        if name == 'maneuver':
+        if name in ('maneuver', 'mag_state'):
             v = v.astype(np.int64)
         elif name == 'valid':
             v = v != 0.0
@@ -330,15 +340,27 @@ def _sample_dt(t: np.ndarray, runs: int) -> np.ndarray:
 _PARALLEL = threading.Lock()
 
 
+def _mag_rows(mag_frd: np.ndarray | None, runs: int, samples: int) -> np.ndarray:
+    """Return the kernel's magnetometer array: (R, S, 3), or (R, 0, 3) for none."""
+    if mag_frd is None:
+        return np.empty((runs, 0, 3))
+    m = np.asarray(mag_frd, dtype=float)
+    if m.shape != (runs, samples, 3):
+        raise ValueError(f'mag_frd must be (R, S, 3) = {(runs, samples, 3)}, not {m.shape}')
+    return m
+
+
 def _advance(params: EstimatorParams, state: State, f: np.ndarray, w: np.ndarray,
-             dts: np.ndarray, valid: np.ndarray, parallel: bool = False
-             ) -> tuple[np.ndarray, np.ndarray]:
+             dts: np.ndarray, valid: np.ndarray, parallel: bool = False,
+             mag: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Run the kernel on copies; return (final state rows, output rows (R, S, N_OUT))."""
     runs, samples = f.shape[:2]
     s = np.array(state.data, dtype=float, order='C', copy=True)
     out = np.empty((runs, samples, kernel.N_OUT))
     args = (kernel.pack_params(params), s, np.ascontiguousarray(f, dtype=float),
-            np.ascontiguousarray(w, dtype=float), np.ascontiguousarray(dts, dtype=float),
+            np.ascontiguousarray(w, dtype=float),
+            np.ascontiguousarray(_mag_rows(mag, runs, samples)),
+            np.ascontiguousarray(dts, dtype=float),
             np.ascontiguousarray(valid, dtype=np.bool_), out)
     # numba's workqueue threading layer (its fallback without OpenMP or TBB) is not
     # thread-safe: one threaded launch at a time, a concurrent caller (say, a thread of a
@@ -355,7 +377,8 @@ def _advance(params: EstimatorParams, state: State, f: np.ndarray, w: np.ndarray
 
 
 def step(params: EstimatorParams, state: State, f_frd: np.ndarray, omega_frd: np.ndarray,
-         dt: Any, valid_input: np.ndarray | None = None) -> tuple[State, StepOutput]:
+         dt: Any, valid_input: np.ndarray | None = None, mag_frd: np.ndarray | None = None
+         ) -> tuple[State, StepOutput]:
     """
     Advance the estimator by one IMU sample (:func:`kernel.step` for each run).
 
@@ -368,6 +391,8 @@ def step(params: EstimatorParams, state: State, f_frd: np.ndarray, omega_frd: np
     :param omega_frd: (R, 3) body rate rad/s, FRD body.
     :param dt: scalar or (R,) s since the previous sample.
     :param valid_input: optional (R,) bool; False means ignore this sample's f and omega.
+    :param mag_frd: optional (R, 3) magnetic field, FRD body, calibrated (NaN: no sample);
+        read with ``use_mag``.
     :return: (new state, output of this sample).
     """
     runs = state.runs
@@ -376,13 +401,14 @@ def step(params: EstimatorParams, state: State, f_frd: np.ndarray, omega_frd: np
     dts = np.broadcast_to(np.asarray(dt, dtype=float), (runs,)).reshape(runs, 1)
     valid = (np.ones((runs, 1), dtype=bool) if valid_input is None else
              np.broadcast_to(np.asarray(valid_input, dtype=bool), (runs,)).reshape(runs, 1))
-    s, out = _advance(params, state, f, w, dts, valid)
+    m = None if mag_frd is None else np.asarray(mag_frd, dtype=float).reshape(runs, 1, 3)
+    s, out = _advance(params, state, f, w, dts, valid, mag=m)
     return State(s, params.method), StepOutput(**_unpack(out[:, 0]))
 
 
 def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np.ndarray, *,
-        valid_input: np.ndarray | None = None, state: State | None = None,
-        parallel: bool = False) -> BatchOutput:
+        mag_frd: np.ndarray | None = None, valid_input: np.ndarray | None = None,
+        state: State | None = None, parallel: bool = False) -> BatchOutput:
     """
     Run the estimator over S samples of R runs (:func:`kernel.run_batch`, compiled).
 
@@ -394,6 +420,9 @@ def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np
     :param f_frd: (R, S, 3) specific force m/s^2, FRD body.
     :param omega_frd: (R, S, 3) body rate rad/s, FRD body.
     :param t: (S,) or (R, S) sample times s (the first sample gets dt = 0).
+    :param mag_frd: optional (R, S, 3) magnetic field, FRD body, calibrated (tesla, or any
+        unit the ``mag_reference_norm`` and ``sensor_mag_noise`` share), NaN rows where no
+        magnetometer sample belongs to an IMU sample; read with ``use_mag``.
     :param valid_input: optional (R, S) bool mask of usable samples.
     :param state: optional initial state (default :func:`init_state`).
     :param parallel: spread the runs over threads (one thread if False).
@@ -411,7 +440,7 @@ def run(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndarray, t: np
              np.broadcast_to(np.asarray(valid_input, dtype=bool), (runs, samples)))
     if state is None:
         state = init_state(params, runs)
-    s, out = _advance(params, state, f, w, dts, valid, parallel)
+    s, out = _advance(params, state, f, w, dts, valid, parallel, mag_frd)
     return BatchOutput(t=np.asarray(t, dtype=float), state=State(s, params.method),
                        **_unpack(out))
 
@@ -443,7 +472,8 @@ def run_reference(params: EstimatorParams, f_frd: np.ndarray, omega_frd: np.ndar
     for f_run, w_run in zip(f_all, w_all):
         kernel.reset(p, s)
         for f, w, dt in zip(f_run, w_run, dts):
-            kernel.step(p, s, f[0], f[1], f[2], w[0], w[1], w[2], dt, True, out)
+            kernel.step(p, s, f[0], f[1], f[2], w[0], w[1], w[2], _NAN, _NAN, _NAN, dt, True,
+                        out)
             rows.append(out[euler].tolist())
     return np.array(rows, dtype=float).reshape(len(f_all), len(dts), 3)
 
@@ -465,10 +495,11 @@ def warm_kernel() -> float:
     s = np.zeros((1, kernel.N_STATE))
     out = np.zeros((1, 1, kernel.N_OUT))
     kernel.reset(p, s[0])
-    kernel.step(p, s[0], 0.0, 0.0, -9.8, 0.0, 0.0, 0.0, 0.01, True, out[0, 0])
+    kernel.step(p, s[0], 0.0, 0.0, -9.8, 0.0, 0.0, 0.0, _NAN, _NAN, _NAN, 0.01, True,
+                out[0, 0])
     from auv_attitude.core.estimation import kernel_parallel
     for loop in (kernel.run_batch, kernel_parallel.run_batch_parallel):
-        loop(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 1)),
+        loop(p, s, np.zeros((1, 1, 3)), np.zeros((1, 1, 3)), np.zeros((1, 0, 3)), np.zeros((1, 1)),
              np.ones((1, 1), dtype=np.bool_), out)
     kernel.enu_pose(out[0, 0], np.zeros(7))
     kernel.world_pose(out[0, 0], np.array([0.0, 0.0, 0.0, 1.0]), np.zeros(14))

@@ -33,19 +33,21 @@ import dataclasses
 import math
 
 from auv_attitude.core.compiled import jit
-from auv_attitude.core.estimation import registry
+from auv_attitude.core.estimation import heading, registry
 from auv_attitude.core.estimation.common import (
-    accel_tilt, COMMON_PARAMS, CommonParams, COVARIANCE_KINDS, F_MIN, MANEUVER_BLEND,
-    MANEUVER_HIGH, MANEUVER_INIT, MANEUVER_STABLE, N_COMMON_PARAMS, N_OUT,
-    O_BIAS, O_E, O_MAN, O_NERR, O_Q, O_TILT, O_VALID, O_WACC, O_WGYRO, P_ACCEL_ABOVE,
-    P_BIAS_LIMIT, P_BIAS_SLOT, P_G, P_GYRO_BELOW, P_INIT_MODE, P_INIT_NORM, P_INIT_PITCH,
-    P_INIT_RATE, P_INIT_ROLL, P_INIT_WINDOW, P_INIT_YAW, P_METHOD, P_R_ACCEL, P_R_GYRO,
-    P_R_MIN, P_R_TAU, P_RATE_INTERP, S_E, S_HASW, S_ICOUNT, S_IGSUM, S_INIT, S_ISUM, S_ITIME,
-    S_Q, S_RALP, S_RGLP, S_RTIME, S_WLAST, state_index)
+    accel_tilt, COMMON_PARAMS, CommonParams, COVARIANCE_KINDS, F_MIN, MAG_NONE,
+    MANEUVER_BLEND, MANEUVER_HIGH, MANEUVER_INIT, MANEUVER_STABLE, N_COMMON_PARAMS, N_OUT,
+    O_BIAS, O_E, O_HSIG, O_MAGS, O_MAN, O_NERR, O_Q, O_TILT, O_VALID, O_WACC, O_WGYRO,
+    P_ACCEL_ABOVE, P_BIAS_LIMIT, P_BIAS_SLOT, P_G, P_GYRO_BELOW, P_INIT_MODE, P_INIT_NORM,
+    P_INIT_PITCH, P_INIT_RATE, P_INIT_ROLL, P_INIT_WINDOW, P_INIT_YAW, P_METHOD, P_R_ACCEL,
+    P_R_GYRO, P_R_MIN, P_R_TAU, P_RATE_INTERP, P_USE_MAG, S_E, S_HASW, S_ICOUNT, S_IGSUM,
+    S_INIT, S_ISUM, S_ITIME, S_Q, S_RALP, S_RGLP, S_RTIME, S_WLAST, state_index)
 from auv_attitude.core.frames import eulerq, qeuler, qmul, qunit, wrap
 import numpy as np
 
 _NAN = math.nan
+#: heading_sigma without use_mag: nothing measures the heading.
+_SIGMA_UNKNOWN = math.sqrt(heading.YAW_UNKNOWN)
 
 #: Length of the parameter vector and of the state row: the common part and the longest
 #: method's own part (every method's arrays have the same shape).
@@ -105,6 +107,7 @@ def reset(p, s):
     s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3] = eulerq(roll, pitch, yaw)
     s[S_E], s[S_E + 1], s[S_E + 2] = roll, pitch, yaw
     s[S_INIT] = 1.0 if int(p[P_INIT_MODE]) == 0 else 0.0
+    heading.reset(p, s)
     registry.reset(int(p[P_METHOD]), p, s)
 
 
@@ -187,7 +190,7 @@ def _window(p, s, fx, fy, fz, wx, wy, wz, dt, ok_f, ok_w):
 
 
 @jit
-def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
+def step(p, s, fx, fy, fz, wx, wy, wz, mx, my, mz, dt, valid, out):
     """
     Advance one run by one IMU sample, in place.
 
@@ -208,6 +211,9 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
     :param s: (N_STATE,) state of the run, updated in place.
     :param fx: specific force x m/s^2, FRD body (likewise fy, fz).
     :param wx: body rate x rad/s, FRD body (likewise wy, wz).
+    :param mx: magnetic field x, FRD body, calibrated, any unit (likewise my, mz); NaN when no
+        magnetometer sample belongs to this sample.  Read only with ``use_mag``
+        (:mod:`auv_attitude.core.estimation.heading`).
     :param dt: s since the previous sample.
     :param valid: False to ignore this sample's f and omega.
     :param out: (N_OUT,) written with this sample's output.
@@ -269,6 +275,11 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
 
     s[S_Q], s[S_Q + 1], s[S_Q + 2], s[S_Q + 3] = x, y, z, w
     s[S_E], s[S_E + 1], s[S_E + 2] = roll, pitch, yaw
+    mag_state = MAG_NONE
+    if p[P_USE_MAG] != 0.0 and s[S_INIT] != 0.0:
+        # The heading stage: the output's yaw from the field; the method's state stays 6D.
+        x, y, z, w, mag_state = heading.step(p, s, mx, my, mz, x, y, z, w, wx, wy, wz, dt)
+        roll, pitch, yaw = qeuler(x, y, z, w)
     s[S_WLAST], s[S_WLAST + 1], s[S_WLAST + 2] = wx, wy, wz
     if ok_w:
         s[S_HASW] = 1.0
@@ -281,6 +292,8 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
     out[O_MAN] = maneuver
     out[O_VALID] = s[S_INIT]
     out[O_NERR] = norm_error
+    out[O_MAGS] = mag_state
+    out[O_HSIG] = heading.sigma(s) if p[P_USE_MAG] != 0.0 else _SIGMA_UNKNOWN
     b = int(p[P_BIAS_SLOT])
     if b >= 0:
         out[O_BIAS], out[O_BIAS + 1], out[O_BIAS + 2] = s[b], s[b + 1], s[b + 2]
@@ -289,7 +302,7 @@ def step(p, s, fx, fy, fz, wx, wy, wz, dt, valid, out):
 
 
 @jit
-def run_batch(p, s, f, w, dts, valid, out):
+def run_batch(p, s, f, w, m, dts, valid, out):
     """
     Run :func:`step` over S samples of R runs, in place.
 
@@ -297,16 +310,23 @@ def run_batch(p, s, f, w, dts, valid, out):
     :param s: (R, N_STATE) state, updated in place to the state after the last sample.
     :param f: (R, S, 3) specific force m/s^2, FRD body.
     :param w: (R, S, 3) body rate rad/s, FRD body.
+    :param m: (R, S, 3) magnetic field, FRD body, NaN rows without a sample; or (R, 0, 3)
+        for no magnetometer at all.
     :param dts: (R, S) s since the previous sample (0 for the first).
     :param valid: (R, S) bool, False to ignore a sample.
     :param out: (R, S, N_OUT) written with every sample's output.
     """
     runs, samples = f.shape[0], f.shape[1]
+    has_m = m.shape[1] == samples
     for r in range(runs):
         sr = s[r]
         for k in range(samples):
+            if has_m:
+                mx, my, mz = m[r, k, 0], m[r, k, 1], m[r, k, 2]
+            else:
+                mx = my = mz = _NAN
             step(p, sr, f[r, k, 0], f[r, k, 1], f[r, k, 2], w[r, k, 0], w[r, k, 1],
-                 w[r, k, 2], dts[r, k], valid[r, k], out[r, k])
+                 w[r, k, 2], mx, my, mz, dts[r, k], valid[r, k], out[r, k])
 
 
 _H = math.sqrt(0.5)

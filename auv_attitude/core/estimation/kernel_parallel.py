@@ -11,13 +11,15 @@ estimation code imports numba only when it first runs compiled
 
 from __future__ import annotations
 
+import math
+
 from auv_attitude.core.compiled import parallel
 from auv_attitude.core.estimation.kernel import step
 import numba
 
 
 @parallel
-def run_batch_parallel(p, s, f, w, dts, valid, out):
+def run_batch_parallel(p, s, f, w, m, dts, valid, out):
     """
     Run ``kernel.step`` as ``kernel.run_batch`` does, the runs spread over numba's threads.
 
@@ -25,8 +27,13 @@ def run_batch_parallel(p, s, f, w, dts, valid, out):
     of ``kernel.run_batch`` to the bit, whatever the number of threads.  Same arguments.
     """
     runs, samples = f.shape[0], f.shape[1]
+    has_m = m.shape[1] == samples
     for r in numba.prange(runs):
         sr = s[r]
         for k in range(samples):
+            if has_m:
+                mx, my, mz = m[r, k, 0], m[r, k, 1], m[r, k, 2]
+            else:
+                mx = my = mz = math.nan
             step(p, sr, f[r, k, 0], f[r, k, 1], f[r, k, 2], w[r, k, 0], w[r, k, 1],
-                 w[r, k, 2], dts[r, k], valid[r, k], out[r, k])
+                 w[r, k, 2], mx, my, mz, dts[r, k], valid[r, k], out[r, k])

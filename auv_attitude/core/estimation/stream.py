@@ -36,6 +36,7 @@ import numpy as np
 
 _O_WACC, _O_WGYRO, _O_MAN = common.O_WACC, common.O_WGYRO, common.O_MAN
 _O_VALID, _O_Q, _O_BIAS = common.O_VALID, common.O_Q, common.O_BIAS
+_O_MAGS, _O_HSIG = common.O_MAGS, common.O_HSIG
 _S_WLAST = common.S_WLAST
 _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
@@ -52,6 +53,8 @@ class StreamResult:
     ``maneuver`` state (0 initialising, 1 high maneuver, 2 blending, 3 stable);
     ``reset`` None, 'restart' or 'gap' when this sample re-initialised the estimator;
     ``bridged`` True when this sample ended a gap and the estimate went on;
+    ``mag_state`` the heading stage's (0 no measurement, 1 corrected by the field, 2 field
+    disturbed: coasting) and ``heading_sigma`` its 1-sigma, rad;
     ``gyro_bias_flu`` (3,) the gyro bias the estimator removes, rad/s, FLU body (zeros for the
     methods that estimate none).
     """
@@ -67,6 +70,8 @@ class StreamResult:
     gyro_bias_flu: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     q_world_flu: np.ndarray | None = None
     euler_world: np.ndarray | None = None
+    mag_state: int = 0
+    heading_sigma: float = math.pi / math.sqrt(3.0)
 
     def __post_init__(self):
         """Take the ENU attitude as the world-frame one when none is given."""
@@ -221,13 +226,16 @@ class StreamEstimator:
         """Count a sample that could not even be read (a malformed message)."""
         self.guard.counts['nonfinite'] += 1
 
-    def process(self, t_ns: int, f_flu: np.ndarray, omega_flu: np.ndarray) -> StreamResult | None:
+    def process(self, t_ns: int, f_flu: np.ndarray, omega_flu: np.ndarray,
+                mag_flu: np.ndarray | None = None) -> StreamResult | None:
         """
         Feed one sample.
 
         :param t_ns: measurement stamp, ns.
         :param f_flu: (3,) specific force, m/s^2, FLU body.
         :param omega_flu: (3,) body rate, rad/s, FLU body.
+        :param mag_flu: (3,) magnetic field, tesla, FLU body, calibrated, when a magnetometer
+            sample belongs to this sample (read with ``use_mag``), else None.
         :return: the estimate at this stamp, or None when the sample was rejected (counted).
         """
         action, dt = self.guard.check(t_ns, f_flu, omega_flu)
@@ -256,9 +264,13 @@ class StreamEstimator:
         lx, ly, lz = self._s[_S_WLAST:_S_WLAST + 3].tolist()  # the previous rate, FRD
         # The kernel's step for one run; FLU -> FRD is (x, -y, -z).
         out = self._out
+        if mag_flu is None:
+            mx = my = mz = math.nan
+        else:
+            mx, my, mz = float(mag_flu[0]), -float(mag_flu[1]), -float(mag_flu[2])
         self._k.step(self._p, self._s, float(f_flu[0]), -float(f_flu[1]), -float(f_flu[2]),
                      float(omega_flu[0]), -float(omega_flu[1]), -float(omega_flu[2]),
-                     0.0 if dt is None else float(dt), True, out)
+                     mx, my, mz, 0.0 if dt is None else float(dt), True, out)
         if self._q_world is None:
             self._k.enu_pose(out, self._pose)
         else:
@@ -267,6 +279,7 @@ class StreamEstimator:
         pose = self._pose[:7 if self._q_world is None else 14].tolist()
         valid, w_accel, w_gyro = o[_O_VALID] != 0.0, o[_O_WACC], o[_O_WGYRO]
         maneuver = int(o[_O_MAN])
+        mag_state, heading_sigma = int(o[_O_MAGS]), o[_O_HSIG]
         if not all(map(math.isfinite, pose + [w_accel, w_gyro])):
             # Defence in depth: the core never produces this; if it did, start over and
             # report no estimate (no NaN may reach a message).
@@ -275,6 +288,7 @@ class StreamEstimator:
             self._k.cov_reset(self._p, self._cov, self.active.init_mode == 'accel_window')
             valid, w_accel, w_gyro = False, 0.0, 1.0
             maneuver = estimators.MANEUVER_INIT
+            mag_state, heading_sigma = 0, math.pi / math.sqrt(3.0)
         self._k.cov_update(self._p, self._s, self._cov, valid, w_accel, float(f_flu[0]),
                            float(f_flu[1]), float(f_flu[2]), float(omega_flu[0]),
                            float(omega_flu[1]), float(omega_flu[2]), lx, -ly, -lz,
@@ -293,7 +307,8 @@ class StreamEstimator:
                             w_accel=w_accel, w_gyro=w_gyro, maneuver=maneuver, reset=reset,
                             bridged=bridged,
                             gyro_bias_flu=np.array([bias[0], -bias[1], -bias[2]]),
-                            q_world_flu=q_world, euler_world=euler_world)
+                            q_world_flu=q_world, euler_world=euler_world,
+                            mag_state=mag_state, heading_sigma=heading_sigma)
 
 
 def warm() -> float:
