@@ -226,17 +226,31 @@ def undisturbed(spec: mag_model.MagSpec) -> mag_model.MagSpec:
     return dataclasses.replace(spec, **dict.fromkeys(MAG_DISTURBANCES, False))
 
 
-def with_mag(params: Mapping[str, estimators.EstimatorParams],
-             spec: mag_model.MagSpec) -> dict[str, estimators.EstimatorParams]:
-    """
-    Return the parameters with ``use_mag`` on and the place's declination told.
+#: How each magnetometer figure told to the estimators follows from the simulation.
+MAG_DERIVATION = {
+    'use_mag': 'true',
+    'mag_declination_deg': 'mag.declination_deg of the place',
+    'sensor_mag_noise': 'mag.noise (white, per axis and sample)',
+    'sensor_mag_rate': 'mag.rate_hz',
+    'sensor_mag_delay': 'the mean age of a magnetometer sample at the IMU sample it goes to '
+                        '(0 when the rates divide: each sample lies on an IMU stamp)',
+}
 
-    :param params: {method: parameters}.
-    :param spec: the simulated magnetometer (its ``declination_deg``).
-    :return: {method: parameters with use_mag and mag_declination_deg set}.
+
+def mag_figures(spec: mag_model.MagSpec, data: dataset.LaunchData) -> dict[str, Any]:
     """
-    return {m: dataclasses.replace(p, use_mag=True, mag_declination_deg=spec.declination_deg)
-            for m, p in params.items()}
+    Return the estimator parameters that describe the simulated magnetometer and place.
+
+    :data:`MAG_DERIVATION` says how each follows.  The reference field (``mag_reference_*``)
+    is not told: the estimators learn it, as they would without a magnetic model at hand.
+
+    :param spec: the simulated magnetometer.
+    :param data: the launches (the magnetometer's sample times).
+    :return: {estimator field: value}.
+    """
+    return {'use_mag': True, 'mag_declination_deg': spec.declination_deg,
+            'sensor_mag_noise': spec.noise, 'sensor_mag_rate': spec.rate_hz,
+            'sensor_mag_delay': float(np.nanmean(data.t - data.mag_t))}
 
 
 def with_noise_reading(launch_config: dataset.LaunchConfig,
@@ -312,7 +326,7 @@ def sensor_figures(spec: imu_model.ImuSpec, rate_hz: float) -> dict[str, float]:
 
 
 def told_sensor(params: Mapping[str, estimators.EstimatorParams],
-                figures: Mapping[str, float]) -> dict[str, estimators.EstimatorParams]:
+                figures: Mapping[str, Any]) -> dict[str, estimators.EstimatorParams]:
     """Return the parameters with their sensor figures replaced by ``figures``."""
     return {m: dataclasses.replace(p, **figures) for m, p in params.items()}
 
@@ -461,8 +475,6 @@ def _say(progress: Progress | None, text: str) -> None:
 def _run(p: estimators.EstimatorParams, data: dataset.LaunchData, mag_frd: np.ndarray | None,
          parallel: bool) -> estimators.BatchOutput:
     """Run one method over the launches, with the magnetometer's field when given."""
-    if mag_frd is None:
-        return estimators.run(p, data.f_meas, data.omega_meas, data.t, parallel=parallel)
     return estimators.run(p, data.f_meas, data.omega_meas, data.t, mag_frd=mag_frd,
                           parallel=parallel)
 
@@ -532,8 +544,6 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
     if not use_mag:
         launch_config = without_mag(launch_config)
     plist = params_by_method(estimator_params, methods)
-    if use_mag:
-        plist = with_mag(plist, launch_config.mag)
     imu = launch_config.imu
     sensor = sensor_figures(imu, rate_hz) if tell_sensor else None
     if sensor is not None:
@@ -548,7 +558,13 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                                     seed=int(seed), disperse=disperse)
     t_data = time.perf_counter() - t0
     _say(progress, f'launch data: {data.t.size} samples x {runs} runs in {t_data:.2f} s')
-    mag_frd = data.mag_calibrated() if use_mag else None
+    mag_frd = None
+    if use_mag:
+        told = mag_figures(launch_config.mag, data)
+        plist = told_sensor(plist, told)
+        _say(progress, 'estimators told the magnetometer: ' + ', '.join(
+            f'{k} {v:.4g}' for k, v in told.items()))
+        mag_frd = data.mag_calibrated()
     outputs, errs, tables, invalid, timings = run_estimators(data, plist, progress=progress,
                                                              parallel=parallel, mag_frd=mag_frd)
     heading = calm = mag = None
@@ -570,6 +586,7 @@ def run_montecarlo(launch_config: dataset.LaunchConfig,
                                   'difference': v - calm_after[m]} for m, v in after.items()}
         mag['disturbed_fraction'] = {m: _disturbed_fraction(data.t, outputs[m]) for m in plist}
         mag['spec'] = dataclasses.asdict(launch_config.mag)
+        mag['told'] = {'figures': told, 'derivation': MAG_DERIVATION}
     return MonteCarloResult(t=data.t, data=data, outputs=outputs, errors_deg=errs, tables=tables,
                             invalid_samples=invalid, timings={'data': t_data, **timings},
                             params=plist, runs=int(runs), seed=int(seed),
