@@ -221,3 +221,81 @@ def test_montecarlo_mag_without_a_magnetometer_is_refused_in_one_line(tmp_path):
         f'auv-attitude: error: --mag: {tmp_path / "sim.yaml"} has no magnetometer '
         '(mag.enabled: false)'] or 'has no magnetometer (mag.enabled: false)' in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1 and result.stdout == ''
+
+
+@pytest.fixture(scope='module')
+def mag_mc():
+    """Return a small Monte Carlo with the magnetometer (8 s: every phase has samples)."""
+    return montecarlo.run_montecarlo(config(duration=8.0), estimators.EstimatorParams(),
+                                     runs=3, seed=4, rate_hz=RATE,
+                                     methods=('gyro', 'improved'), use_mag=True)
+
+
+def test_the_monte_carlo_scores_the_heading_per_phase_with_use_mag(mag_mc):
+    res = mag_mc
+    assert res.use_mag and all(p.use_mag for p in res.params.values())
+    assert res.params['improved'].sensor_mag_noise == 0.3e-6
+    assert res.params['improved'].sensor_mag_rate == 50.0
+    assert res.params['improved'].sensor_mag_delay == 0.0  # 50 Hz samples on 100 Hz stamps
+    for tables in (res.heading, res.heading_undisturbed):
+        assert list(tables) == [montecarlo.COMPASS, 'gyro', 'improved']
+        for tab in tables.values():
+            values = [tab['rms'], tab['run_rms_p95'], *tab['phases'].values()]
+            assert all(math.isfinite(v) and v >= 0.0 for v in values)
+            assert set(tab['phases']) == {'transient', 'blending', 'steady'}
+    # The heading table is the yaw column of the errors.
+    yaw = res.errors_deg['improved'][..., 2]
+    assert math.isclose(res.heading['improved']['rms'], float(np.sqrt(np.nanmean(yaw ** 2))))
+    # The field's own heading: its noise over the horizontal field undisturbed (0.3 / 25 rad),
+    # far more in the tube.
+    calm = res.heading_undisturbed[montecarlo.COMPASS]
+    assert calm['rms'] == pytest.approx(math.degrees(0.3 / 25.0), rel=0.15)
+    assert res.heading[montecarlo.COMPASS]['phases']['transient'] > 3.0 * calm['rms']
+    mag = res.mag
+    assert 0.5 < mag['decayed_s'] < 2.0
+    for m in (montecarlo.COMPASS, 'gyro', 'improved'):
+        v = mag['after_decay'][m]
+        assert math.isfinite(v['disturbed']) and math.isfinite(v['undisturbed'])
+        assert v['difference'] == v['disturbed'] - v['undisturbed']
+    assert set(mag['disturbed_fraction']['improved']) == {'transient', 'blending', 'steady'}
+    # The roll and pitch of the magnetometer run: the heading stage never touches the tilt.
+    plain = montecarlo.run_montecarlo(config(duration=8.0), estimators.EstimatorParams(),
+                                      runs=3, seed=4, rate_hz=RATE, methods=('improved',))
+    np.testing.assert_allclose(res.errors_deg['improved'][..., :2],
+                               plain.errors_deg['improved'][..., :2], atol=1e-9)
+
+
+def test_the_heading_report_and_the_sweep_cell(mag_mc):
+    from auv_attitude.report import montecarlo_report
+    text = montecarlo_report.format_heading(mag_mc)
+    for word in ('compass', 'gyro', 'improved', 'undisturbed', 'difference', 'decayed'):
+        assert word in text
+    summary = montecarlo_report.to_json_dict(mag_mc)['heading']
+    assert summary['disturbed']['improved'] == mag_mc.heading['improved']
+    assert montecarlo_report.format_heading(
+        montecarlo.run_montecarlo(config(duration=0.5), estimators.EstimatorParams(), runs=1,
+                                  seed=4, rate_hz=RATE, methods=('gyro',))) == ''
+    records = []
+    for field in (0.0, 4.0e-6):
+        cell = {'sim.mag.thruster_field': field}
+        cfg, params = sweep.apply_cell(cell, {**FLAT, 'scenario.duration': 8.0},
+                                       estimators.EstimatorParams())
+        task = sweep.CellTask(cell=cell, config=cfg, params=params, runs=2, seed=4,
+                              rate_hz=RATE, disperse=False, methods=('improved',),
+                              use_mag=True)
+        records.append(sweep.run_cell(task))
+    rows = sweep.tidy_rows(records)
+    assert [r['sim.mag.thruster_field'] for r in rows] == [0.0, 4.0e-6]
+    for row in rows:
+        for key in ('heading_rms', 'heading_rms_steady', 'heading_undisturbed_rms_steady',
+                    'heading_after_decay', 'heading_after_decay_undisturbed', 'heading_run_p95'):
+            assert math.isfinite(row[key]), key
+        assert math.isclose(row['heading_after_decay_excess'], row['heading_after_decay']
+                            - row['heading_after_decay_undisturbed'])
+    # Undisturbed is the same in both cells: only the thruster's field differs.
+    assert rows[0]['heading_undisturbed_rms'] == rows[1]['heading_undisturbed_rms']
+    assert rows[1]['heading_rms_steady'] > rows[0]['heading_rms_steady']
+    lines = sweep.crossings(rows, ['sim.mag.thruster_field'], threshold=1.0)
+    assert {c['metric'] for c in lines} == set(sweep.CROSSING_METRICS + sweep.HEADING_METRICS)
+    assert sweep.cell_key(task, version='x', digest='y') != sweep.cell_key(
+        dataclasses.replace(task, use_mag=False), version='x', digest='y')
