@@ -163,3 +163,24 @@ def test_a_field_turned_but_of_the_right_norm_and_dip_is_gated_then_taken():
     err = yaw_error_deg(on, euler)
     assert np.abs(err[(t > 40) & (t < 50)]).max() < 2.0  # held while gated
     assert abs(err[-1] + 40.0) < 3.0  # taken: north is now the new field's, 40 deg east
+
+
+def test_the_stream_gives_the_batch_numbers_with_the_magnetometer():
+    """The node's path (FLU, one message at a time, a slower magnetometer) is the batch's."""
+    from auv_attitude.core.estimation.input_guard import GuardParams
+    from auv_attitude.core.estimation.stream import StreamEstimator
+    t, f, w, m, euler = motion(30.0)
+    m[np.arange(len(t)) % 3 != 0] = np.nan
+    params = est.EstimatorParams(method='improved', use_mag=True,
+                                 init_yaw_deg=math.degrees(euler[0, 2]))
+    batch = est.run(params, f[None], w[None], t, mag_frd=m[None])
+    stream = StreamEstimator(params, GuardParams())
+    flu = np.array([1.0, -1.0, -1.0])
+    q = []
+    for k in range(len(t)):
+        res = stream.process(int(round(t[k] * 1e9)), f[k] * flu, w[k] * flu,
+                             None if np.isnan(m[k, 0]) else m[k] * flu)
+        q.append(res.q_enu_flu)
+        assert res.mag_state == batch.mag_state[0, k]
+    np.testing.assert_allclose(np.array(q), frames.q_ned_frd_to_enu_flu(batch.q_ned_frd[0]),
+                               atol=1e-9)

@@ -23,10 +23,14 @@ turns.  Its noise: the gyro's angle random walk and rate-proportional error
 A magnetometer sample ``m`` (body FRD, calibrated) measures ``delta``: rotated into the world
 by ``q6``, its horizontal part points at magnetic north plus the declination, so
 ``delta + eps = declination - atan2(m_east, m_north)`` with the white noise
-``sensor_mag_noise`` over the horizontal field.  ``eps`` is a first-order Gauss-Markov error of
-1-sigma ``mag_field_error`` times the field over its horizontal part, correlated over
-``mag_error_time``: the white noise averages out within a second, the correlated error only as
-it changes, so the heading follows the field over tens of seconds and the gyro in between.
+``sensor_mag_noise`` over the horizontal field (once per sample of the magnetometer's own rate
+``sensor_mag_rate``), after the field is turned forward by the rate over ``sensor_mag_delay``
+(plus the rate times that delay, correlated over a stroke of the manoeuvre).  ``eps`` is a
+first-order Gauss-Markov error correlated over ``mag_error_time``, of 1-sigma
+``mag_field_error`` times the field over its horizontal part and of the method's tilt error
+seen through the dip (from its Kalman covariance, when it has one): the white noise averages
+out within a second, the correlated error only as it changes, so the heading follows the
+field over tens of seconds and the gyro in between.
 
 **Disturbances.**  A field whose norm or dip (angle below the horizontal, from ``q6``'s tilt)
 differs from the reference by more than ``mag_norm_tolerance`` / ``mag_dip_tolerance_deg`` is
@@ -50,7 +54,8 @@ import math
 
 from auv_attitude.core.compiled import jit
 from auv_attitude.core.estimation.common import (
-    MAG_CORRECTED, MAG_DISTURBED, MAG_NONE, P_B0, P_BI, P_BIAS_SLOT, P_BT, P_DECL, P_GN,
+    MAG_CORRECTED, MAG_DISTURBED, MAG_NONE, P_B0, P_BI, P_BIAS_SLOT, P_BT, P_COV_SLOT, P_DECL,
+    P_GN,
     P_GRE, P_INIT_MODE, P_ISIG, P_MDELAY, P_MDT, P_MET, P_MFE, P_MGATE, P_MN, P_MNT, P_MRATE,
     P_MRD, P_MREACQ, P_MRN, P_MRT, S_HB, S_HD, S_HP, S_MCAND, S_MREF, S_MTRK)
 from auv_attitude.core.frames import qmul, wrap
@@ -62,6 +67,8 @@ YAW_UNKNOWN = math.pi ** 2 / 3.0
 _H_MIN = 0.05
 #: The error state: delta, eps, the bias (3); its covariance is row-major at S_HP.
 _N = 5
+#: s, the correlation time of a manoeuvre's rate (a stroke, as improved_motion_release).
+_STROKE = 1.0
 #: The field's horizontal fraction assumed before any field is seen (a dip of 70 deg).
 _H_FRACTION = 0.34
 
@@ -76,10 +83,22 @@ def _bias_prior(p):
 
 
 @jit
-def _eps_var(p, fraction):
-    """Return the variance of the correlated heading error for a horizontal fraction."""
-    e = p[P_MFE] / max(fraction, _H_MIN)
-    return e * e
+def _eps_var(p, s, fraction):
+    """
+    Return the variance of the correlated heading error for a horizontal fraction of the field.
+
+    The field's own error over its horizontal part, and the method's tilt error seen through
+    the dip (a tilt error e turns the measured heading by about tan(dip) e), from its Kalman
+    covariance when it has one.
+    """
+    f = max(fraction, _H_MIN)
+    e = p[P_MFE] / f
+    v = e * e
+    c = int(p[P_COV_SLOT])
+    if c >= 0:
+        tan2 = (1.0 - f * f) / (f * f)
+        v += tan2 * 0.5 * (s[c] + s[c + 4])
+    return v
 
 
 @jit
@@ -92,7 +111,7 @@ def reset(p, s):
         s[S_HP + i] = 0.0
     launcher = int(p[P_INIT_MODE]) == 0
     s[S_HP] = p[P_ISIG] * p[P_ISIG] if launcher else YAW_UNKNOWN
-    s[S_HP + _N + 1] = _eps_var(p, _H_FRACTION)
+    s[S_HP + _N + 1] = _eps_var(p, s, _H_FRACTION)
     b0 = _bias_prior(p)
     for i in range(2, _N):
         s[S_HP + i * (_N + 1)] = b0 * b0
@@ -126,7 +145,7 @@ def _propagate(p, s, r0, r1, r2, rate, dt):
         s[h + i * _N + 1] *= phi
     s[h] += (p[P_GN] * p[P_GN] + p[P_GRE] * p[P_GRE] * rate) * dt
     frac = math.cos(s[S_MREF + 1]) if s[S_MREF] > 0.0 else _H_FRACTION
-    s[h + _N + 1] += _eps_var(p, frac) * (1.0 - phi * phi)
+    s[h + _N + 1] += _eps_var(p, s, frac) * (1.0 - phi * phi)
     cap = _bias_prior(p) ** 2
     qb = 2.0 * p[P_BI] * p[P_BI] / p[P_BT] * dt
     for i in range(2, _N):
@@ -225,12 +244,17 @@ def step(p, s, mx, my, mz, qx, qy, qz, qw, wx, wy, wz, dt):
         if not disturbed and horiz > _H_MIN * norm:
             z = math.radians(p[P_DECL]) - math.atan2(n1, n0)
             nu = wrap(z - s[S_HD] - s[S_HD + 1])
-            # A sample faster than the magnetometer's own rate repeats its noise.
-            rw = ((p[P_MN] / horiz) ** 2 * max(1.0, 1.0 / (p[P_MRATE] * dtm)) if dtm > 0.0
-                  else (p[P_MN] / horiz) ** 2) + (rate * tau) ** 2
+            # A sample faster than the magnetometer's own rate repeats its noise; the error of
+            # the delay follows the rate, correlated over a stroke of the manoeuvre.
+            rw = (p[P_MN] / horiz) ** 2
+            rd = (rate * tau) ** 2
+            if dtm > 0.0:
+                rw = rw * max(1.0, 1.0 / (p[P_MRATE] * dtm)) + rd * max(1.0, 2.0 * _STROKE / dtm)
+            else:
+                rw += rd
             h = S_HP
             if s[t] == 0.0:  # the first measurement sets the unknown heading
-                ve = _eps_var(p, horiz / norm)
+                ve = _eps_var(p, s, horiz / norm)
                 s[S_HD], s[S_HD + 1] = wrap(z), 0.0
                 for j in range(_N):
                     s[h + j] = s[h + _N + j] = s[h + j * _N] = s[h + j * _N + 1] = 0.0
