@@ -184,3 +184,21 @@ def test_the_stream_gives_the_batch_numbers_with_the_magnetometer():
         assert res.mag_state == batch.mag_state[0, k]
     np.testing.assert_allclose(np.array(q), frames.q_ned_frd_to_enu_flu(batch.q_ned_frd[0]),
                                atol=1e-9)
+
+
+def test_the_published_covariance_carries_the_heading_sigma():
+    """With the field, the orientation covariance about the vertical is the heading stage's."""
+    from auv_attitude.core.estimation.input_guard import GuardParams
+    from auv_attitude.core.estimation.stream import StreamEstimator
+    t, f, w, m, euler = motion(20.0)
+    flu = np.array([1.0, -1.0, -1.0])
+    for use_mag in (False, True):
+        stream = StreamEstimator(est.EstimatorParams(method='improved', use_mag=use_mag),
+                                 GuardParams())
+        for k in range(len(t)):
+            res = stream.process(int(round(t[k] * 1e9)), f[k] * flu, w[k] * flu, m[k] * flu)
+        cov = stream.orientation_covariance().reshape(3, 3)
+        assert np.all(np.isfinite(cov)) and np.all(np.linalg.eigvalsh(cov) > 0)
+        if use_mag:
+            assert cov[2, 2] == pytest.approx(res.heading_sigma ** 2, rel=1e-6, abs=1e-9)
+            assert res.heading_sigma < math.radians(3.0)

@@ -326,6 +326,11 @@ def covariance(p, s, m, out):
             for i in range(3):
                 for j in range(3):
                     c[i, j] += jr[i] * jr[j] * var_r + jp[i] * jp[j] * var_p
+    if p[common.P_USE_MAG] != 0.0 and s[common.S_MTRK] != 0.0:
+        # The heading stage measures the heading: its variance about the vertical, its error
+        # independent of the tilt's (heading.py).
+        c[2, 2] = max(s[common.S_HP], 0.0)
+        c[0, 2] = c[2, 0] = c[1, 2] = c[2, 1] = 0.0
     # ENU = C c C: swap the first two axes, flip the sign of the terms with the third.
     perm = (1, 0, 2)
     sign = (1.0, 1.0, -1.0)
