@@ -182,7 +182,7 @@ class StepOutput:
     """
     Estimator output of one sample for R runs.
 
-    ``euler`` (R, 3) roll, pitch, yaw rad (yaw is gyro-propagated, unobservable);
+    ``euler`` (R, 3) roll, pitch, yaw rad (yaw gyro-propagated, or from the field with use_mag);
     ``q_ned_frd`` (R, 4) xyzw; ``euler_accel`` (R, 2) accelerometer roll, pitch rad;
     ``w_accel`` and ``w_gyro`` (R,) with ``w_accel + w_gyro = 1``; ``maneuver`` (R,) int
     (0 initialising, 1 high maneuver, 2 blending, 3 stable); ``valid`` (R,) bool;
