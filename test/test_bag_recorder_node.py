@@ -95,7 +95,7 @@ def start(group: ProcessGroup, out: Path, *, storage: str = 'mcap', duration: fl
         '-p', f'scenario.duration:={duration}', '-p', f'real_time_factor:={real_time_factor}',
         '-p', 'wait_for_subscribers:=1',
         # Every data topic matched before the first sample, not only imu/data_raw.
-        '-p', 'wait_for:=[imu/data_true=1, ground_truth/pose=1, /clock=1]'])
+        '-p', 'wait_for:=[imu/data_true=1, ground_truth/pose=1, /clock=1, imu/mag=1]'])
 
 
 def flushed_imu(partial: Path) -> int:
@@ -138,6 +138,7 @@ def test_a_whole_run_gives_a_complete_bag_with_every_message(tmp_path, storage):
     for topic in EXPECTED + ('/clock',):
         assert info.topics[topic].count == n, topic
     assert info.topics['/launch_sim/finished'].count == 1
+    assert info.topics['/imu/mag'].count == 51  # the magnetometer at 50 Hz, not in the marker
     assert json.loads(info.custom['auv_attitude.received']) == {
         name: t.count for name, t in info.topics.items()}
     assert json.loads(info.custom['auv_attitude.missing']) == {}
