@@ -76,7 +76,7 @@ class Source:
 
 
 def sim_source(*, config: Path, seed: int, real_time_factor: float,
-               extra: dict | None = None) -> Source:
+               extra: dict | None = None, magnetometer: bool = False) -> Source:
     """
     Return the simulated launch as a source.
 
@@ -84,6 +84,8 @@ def sim_source(*, config: Path, seed: int, real_time_factor: float,
     :param seed: seed of the sensor-error draws.
     :param real_time_factor: 0 = as fast as possible.
     :param extra: more ``name: value`` parameter overrides.
+    :param magnetometer: the launch has one (``mag.enabled``): it also waits for the
+        recorder on ``imu/mag``.
     """
     argv = node_command('launch_sim') + ['--ros-args', '--params-file', str(config),
                                          '-p', f'seed:={seed}',
@@ -92,7 +94,8 @@ def sim_source(*, config: Path, seed: int, real_time_factor: float,
         argv += ['-p', f'{k}:={v}']
     return Source('launch_sim', argv, tuple(t.absolute() for t in graph.SIM_DATA),
                   (f'{graph.IMU_TRUE.name}=1', f'{graph.TRUTH_POSE.name}=2',
-                   f'{graph.CLOCK.name}=1'), launch=True)
+                   f'{graph.CLOCK.name}=1') + ((f'{graph.IMU_MAG.name}=1',) if magnetometer
+                                               else ()), launch=True)
 
 
 def bag_source(*, bag: Path, real_time_factor: float, imu_topic: str, truth_topic: str,

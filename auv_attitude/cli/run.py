@@ -32,7 +32,7 @@ def cmd_run(args) -> int:
     flat = load_parameter_file(cfg_path, 'launch_sim')
     extra = {} if args.duration is None else {'scenario.duration': args.duration}
     flat.update(extra)
-    LaunchConfig.from_flat(flat)  # validate everything before starting anything
+    launch = LaunchConfig.from_flat(flat)  # validate everything before starting anything
     from_mapping(LaunchSimParams, {**flat, 'seed': args.seed}, strict=False)
     from_mapping(PacingParams, {**flat, 'real_time_factor': args.real_time_factor},
                  strict=False)
@@ -43,7 +43,8 @@ def cmd_run(args) -> int:
     print(f'auv-attitude run: {run_dir} (launch_sim seed {args.seed}, real_time_factor '
           f'{args.real_time_factor:g}; estimators {", ".join(methods)})', flush=True)
     source = sim_source(config=cfg_path, seed=args.seed,
-                        real_time_factor=args.real_time_factor, extra=extra)
+                        real_time_factor=args.real_time_factor, extra=extra,
+                        magnetometer=launch.mag.enabled)
     return run_pipeline(run_dir, source, methods=methods, estimator_config=est_path,
                         storage=args.storage, plots=not args.no_plots, timeout=args.timeout)
 
