@@ -271,6 +271,9 @@ def test_the_heading_report_and_the_sweep_cell(mag_mc):
     for word in ('compass', 'gyro', 'improved', 'undisturbed', 'difference', 'decayed'):
         assert word in text
     summary = montecarlo_report.to_json_dict(mag_mc)['heading']
+    arrays = montecarlo_report.export_arrays(mag_mc)
+    np.testing.assert_array_equal(arrays['mag'], frames.frd_to_flu(mag_mc.data.mag))
+    assert np.isnan(arrays['mag'][:, 1]).all() and np.isfinite(arrays['mag'][:, 0]).all()
     assert summary['disturbed']['improved'] == mag_mc.heading['improved']
     assert montecarlo_report.format_heading(
         montecarlo.run_montecarlo(config(duration=0.5), estimators.EstimatorParams(), runs=1,

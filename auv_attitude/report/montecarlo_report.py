@@ -371,6 +371,9 @@ def export_arrays(result: MonteCarloResult) -> dict[str, np.ndarray]:
         'q_true': frames.q_ned_frd_to_enu_flu(d.q_ned_frd),
         'euler_true_deg': np.degrees(d.euler),
     }
+    if d.mag is not None:
+        out['mag'] = frames.frd_to_flu(d.mag)
+        out['mag_t'] = np.asarray(d.mag_t, dtype=float)
     for m, err in result.errors_deg.items():
         est = np.degrees(result.outputs[m].euler)
         out[f'euler_{m}_deg'] = np.where(np.isnan(err), np.nan, est)
@@ -385,7 +388,9 @@ def export_npz(result: MonteCarloResult, path: str | Path) -> Path:
     rate rad/s, both ROS FLU body frame (a level vehicle at rest reads +g on z); ``q_true``
     (N, S, 4) xyzw body FLU to world ENU; ``euler_true_deg`` and ``euler_<method>_deg``
     (N, S, 3) roll, pitch, yaw deg in the paper's convention (NED/FRD, ZYX), NaN where an
-    estimate is not valid.
+    estimate is not valid.  With the magnetometer also ``mag`` (N, S, 3) its raw readings,
+    tesla, FLU (iron in them), NaN on the rows without a sample, and ``mag_t`` (S,) s, the
+    time of the sample in each row.
 
     :param result: the Monte Carlo.
     :param path: output file (.npz).
