@@ -209,6 +209,21 @@ def test_the_sweep_varies_the_magnetometer_terms():
     assert sweep.axis_values('sim.mag.tube_disturbance', 'true,false') == (True, False)
 
 
+def test_a_magnetometer_faster_than_the_imu_is_refused_before_any_work():
+    result = subprocess.run([sys.executable, '-m', 'auv_attitude.cli', 'montecarlo', '--mag',
+                             '--runs', '2', '--rate-hz', '20'],
+                            cwd=CONFIG.parents[1], capture_output=True, text=True, timeout=180)
+    assert result.returncode == 2 and result.stdout == '', result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert "'mag.rate_hz': 50 Hz is above the IMU rate (20 Hz)" in result.stderr
+    with pytest.raises(ConfigError, match="'mag.rate_hz': 50 Hz is above the IMU rate"):
+        dataset.make_launch_data(config(), rate_hz=20.0, runs=1, seed=0)
+    # Without a magnetometer the rate is not checked: the Monte Carlo leaves it out.
+    cfg = config(duration=0.5)
+    cfg = dataclasses.replace(cfg, mag=dataclasses.replace(cfg.mag, enabled=False))
+    assert dataset.make_launch_data(cfg, rate_hz=20.0, runs=1, seed=0).mag is None
+
+
 def test_montecarlo_mag_without_a_magnetometer_is_refused_in_one_line(tmp_path):
     text = CONFIG.read_text().replace('      enabled: true ', '      enabled: false')
     assert text != CONFIG.read_text()

@@ -56,6 +56,7 @@ from auv_attitude.core.analysis import warm as compiled
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.files import write_atomic, write_json
 from auv_attitude.core.params import ConfigError, shown
+from auv_attitude.core.simulation import mag_model
 
 #: What a sweep writes in its output folder (and all a folder it reuses may hold).
 ENTRIES = ('sweep.json', 'cells', 'results.csv', 'results.json', 'crossings.csv',
@@ -267,9 +268,14 @@ def make_tasks(spec: SweepSpec, flat_sim: Mapping[str, Any],
     tasks, seen = [], {}  # key -> cell: the duplicate check is linear in the cells
     for cell in cells:
         cfg, par = sweep.apply_cell(cell, flat_sim, params)
-        if spec.magnetometer and not cfg.mag.enabled:
-            raise ConfigError(f'cell {sweep.describe(cell)}: the sweep has the magnetometer on '
-                              'but mag.enabled is false')
+        if spec.magnetometer:
+            if not cfg.mag.enabled:
+                raise ConfigError(f'cell {sweep.describe(cell)}: the sweep has the magnetometer '
+                                  'on but mag.enabled is false')
+            try:
+                mag_model.check_rate(cfg.mag, spec.rate_hz)
+            except ConfigError as err:
+                raise ConfigError(f'cell {sweep.describe(cell)}: {err}') from None
         task = sweep.CellTask(cell=cell, config=cfg, params=par, runs=spec.runs, seed=spec.seed,
                               rate_hz=spec.rate_hz, disperse=spec.disperse,
                               methods=tuple(spec.methods), use_mag=spec.magnetometer)

@@ -36,6 +36,7 @@ def cmd_montecarlo(args) -> int:
     """Run N launches and all estimators; print Table 2; write json, plots, npz."""
     from auv_attitude.core.analysis import montecarlo
     from auv_attitude.core.files import write_json
+    from auv_attitude.core.simulation import mag_model
     from auv_attitude.report import montecarlo_report
     sim_path, config = launch_config(args.config_sim)
     est_path, params = estimator_params(args.config_estimator)
@@ -49,8 +50,10 @@ def cmd_montecarlo(args) -> int:
     if args.plots is not None:
         figure_folder('--plots', args.plots, inputs=inputs, force=args.force)
     samples = sample_count(config, args.rate_hz)
-    if args.mag and not config.mag.enabled:
-        raise OutputError(f'--mag: {sim_path} has no magnetometer (mag.enabled: false)')
+    if args.mag:
+        if not config.mag.enabled:
+            raise OutputError(f'--mag: {sim_path} has no magnetometer (mag.enabled: false)')
+        mag_model.check_rate(config.mag, args.rate_hz)
     readings = 2 if args.noise_reading == 'both' else 1
     if args.budget_runs is not None and not args.budget:
         raise OutputError('--budget-runs is given without --budget; add --budget or drop it')

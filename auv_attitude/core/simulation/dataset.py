@@ -101,6 +101,7 @@ def make_launch_data(config: LaunchConfig, *, rate_hz: float, runs: int, seed: i
         magnetometer then has no iron and no noise, its disturbances stay as configured).
     :return: the data set.
     """
+    mag_model.check_rate(config.mag, rate_hz)  # before the launch is simulated
     root = np.random.SeedSequence(int(seed))
     rng_launch, rng_errors, rng_noise = (np.random.default_rng(s) for s in root.spawn(3))
     sim_runs = runs if disperse else 1

@@ -223,6 +223,20 @@ def draw_mag_errors(spec: MagSpec, runs: int, rng: np.random.Generator, *,
                      noise_sigma=k * spec.noise)
 
 
+def check_rate(spec: MagSpec, imu_rate_hz: float) -> None:
+    """
+    Refuse a magnetometer faster than the IMU (at most one sample goes to an IMU sample).
+
+    :param spec: the magnetometer spec (nothing is checked when it is not enabled).
+    :param imu_rate_hz: the IMU rate, Hz.
+    :raises ConfigError: naming ``mag.rate_hz``.
+    """
+    if spec.enabled and spec.rate_hz > float(imu_rate_hz) * (1.0 + 1e-9):
+        raise ConfigError(f"parameter 'mag.rate_hz': {spec.rate_hz:g} Hz is above the IMU rate "
+                          f'({float(imu_rate_hz):g} Hz); at most one magnetometer sample goes '
+                          'to an IMU sample')
+
+
 def sample_rows(t: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """
     Return the magnetometer's sample times and the IMU rows they go to.
@@ -234,10 +248,8 @@ def sample_rows(t: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     :raises ConfigError: when the magnetometer is faster than the IMU.
     """
     t = np.asarray(t, dtype=float)
-    if t.size > 1 and rate_hz * (t[1] - t[0]) > 1.0 + 1e-9:
-        raise ConfigError(f"parameter 'mag.rate_hz': {rate_hz:g} Hz is above the IMU rate "
-                          f'({1.0 / (t[1] - t[0]):g} Hz); at most one magnetometer sample '
-                          'goes to an IMU sample')
+    if t.size > 1:
+        check_rate(MagSpec(rate_hz=float(rate_hz)), 1.0 / (t[1] - t[0]))
     span = float(t[-1] - t[0])
     count = int(math.floor(span * rate_hz + 1e-9)) + 1
     t_mag = t[0] + np.arange(count) / float(rate_hz)
