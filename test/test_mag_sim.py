@@ -207,6 +207,10 @@ def test_the_sweep_varies_the_magnetometer_terms():
     with pytest.raises(ConfigError, match=r"cell sim.mag.tube_fraction=-1: .*'mag.tube_fraction'"):
         sweep.apply_cell({'sim.mag.tube_fraction': -1.0}, FLAT, params)
     assert sweep.axis_values('sim.mag.tube_disturbance', 'true,false') == (True, False)
+    # Tesla values as one writes them (YAML 1.1 reads 2e-6 as text).
+    assert sweep.axis_values('sim.mag.thruster_field', '0,2e-6,4.0e-6,1E-5') == (
+        0, 2.0e-6, 4.0e-6, 1.0e-5)
+    assert sweep.axis_values('sim.imu.spec_is', 'sigma,max') == ('sigma', 'max')
 
 
 def test_a_magnetometer_faster_than_the_imu_is_refused_before_any_work():

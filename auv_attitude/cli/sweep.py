@@ -91,7 +91,9 @@ def cmd_sweep(args) -> int:
         args.out, spec, tasks, base, result, command='auv-attitude ' + shlex.join(words),
         config_files={'launch_sim': str(sim_path), 'attitude_estimator': str(est_path)},
         plots=not args.no_plots)
-    for metric in ('tilt_rms', 'max_roll_pitch_rms'):
+    shown = ('tilt_rms', 'max_roll_pitch_rms') + (sweep.HEADING_METRICS if spec.magnetometer
+                                                  else ())
+    for metric in shown:
         print(sweep_runner.format_crossings(written['crossings'], metric), flush=True)
     say(f'done: {result["computed"]} cells computed, {result["cached"]} cached, in '
         f'{result["wall_s"]:.1f} s ({result["scheduler"]}); tables in {args.out}')

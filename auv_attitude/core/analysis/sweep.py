@@ -48,6 +48,7 @@ import itertools
 import json
 import math
 from pathlib import Path
+import re
 import time
 from typing import Any, Iterable, Mapping, Sequence
 import warnings
@@ -142,8 +143,14 @@ def _spaced(text: str, name: str) -> list[float]:
     return [float(f'{v:.12g}') for v in values]
 
 
+#: A number written in a form YAML 1.1 reads as text (``2e-6``: no dot in the mantissa).
+_NUMBER = re.compile(r'[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+')
+
+
 def _check_values(name: str, values: list) -> tuple:
     kind = axis_kind(name)
+    values = [float(v) if isinstance(v, str) and _NUMBER.fullmatch(v.strip()) else v
+              for v in values]
     if not values:
         raise ConfigError(f'axis {name}: no values')
     if len(values) > MAX_AXIS_VALUES:
@@ -171,7 +178,8 @@ def axis_values(name: str, spec: Any) -> tuple:
 
     :param name: the axis name (:func:`axis_kind`).
     :param spec: a list of values; or a string: comma-separated values (each read as YAML,
-        so ``1,2.5,per_run,true`` are numbers, words and booleans) or ``lin:START:STOP:COUNT`` /
+        so ``1,2.5,per_run,true`` are numbers, words and booleans, and ``2e-6``, which YAML
+        1.1 reads as a word, a number) or ``lin:START:STOP:COUNT`` /
         ``log:START:STOP:COUNT`` (evenly or geometrically spaced, ends included).
     :return: the values, in the order given.
     :raises ConfigError: for an unknown axis or a bad value.
