@@ -60,6 +60,9 @@ class Topic:
 
 #: Error-modelled IMU samples (FLU body, REP 145): launch_sim and bag_player publish it.
 IMU_RAW = Topic('imu/data_raw', IMU_TYPE)
+#: Magnetic field in tesla, the IMU's frame (FLU body, REP 145), beside IMU_RAW: the
+#: estimator's heading input with ``use_mag``.
+IMU_MAG = Topic('imu/mag', 'sensor_msgs/msg/MagneticField')
 #: The same samples without sensor errors (launch_sim).
 IMU_TRUE = Topic('imu/data_true', IMU_TYPE)
 #: True attitude of the body (FLU) in the world (ENU), the IMU's stamps.

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from auv_attitude.core.estimation.mag_input import correct
 import numpy as np
 
 #: The least ``coverage`` for a determined fit (a record turned about one axis only covers a
@@ -56,7 +57,7 @@ class MagCalibration:
 
     def apply(self, m: np.ndarray) -> np.ndarray:
         """Return the corrected readings of (..., 3) raw readings."""
-        return (np.asarray(m, dtype=float) - self.hard_iron) @ self.soft_iron.T
+        return correct(m, self.hard_iron, self.soft_iron)
 
 
 def coverage(m: np.ndarray) -> float:
