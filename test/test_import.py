@@ -19,7 +19,7 @@ import h5py
 import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, MagneticField
 from std_msgs.msg import Header
 
 RATE = 285.7142857142857
@@ -56,7 +56,8 @@ def _read_bag(path):
     out = {}
     for topic, _, t_bag, raw in bags.read_raw(path, None):
         cls = {graph.IMU_RAW.absolute(): Imu, graph.TRUTH_POSE.absolute(): PoseStamped,
-               graph.TRUTH_MOVEMENT.absolute(): Header}[topic]
+               graph.TRUTH_MOVEMENT.absolute(): Header,
+               graph.IMU_MAG.absolute(): MagneticField}[topic]
         out.setdefault(topic, []).append((t_bag, deserialize_message(raw, cls)))
     return out
 
@@ -127,6 +128,76 @@ def test_csv_round_trip_and_window(tmp_path):
         round(v * 1e9) for v in t[10:20]]
 
 
+def test_broad_imu_mag_is_imported_in_tesla_and_read_back_paired(tmp_path, capsys):
+    """BROAD's imu_mag (uT) as /imu/mag in tesla, one message per sample, the IMU's stamps."""
+    rng = np.random.default_rng(3)
+    mag_ut = rng.normal(0.0, 30.0, (300, 3)) + [20.0, -5.0, -40.0]
+    src = _write_h5(tmp_path / 'trial.hdf5', imu_mag=mag_ut)
+    assert imu_log.read_broad(src).mag_flu.tobytes() == (mag_ut * 1e-6).tobytes()
+    assert cli.main(['import', str(src), '--out', str(tmp_path / 'bag')]) == 0
+    assert '300 magnetometer samples' in capsys.readouterr().out
+    msgs = _read_bag(tmp_path / 'bag')
+    imu, mag = msgs[graph.IMU_RAW.absolute()], msgs[graph.IMU_MAG.absolute()]
+    assert len(mag) == 300
+    for (t_imu, m_imu), (t_mag, m) in zip(imu, mag):
+        t_ns, field = convert.mag_arrays(m)
+        assert t_ns == t_mag == t_imu and m.header.frame_id == m_imu.header.frame_id
+    got = np.array([convert.mag_arrays(m)[1] for _, m in mag])
+    assert got.tobytes() == (mag_ut * 1e-6).tobytes()
+    back = imu_log.read_log(tmp_path / 'bag')
+    assert back.mag_flu.tobytes() == (mag_ut * 1e-6).tobytes()
+    # A window and a concatenation carry the field with the samples.
+    part = back.window(0.1, 0.5)
+    keep = (back.t_ns >= 1e8) & (back.t_ns < 5e8)
+    assert np.array_equal(part.mag_flu, back.mag_flu[keep])
+    joined = imu_log.ImuLog.concatenate([back.take(~keep), back.take(keep)])
+    assert joined.mag_flu.shape == (300, 3)
+
+
+def test_a_broad_file_in_tesla_is_suspected_as_a_unit_problem(tmp_path, capsys):
+    """imu_mag already in tesla reads 5e-11 T after the uT conversion: warned, written."""
+    src = _write_h5(tmp_path / 'trial.hdf5', imu_mag=np.full((300, 3), 30e-6))
+    assert cli.main(['import', str(src), '--out', str(tmp_path / 'bag')]) == 0
+    said = capsys.readouterr().out
+    assert 'magnetometer reads a median |m| of 5.196e-11 T' in said and 'as if it were uT' in said
+
+
+def test_csv_mag_columns_with_empty_rows_give_messages_only_where_there_is_a_reading(tmp_path):
+    """A 100 Hz IMU with a 25 Hz magnetometer: one row in four has mag_x..z, the others empty."""
+    rows = []
+    expected = {}
+    for k in range(40):
+        t = 0.01 * k
+        if k % 4 == 1:
+            m = (2e-5 + k * 1e-8, -3e-6, -4.1e-5)
+            expected[round(t * 1e9)] = m
+            tail = ','.join(repr(v) for v in m)
+        else:
+            tail = ',,'
+        rows.append(f'{t!r},0.1,0.2,0.3,0.0,0.0,9.81,{tail}')
+    path = _csv(tmp_path / 'log.csv', rows,
+                header='time,gyro_x,gyro_y,gyro_z,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z')
+    log = imu_log.read_csv(path)
+    assert int(np.isnan(log.mag_flu[:, 0]).sum()) == 30
+    assert cli.main(['import', str(path), '--out', str(tmp_path / 'bag')]) == 0
+    mag = _read_bag(tmp_path / 'bag')[graph.IMU_MAG.absolute()]
+    got = {convert.mag_arrays(m)[0]: tuple(convert.mag_arrays(m)[1]) for _, m in mag}
+    assert got == expected
+    back = imu_log.read_log(tmp_path / 'bag')
+    assert np.array_equal(np.isnan(back.mag_flu), np.isnan(log.mag_flu))
+    assert np.array_equal(back.mag_flu[~np.isnan(log.mag_flu)],
+                          log.mag_flu[~np.isnan(log.mag_flu)])
+
+
+def test_a_csv_in_microtesla_is_warned_about(tmp_path, capsys):
+    rows = [f'{0.01 * k!r},0.1,0.2,0.3,0.0,0.0,9.81,20.0,-3.0,-41.0' for k in range(60)]
+    path = _csv(tmp_path / 'log.csv', rows,
+                header='time,gyro_x,gyro_y,gyro_z,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z')
+    assert cli.main(['import', str(path), '--out', str(tmp_path / 'bag')]) == 0
+    said = capsys.readouterr().out
+    assert 'uT, not T' in said and "mag_x, mag_y, mag_z in tesla" in said
+
+
 def _csv(path: Path, rows, header='time,gyro_x,gyro_y,gyro_z,accel_x,accel_y,accel_z'):
     path.write_text(header + '\n' + '\n'.join(rows) + '\n')
     return path
@@ -168,6 +239,12 @@ GOOD_ROW = '{t},0.1,0.2,0.3,0.0,0.0,9.81'
                                                  'accel_y,accel_z,q_w'),
      'columns q_w without q_x'),
     ('no such file', lambda d: d / 'missing.csv', 'no such file'),
+    ('partial magnetometer', lambda d: _csv(d / 'a.csv', [GOOD_ROW.format(t=0) + ',1e-5'],
+                                            header='time,gyro_x,gyro_y,gyro_z,accel_x,'
+                                                   'accel_y,accel_z,mag_x'),
+     'columns mag_x without mag_y, mag_z'),
+    ('magnetometer shape', lambda d: _write_h5(d / 'a.hdf5', imu_mag=np.zeros((300, 2))),
+     'imu_mag has shape (300, 2)'),
 ])
 def test_bad_files_get_one_line_and_a_nonzero_exit(tmp_path, capsys, case, make, message):
     """Check each bad file: exit 2, one line on stderr naming the problem, nothing written."""

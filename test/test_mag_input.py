@@ -67,7 +67,7 @@ def test_a_large_backwards_jump_restarts_the_stream_and_drops_what_was_pending()
 
 def test_units_are_suspected_once_enough_samples_came():
     for scale, kind in ((1e6, 'uT'), (1e4, 'gauss'), (1e9, 'nT')):
-        g = MagGuard(MagInputParams(mag_range=1.0 if scale < 1e6 else 1.0))
+        g = MagGuard(MagInputParams())  # read before the full scale: saturated ones too
         for k in range(mag_input.UNIT_SAMPLES):
             g.check(k * 10 * MS, EARTH * scale)
             if k < mag_input.UNIT_SAMPLES - 1:
@@ -98,7 +98,7 @@ def test_the_correction_is_applied_to_what_is_paired():
     p = MagInputParams(mag_bias_x=h[0], mag_bias_y=h[1], mag_bias_z=h[2],
                        mag_soft_iron=tuple(s.ravel()))
     inp = MagInput(p)
-    raw = s @ EARTH * 0 + EARTH + h
+    raw = EARTH + h
     inp.add(0, raw)
     assert np.allclose(inp.take(0), s @ (raw - h), rtol=0, atol=1e-18)
 

@@ -15,14 +15,20 @@ becomes a bag that ``auv-attitude replay`` reads, with
   quaternion (samples whose truth is NaN, e.g. where BROAD's markers were lost, get no pose;
   they are counted and reported);
 * ``/ground_truth/movement`` (std_msgs/Header) at the first sample and at each change of the
-  movement mask, when the file has one (see :data:`auv_attitude.ros.graph.TRUTH_MOVEMENT`).
+  movement mask, when the file has one (see :data:`auv_attitude.ros.graph.TRUTH_MOVEMENT`);
+* ``/imu/mag`` (sensor_msgs/MagneticField, tesla) at each sample that has a magnetometer
+  reading, when the file has a magnetometer: the IMU sample's stamp and ``frame_id``,
+  covariance unknown (all zero).  BROAD's ``imu_mag`` (uT) is converted to tesla.  Read back
+  (:func:`read_bag`), a bag's ``/imu/mag`` is paired to the IMU stamps by the estimator's rule
+  (:func:`auv_attitude.core.estimation.mag_input.pair`).
 
 Bag time = header stamp.  Frames: the IMU's axes are taken as the body frame (BROAD's read +g on
 the up axis at rest, as ROS's FLU does), the truth is sensor -> ENU world.  Every value is written
 as read (float64 in, float64 in the CDR message): the bag equals the file bit for bit.
 
 **CSV format.**  One header line naming the columns (any order, comma-separated), then one row
-per sample (``nan`` or an empty cell allowed only in the optional truth and position columns):
+per sample (``nan`` or an empty cell allowed only in the optional truth, position and
+magnetometer columns):
 
 =====================================  ========================================================
 column                                 content
@@ -33,6 +39,8 @@ column                                 content
 ``q_w``, ``q_x``, ``q_y``, ``q_z``     optional: truth, unit quaternion body -> ENU world
 ``pos_x``, ``pos_y``, ``pos_z``        optional: truth position, m, ENU (needs the quaternion)
 ``movement``                           optional: 1 for the samples to score, 0 for the rest
+``mag_x``, ``mag_y``, ``mag_z``        optional: magnetic field, T, the IMU's axes; a row
+                                       without a reading leaves the three cells empty
 =====================================  ========================================================
 
 **Sparse truth.**  The truth columns may be filled on some rows only, e.g. a reference INS at
@@ -58,7 +66,7 @@ import stat
 
 from auv_attitude import bags
 from auv_attitude.bags import clip
-from auv_attitude.core.estimation import input_guard
+from auv_attitude.core.estimation import input_guard, mag_input
 from auv_attitude.ros import convert, graph
 from auv_attitude.ros.node_params import LaunchSimParams
 import numpy as np
@@ -67,6 +75,8 @@ import numpy as np
 BROAD_GYRO, BROAD_ACCEL = 'imu_gyr', 'imu_acc'
 BROAD_QUAT, BROAD_POS, BROAD_MOVEMENT = 'opt_quat', 'opt_pos', 'movement'
 BROAD_RATE = 'sampling_rate'
+#: BROAD's magnetometer (uT), and its factor to tesla.
+BROAD_MAG, BROAD_MAG_TO_T = 'imu_mag', 1e-6
 #: CSV columns (see the module docstring).
 CSV_TIME = 'time'
 CSV_GYRO = ('gyro_x', 'gyro_y', 'gyro_z')
@@ -74,6 +84,7 @@ CSV_ACCEL = ('accel_x', 'accel_y', 'accel_z')
 CSV_QUAT = ('q_w', 'q_x', 'q_y', 'q_z')
 CSV_POS = ('pos_x', 'pos_y', 'pos_z')
 CSV_MOVEMENT = 'movement'
+CSV_MAG = ('mag_x', 'mag_y', 'mag_z')
 HDF5_SUFFIXES = ('.hdf5', '.h5')
 #: Tolerated |norm - 1| of a truth quaternion (they are stored, not renormalised).
 QUAT_NORM_TOLERANCE = 1e-3
@@ -102,7 +113,9 @@ class ImuLog:
     ``t_ns`` (N,) int64 stamps, ns, strictly increasing; ``omega_flu`` (N, 3) rad/s and
     ``f_flu`` (N, 3) m/s^2 in the IMU (body) frame; ``q_enu_flu`` (N, 4) xyzw truth body -> ENU,
     NaN rows where it is missing, or None; ``p_enu`` (N, 3) m or None; ``movement`` (N,) bool or
-    None; ``rate_hz`` the declared rate or None; ``source`` where it was read.
+    None; ``mag_flu`` (N, 3) T, the magnetometer reading in the IMU (FLU) frame, raw (no
+    calibration), NaN rows where no reading belongs to the sample, or None (no magnetometer);
+    ``rate_hz`` the declared rate or None; ``source`` where it was read.
     """
 
     source: Path
@@ -114,6 +127,7 @@ class ImuLog:
     movement: np.ndarray | None = None
     rate_hz: float | None = None
     info: str = ''
+    mag_flu: np.ndarray | None = None
 
     def __len__(self) -> int:
         """Return the number of samples."""
@@ -132,7 +146,8 @@ class ImuLog:
             return None if a is None else a[keep]
         return dataclasses.replace(self, t_ns=self.t_ns[keep], omega_flu=self.omega_flu[keep],
                                    f_flu=self.f_flu[keep], q_enu_flu=cut(self.q_enu_flu),
-                                   p_enu=cut(self.p_enu), movement=cut(self.movement))
+                                   p_enu=cut(self.p_enu), movement=cut(self.movement),
+                                   mag_flu=cut(self.mag_flu))
 
     @staticmethod
     def concatenate(parts: list) -> ImuLog:
@@ -141,7 +156,7 @@ class ImuLog:
             arrays = [getattr(p, name) for p in parts]
             return None if arrays[0] is None else np.concatenate(arrays)
         return dataclasses.replace(parts[0], **{name: join(name) for name in (
-            't_ns', 'omega_flu', 'f_flu', 'q_enu_flu', 'p_enu', 'movement')})
+            't_ns', 'omega_flu', 'f_flu', 'q_enu_flu', 'p_enu', 'movement', 'mag_flu')})
 
     def window(self, start_s: float | None = None, end_s: float | None = None) -> ImuLog:
         """
@@ -162,11 +177,7 @@ class ImuLog:
             raise LogError(f'{self.source}: no sample in the window {start_s} .. {end_s} s '
                            f'(the recording spans {t[0] / 1e9:g} .. {t[-1] / 1e9:g} s)')
 
-        def cut(a):
-            return None if a is None else a[keep]
-        return dataclasses.replace(self, t_ns=t[keep], omega_flu=self.omega_flu[keep],
-                                   f_flu=self.f_flu[keep], q_enu_flu=cut(self.q_enu_flu),
-                                   p_enu=cut(self.p_enu), movement=cut(self.movement))
+        return self.take(keep)
 
 
 def _check(log: ImuLog, *, offset: int = 0, previous_ns: int | None = None,
@@ -187,7 +198,7 @@ def _check(log: ImuLog, *, offset: int = 0, previous_ns: int | None = None,
         raise LogError(f'{src}: no samples')
     for name, arr, width in (('gyro', log.omega_flu, 3), ('accel', log.f_flu, 3),
                              ('truth quaternion', log.q_enu_flu, 4),
-                             ('position', log.p_enu, 3)):
+                             ('position', log.p_enu, 3), ('magnetometer', log.mag_flu, 3)):
         if arr is not None and arr.shape != (n, width):
             raise LogError(f'{src}: {name} has shape {arr.shape}, expected ({n}, {width})')
     if log.movement is not None and log.movement.shape != (n,):
@@ -271,13 +282,13 @@ class LogReader:
 
     Iterating yields :class:`ImuLog` chunks, each checked (and checked against the chunk
     before it), in order; the attributes say what every chunk holds: ``has_truth``,
-    ``has_position``, ``has_movement``, ``rate_hz``, ``info``, ``total`` (samples, None when
+    ``has_position``, ``has_movement``, ``has_mag``, ``rate_hz``, ``info``, ``total`` (samples, None when
     not known before reading: a CSV) and :meth:`done` (how far the reading got, for progress).
     """
 
     def __init__(self, source: Path, *, chunks, has_truth: bool, has_position: bool = False,
                  has_movement: bool = False, rate_hz: float | None = None, info: str = '',
-                 total: int | None = None, size=None) -> None:
+                 total: int | None = None, size=None, has_mag: bool = False) -> None:
         """
         Describe a recording whose chunks ``chunks()`` yields (unchecked).
 
@@ -286,6 +297,7 @@ class LogReader:
         :param has_truth: chunks carry ``q_enu_flu``.
         :param has_position: chunks carry ``p_enu``.
         :param has_movement: chunks carry ``movement``.
+        :param has_mag: chunks carry ``mag_flu``.
         :param rate_hz: the declared rate, or None.
         :param info: what the file is, for the bag's custom data.
         :param total: the number of samples, when known before reading.
@@ -294,10 +306,18 @@ class LogReader:
         self.source, self._chunks = source, chunks
         self.has_truth, self.has_position, self.has_movement = (has_truth, has_position,
                                                                 has_movement)
+        self.has_mag = has_mag
         self.rate_hz, self.info, self.total, self._size = rate_hz, info, total, size
         self.samples = 0
         self.window_s: tuple[float | None, float | None] = (None, None)
         self.finite = True
+
+    @classmethod
+    def of(cls, log: ImuLog) -> LogReader:
+        """Return a reader of a log already in memory (one chunk)."""
+        return cls(log.source, chunks=lambda: iter([log]), has_truth=log.q_enu_flu is not None,
+                   has_position=log.p_enu is not None, has_movement=log.movement is not None,
+                   has_mag=log.mag_flu is not None, info=log.info, total=len(log))
 
     def window(self, start_s: float | None = None, end_s: float | None = None) -> LogReader:
         """
@@ -418,7 +438,7 @@ def open_broad(path) -> LogReader:
 
     :param path: the ``.hdf5`` file (datasets ``imu_gyr``, ``imu_acc``, attribute
         ``sampling_rate``; optional ``opt_quat`` w,x,y,z sensor -> ENU, ``opt_pos``,
-        ``movement``).
+        ``movement``, ``imu_mag`` uT in the IMU's axes, read as tesla).
     :return: the reader; stamps ``k / sampling_rate`` from 0, rounded to ns.
     :raises LogError: unreadable file, missing dataset or attribute, wrong shape or size.
     """
@@ -442,7 +462,7 @@ def open_broad(path) -> LogReader:
                            f'{MAX_SAMPLES} import takes')
         datasets = {BROAD_GYRO: gyro}
         for name, width in ((BROAD_ACCEL, 3), (BROAD_QUAT, 4), (BROAD_POS, 3),
-                            (BROAD_MOVEMENT, None)):
+                            (BROAD_MOVEMENT, None), (BROAD_MAG, 3)):
             datasets[name] = _broad_dataset(path, fh, name, width, n)
         size = path.stat().st_size
         for name, ds in datasets.items():
@@ -473,17 +493,19 @@ def open_broad(path) -> LogReader:
                     except (TypeError, ValueError, OSError) as err:
                         raise LogError(f'{path}: dataset {name} cannot be read as numbers: '
                                        f'{clip(str(err), 120)}') from err
-                quat = part(BROAD_QUAT)
+                quat, mag = part(BROAD_QUAT), part(BROAD_MAG)
                 yield ImuLog(source=path,
                              t_ns=np.round(np.arange(lo, hi) * (convert.NS_PER_S / rate)
                                            ).astype(np.int64),
                              omega_flu=part(BROAD_GYRO), f_flu=part(BROAD_ACCEL),
                              q_enu_flu=None if quat is None else _wxyz_to_xyzw(quat),
                              p_enu=part(BROAD_POS), movement=part(BROAD_MOVEMENT, bool),
-                             rate_hz=rate)
+                             rate_hz=rate,
+                             mag_flu=None if mag is None else mag * BROAD_MAG_TO_T)
     return LogReader(path, chunks=chunks, has_truth=datasets[BROAD_QUAT] is not None,
                      has_position=datasets[BROAD_POS] is not None,
-                     has_movement=datasets[BROAD_MOVEMENT] is not None, rate_hz=rate,
+                     has_movement=datasets[BROAD_MOVEMENT] is not None,
+                     has_mag=datasets[BROAD_MAG] is not None, rate_hz=rate,
                      info=f'BROAD trial {trial}' if trial else 'BROAD', total=n)
 
 
@@ -558,7 +580,7 @@ def open_csv(path) -> LogReader:
         fh.close()
         raise
     header = _csv_fields(text, path, number)
-    known = (CSV_TIME,) + CSV_GYRO + CSV_ACCEL + CSV_QUAT + CSV_POS + (CSV_MOVEMENT,)
+    known = (CSV_TIME,) + CSV_GYRO + CSV_ACCEL + CSV_QUAT + CSV_POS + (CSV_MOVEMENT,) + CSV_MAG
     required = (CSV_TIME,) + CSV_GYRO + CSV_ACCEL
     problem = None
     missing = [c for c in required if c not in header]
@@ -571,7 +593,7 @@ def open_csv(path) -> LogReader:
         problem = (f'{"unknown" if unknown else "repeated"} column '
                    f'{clip(", ".join(unknown or dup), 120)}; known columns: {", ".join(known)}')
     else:
-        for group in (CSV_QUAT, CSV_POS):
+        for group in (CSV_QUAT, CSV_POS, CSV_MAG):
             have = [c for c in group if c in header]
             if have and len(have) != len(group):
                 problem = (f'columns {", ".join(have)} without '
@@ -581,7 +603,7 @@ def open_csv(path) -> LogReader:
     if problem is not None:
         fh.close()
         raise LogError(f'{path}: {problem}')
-    has_q, has_p = CSV_QUAT[0] in header, CSV_POS[0] in header
+    has_q, has_p, has_m = CSV_QUAT[0] in header, CSV_POS[0] in header, CSV_MAG[0] in header
     index = {c: header.index(c) for c in header}
 
     def chunks():
@@ -614,10 +636,11 @@ def open_csv(path) -> LogReader:
                              t_ns=stamps_ns(data[:, index[CSV_TIME]], path, offset),
                              omega_flu=cols(CSV_GYRO), f_flu=cols(CSV_ACCEL),
                              q_enu_flu=_wxyz_to_xyzw(cols(CSV_QUAT)) if has_q else None,
-                             p_enu=cols(CSV_POS) if has_p else None, movement=movement)
+                             p_enu=cols(CSV_POS) if has_p else None, movement=movement,
+                             mag_flu=cols(CSV_MAG) if has_m else None)
                 offset += len(data)
     return LogReader(path, chunks=chunks, has_truth=has_q, has_position=has_p,
-                     has_movement=CSV_MOVEMENT in index, info='CSV',
+                     has_movement=CSV_MOVEMENT in index, has_mag=has_m, info='CSV',
                      size=lambda: (state['bytes'], size))
 
 
@@ -656,11 +679,7 @@ def open_log(path, *, imu_topic: str = graph.IMU_RAW.absolute(),
     elif path.suffix.lower() == '.csv':
         reader = open_csv(path)
     else:
-        log = read_bag(path, imu_topic=imu_topic, finite=finite)
-        reader = LogReader(log.source, chunks=lambda: iter([log]),
-                           has_truth=log.q_enu_flu is not None,
-                           has_movement=log.movement is not None, info=log.info,
-                           total=len(log))
+        reader = LogReader.of(read_bag(path, imu_topic=imu_topic, finite=finite))
     return reader if finite else reader.keep_nonfinite()
 
 
@@ -682,7 +701,10 @@ def read_bag(path, *, imu_topic: str = graph.IMU_RAW.absolute(), finite: bool = 
     Read a bag made by :func:`write_bag` (or any bag with ``/imu/data_raw``).
 
     Truth poses are matched to the IMU samples by equal stamps (NaN where a sample has none);
-    the movement mask is rebuilt from ``/ground_truth/movement`` when present.
+    the movement mask is rebuilt from ``/ground_truth/movement`` when present; ``/imu/mag``
+    (sensor_msgs/MagneticField) is paired to the IMU stamps by the estimator's rule
+    (:func:`auv_attitude.core.estimation.mag_input.pair`, the default ``mag_max_age``), NaN
+    rows where a sample gets none.
 
     :param path: bag directory or storage file.
     :param imu_topic: the sensor_msgs/Imu topic.
@@ -690,7 +712,7 @@ def read_bag(path, *, imu_topic: str = graph.IMU_RAW.absolute(), finite: bool = 
     :return: the log.
     :raises LogError: a bad bag (the bag layer's message).
     """
-    from auv_attitude.ros.recording import load_recording, truth_arrays
+    from auv_attitude.ros.recording import load_recording, mag_arrays, truth_arrays
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import Imu
     from std_msgs.msg import Header
@@ -715,6 +737,15 @@ def read_bag(path, *, imu_topic: str = graph.IMU_RAW.absolute(), finite: bool = 
                        for _, _, _, raw in bags.read_raw(rec.info.path, [topic])]
             movement = movement_mask(t_ns, [convert.stamp_to_ns(h.stamp) for h in changes],
                                      [h.frame_id for h in changes])
+        mag = None
+        if rec.mag_topic is not None:
+            t_mag, m = mag_arrays(rec)
+            back = np.flatnonzero(np.diff(t_mag) <= 0)
+            if len(back):
+                k = int(back[0]) + 1
+                raise LogError(f'{path}: {rec.mag_topic} stamps do not increase at message '
+                               f'{k + 1} ({t_mag[k - 1] / 1e9:.9f} s -> {t_mag[k] / 1e9:.9f} s)')
+            mag = mag_input.pair(t_ns, t_mag, m, mag_input.MagInputParams().mag_max_age)
     except bags.IncompleteBagError as err:  # only finished bags are scored
         raise LogError(f'{err.what}; score a finished bag (`auv-attitude recover` copies '
                        'it into one, marked incomplete) or replay it with --allow-incomplete'
@@ -725,7 +756,7 @@ def read_bag(path, *, imu_topic: str = graph.IMU_RAW.absolute(), finite: bool = 
     if np.any(order != np.arange(n)):
         raise LogError(f'{path}: IMU stamps are not in bag order')
     return _check(ImuLog(source=Path(path), t_ns=t_ns, omega_flu=w, f_flu=f, q_enu_flu=quat,
-                         movement=movement, info=rec.info.custom.get('auv_attitude.import.info',
+                         movement=movement, mag_flu=mag, info=rec.info.custom.get('auv_attitude.import.info',
                                                                      '')), finite=finite)
 
 
@@ -766,14 +797,20 @@ def unit_warnings(log: ImuLog) -> list[str]:
     """
     Return a warning per sensor whose values look like another unit than the format's.
 
-    The rule is the estimator input's (:func:`input_guard.unit_suspicions`); each warning names
-    the import option that reads the log in the suspected unit.
+    The rules are the estimator input's (:func:`input_guard.unit_suspicions`,
+    :func:`mag_input.unit_suspicions` for the magnetometer, which the format takes in tesla);
+    each IMU warning names the import option that reads the log in the suspected unit.
 
     :param log: the first samples of a recording (the first chunk is enough).
     :return: one sentence per suspect sensor, naming the likely unit and the option.
     """
-    return [text + UNIT_OPTIONS[kind] for kind, text in input_guard.unit_suspicions(
+    out = [text + UNIT_OPTIONS[kind] for kind, text in input_guard.unit_suspicions(
         np.linalg.norm(log.f_flu, axis=1), np.linalg.norm(log.omega_flu, axis=1))]
+    if log.mag_flu is not None:
+        norms = np.linalg.norm(log.mag_flu, axis=1)
+        out += [text + "; import reads a CSV's mag_x, mag_y, mag_z in tesla" for _, text in
+                mag_input.unit_suspicions(norms[np.isfinite(norms)])]
+    return out
 
 
 def write_bag(log, out, *, storage: str = 'mcap', frame_id: str = _DEFAULTS.frame_id,
@@ -796,7 +833,8 @@ def write_bag(log, out, *, storage: str = 'mcap', frame_id: str = _DEFAULTS.fram
     :param accel_unit: the unit of the log's accelerometer (:data:`ACCEL_UNITS`).
     :param say: receives progress lines and the unit warnings (None: silent).
     :return: {'bag': path, 'imu': samples, 'poses': poses written, 'truth_skipped': samples
-        without finite truth, 'movement_changes': movement messages, 'warnings': the unit
+        without finite truth, 'movement_changes': movement messages, 'mag': magnetometer
+        messages (the samples with a reading), 'warnings': the unit
         warnings (also in the bag's custom data ``auv_attitude.import.warnings``)}.
     :raises LogError: an existing output, a bad noise or unit, a bad sample (found while
         writing), or a write error (nothing is left).
@@ -804,7 +842,7 @@ def write_bag(log, out, *, storage: str = 'mcap', frame_id: str = _DEFAULTS.fram
     from auv_attitude.apps.progress import Ticker
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import serialize_message
-    from sensor_msgs.msg import Imu
+    from sensor_msgs.msg import Imu, MagneticField
     from std_msgs.msg import Header
     out = Path(out)
     partial = out.with_name(out.name + bags.PARTIAL_SUFFIX)
@@ -818,20 +856,15 @@ def write_bag(log, out, *, storage: str = 'mcap', frame_id: str = _DEFAULTS.fram
         raise LogError(f'units {gyro_unit!r}, {accel_unit!r}: expected gyro one of '
                        f'{", ".join(GYRO_UNITS)} and accel one of {", ".join(ACCEL_UNITS)}')
     if isinstance(log, ImuLog):
-        _check(log)
-        reader = LogReader(log.source, chunks=lambda: iter([log]),
-                           has_truth=log.q_enu_flu is not None,
-                           has_position=log.p_enu is not None,
-                           has_movement=log.movement is not None, info=log.info,
-                           total=len(log))
+        reader = LogReader.of(_check(log))
     else:
         reader = log
     gyro_factor, accel_factor = GYRO_UNITS[gyro_unit], ACCEL_UNITS[accel_unit]
     tell = say or (lambda text: None)
     imu_topic, pose_topic = graph.IMU_RAW.absolute(), graph.TRUTH_POSE.absolute()
-    move_topic = graph.TRUTH_MOVEMENT.absolute()
+    move_topic, mag_topic = graph.TRUTH_MOVEMENT.absolute(), graph.IMU_MAG.absolute()
     gyro_var, accel_var = np.full(3, gyro_stddev ** 2), np.full(3, accel_stddev ** 2)
-    counts = {'imu': 0, 'poses': 0, 'truth_skipped': 0, 'movement_changes': 0,
+    counts = {'imu': 0, 'poses': 0, 'truth_skipped': 0, 'movement_changes': 0, 'mag': 0,
               'warnings': []}
     try:
         writer = bags.BagWriter(out, storage=storage)
@@ -845,7 +878,9 @@ def write_bag(log, out, *, storage: str = 'mcap', frame_id: str = _DEFAULTS.fram
             if reader.has_movement:
                 writer.add_topic(move_topic, graph.TRUTH_MOVEMENT.msgtype,
                                  qos=IMPORT_QOS['movement'])
-            imu, pose, header = Imu(), PoseStamped(), Header()
+            if reader.has_mag:
+                writer.add_topic(mag_topic, graph.IMU_MAG.msgtype, qos=IMPORT_QOS['imu'])
+            imu, pose, header, field = Imu(), PoseStamped(), Header(), MagneticField()
             state = None
             zero = np.zeros(3)
             done, total, unit = reader.progress()
@@ -859,11 +894,17 @@ def write_bag(log, out, *, storage: str = 'mcap', frame_id: str = _DEFAULTS.fram
                         tell(f'warning: {text}')
                 omega = chunk.omega_flu * gyro_factor if gyro_factor != 1.0 else chunk.omega_flu
                 force = chunk.f_flu * accel_factor if accel_factor != 1.0 else chunk.f_flu
-                q, pos = chunk.q_enu_flu, chunk.p_enu
+                q, pos, mag = chunk.q_enu_flu, chunk.p_enu, chunk.mag_flu
                 has_q = None if q is None else np.all(np.isfinite(q), axis=1)
+                # A row with any value is a reading (NaN in it included: the guard counts it).
+                has_m = None if mag is None else np.any(np.isfinite(mag), axis=1)
                 counts['truth_skipped'] += chunk.truth_missing
                 for k in range(len(chunk)):
                     t = int(chunk.t_ns[k])
+                    if mag is not None and has_m[k]:  # before its IMU sample, at its stamp
+                        convert.fill_mag(field, t_ns=t, frame_id=frame_id, m_flu=mag[k])
+                        writer.write(mag_topic, t, serialize_message(field))
+                        counts['mag'] += 1
                     convert.fill_imu(imu, t_ns=t, frame_id=frame_id, f_flu=force[k],
                                      omega_flu=omega[k], accel_var=accel_var,
                                      gyro_var=gyro_var)

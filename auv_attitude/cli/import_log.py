@@ -40,7 +40,8 @@ def cmd_import(args) -> int:
         print(f'auv-attitude import: {err}', file=sys.stderr)
         return 2
     print(f'auv-attitude import: {args.file} -> {res["bag"]}: {res["imu"]} IMU samples, '
-          f'{res["poses"]} truth poses, {res["movement_changes"]} movement changes')
+          f'{res["poses"]} truth poses, {res["movement_changes"]} movement changes'
+          + (f', {res["mag"]} magnetometer samples' if res['mag'] else ''))
     if res['truth_skipped']:
         print(f'  {res["truth_skipped"]} samples have no truth (NaN, e.g. markers lost): '
               'no pose written for them')
@@ -60,9 +61,13 @@ def add_parser(sub) -> None:
                                      f'the file has them {graph.TRUTH_POSE.absolute()} '
                                      '(PoseStamped, one per sample with finite truth) and '
                                      f'{graph.TRUTH_MOVEMENT.absolute()} (std_msgs/Header per '
-                                     'change of the movement mask). CSV header: time, gyro_x..z '
+                                     'change of the movement mask), '
+                                     f'{graph.IMU_MAG.absolute()} (sensor_msgs/MagneticField, '
+                                     "tesla; BROAD's imu_mag is uT) per sample with a reading. "
+                                     'CSV header: time, gyro_x..z '
                                      '(rad/s), accel_x..z (m/s^2), optional q_w..q_z (body -> '
-                                     'ENU), pos_x..z (m), movement (0/1); see '
+                                     'ENU), pos_x..z (m), movement (0/1), mag_x..z (T, empty '
+                                     'cells where no reading); see '
                                      'auv_attitude/apps/imu_log.py.')
     imp.add_argument('file', type=Path,
                      help='BROAD trial (.hdf5/.h5) or CSV (.csv) to read (required)')

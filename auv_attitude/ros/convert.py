@@ -100,6 +100,32 @@ def imu_arrays(msg) -> tuple[int, np.ndarray, np.ndarray]:
             np.array([w.x, w.y, w.z], dtype=float))
 
 
+def fill_mag(msg, *, t_ns: int, frame_id: str, m_flu) -> None:
+    """
+    Fill a sensor_msgs/MagneticField as a driver does: tesla, covariance unknown (all zero).
+
+    :param msg: sensor_msgs/MagneticField (modified in place).
+    :param t_ns: measurement time, ns.
+    :param frame_id: sensor frame (the IMU's, REP 145).
+    :param m_flu: (3,) magnetic field, T, FLU.
+    """
+    set_stamp(msg.header.stamp, t_ns)
+    msg.header.frame_id = frame_id
+    set_vector3(msg.magnetic_field, m_flu)
+    msg.magnetic_field_covariance = np.zeros(9)
+
+
+def mag_arrays(msg) -> tuple[int, np.ndarray]:
+    """
+    Read the stamp and field of a sensor_msgs/MagneticField.
+
+    :param msg: sensor_msgs/MagneticField.
+    :return: (t_ns, m (3,) T in the message's frame).
+    """
+    b = msg.magnetic_field
+    return stamp_to_ns(msg.header.stamp), np.array([b.x, b.y, b.z], dtype=float)
+
+
 def fill_pose(msg, *, t_ns: int, frame_id: str, q_enu_flu, p_enu) -> None:
     """
     Fill a geometry_msgs/PoseStamped.

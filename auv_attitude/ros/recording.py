@@ -17,15 +17,15 @@ from auv_attitude.ros import convert, graph
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, MagneticField
 
 
 @dataclasses.dataclass
 class Recording:
     """
-    The IMU stream (and the truth, if any) of a bag, in bag order.
+    The IMU stream (and the truth and the magnetometer, if any) of a bag, in bag order.
 
-    ``imu`` and ``truth`` are lists of (header stamp ns, bag time ns, CDR bytes).
+    ``imu``, ``truth`` and ``mag`` are lists of (header stamp ns, bag time ns, CDR bytes).
     """
 
     info: bags.BagInfo
@@ -33,6 +33,8 @@ class Recording:
     truth_topic: str | None
     imu: list
     truth: list
+    mag_topic: str | None = None
+    mag: list = dataclasses.field(default_factory=list)
 
 
 def is_simulated_launch(info: bags.BagInfo) -> bool:
@@ -61,6 +63,7 @@ def _check_topic(info: bags.BagInfo, topic: str, msgtype: str, what: str) -> Non
 
 def load_recording(path, *, imu_topic: str = graph.IMU_RAW.absolute(),
                    truth_topic: str | None = graph.TRUTH_POSE.absolute(),
+                   mag_topic: str | None = graph.IMU_MAG.absolute(),
                    allow_incomplete: bool = False) -> Recording:
     """
     Open a bag and read its IMU stream and ground truth, checking everything first.
@@ -69,6 +72,8 @@ def load_recording(path, *, imu_topic: str = graph.IMU_RAW.absolute(),
     :param imu_topic: sensor_msgs/Imu topic to replay.
     :param truth_topic: geometry_msgs/PoseStamped ground truth; None or a topic missing from
         the bag: no truth (the replay then has nothing to score against).
+    :param mag_topic: sensor_msgs/MagneticField magnetometer; None or a topic missing from the
+        bag: none.
     :param allow_incomplete: read a bag marked incomplete (or a killed recording).
     :return: the recording.
     :raises bags.BagError: naming the bag and the problem (missing topic, wrong type,
@@ -80,11 +85,18 @@ def load_recording(path, *, imu_topic: str = graph.IMU_RAW.absolute(),
         _check_topic(info, truth_topic, graph.POSE_TYPE, 'ground-truth')
     else:
         truth_topic = None
-    rec = Recording(info=info, imu_topic=imu_topic, truth_topic=truth_topic, imu=[], truth=[])
-    wanted = [imu_topic] + ([truth_topic] if truth_topic else [])
+    if mag_topic and mag_topic in info.topics:
+        _check_topic(info, mag_topic, graph.IMU_MAG.msgtype, 'magnetometer')
+    else:
+        mag_topic = None
+    rec = Recording(info=info, imu_topic=imu_topic, truth_topic=truth_topic, imu=[], truth=[],
+                    mag_topic=mag_topic)
+    wanted = [imu_topic] + [t for t in (truth_topic, mag_topic) if t]
+    kinds = {imu_topic: (Imu, rec.imu), truth_topic: (PoseStamped, rec.truth),
+             mag_topic: (MagneticField, rec.mag)}
     for topic, _, t_bag, raw in bags.read_raw(info.path, wanted,
                                               allow_incomplete=allow_incomplete):
-        cls, target = (Imu, rec.imu) if topic == imu_topic else (PoseStamped, rec.truth)
+        cls, target = kinds[topic]
         try:
             msg = deserialize_message(raw, cls)
         except Exception as err:  # rclpy raises a bare RuntimeError-like error
@@ -109,3 +121,18 @@ def truth_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
         t.append(t_ns)
         q.append(q_k)
     return np.asarray(t, dtype=np.int64), np.asarray(q, dtype=float).reshape(-1, 4)
+
+
+def mag_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return the magnetometer stream of a recording as arrays, in bag order.
+
+    :param rec: the recording.
+    :return: (t_ns (M,), m (M, 3) T as recorded); empty when the bag has none.
+    """
+    t, m = [], []
+    for _, _, raw in rec.mag:
+        t_ns, m_k = convert.mag_arrays(deserialize_message(raw, MagneticField))
+        t.append(t_ns)
+        m.append(m_k)
+    return np.asarray(t, dtype=np.int64), np.asarray(m, dtype=float).reshape(-1, 3)

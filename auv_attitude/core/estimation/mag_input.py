@@ -76,7 +76,7 @@ GUARD_COUNTERS = ('accepted', 'nonfinite', 'saturated', 'zero_norm', 'duplicate'
 PAIR_COUNTERS = ('paired', 'stale', 'superseded')
 #: The units a magnetometer may be read in by mistake, keyed as :func:`unit_suspicions` names
 #: them.
-MAG_IN_UT, MAG_IN_GAUSS, MAG_IN_NT = 'mag_ut', 'mag_gauss', 'mag_nt'
+MAG_IN_UT, MAG_IN_GAUSS, MAG_IN_NT, MAG_TOO_SMALL = 'mag_ut', 'mag_gauss', 'mag_nt', 'mag_small'
 IDENTITY9 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 #: Largest condition number of a soft-iron matrix taken (a correction is near a scaled
 #: rotation; beyond this it is singular for any purpose).
@@ -173,15 +173,21 @@ def unit_suspicions(norms) -> list[tuple[str, str]]:
 
     The earth's field is 25-65 uT (2.5e-5 to 6.5e-5 T); with a vehicle's own field and steel
     nearby the median norm stays within a few times that.  A median norm of 2 to 2000 is uT
-    (or mG), 0.05 to 2 gauss, 2000 to 2e6 nT.
+    (or mG), 0.05 to 2 gauss, 2000 to 2e6 nT; one below 1e-7 T but not zero (a dead sensor)
+    is tesla converted once more (divided by 1e6 as if it were uT).
 
     :param norms: norms of the first readings, as read.
     :return: ``[(kind, sentence)]`` with kind one of :data:`MAG_IN_UT`, :data:`MAG_IN_GAUSS`,
-        :data:`MAG_IN_NT`; empty when the readings look like tesla (or no reading).
+        :data:`MAG_IN_NT`, :data:`MAG_TOO_SMALL`; empty when the readings look like tesla (or
+        no reading).
     """
     if not len(norms):
         return []
     norm = float(np.median(norms))
+    if 0.0 < norm < 1e-7:
+        return [(MAG_TOO_SMALL, f'the magnetometer reads a median |m| of {norm:.4g} T, far '
+                                'below the earth field (2.5e-5 to 6.5e-5 T): a reading in T '
+                                'converted as if it were uT?')]
     for low, high, kind, unit in ((0.05, 2.0, MAG_IN_GAUSS, 'gauss'),
                                   (2.0, 2000.0, MAG_IN_UT, 'uT'),
                                   (2000.0, 2e6, MAG_IN_NT, 'nT')):
