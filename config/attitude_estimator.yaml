@@ -110,10 +110,7 @@
     remove_gravity_vector: false  # '', imu/data keeps the specific force
     publish_debug_topics: false   # '', no imu/rpy/*: attitude/rpy and attitude/weights instead
     yaw_offset: 0.0               # rad, use start_yaw and init_yaw_deg
-    declination: 0.0              # rad, no magnetometer
-    mag_bias_x: 0.0               # T, no magnetometer
-    mag_bias_y: 0.0               # T, no magnetometer
-    mag_bias_z: 0.0               # T, no magnetometer
+    declination: 0.0              # rad, use mag_declination_deg
     # QoS: rclpy's qos_overrides.<topic>.<publisher|subscription>.<history|depth|reliability>,
     # e.g. qos_overrides./imu/data_raw.subscription.reliability: reliable (the defaults come
     # from node.reliability, node.depth below; auv_attitude/ros/qos.py).
@@ -154,3 +151,11 @@
     imu:
       gyro_range: 2000.0          # deg/s, +-full scale per axis; typical MEMS
       accel_range: 16.0           # g, +-full scale per axis; typical MEMS
+    # The magnetometer input on imu/mag, with use_mag (auv_attitude/core/estimation/mag_input.py,
+    # MagInputParams): field = mag_soft_iron @ (reading - mag_bias), then paired by stamp.
+    mag_bias_x: 0.0               # T, hard-iron offset (imu_filter_madgwick's name)
+    mag_bias_y: 0.0               # T
+    mag_bias_z: 0.0               # T
+    mag_soft_iron: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]  # '', row-major 3 x 3; singular refused
+    mag_max_age: 0.05             # s, an IMU sample takes the newest unused sample at most this old
+    mag_range: 0.0049             # T, +-full scale per axis (AK8963, AK09916); at or beyond: saturated

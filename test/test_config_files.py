@@ -17,6 +17,7 @@ from pathlib import Path
 
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
+from auv_attitude.core.estimation.mag_input import MagInputParams
 from auv_attitude.core.params import ConfigError, from_mapping, load_parameter_file
 from auv_attitude.core.simulation import imu_model, vehicle
 from auv_attitude.ros.node_params import ESTIMATOR_NODE_DEFAULTS, EstimatorNodeParams
@@ -32,7 +33,8 @@ LAUNCH_SIM = [(LaunchSimParams, ''), (PacingParams, ''), (vehicle.VehicleParams,
               (vehicle.ScenarioParams, 'scenario.'), (vehicle.AutopilotParams, 'autopilot.'),
               (imu_model.ImuSpec, 'imu.')]
 ESTIMATOR = [(estimators.EstimatorParams, ''), (FrameParams, ''), (ImuToolsParams, ''),
-             (EstimatorNodeParams, 'node.'), (GuardParams, 'input.'), (SensorRange, 'imu.')]
+             (EstimatorNodeParams, 'node.'), (GuardParams, 'input.'), (SensorRange, 'imu.'),
+             (MagInputParams, '')]
 EVALUATOR = [(EvaluatorParams, '')]
 RECORDER = [(RecorderParams, '')]
 FILES = [('launch_sim', LAUNCH_SIM), ('attitude_estimator', ESTIMATOR),

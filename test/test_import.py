@@ -129,7 +129,7 @@ def test_csv_round_trip_and_window(tmp_path):
 
 
 def test_broad_imu_mag_is_imported_in_tesla_and_read_back_paired(tmp_path, capsys):
-    """BROAD's imu_mag (uT) as /imu/mag in tesla, one message per sample, the IMU's stamps."""
+    """Check BROAD's imu_mag (uT) as /imu/mag in tesla, one message per sample, IMU stamps."""
     rng = np.random.default_rng(3)
     mag_ut = rng.normal(0.0, 30.0, (300, 3)) + [20.0, -5.0, -40.0]
     src = _write_h5(tmp_path / 'trial.hdf5', imu_mag=mag_ut)
@@ -195,7 +195,7 @@ def test_a_csv_in_microtesla_is_warned_about(tmp_path, capsys):
                 header='time,gyro_x,gyro_y,gyro_z,accel_x,accel_y,accel_z,mag_x,mag_y,mag_z')
     assert cli.main(['import', str(path), '--out', str(tmp_path / 'bag')]) == 0
     said = capsys.readouterr().out
-    assert 'uT, not T' in said and "mag_x, mag_y, mag_z in tesla" in said
+    assert 'uT, not T' in said and 'mag_x, mag_y, mag_z in tesla' in said
 
 
 def _csv(path: Path, rows, header='time,gyro_x,gyro_y,gyro_z,accel_x,accel_y,accel_z'):

@@ -282,7 +282,8 @@ class LogReader:
 
     Iterating yields :class:`ImuLog` chunks, each checked (and checked against the chunk
     before it), in order; the attributes say what every chunk holds: ``has_truth``,
-    ``has_position``, ``has_movement``, ``has_mag``, ``rate_hz``, ``info``, ``total`` (samples, None when
+    ``has_position``, ``has_movement``, ``has_mag``, ``rate_hz``, ``info``, ``total`` (samples,
+    None when
     not known before reading: a CSV) and :meth:`done` (how far the reading got, for progress).
     """
 
@@ -756,8 +757,9 @@ def read_bag(path, *, imu_topic: str = graph.IMU_RAW.absolute(), finite: bool = 
     if np.any(order != np.arange(n)):
         raise LogError(f'{path}: IMU stamps are not in bag order')
     return _check(ImuLog(source=Path(path), t_ns=t_ns, omega_flu=w, f_flu=f, q_enu_flu=quat,
-                         movement=movement, mag_flu=mag, info=rec.info.custom.get('auv_attitude.import.info',
-                                                                     '')), finite=finite)
+                         movement=movement, mag_flu=mag,
+                         info=rec.info.custom.get('auv_attitude.import.info', '')),
+                  finite=finite)
 
 
 def movement_mask(t_ns: np.ndarray, change_ns, states) -> np.ndarray:

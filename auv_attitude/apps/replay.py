@@ -16,6 +16,12 @@ every copied topic keeps the offered QoS profiles the input bag recorded for it,
 transient-local topic such as ``launch_sim/finished`` stays one on playback) and,
 when the bag holds ground truth, the evaluation report.  On any failure the partial output is
 removed: nothing is left that looks complete.
+
+With ``use_mag`` and a bag that has ``/imu/mag`` (sensor_msgs/MagneticField) the magnetometer
+messages are fed in bag order too, each before the IMU messages of its bag time and later,
+as the node takes them (:meth:`auv_attitude.ros.boundary.EstimatorBoundary.add_mag`: checked,
+corrected, paired by stamp); the output bag carries ``/imu/mag`` as every input topic, and the
+magnetometer's counters are in the input counts (``mag_<name>``).
 """
 
 from __future__ import annotations
@@ -33,7 +39,7 @@ from auv_attitude.apps.outputs import check_not_an_input, input_paths, OutputErr
 from auv_attitude.apps.progress import Ticker
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
-from auv_attitude.core.estimation.stream import StreamEstimator
+from auv_attitude.core.estimation.mag_input import MagInputParams
 from auv_attitude.core.files import write_json
 from auv_attitude.ros import graph
 from auv_attitude.ros.boundary import EstimatorBoundary
@@ -43,7 +49,7 @@ from auv_attitude.ros.recording import is_simulated_launch, load_recording, Reco
 from auv_attitude.ros.recording import truth_arrays
 import numpy as np
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, MagneticField
 
 
 #: Offered QoS written for the estimates and /tf: the node's outputs are reliable, volatile
@@ -122,7 +128,8 @@ def _remove_earlier(out_dir: Path, files: list[str]) -> None:
 
 def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardParams,
                frames: FrameParams | None = None, sensor: SensorRange | None = None,
-               say: Callable[[str], None] | None = None) -> tuple[list, StreamEstimator, tuple]:
+               say: Callable[[str], None] | None = None,
+               mag: MagInputParams | None = None) -> tuple[list, EstimatorBoundary, tuple]:
     """
     Run the estimator over the recording's IMU messages exactly as the live node does.
 
@@ -132,12 +139,19 @@ def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardP
     :param frames: the node's frame and output parameters (default: the node's defaults).
     :param sensor: the IMU's full-scale ranges (``imu.*``; default: the node's defaults).
     :param say: receives a progress line every few seconds (None: silent).
+    :param mag: the magnetometer input's parameters (default: the node's); used with
+        ``params.use_mag`` when the recording has a magnetometer topic.
     :return: ([(bag time ns, {relative topic or /tf: message})] per accepted sample, the
-        stream with its counters, (t_ns (N,), q_enu_flu (N, 4), valid (N,) bool) of the
-        estimates, what the evaluation scores whatever ``world_frame`` the messages use).
+        boundary with its counters (``boundary.stream``, ``boundary.input_report()``),
+        (t_ns (N,), q_enu_flu (N, 4), valid (N,) bool) of the estimates, what the evaluation
+        scores whatever ``world_frame`` the messages use).
     :raises ConfigError: frame parameters that do not go together.
     """
-    boundary = EstimatorBoundary(params, guard, sensor, frames or FrameParams())
+    with_mag = rec.mag_topic is not None
+    boundary = EstimatorBoundary(params, guard, sensor, frames or FrameParams(),
+                                 (mag or MagInputParams()) if with_mag else None)
+    mags = rec.mag if boundary.mag is not None else []
+    j = 0
     if say is not None:
         say('loading the compiled estimator (compiled on first use: 30-90 s)')
         say(f'estimator ready in {boundary.warm():.1f} s')
@@ -146,13 +160,16 @@ def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardP
     for k, (_, t_bag, raw) in enumerate(rec.imu):
         if not k % 256:
             tick(k)
+        while j < len(mags) and mags[j][1] <= t_bag:  # what the node has taken by now
+            boundary.add_mag(deserialize_message(mags[j][2], MagneticField))
+            j += 1
         msg = deserialize_message(raw, Imu)
         try:
             t_ns, f_flu, w_flu = boundary.read(msg)
         except (AttributeError, TypeError, ValueError, OverflowError):
             boundary.stream.count_unreadable()
             continue
-        res = boundary.stream.process(t_ns, f_flu, w_flu)
+        res = boundary.process(t_ns, f_flu, w_flu)
         if res is not None:
             outputs.append((t_bag, boundary.messages(msg, res)))
             t.append(t_ns)
@@ -160,7 +177,7 @@ def run_stream(rec: Recording, params: estimators.EstimatorParams, guard: GuardP
             valid.append(res.valid)
     arrays = (np.asarray(t, dtype=np.int64), np.asarray(q, dtype=float).reshape(-1, 4),
               np.asarray(valid, dtype=bool))
-    return outputs, boundary.stream, arrays
+    return outputs, boundary, arrays
 
 
 def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
@@ -171,7 +188,7 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                    allow_incomplete: bool = False, meta: dict | None = None,
                    replace: bool = False, sensor: SensorRange | None = None,
                    say: Callable[[str], None] | None = None,
-                   launch_start: bool = False) -> dict:
+                   launch_start: bool = False, mag: MagInputParams | None = None) -> dict:
     """
     Run one estimator over a bag; write ``out_dir/bag`` and, with truth, ``out_dir/report``.
 
@@ -200,10 +217,14 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
     :param launch_start: a bag that is a simulated launch (it holds launch_sim's end marker,
         :func:`auv_attitude.ros.recording.is_simulated_launch`) starts the estimator at the
         launcher attitude (``init_mode: launcher``) whatever ``params`` say.
+    :param mag: the magnetometer input's parameters (default: the node's); with
+        ``params.use_mag`` the bag's ``/imu/mag`` is fed to the estimator.
     :return: {'bag': path, 'report': {name: path} or None, 'counts': input counters (with
-        ``missing`` and ``expected_rate``, :meth:`StreamEstimator.input_report`),
+        ``missing`` and ``expected_rate``, :meth:`StreamEstimator.input_report`, and the
+        magnetometer's as ``mag_<name>`` when it was fed),
         'estimates': number of estimates, 'evaluation': Evaluation or None, 'init_mode': the
-        start used, 'unit_warnings': the input's suspected units (``InputGuard.unit_warnings``)}.
+        start used, 'unit_warnings': the input's suspected units (``InputGuard.unit_warnings``),
+        'mag_unit_warnings': the magnetometer's (``MagGuard.unit_warnings``)}.
     :raises bags.BagError: on a bad input bag (nothing is left in out_dir).
     :raises auv_attitude.apps.outputs.OutputError: ``out_dir`` is the bag, holds it or lies inside
         it (checked before anything is read or removed).
@@ -225,10 +246,16 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
         params = dataclasses.replace(params, **LAUNCH_START)
     total = rec.info.message_count
     tell(f'{bag}: {total} messages on {len(rec.info.topics)} topics, {len(rec.imu)} on '
-         f'{imu_topic}; running {params.method}')
+         f'{imu_topic}'
+         + (f', {len(rec.mag)} on {rec.mag_topic} ('
+            + ('fed: use_mag' if params.use_mag else 'not fed: use_mag false') + ')'
+            if rec.mag_topic else '')
+         + f'; running {params.method}')
     earlier = (earlier_output(out_dir) if replace and out_dir.is_dir()
                and not out_dir.is_symlink() else None)  # refused before the work
-    outputs, stream, estimated = run_stream(rec, params, guard, frames, sensor, say=say)
+    outputs, boundary, estimated = run_stream(rec, params, guard, frames, sensor, say=say,
+                                              mag=mag)
+    stream, counts = boundary.stream, boundary.input_report()
     tell(f'{len(outputs)} estimates; writing {out_dir / "bag"} ({storage})')
     if replace and (out_dir.is_symlink() or out_dir.is_file()):
         out_dir.unlink()  # a link is removed, never what it points to
@@ -269,7 +296,7 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                     nxt = next(pending, None)
             writer.set_info('auv_attitude.source_bag', str(rec.info.path))
             writer.set_info('auv_attitude.method', params.method)
-            writer.set_info('auv_attitude.input_counts', str(stream.input_report()))
+            writer.set_info('auv_attitude.input_counts', str(counts))
             writer.set_info('auv_attitude.replaced_topics', ', '.join(replaced))
         bag_path = out_dir / 'bag'
         evaluation = report_paths = None
@@ -286,12 +313,14 @@ def replay_offline(bag, out_dir: Path, *, params: estimators.EstimatorParams,
                 meta={'source_bag': str(rec.info.path), 'mode': 'offline replay',
                       'method': params.method, 'init_mode': params.init_mode,
                       'imu_topic': imu_topic,
-                      'truth_topic': rec.truth_topic, 'input_counts': stream.input_report(),
+                      'truth_topic': rec.truth_topic, 'input_counts': counts,
                       **(meta or {})})
         write_json(out_dir / MANIFEST, {'kind': _KIND, 'files': _files(out_dir)})
     except BaseException:
         shutil.rmtree(out_dir, ignore_errors=True)
         raise
-    return {'bag': bag_path, 'report': report_paths, 'counts': stream.input_report(),
+    mag_units = [] if boundary.mag is None else boundary.mag.guard.unit_warnings
+    return {'bag': bag_path, 'report': report_paths, 'counts': counts,
             'estimates': len(outputs), 'evaluation': evaluation, 'init_mode': params.init_mode,
-            'unit_warnings': list(stream.guard.unit_warnings)}
+            'unit_warnings': list(stream.guard.unit_warnings),
+            'mag_unit_warnings': list(mag_units)}

@@ -223,15 +223,17 @@ def estimator_parameter_names(flat: dict) -> set:
 
     :param flat: the flat parameters of the estimator file in use (it lists every one).
     :return: the file's names and every field of the parameter classes the offline
-        estimator reads (the estimator's, the frames', ``input.*`` and ``imu.*``).
+        estimator reads (the estimator's, the frames', the magnetometer input's, ``input.*``
+        and ``imu.*``).
     """
     import dataclasses
     from auv_attitude.core.estimation.estimators import EstimatorParams
     from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
+    from auv_attitude.core.estimation.mag_input import MagInputParams
     from auv_attitude.ros.node_params import FrameParams
     names = set(flat)
     for cls, prefix in ((EstimatorParams, ''), (FrameParams, ''), (GuardParams, 'input.'),
-                        (SensorRange, 'imu.')):
+                        (SensorRange, 'imu.'), (MagInputParams, '')):
         names.update(prefix + f.name for f in dataclasses.fields(cls))
     return names
 

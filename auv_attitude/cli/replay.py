@@ -48,7 +48,7 @@ def _replay_offline(args) -> int:
     from auv_attitude.apps.runner import config_file
     from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
     from auv_attitude.core.params import from_mapping
-    from auv_attitude.ros.node_params import estimator_file_params
+    from auv_attitude.ros.node_params import estimator_file_params, mag_file_params
     path = args.config_estimator or config_file('attitude_estimator.yaml')
     flat = load_parameter_file(path, 'attitude_estimator')
     if args.sensor_profile is not None:  # as a node's second --params-file
@@ -58,9 +58,12 @@ def _replay_offline(args) -> int:
     flat.update(overrides)
     if args.method:
         flat['method'] = args.method
+    if args.use_mag:
+        flat['use_mag'] = True
     params, frames = estimator_file_params(flat)
     guard = from_mapping(GuardParams, flat, prefix='input.')
     sensor = from_mapping(SensorRange, flat, prefix='imu.')
+    mag = mag_file_params(flat)
     inputs = input_paths(args.bag, path, args.sensor_profile)
     if args.out is None:
         out = run_path(args.runs_dir, None, prefix='replay', inputs=inputs)
@@ -76,12 +79,14 @@ def _replay_offline(args) -> int:
                             tolerance_s=args.tolerance, plots=not args.no_plots,
                             allow_incomplete=args.allow_incomplete, replace=args.force,
                             sensor=sensor, say=progress('replay', hold_s=PROGRESS_HOLD_S),
-                            launch_start='init_mode' not in overrides)
+                            launch_start='init_mode' not in overrides, mag=mag)
     counts = {k: v for k, v in result['counts'].items() if v}
     print(f'auv-attitude replay: {args.bag} -> {result["bag"]}: {result["estimates"]} '
           f'estimates ({params.method}, init_mode {result["init_mode"]}); input {counts}')
     for text in result['unit_warnings']:
         print(f'warning: {args.imu_topic}: {text}', file=sys.stderr)
+    for text in result['mag_unit_warnings']:
+        print(f'warning: {graph.IMU_MAG.absolute()}: {text}', file=sys.stderr)
     if result['evaluation'] is not None:
         from auv_attitude.report import evaluation_report as report
         print(report.format_table([result['evaluation']]))
@@ -169,6 +174,9 @@ def add_parser(sub) -> None:
                      help='a sensor profile (config/sensors/*.yaml, or one written by '
                           '`auv-attitude calibrate`): its sensor_* figures over the config, '
                           "under -p (default: the config's figures)")
+    off.add_argument('--use-mag', action='store_true',
+                     help=f"feed the bag's {graph.IMU_MAG.absolute()} to the estimator (the same "
+                          "as -p use_mag:=true; default: the config's use_mag)")
     off.add_argument('--namespace',
                      help='publish the estimates under /NAMESPACE/ in the bag (default: no '
                           'namespace)')

@@ -4,7 +4,8 @@
 """
 The ``attitude_estimator`` node: launch-phase attitude from a raw IMU topic.
 
-Subscribes ``imu/data_raw`` (sensor_msgs/Imu, FLU, REP 145) and runs one estimator of
+Subscribes ``imu/data_raw`` (sensor_msgs/Imu, FLU, REP 145) and, with ``use_mag``,
+``imu/mag`` (sensor_msgs/MagneticField, tesla, the IMU's frame), and runs one estimator of
 :mod:`auv_attitude.core.estimation.estimators` (parameter ``method``) sample by sample, with dt
 from the
 header stamps (or ``constant_dt``), through :class:`auv_attitude.ros.boundary.EstimatorBoundary`
@@ -22,6 +23,15 @@ against the ``expected_rate``, method and state; and ``<input topic> topic statu
 input rate and stamp-delay checks of :mod:`auv_attitude.core.estimation.topic_status`
 (``node.rate_tolerance``, ``node.min_stamp_delay``, ``node.max_stamp_delay``).  The counters
 are logged once more when the node ends.
+
+The magnetometer (``use_mag: true``; :mod:`auv_attitude.core.estimation.mag_input`): each
+``imu/mag`` message is checked (non-finite, zero, saturated at ``mag_range``, repeated or
+backwards stamps: rejected; above 1 mT: flagged), corrected (``mag_bias_x/y/z``,
+``mag_soft_iron``) and held; each IMU sample takes the newest unused one stamped at or before
+it, no older than ``mag_max_age``.  What is queued on ``imu/mag`` is taken before each batch
+of IMU messages, so a node catching up pairs by stamp, not by arrival.  The counters are in
+the diagnostics and the closing line as ``mag_<name>``.  Without ``use_mag`` nothing is
+subscribed on ``imu/mag``.
 
 Bad input never reaches the output as NaN: the guard skips non-finite samples and samples
 beyond the sensor's full scale (``imu.gyro_range``, ``imu.accel_range``), zero-norm, repeated
@@ -42,7 +52,7 @@ a simulated launch passes ``init_mode: launcher`` (the tube attitude is known). 
 (std_srvs/srv/Trigger) re-initialises the filter as at start, counted (``reset_requests``)
 and logged.  ``/tf`` is ``fixed_frame`` -> the input's ``frame_id``, as imu_filter_madgwick
 publishes it, or the inverse with ``reverse_tf``.  imu_tools' switches that ask for what this
-node does (``use_mag: false``, ``stateless: false``, ...,
+node does (``stateless: false``, ...,
 :class:`auv_attitude.ros.node_params.ImuToolsParams`, ``do_bias_estimation`` as the method
 does) are declared and accepted, any other value refused with the reason.  Every publisher
 and the input subscription take rclpy's ``qos_overrides.<topic>.<publisher|subscription>.
@@ -80,6 +90,7 @@ import threading
 
 from auv_attitude.core.estimation import estimators, stream
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
+from auv_attitude.core.estimation.mag_input import IDENTITY9, MagInputParams
 from auv_attitude.core.estimation.topic_status import TopicStatus
 from auv_attitude.core.params import ConfigError, from_mapping
 from auv_attitude.ros import graph
@@ -93,14 +104,14 @@ from auv_attitude.ros.node_params import ESTIMATOR_NODE_DEFAULTS, EstimatorNodeP
 from auv_attitude.ros.node_params import FrameParams, IMU_TOOLS_ONLY, ImuToolsParams
 from auv_attitude.ros.periodic import PeriodicInput
 from auv_attitude.ros.qos import input_qos, output_qos, overridable
-from auv_attitude.ros.queued import handle_queued
+from auv_attitude.ros.queued import handle_queued, take_queued
 from auv_attitude.ros.waits import parse_wait_for, SubscriberWait
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.node import Node
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import Imu, MagneticField
 from std_srvs.srv import Trigger
 
 #: What the node's DiagnosticStatus is about (after its fully qualified name).
@@ -121,6 +132,7 @@ class EstimatorNode(NamedRefusals):
 
     boundary: EstimatorBoundary | None = None
     sub = None
+    mag_sub = None
     input = None  # noqa: A003 (the low_cpu PeriodicInput; rclpy's Node has no such name)
 
     def _publisher(self, msg_type, topic: str, qos):
@@ -139,6 +151,7 @@ class EstimatorNode(NamedRefusals):
         sensor_flat = declare_dataclass(self, SensorRange, prefix='imu.')
         frames_flat = declare_dataclass(self, FrameParams, prefix='')
         tools = declare_dataclass(self, ImuToolsParams, prefix='')
+        mag_flat = declare_dataclass(self, MagInputParams, prefix='')
         self.est_flat = dict(flat)
         self._params = estimators.load_estimator_params(flat)
         bias = self._params.method in estimators.BIAS_METHODS
@@ -154,6 +167,10 @@ class EstimatorNode(NamedRefusals):
         self._sensor = from_mapping(SensorRange, sensor_flat, prefix='imu.')
         self.frames = from_mapping(FrameParams, frames_flat, prefix='')
         check_frames(self.frames)
+        self._mag = from_mapping(MagInputParams, mag_flat)
+        if self._params.use_mag:
+            self._mag_qos = overridable(self, graph.IMU_MAG.name, 'subscription',
+                                        input_qos(np_))
         # QoS: rclpy's qos_overrides parameters, declared now (the subscription comes later).
         self._input_qos = overridable(self, graph.ESTIMATOR_INPUT.name, 'subscription',
                                       input_qos(np_))
@@ -177,6 +194,7 @@ class EstimatorNode(NamedRefusals):
         self.lock = threading.Lock()
         self.reset_requests = 0
         self._units_said = False  # the input's unit warnings were logged
+        self._mag_units_said = False
         self.estimated = 0  # estimates made (published to the outputs that have subscribers)
         self.batch_now_ns = 0  # the node clock when the batch being handled had arrived
         self.last_result = None
@@ -187,7 +205,8 @@ class EstimatorNode(NamedRefusals):
     def _build(self) -> None:
         """Create the estimator, its publishers, ``~/reset`` and the diagnostics; warm it."""
         np_ = self.node_params
-        self.boundary = EstimatorBoundary(self._params, self._guard, self._sensor, self.frames)
+        self.boundary = EstimatorBoundary(self._params, self._guard, self._sensor, self.frames,
+                                          self._mag)
         self.input_status = TopicStatus(np_.rate_tolerance, np_.min_stamp_delay,
                                         np_.max_stamp_delay)
         self.pubs = {t.name: self._publisher(t.msg_class(), t.name, self._output_qos[t.name])
@@ -217,8 +236,20 @@ class EstimatorNode(NamedRefusals):
             f'{f.base_frame or "<input frame_id>"}, tf {tf_ends} '
             f'{"on" if self.pub_tf is not None else "off"}, angular_velocity '
             f'{"bias-corrected" if self.boundary.out.corrected_rate else "as input"}; '
+            f'{self._mag_line()}; '
             f'estimator ready in {warm_s:.2f} s '
             f'({"numba" if stream.compiled_path_is_numba() else "ahead-of-time compiled"})')
+
+    def _mag_line(self) -> str:
+        """Return the start line's part about the magnetometer input."""
+        if self.boundary.mag is None:
+            return f'no magnetometer ({graph.IMU_MAG.name} not subscribed, use_mag false)'
+        m = self._mag
+        iron = ('none' if not m.hard_iron.any() and m.mag_soft_iron == IDENTITY9 else
+                f'hard iron {m.hard_iron.tolist()} T, soft iron {list(m.mag_soft_iron)}')
+        return (f'magnetometer on {graph.IMU_MAG.name} ({self._mag_qos.reliability.name.lower()}'
+                f'/{self._mag_qos.depth}): iron correction {iron}, max age '
+                f'{m.mag_max_age:g} s, range {m.mag_range:g} T')
 
     def _start_input(self) -> None:
         """Subscribe to the input once every output in ``node.wait_for`` is matched."""
@@ -233,6 +264,9 @@ class EstimatorNode(NamedRefusals):
             return
         self._wait_timer.cancel()
         np_ = self.node_params
+        if self.boundary.mag is not None:
+            self.mag_sub = self.create_subscription(MagneticField, graph.IMU_MAG.name,
+                                                    self._on_mag, self._mag_qos)
         if np_.input_mode == 'low_cpu':
             self.input = PeriodicInput(self, graph.ESTIMATOR_INPUT.name, self._input_qos,
                                        period=np_.period, max_batch=np_.max_batch)
@@ -254,6 +288,10 @@ class EstimatorNode(NamedRefusals):
             with self.lock:
                 self.destroy_subscription(self.sub)
                 self.sub = None
+        if self.mag_sub is not None:
+            with self.lock:
+                self.destroy_subscription(self.mag_sub)
+                self.mag_sub = None
 
     def _teardown(self) -> None:
         """Destroy what :meth:`_build` created (the parameters stay)."""
@@ -319,6 +357,9 @@ class EstimatorNode(NamedRefusals):
         it also notes the node clock then, the arrival time of the stamp-delay check.
         """
         self.batch_now_ns = self.get_clock().now().nanoseconds
+        if self.mag_sub is not None:  # the magnetometer's queue first: pairing by stamp
+            while (msg := take_queued(self.mag_sub)) is not None:
+                self.boundary.add_mag(msg)
         topics = [name for name, pub in self.pubs.items() if pub.get_subscription_count() > 0]
         if self.pub_tf is not None and self.pub_tf.get_subscription_count() > 0:
             topics.append(TF)
@@ -329,6 +370,17 @@ class EstimatorNode(NamedRefusals):
         topics = self.listened()  # once per batch
         handle_queued(self.sub, msg, lambda m: self.handle_message(m, topics),
                       self.node_params.max_batch)
+
+    def _on_mag(self, msg: MagneticField) -> None:
+        """Take one magnetometer message and what else is queued (checked, held for pairing)."""
+        with self.lock:
+            handle_queued(self.mag_sub, msg, self._add_mag, self.node_params.max_batch)
+
+    def _add_mag(self, msg: MagneticField) -> None:
+        if not self.boundary.add_mag(msg):
+            self.get_logger().warning(
+                f'skipped a magnetometer sample ({graph.IMU_MAG.name}); counters '
+                f'{self.boundary.mag.rejects()}', throttle_duration_sec=5.0)
 
     def handle_message(self, msg: Imu, topics: frozenset) -> None:
         """Estimate one input message and publish its outputs (those in ``topics``)."""
@@ -365,7 +417,7 @@ class EstimatorNode(NamedRefusals):
         :return: the StreamResult, or None when the sample was skipped (counted).
         """
         self.input_status.tick(self.batch_now_ns, t_ns)
-        res = self.stream.process(t_ns, f_flu, w_flu)
+        res = self.boundary.process(t_ns, f_flu, w_flu)
         if res is None:
             self.get_logger().warning(
                 f'skipped an IMU sample (stamp {t_ns / 1e9:.6f} s); counters '
@@ -395,21 +447,30 @@ class EstimatorNode(NamedRefusals):
         status.name = graph.status_name(self.get_fully_qualified_name(), STATUS_WHAT)
         status.hardware_id = self.params.method
         rejects = self.stream.rejects()
-        report = self.stream.input_report()
+        report = self.boundary.input_report()
         units = self.stream.guard.unit_warnings
         if units and not self._units_said:
             self._units_said = True
             for text in units:
                 self.get_logger().warning(f'input {graph.ESTIMATOR_INPUT.name}: {text}; '
                                           'sensor_msgs/Imu is in m/s^2 and rad/s (REP 145)')
+        mag = self.boundary.mag
+        mag_rejects = mag.rejects() if mag is not None else {}
+        mag_units = mag.guard.unit_warnings if mag is not None else []
+        if mag_units and not self._mag_units_said:
+            self._mag_units_said = True
+            for text in mag_units:
+                self.get_logger().warning(f'input {graph.IMU_MAG.name}: {text}; '
+                                          'sensor_msgs/MagneticField is in tesla')
+        problems = ((['input samples rejected'] if rejects else [])
+                    + (['input samples missing'] if report['missing'] else [])
+                    + (['input units suspect'] if units else [])
+                    + (['magnetometer samples rejected'] if mag_rejects else [])
+                    + (['magnetometer units suspect'] if mag_units else []))
         if report['accepted'] == 0:
             status.level, status.message = DiagnosticStatus.WARN, 'no IMU sample yet'
-        elif rejects or report['missing'] or units:
-            status.level = DiagnosticStatus.WARN
-            status.message = ', '.join(
-                (['input samples rejected'] if rejects else [])
-                + (['input samples missing'] if report['missing'] else [])
-                + (['input units suspect'] if units else []))
+        elif problems:
+            status.level, status.message = DiagnosticStatus.WARN, ', '.join(problems)
         else:
             status.level, status.message = DiagnosticStatus.OK, 'ok'
         if report['expected_rate'] is None:
@@ -417,6 +478,8 @@ class EstimatorNode(NamedRefusals):
         values = {'method': self.params.method, 'estimated': self.estimated, **report,
                   'reset_requests': self.reset_requests, **self.boundary.frame_counts,
                   'suspect_units': len(units)}
+        if mag is not None:
+            values['mag_suspect_units'] = len(mag_units)
         if self.last_result is not None:
             values.update({'valid': self.last_result.valid,
                            'maneuver': self.last_result.maneuver,
@@ -449,8 +512,13 @@ class EstimatorNode(NamedRefusals):
                                    **self.boundary.frame_counts,
                                    'suspect_units': len(self.stream.guard.unit_warnings)}.items()
                  if v}
+        mag = self.boundary.mag
+        if mag is not None:
+            extra.update({'mag_suspect_units': len(mag.guard.unit_warnings)} if
+                         mag.guard.unit_warnings else {})
         return (f'attitude_estimator: {self.estimated} estimates ({self.params.method}), last '
                 f'valid={valid}; input {self.stream.input_report()}'
+                + ('' if mag is None else f'; magnetometer {mag.counts}')
                 + (f'; {extra}' if extra else ''))
 
     def destroy_node(self):

@@ -16,6 +16,13 @@ same estimate and the same output messages on either path:
 3. :func:`auv_attitude.ros.estimates.estimate_messages` fills the output messages with those
    values.
 
+With a magnetometer (``use_mag``, :class:`~auv_attitude.core.estimation.mag_input.MagInput`):
+:meth:`EstimatorBoundary.add_mag` reads each ``imu/mag`` message (tesla, the IMU's frame, REP
+145), checks and counts it, removes the hard and soft iron and holds it; :meth:`process`
+pairs each IMU sample with the newest unused one at or before its stamp (no older than
+``mag_max_age``), turns it into the body frame as the IMU's vectors (``mount_rpy_deg``) and
+gives it to the estimator with the sample.
+
 Frame ids (:mod:`auv_attitude.ros.frame_ids`): an input ``frame_id`` longer than
 ``FRAME_ID_MAX`` characters is cut to that length in every output (counted,
 ``frame_id_cut``); one that cannot be a ``/tf`` child of ``fixed_frame`` gets no transform
@@ -38,6 +45,7 @@ import time
 from auv_attitude.core import frames as fr
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams, SensorRange
+from auv_attitude.core.estimation.mag_input import MagInput, MagInputParams
 from auv_attitude.core.estimation.stream import StreamEstimator, StreamResult
 from auv_attitude.ros import convert, estimates, frame_ids
 from auv_attitude.ros.node_params import FrameParams
@@ -64,7 +72,8 @@ class EstimatorBoundary:
     """One estimator between input messages and output messages (the module docstring)."""
 
     def __init__(self, params: estimators.EstimatorParams, guard: GuardParams,
-                 sensor: SensorRange | None, frames: FrameParams):
+                 sensor: SensorRange | None, frames: FrameParams,
+                 mag: MagInputParams | None = None):
         """
         Check the frame parameters and start the estimator.
 
@@ -72,11 +81,16 @@ class EstimatorBoundary:
         :param guard: input-check thresholds.
         :param sensor: the IMU's full-scale ranges (None: the defaults).
         :param frames: the frame and output parameters.
+        :param mag: the magnetometer input's parameters when ``params.use_mag`` (None or
+            ``use_mag`` false: no magnetometer input).
         :raises ConfigError: on frame parameters that do not go together.
         """
         self.frames = frames
         self.out = estimates.OutputFrames.of(frames, params.method)
         self._guard, self._sensor = guard, sensor
+        #: The magnetometer input (None without ``use_mag``).
+        self.mag = (MagInput(mag, guard.reset_jump) if mag is not None and params.use_mag
+                    else None)
         self.stream = StreamEstimator(start_params(params, frames), guard, sensor,
                                       constant_dt=frames.constant_dt,
                                       world_frame=frames.world_frame)
@@ -148,6 +162,44 @@ class EstimatorBoundary:
             msg.header.frame_id = self.out.base_frame
         return t_ns, f, w
 
+    def add_mag(self, msg) -> bool:
+        """
+        Take one ``imu/mag`` message (sensor_msgs/MagneticField): check, correct and hold it.
+
+        :param msg: the message (tesla, the IMU's frame).
+        :return: whether it was accepted (counted either way; an unreadable one as
+            ``nonfinite``).
+        """
+        try:
+            t_ns, m = convert.mag_arrays(msg)
+        except (AttributeError, TypeError, ValueError, OverflowError):
+            self.mag.count_unreadable()
+            return False
+        return self.mag.add(t_ns, m)
+
+    def process(self, t_ns: int, f_flu, omega_flu) -> StreamResult | None:
+        """
+        Estimate one IMU sample (read by :meth:`read`), with its magnetometer sample if any.
+
+        :param t_ns: stamp, ns.
+        :param f_flu: (3,) specific force, m/s^2, body frame.
+        :param omega_flu: (3,) body rate, rad/s, body frame.
+        :return: the estimate, or None when the sample was skipped (counted).
+        """
+        if self.mag is None:
+            return self.stream.process(t_ns, f_flu, omega_flu)
+        m = self.mag.take(t_ns)
+        if m is not None and self.out.q_mount is not None:
+            m = fr.quat_rotate(self.out.q_mount, m)
+        return self.stream.process(t_ns, f_flu, omega_flu, mag_flu=m)
+
+    def input_report(self) -> dict:
+        """Return the IMU input's counters, and the magnetometer's under ``mag_<name>``."""
+        report = self.stream.input_report()
+        if self.mag is not None:
+            report.update({f'mag_{k}': v for k, v in self.mag.counts.items()})
+        return report
+
     def warm(self) -> float:
         """
         Load (or, on a cold cache, compile) the compiled code one message goes through.
@@ -163,9 +215,10 @@ class EstimatorBoundary:
         stream = StreamEstimator(self.stream.params, GuardParams(), None,
                                  world_frame=self.frames.world_frame)
         covariances = {name: (0.0,) * 9 for name in estimates.PASSED_COVARIANCES}
+        field = np.array([2e-5, 0.0, -4e-5]) if self.mag is not None else None
         for k in range(3):
             res = stream.process(10_000_000 * (k + 1), np.array([0.0, 0.0, 9.80665]),
-                                 np.zeros(3))
+                                 np.zeros(3), mag_flu=field)
             estimates.estimate_values(res, self.out, stream.orientation_covariance(),
                                       estimates.ALL_OUTPUTS, covariances, 'imu', (0.0,) * 3)
         return time.perf_counter() - t0

@@ -189,16 +189,7 @@ class ImuToolsParams:
                                           'start_yaw and init_yaw_deg')
     declination: float = param(0.0, unit='rad',
                                description="imu_filter_madgwick's magnetic declination; only "
-                                           '0.0: there is no magnetometer input')
-    mag_bias_x: float = param(0.0, unit='T',
-                              description="imu_filter_madgwick's hard-iron offset; only "
-                                          '0.0: no magnetometer')
-    mag_bias_y: float = param(0.0, unit='T',
-                              description="imu_filter_madgwick's hard-iron offset; only "
-                                          '0.0: no magnetometer')
-    mag_bias_z: float = param(0.0, unit='T',
-                              description="imu_filter_madgwick's hard-iron offset; only "
-                                          '0.0: no magnetometer')
+                                           '0.0: use mag_declination_deg')
 
 
 #: Why another value of an :class:`ImuToolsParams` switch is refused.
@@ -209,10 +200,7 @@ IMU_TOOLS_REFUSED = {
     'publish_debug_topics': 'there are no imu/rpy/* topics: attitude/rpy (rad) and '
                             'attitude/weights are published to their subscribers',
     'yaw_offset': 'use start_yaw and init_yaw_deg',
-    'declination': _NO_MAG,
-    'mag_bias_x': _NO_MAG,
-    'mag_bias_y': _NO_MAG,
-    'mag_bias_z': _NO_MAG,
+    'declination': 'use mag_declination_deg (deg, east positive)',
 }
 #: imu_complementary_filter's bias switch: declared with what the method does.
 DO_BIAS_ESTIMATION = 'do_bias_estimation'
@@ -252,7 +240,7 @@ IMU_TOOLS_ONLY = {
     'gain': f"imu_filter_madgwick's filter gain; {_GAINS}",
     'zeta': f"imu_filter_madgwick's bias gain; {_GAINS}",
     'gain_acc': f"imu_complementary_filter's gain; {_GAINS}",
-    'gain_mag': 'there is no magnetometer input',
+    'gain_mag': "the heading filter's gains are the mag_* parameters",
     'bias_alpha': 'improved estimates the gyro bias (its prior: the sensor_gyro_* figures)',
     'do_adaptive_gain': 'the weighted and improved methods weigh the accelerometer by the '
                         'maneuver: choose the method',
@@ -405,15 +393,17 @@ def split_frames(flat: dict) -> tuple[dict, dict]:
     """
     Split the flat parameters of an ``attitude_estimator`` file into estimator and frames.
 
-    The estimator's names, :class:`FrameParams`' and imu_tools' switches
+    The estimator's names, :class:`FrameParams`', the magnetometer input's
+    (:class:`~auv_attitude.core.estimation.mag_input.MagInputParams`) and imu_tools' switches
     (:class:`ImuToolsParams`, :data:`DO_BIAS_ESTIMATION`) share the empty prefix (as
     imu_tools' names do), so the estimator's loader must see none of the others.
 
     :param flat: e.g. the ``ros__parameters`` of config/attitude_estimator.yaml.
     :return: (every other name, the :class:`FrameParams` names).
     """
+    from auv_attitude.core.estimation.mag_input import MAG_INPUT_NAMES
     names = {f.name for f in dataclasses.fields(FrameParams)}
-    switches = IMU_TOOLS_NAMES
+    switches = IMU_TOOLS_NAMES | MAG_INPUT_NAMES
     return ({k: v for k, v in flat.items() if k not in names and k not in switches},
             {k: v for k, v in flat.items() if k in names})
 
@@ -440,3 +430,15 @@ def estimator_file_params(flat: dict, *, launch: bool = False):
     params = load_estimator_params(rest)
     check_imu_tools({k: v for k, v in flat.items() if k in IMU_TOOLS_NAMES}, params.method)
     return params, frame_params
+
+
+def mag_file_params(flat: dict):
+    """
+    Load the magnetometer input's parameters of an ``attitude_estimator`` file.
+
+    :param flat: the file's flat parameters (the other names are left alone).
+    :return: :class:`auv_attitude.core.estimation.mag_input.MagInputParams`.
+    :raises ConfigError: naming the offending parameter (a singular ``mag_soft_iron`` too).
+    """
+    from auv_attitude.core.estimation.mag_input import MAG_INPUT_NAMES, MagInputParams
+    return from_mapping(MagInputParams, {k: v for k, v in flat.items() if k in MAG_INPUT_NAMES})

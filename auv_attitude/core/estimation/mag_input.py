@@ -142,14 +142,14 @@ def soft_iron_matrix(values) -> np.ndarray:
     try:
         m = np.asarray(values, dtype=float).reshape(3, 3)
     except (TypeError, ValueError):
-        raise ConfigError(f'parameter \'mag_soft_iron\': {shown(values)} is not 9 numbers '
+        raise ConfigError(f"parameter 'mag_soft_iron': {shown(values)} is not 9 numbers "
                           '(row-major 3 x 3)') from None
     if not np.all(np.isfinite(m)):
-        raise ConfigError(f'parameter \'mag_soft_iron\': {shown(tuple(values))} has a '
+        raise ConfigError(f"parameter 'mag_soft_iron': {shown(tuple(values))} has a "
                           'non-finite entry')
     cond = float(np.linalg.cond(m))
     if not cond <= MAX_CONDITION:
-        raise ConfigError(f'parameter \'mag_soft_iron\': {shown(tuple(values))} is singular '
+        raise ConfigError(f"parameter 'mag_soft_iron': {shown(tuple(values))} is singular "
                           f'(condition number {cond:.3g}, at most {MAX_CONDITION:g}): it would '
                           'flatten the field onto a plane or a line')
     return m
