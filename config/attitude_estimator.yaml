@@ -105,7 +105,6 @@
     # declared, accepted at these values only; another is refused at start with the reason.
     # do_bias_estimation is declared too, as the method does (true for improved): not here.
     # The gains (gain, zeta, gain_acc, gain_mag, bias_alpha, do_adaptive_gain) are refused.
-    use_mag: false                # '', no magnetometer input
     stateless: false              # '', every method keeps a state
     remove_gravity_vector: false  # '', imu/data keeps the specific force
     publish_debug_topics: false   # '', no imu/rpy/*: attitude/rpy and attitude/weights instead
@@ -153,6 +152,7 @@
       accel_range: 16.0           # g, +-full scale per axis; typical MEMS
     # The magnetometer input on imu/mag, with use_mag (auv_attitude/core/estimation/mag_input.py,
     # MagInputParams): field = mag_soft_iron @ (reading - mag_bias), then paired by stamp.
+    use_mag: false                # '', subscribe imu/mag and correct the heading from it
     mag_bias_x: 0.0               # T, hard-iron offset (imu_filter_madgwick's name)
     mag_bias_y: 0.0               # T
     mag_bias_z: 0.0               # T

@@ -7,7 +7,7 @@ The estimator's magnetometer input on real processes: ``imu/mag`` with ``use_mag
 * ``use_mag:=true``: the node subscribes ``imu/mag``; a NaN, a zero and a saturated message are
   rejected and counted under their reasons in ``/diagnostics`` (``mag_<reason>``), the good
   ones are paired with the IMU samples, nothing published is NaN, and the closing line carries
-  the magnetometer's counters.
+  the magnetometer's counters; in both input modes.
 * ``use_mag`` false (the shipped file): nothing is subscribed on ``imu/mag``.
 * A singular ``mag_soft_iron`` stops the node at start with one line.
 * The managed node subscribes ``imu/mag`` only when active.
@@ -59,12 +59,14 @@ def client():
         c.close()
 
 
-def test_with_use_mag_the_node_counts_bad_magnetometer_messages_by_reason(client, tmp_path):
+@pytest.mark.parametrize('mode', ['low_latency', 'low_cpu'])
+def test_with_use_mag_the_node_counts_bad_magnetometer_messages_by_reason(client, tmp_path,
+                                                                         mode):
     """A NaN, a zero and a saturated field: rejected, each counted; the others paired."""
     bad = {10: [math.nan, 0.0, 4e-5], 20: [0.0, 0.0, 0.0], 30: [5e-3, 0.0, 4e-5]}
     with ProcessGroup(tmp_path) as group:
         group.start('estimator', node_command('attitude_estimator') + NODE_ARGS + [
-            '-p', 'use_mag:=true'])
+            '-p', 'use_mag:=true', '-p', f'node.input_mode:={mode}'])
         client.spin_until(lambda: client.mag_pub.get_subscription_count() >= 1
                           and client.pub.get_subscription_count() >= 1, group, 'estimator',
                           'the estimator never subscribed imu/mag and imu/data_raw',
@@ -116,7 +118,7 @@ def test_without_use_mag_nothing_is_subscribed_on_imu_mag(client, tmp_path):
 
 @pytest.mark.parametrize('matrix, said', [
     ('[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0]', 'is singular'),
-    ('[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, .nan]', 'has a non-finite entry'),
+    ('[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, .nan]', 'expected a finite number, got nan'),
 ])
 def test_a_soft_iron_matrix_that_cannot_correct_the_field_stops_the_node_in_one_line(matrix,
                                                                                      said):

@@ -278,8 +278,8 @@ def test_an_imu_tools_file_that_asks_for_what_the_node_does_is_taken(context, tm
 
 
 @pytest.mark.parametrize('arg, reason', [
-    ('use_mag:=true', "parameter 'use_mag': True is refused, only False: there is no "
-                      'magnetometer input'),
+    ('declination:=0.1', "parameter 'declination': 0.1 is refused, only 0.0: use "
+                         'mag_declination_deg (deg, east positive)'),
     ('stateless:=true', "parameter 'stateless': True is refused, only False: every method "
                         'keeps a state'),
     ('remove_gravity_vector:=true', 'imu/data keeps the specific force'),

@@ -156,9 +156,6 @@ def check_frames(frames: FrameParams) -> None:
         check_distinct(('fixed_frame', frames.fixed_frame), ('base_frame', frames.base_frame))
 
 
-_NO_MAG = 'there is no magnetometer input (yaw follows the gyro from start_yaw)'
-
-
 @dataclasses.dataclass(frozen=True)
 class ImuToolsParams:
     """
@@ -172,9 +169,6 @@ class ImuToolsParams:
     whatever their value (:data:`IMU_TOOLS_ONLY`).
     """
 
-    use_mag: bool = param(False, unit='',
-                          description="imu_tools' magnetometer fusion; only false: there is no "
-                                      'magnetometer input')
     stateless: bool = param(False, unit='',
                             description="imu_filter_madgwick's accelerometer-only output; only "
                                         'false: every method keeps a state')
@@ -194,7 +188,6 @@ class ImuToolsParams:
 
 #: Why another value of an :class:`ImuToolsParams` switch is refused.
 IMU_TOOLS_REFUSED = {
-    'use_mag': _NO_MAG,
     'stateless': 'every method keeps a state (method:=accel is the accelerometer-only tilt)',
     'remove_gravity_vector': 'imu/data keeps the specific force (REP 145)',
     'publish_debug_topics': 'there are no imu/rpy/* topics: attitude/rpy (rad) and '

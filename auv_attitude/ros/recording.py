@@ -108,6 +108,16 @@ def load_recording(path, *, imu_topic: str = graph.IMU_RAW.absolute(),
     return rec
 
 
+def _stamped_arrays(entries: list, cls, read, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return (t_ns (M,), values (M, width)) of (stamp, bag time, CDR) entries, via ``read``."""
+    t, v = [], []
+    for _, _, raw in entries:
+        t_ns, v_k = read(deserialize_message(raw, cls))
+        t.append(t_ns)
+        v.append(v_k)
+    return np.asarray(t, dtype=np.int64), np.asarray(v, dtype=float).reshape(-1, width)
+
+
 def truth_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     """
     Return the ground truth of a recording as arrays.
@@ -115,12 +125,7 @@ def truth_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     :param rec: the recording.
     :return: (t_ns (M,), q_enu_flu (M, 4) xyzw); empty when the bag has no truth.
     """
-    t, q = [], []
-    for _, _, raw in rec.truth:
-        t_ns, q_k = convert.pose_arrays(deserialize_message(raw, PoseStamped))
-        t.append(t_ns)
-        q.append(q_k)
-    return np.asarray(t, dtype=np.int64), np.asarray(q, dtype=float).reshape(-1, 4)
+    return _stamped_arrays(rec.truth, PoseStamped, convert.pose_arrays, 4)
 
 
 def mag_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
@@ -130,9 +135,4 @@ def mag_arrays(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     :param rec: the recording.
     :return: (t_ns (M,), m (M, 3) T as recorded); empty when the bag has none.
     """
-    t, m = [], []
-    for _, _, raw in rec.mag:
-        t_ns, m_k = convert.mag_arrays(deserialize_message(raw, MagneticField))
-        t.append(t_ns)
-        m.append(m_k)
-    return np.asarray(t, dtype=np.int64), np.asarray(m, dtype=float).reshape(-1, 3)
+    return _stamped_arrays(rec.mag, MagneticField, convert.mag_arrays, 3)
