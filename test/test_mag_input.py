@@ -10,6 +10,8 @@ from auv_attitude.core.estimation import mag_input
 from auv_attitude.core.estimation.mag_input import (correct, MagGuard, MagInput,
                                                     MagInputParams, MagPairer, pair)
 from auv_attitude.core.params import ConfigError, from_mapping
+from hypothesis import given, settings
+from hypothesis import strategies as st
 import numpy as np
 import pytest
 
@@ -185,3 +187,34 @@ def test_params_are_frozen_and_checked_like_the_others():
         from_mapping(MagInputParams, {'mag_range': 0.0})
     with pytest.raises(dataclasses.FrozenInstanceError):
         p.mag_range = 1.0
+
+
+_VALUE = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
+                   st.sampled_from([0.0, 2e-5, -4.3e-5, 4.9e-3, 2e-3, 1e200]))
+_EVENT = st.tuples(st.booleans(),  # a magnetometer sample (True) or an IMU stamp
+                   st.integers(-3_000, 3_000),  # ms, a stamp
+                   st.tuples(_VALUE, _VALUE, _VALUE))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(_EVENT, max_size=60))
+def test_hostile_streams_never_raise_and_the_counters_add_up(events):
+    """Any values and stamps: every sample counted once; what is paired is finite, in range."""
+    inp = MagInput(MagInputParams(), reset_jump=1.0)
+    fed = taken = 0
+    for is_mag, t_ms, m in events:
+        if is_mag:
+            inp.add(t_ms * MS, np.array(m))
+            fed += 1
+        else:
+            got = inp.take(t_ms * MS)
+            if got is not None:
+                taken += 1
+                assert np.all(np.isfinite(got)) and np.max(np.abs(got)) < 4.9e-3
+                assert np.linalg.norm(got) >= mag_input.MIN_NORM
+    c = inp.counts
+    rejected = sum(c[k] for k in ('nonfinite', 'saturated', 'zero_norm', 'duplicate',
+                                  'backwards'))
+    assert c['accepted'] + rejected == fed
+    assert c['paired'] == taken
+    assert c['paired'] + c['stale'] + c['superseded'] <= c['accepted']
