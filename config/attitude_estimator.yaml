@@ -168,7 +168,6 @@
       accel_range: 16.0           # g, +-full scale per axis; typical MEMS
     # The magnetometer input on imu/mag, with use_mag (auv_attitude/core/estimation/mag_input.py,
     # MagInputParams): field = mag_soft_iron @ (reading - mag_bias), then paired by stamp.
-    use_mag: false                # '', subscribe imu/mag and correct the heading from it
     mag_bias_x: 0.0               # T, hard-iron offset (imu_filter_madgwick's name)
     mag_bias_y: 0.0               # T
     mag_bias_z: 0.0               # T

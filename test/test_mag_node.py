@@ -60,8 +60,7 @@ def client():
 
 
 @pytest.mark.parametrize('mode', ['low_latency', 'low_cpu'])
-def test_with_use_mag_the_node_counts_bad_magnetometer_messages_by_reason(client, tmp_path,
-                                                                         mode):
+def test_with_use_mag_bad_magnetometer_messages_are_counted_by_reason(client, tmp_path, mode):
     """A NaN, a zero and a saturated field: rejected, each counted; the others paired."""
     bad = {10: [math.nan, 0.0, 4e-5], 20: [0.0, 0.0, 0.0], 30: [5e-3, 0.0, 4e-5]}
     with ProcessGroup(tmp_path) as group:
@@ -91,6 +90,7 @@ def test_with_use_mag_the_node_counts_bad_magnetometer_messages_by_reason(client
         status = next(s for arr in reversed(client.diag) for s in arr.status
                       if s.name == f'{FQN}: attitude estimator')
         assert 'magnetometer samples rejected' in status.message
+        assert values['mag_state'] in ('0', '1', '2') and float(values['heading_sigma_deg']) > 0
         for m in client.out:
             q = [m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w]
             assert all(map(math.isfinite, q + list(m.orientation_covariance)))

@@ -85,6 +85,7 @@ period of input.
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 
@@ -154,9 +155,6 @@ class EstimatorNode(NamedRefusals):
         mag_flat = declare_dataclass(self, MagInputParams, prefix='')
         self.est_flat = dict(flat)
         self._params = estimators.load_estimator_params(flat)
-        if self._params.use_mag:
-            raise ConfigError("parameter 'use_mag': True is refused, only False: there is no "
-                              'magnetometer input (yaw follows the gyro from start_yaw)')
         bias = self._params.method in estimators.BIAS_METHODS
         tools[DO_BIAS_ESTIMATION] = self.declare_parameter(
             DO_BIAS_ESTIMATION, bias, descriptor(
@@ -487,6 +485,10 @@ class EstimatorNode(NamedRefusals):
             values.update({'valid': self.last_result.valid,
                            'maneuver': self.last_result.maneuver,
                            'w_accel': f'{self.last_result.w_accel:.4f}'})
+            if mag is not None:  # the heading stage's state and its 1-sigma
+                values.update({'mag_state': self.last_result.mag_state,
+                               'heading_sigma_deg':
+                                   f'{math.degrees(self.last_result.heading_sigma):.3f}'})
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         now = self.get_clock().now()
         level, message, values = self.input_status.report(now.nanoseconds,
