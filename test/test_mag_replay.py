@@ -9,6 +9,7 @@ magnetometer with a NaN and a zero reading), so nothing depends on the shared da
 """
 
 import dataclasses
+import math
 from pathlib import Path
 import subprocess
 import sys
@@ -19,8 +20,11 @@ from auv_attitude.apps.replay import replay_offline
 from auv_attitude.core.estimation import estimators
 from auv_attitude.core.estimation.input_guard import GuardParams
 from auv_attitude.ros import graph
+from auv_attitude.ros.node_params import FrameParams
+from geometry_msgs.msg import Vector3Stamped
 import numpy as np
 import pytest
+from rclpy.serialization import deserialize_message
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,6 +50,17 @@ def _count(bag, topic):
     return sum(1 for _ in bags.read_raw(bag, [topic]))
 
 
+def _last_yaw_deg(bag) -> float:
+    """Return the yaw of the last ``attitude/rpy`` (ENU, deg)."""
+    *_, (_, _, _, raw) = bags.read_raw(bag, [graph.ESTIMATE_RPY.absolute()])
+    return math.degrees(deserialize_message(raw, Vector3Stamped).vector.z)
+
+
+#: The fixture's field points 8.53 deg right of the body's x axis: the body faces 8.53 deg west
+#: of magnetic north, an ENU yaw of 98.53 deg.
+FACING_ENU_DEG = 90.0 + math.degrees(math.atan2(0.3, 2.0))
+
+
 def test_with_use_mag_the_bags_magnetometer_is_fed_and_counted(mag_bag, tmp_path):
     params = dataclasses.replace(estimators.EstimatorParams(method='improved',
                                                             init_mode='accel_window'),
@@ -58,6 +73,8 @@ def test_with_use_mag_the_bags_magnetometer_is_fed_and_counted(mag_bag, tmp_path
     # The output bag carries the input's /imu/mag as every input topic.
     assert _count(res['bag'], graph.IMU_MAG.absolute()) == 75
     assert "'mag_paired': 73" in bags.bag_info(res['bag']).custom['auv_attitude.input_counts']
+    # The field reached the estimator: the yaw is the magnetic heading (start_yaw zero: 0).
+    assert _last_yaw_deg(res['bag']) == pytest.approx(FACING_ENU_DEG, abs=0.5)
 
 
 def test_without_use_mag_the_magnetometer_is_copied_but_not_fed(mag_bag, tmp_path):
@@ -65,6 +82,7 @@ def test_without_use_mag_the_magnetometer_is_copied_but_not_fed(mag_bag, tmp_pat
     res = replay_offline(mag_bag, tmp_path / 'out', params=params, guard=GuardParams())
     assert not any(k.startswith('mag_') for k in res['counts'])
     assert _count(res['bag'], graph.IMU_MAG.absolute()) == 75
+    assert _last_yaw_deg(res['bag']) == pytest.approx(0.0, abs=0.01)  # the gyro's, at rest
 
 
 def test_the_command_takes_use_mag(mag_bag, tmp_path):
@@ -73,3 +91,14 @@ def test_the_command_takes_use_mag(mag_bag, tmp_path):
                           cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert "'mag_paired': 73" in proc.stdout and "'mag_nonfinite': 1" in proc.stdout
+
+
+def test_the_field_is_turned_into_the_body_frame_with_the_imu(mag_bag, tmp_path):
+    """An IMU yawed 90 deg left in the body (mount_rpy_deg): the body faces 90 deg more right."""
+    params = dataclasses.replace(estimators.EstimatorParams(method='improved',
+                                                            init_mode='accel_window'),
+                                 use_mag=True)
+    frames = FrameParams(mount_rpy_deg=(0.0, 0.0, 90.0), base_frame='base_link')
+    res = replay_offline(mag_bag, tmp_path / 'out', params=params, guard=GuardParams(),
+                         frames=frames)
+    assert _last_yaw_deg(res['bag']) == pytest.approx(FACING_ENU_DEG - 90.0, abs=0.5)
