@@ -90,6 +90,58 @@ def test_score_counts_the_movement_samples_truth_and_missing_estimates():
         broad_metrics.score(q_e, q_o[:5], movement)
 
 
+def test_heading_then_tilt_splits_into_the_two_and_the_total_joins_them():
+    """Check a heading error then a tilt: each found, the total is the whole rotation's angle."""
+    q_o = _random_quats(40, 6)
+    for head_deg, tilt_deg in ((0.0, 0.0), (3.0, 0.0), (0.0, 7.0), (25.0, 10.0), (170.0, 40.0)):
+        err = frames.quat_multiply(_axis_angle([1, 1, 0], tilt_deg),
+                                   _axis_angle([0, 0, 1], head_deg))
+        q_e = frames.quat_multiply(err, q_o)
+        inc, head, total = broad_metrics.errors_deg(q_e, q_o)
+        np.testing.assert_allclose(inc, tilt_deg, atol=1e-5)
+        np.testing.assert_allclose(head, head_deg, atol=1e-5)
+        # the angle of the error rotation, independently of the split
+        angle = math.degrees(2.0 * math.acos(min(1.0, abs(float(err[3])))))
+        np.testing.assert_allclose(total, angle, atol=1e-5)
+        np.testing.assert_allclose(np.cos(np.radians(total) / 2),
+                                   np.cos(np.radians(inc) / 2) * np.cos(np.radians(head) / 2),
+                                   atol=1e-9)
+
+
+def test_nan_gives_nan_errors_and_is_not_scored():
+    """Check that a NaN estimate gives NaN errors, and score leaves it out (counted missing)."""
+    q_o = _random_quats(4, 7)
+    q_e = frames.quat_multiply(_axis_angle([0, 0, 1], 2.0), q_o)
+    q_e[1] = np.nan
+    inc, head, total = broad_metrics.errors_deg(q_e, q_o)
+    assert np.isnan([inc[1], head[1], total[1]]).all()
+    assert np.isfinite(np.delete(np.stack([inc, head, total]), 1, axis=1)).all()
+    s = broad_metrics.score(q_e, q_o, np.ones(4, dtype=bool))
+    assert s['samples'] == 3 and s['missing'] == 1
+    assert s['heading_rmse_deg'] == pytest.approx(2.0, abs=1e-6)
+    assert s['total_rmse_deg'] == pytest.approx(2.0, abs=1e-6)
+    assert s['heading_max_deg'] == pytest.approx(2.0, abs=1e-6)
+
+
+def test_score_gives_the_heading_and_total_rms_of_a_9d_estimate():
+    """Check the heading and total RMS over the movement samples only."""
+    n = 6
+    q_o = _random_quats(n, 8)
+    heading = np.array([50.0, 1.0, 2.0, 2.0, 4.0, 50.0])
+    q_e = np.stack([frames.quat_multiply(
+        frames.quat_multiply(_axis_angle([0, 1, 0], 3.0), _axis_angle([0, 0, 1], h)), q)
+        for h, q in zip(heading, q_o)])
+    movement = np.array([0, 1, 1, 1, 1, 0], dtype=bool)
+    s = broad_metrics.score(q_e, q_o, movement)
+    assert s['heading_rmse_deg'] == pytest.approx(math.sqrt((1 + 4 + 4 + 16) / 4), abs=1e-6)
+    assert s['inclination_rmse_deg'] == pytest.approx(3.0, abs=1e-6)
+    total = [math.degrees(2 * math.acos(math.cos(math.radians(1.5)) * math.cos(math.radians(h)
+                                                                                / 2)))
+             for h in heading[1:5]]
+    assert s['total_rmse_deg'] == pytest.approx(math.sqrt(np.mean(np.square(total))), abs=1e-6)
+    assert s['heading_max_deg'] == pytest.approx(4.0, abs=1e-6)
+
+
 def test_launcher_angles_are_the_papers_euler_of_the_ros_attitude():
     """Check the conversion ENU/FLU -> the paper's NED/FRD roll, pitch, yaw round trips."""
     euler = np.radians([10.0, -20.0, 30.0])

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 
 """
-The error metric of BROAD (Laidig et al., Data 6(7):72, 2021) for 6D estimates, no magnetometer.
+The error metric of BROAD (Laidig et al., Data 6(7):72, 2021): inclination, heading, total.
 
 With q_e the estimate and q_o the optical truth, both sensor -> reference (here body FLU ->
 world ENU, xyzw), the error quaternion in the reference frame is ``d = q_e ⊗ q_o⁻¹``.  It splits
@@ -11,12 +11,20 @@ magnetometer) and one about a horizontal axis (the inclination error, what roll/
 is about):
 
 * inclination = ``2·acos(√(d_w² + d_z²))``;
-* heading = ``2·atan(|d_z / d_w|)``.
+* heading = ``2·atan(|d_z / d_w|)``;
+* total (the angle of the whole error rotation, BROAD's 9D error) = ``2·acos(|d_w|)``.
 
 A heading offset of the estimate (a rotation about the vertical applied in the reference frame)
 leaves the inclination unchanged, so estimators whose yaw starts anywhere are scored alike.  Both
 are blind to the sign of d.  The score of a trial is the RMS of the inclination over the samples
 that BROAD marks as ``movement`` (the rest phases at the start and end are for initialisation).
+
+A 6D estimate (no magnetometer) has an arbitrary heading: only its inclination is scored.  A 9D
+estimate (with the magnetometer) is scored on its heading and total error too: BROAD's reference
+frame is ENU with north from the magnetic field, so the heading of an estimate that points its
+world x east and y at magnetic north is compared with no alignment.  The three errors are tied:
+``cos(total/2) = cos(inclination/2) cos(heading/2)`` (the error splits into a rotation about the
+vertical, then one about a horizontal axis).
 """
 
 from __future__ import annotations
@@ -42,16 +50,16 @@ def error_quaternion(q_est: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     return frames.quat_normalize(frames.quat_multiply(q_est, frames.quat_conjugate(q_ref)))
 
 
-def inclination_heading_deg(q_est: np.ndarray,
-                            q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def errors_deg(q_est: np.ndarray, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray,
+                                                              np.ndarray]:
     """
-    Return BROAD's inclination and heading errors of each sample.
+    Return BROAD's inclination, heading and total errors of each sample.
 
     A NaN in either quaternion gives NaN errors for that sample.
 
     :param q_est: (..., 4) xyzw, sensor -> world (ENU: z up).
     :param q_ref: (..., 4) xyzw, sensor -> world (the truth).
-    :return: (inclination (...,) deg in [0, 180], heading (...,) deg in [0, 180]).
+    :return: (inclination, heading, total), each (...,) deg in [0, 180].
     """
     d = error_quaternion(q_est, q_ref)
     dz, dw = d[..., 2], d[..., 3]
@@ -59,7 +67,21 @@ def inclination_heading_deg(q_est: np.ndarray,
     with np.errstate(divide='ignore', invalid='ignore'):
         heading = 2.0 * np.arctan(np.abs(dz / dw))
     heading = np.where(np.isnan(dz) | np.isnan(dw), np.nan, heading)
-    return np.degrees(inclination), np.degrees(heading)
+    total = 2.0 * np.arccos(np.clip(np.abs(dw), 0.0, 1.0))
+    return np.degrees(inclination), np.degrees(heading), np.degrees(total)
+
+
+def inclination_heading_deg(q_est: np.ndarray,
+                            q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """
+    Return BROAD's inclination and heading errors of each sample (:func:`errors_deg`).
+
+    :param q_est: (..., 4) xyzw, sensor -> world (ENU: z up).
+    :param q_ref: (..., 4) xyzw, sensor -> world (the truth).
+    :return: (inclination (...,) deg in [0, 180], heading (...,) deg in [0, 180]).
+    """
+    inclination, heading, _ = errors_deg(q_est, q_ref)
+    return inclination, heading
 
 
 def score(q_est: np.ndarray, q_ref: np.ndarray, movement: np.ndarray,
@@ -75,8 +97,8 @@ def score(q_est: np.ndarray, q_ref: np.ndarray, movement: np.ndarray,
     :param q_ref: (N, 4) xyzw truth at the same samples, sensor -> world; NaN where missing.
     :param movement: (N,) bool, BROAD's movement mask.
     :param est_valid: (N,) bool, whether each estimate exists (default: all).
-    :return: {'inclination_rmse_deg', 'heading_rmse_deg', 'inclination_max_deg',
-        'samples' (scored), 'movement' (movement samples), 'no_truth' (movement samples
+    :return: {'inclination_rmse_deg', 'heading_rmse_deg', 'total_rmse_deg' (the 9D error),
+        'inclination_max_deg', 'heading_max_deg', 'samples' (scored), 'movement' (movement samples), 'no_truth' (movement samples
         without truth), 'missing' (movement samples with truth but no estimate)}; the RMS
         values are NaN when no sample is scored.
     """
@@ -91,12 +113,17 @@ def score(q_est: np.ndarray, q_ref: np.ndarray, movement: np.ndarray,
     has_truth = np.all(np.isfinite(q_ref), axis=1)
     valid = valid & np.all(np.isfinite(q_est), axis=1)
     used = movement & has_truth & valid
-    inc, head = inclination_heading_deg(q_est[used], q_ref[used])
+    inc, head, total = errors_deg(q_est[used], q_ref[used])
     n = int(used.sum())
+
+    def rms(x):
+        return float(np.sqrt(np.mean(x ** 2))) if n else float('nan')
     return {
-        'inclination_rmse_deg': float(np.sqrt(np.mean(inc ** 2))) if n else float('nan'),
-        'heading_rmse_deg': float(np.sqrt(np.mean(head ** 2))) if n else float('nan'),
+        'inclination_rmse_deg': rms(inc),
+        'heading_rmse_deg': rms(head),
+        'total_rmse_deg': rms(total),
         'inclination_max_deg': float(inc.max()) if n else float('nan'),
+        'heading_max_deg': float(head.max()) if n else float('nan'),
         'samples': n,
         'movement': int(movement.sum()),
         'no_truth': int((movement & ~has_truth).sum()),
