@@ -39,6 +39,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config' / 'attitude_evaluator.yaml'
 DT = 10_000_000  # ns, 100 Hz
 OFFSET = 2.0  # deg of roll
+HEADING = 1.5  # deg of yaw: with the roll offset, a heading error then a tilt of OFFSET
 RELIABLE = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL,
                       depth=1000)
 LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
@@ -50,7 +51,7 @@ def attitudes(n):
     t_ns = np.arange(n, dtype=np.int64) * DT
     t = t_ns / 1e9
     euler = np.stack([15.0 * np.sin(t), np.zeros(n), 40.0 + 8.0 * t], axis=-1)  # paper, deg
-    est = euler + [OFFSET, 0.0, 0.0]
+    est = euler + [OFFSET, 0.0, HEADING]
     to_ros = frames.q_ned_frd_to_enu_flu
     return (t_ns, to_ros(frames.euler_to_quat(np.radians(euler))),
             to_ros(frames.euler_to_quat(np.radians(est))))
@@ -182,6 +183,7 @@ def test_end_of_run_report_rms_counts_losses_and_late(tmp_path):
         assert tab['roll']['rms'] == pytest.approx(OFFSET, abs=1e-9)
         assert tab['pitch']['rms'] == pytest.approx(0.0, abs=1e-9)
         assert tab['tilt']['rms'] == pytest.approx(OFFSET, abs=1e-6)
+        assert tab['heading']['rms'] == pytest.approx(HEADING, abs=1e-6)
         for phase in ('transient', 'blending', 'steady'):
             assert tab['roll']['phases'][phase] == pytest.approx(OFFSET, abs=1e-9)
         c = rep['counts']['weighted']
@@ -199,6 +201,9 @@ def test_end_of_run_report_rms_counts_losses_and_late(tmp_path):
         assert rms.shape[0] >= 2 and np.all(np.isfinite(rms))
         np.testing.assert_allclose(rms[-1], [OFFSET, 0.0, OFFSET], atol=1e-6)
         assert g.rx['diag']
+        values = {kv.key: kv.value for msg in g.rx['diag'] for st in msg.status
+                  for kv in st.values}
+        assert float(values['rms_heading_deg']) == pytest.approx(HEADING, abs=1e-3)
         # Estimates after the report are late, not scored; shutdown rewrites the report.
         g.publish(t_ns[:3] + n * DT, q_true[:3], q_est[:3], skip_truth=range(3))
         assert g.spin_until(lambda: g.node.streams[0].late == 3, 5.0)

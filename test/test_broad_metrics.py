@@ -135,8 +135,8 @@ def test_score_gives_the_heading_and_total_rms_of_a_9d_estimate():
     s = broad_metrics.score(q_e, q_o, movement)
     assert s['heading_rmse_deg'] == pytest.approx(math.sqrt((1 + 4 + 4 + 16) / 4), abs=1e-6)
     assert s['inclination_rmse_deg'] == pytest.approx(3.0, abs=1e-6)
-    total = [math.degrees(2 * math.acos(math.cos(math.radians(1.5)) * math.cos(math.radians(h)
-                                                                                / 2)))
+    half_tilt = math.radians(3.0) / 2
+    total = [math.degrees(2 * math.acos(math.cos(half_tilt) * math.cos(math.radians(h) / 2)))
              for h in heading[1:5]]
     assert s['total_rmse_deg'] == pytest.approx(math.sqrt(np.mean(np.square(total))), abs=1e-6)
     assert s['heading_max_deg'] == pytest.approx(4.0, abs=1e-6)

@@ -219,6 +219,15 @@ def test_running_rms_is_the_rms_so_far_and_skips_non_finite():
     np.testing.assert_allclose(run.value, metrics.rms(err, axis=0), rtol=1e-12)
     run.add(5.0, 5.0, 5.0)
     assert run.count == 201
+    assert run.heading_count == 0 and np.isnan(run.heading)
+
+
+def test_running_heading_rms_counts_its_own_finite_samples():
+    """Check the running heading RMS: its own count, a NaN heading skipped alone."""
+    run = evaluation.RunningRms()
+    run.add([1.0, 1.0, 1.0], [0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [3.0, np.nan, 4.0])
+    assert run.count == 3 and run.heading_count == 2
+    assert run.heading == pytest.approx(np.sqrt((9.0 + 16.0) / 2))
 
 
 def _with_losses():
@@ -257,9 +266,11 @@ def test_report_files_json_round_trip_and_markdown(tmp_path):
     assert len(rep['warnings']) == 1 and 'weighted' in rep['warnings'][0]
     json.dumps(rep, allow_nan=False)
     md = paths['md'].read_text()
-    assert '| estimate | roll RMS [deg] | pitch RMS [deg] | tilt RMS [deg] |' in md
-    assert '| gyro | 2.0000 | 0.0000 | 2.0000 | 700 | 1.8132 | 5.9502 |' in md
+    assert ('| estimate | roll RMS [deg] | pitch RMS [deg] | tilt RMS [deg] '
+            '| heading RMS [deg] |') in md
+    assert '| gyro | 2.0000 | 0.0000 | 2.0000 | 0.0000 | 700 | 1.8132 | 5.9502 |' in md
     assert '| weighted | roll | 2.0000 | 2.0000 | 2.0000 | 2.0000 |' in md
+    assert '| weighted | heading | 0.0000 | 0.0000 | 0.0000 | 0.0000 |' in md
     warning = [line for line in md.splitlines() if 'WARNING' in line]
     assert len(warning) == 1 and 'weighted' in warning[0] and '1 lost_truth' in warning[0]
     assert '1 unmatched' in warning[0]
@@ -300,15 +311,15 @@ def test_format_table_shape(tmp_path):
     text = report.format_table([a, b])
     lines = text.splitlines()
     assert lines[1].split() == ['estimate', 'roll', 'pitch', 'tilt', 'matched', 'paper', 'roll',
-                                'paper', 'pitch']
+                                'paper', 'pitch', 'heading']
     assert lines[2].split() == ['weighted', '2.0000', '0.0000', '2.0000', '700', '0.4411',
-                                '0.7421']
-    assert lines[3].split() == ['mine', '0.0000', '0.0000', '0.0000', '700', '-', '-']
+                                '0.7421', '0.0000']
+    assert lines[3].split() == ['mine', '0.0000', '0.0000', '0.0000', '700', '-', '-', '0.0000']
     assert lines[4] == ''
     assert lines[6].split() == ['estimate', 'axis', *metrics.PHASES, 'all']
     rows = [line.split()[:2] for line in lines[7:]]
     assert rows == [[n, axis] for n in ('weighted', 'mine')
-                    for axis in ('roll', 'pitch', 'tilt', 'yaw', 'rotation')]
+                    for axis in ('roll', 'pitch', 'tilt', 'heading', 'yaw', 'rotation')]
     assert a.table['rotation']['rms'] == pytest.approx(2.0, abs=1e-9)
     assert a.table['yaw']['rms'] == pytest.approx(0.0, abs=1e-9)
     report.write_report(tmp_path, [a, b], meta={}, plots=False)
@@ -324,7 +335,41 @@ def test_a_heading_error_is_yaw_and_rotation_not_tilt():
     assert e.table['tilt']['rms'] == pytest.approx(0.0, abs=1e-6)
     assert e.table['rotation']['rms'] == pytest.approx(5.0, abs=1e-6)
     assert abs(e.table['yaw']['rms']) == pytest.approx(5.0, abs=1e-6)
-    assert e.rotation_deg.shape == (300,)
+    assert e.table['heading']['rms'] == pytest.approx(5.0, abs=1e-6)
+    assert e.rotation_deg.shape == e.heading_deg.shape == (300,)
+
+
+def test_heading_is_the_rotation_about_the_world_vertical_at_any_pitch():
+    """Check heading = a world-vertical error at a steep pitch; a body-axis error tilts."""
+    t_ns, q_true, _ = trajectory(200, pitch=80.0)
+    about_up = frames.quat_from_rotvec(np.array([0.0, 0.0, np.radians(3.0)]))
+    q_est = frames.quat_multiply(np.broadcast_to(about_up, q_true.shape), q_true)
+    e = evaluation.evaluate('x', t_ns, q_est, ok(200), t_ns, q_true, tolerance_ns=0)
+    np.testing.assert_allclose(e.heading_deg, 3.0, atol=1e-6)
+    assert e.table['tilt']['rms'] == pytest.approx(0.0, abs=1e-6)
+    # a rotation about the body x axis, nearly vertical at 80 deg pitch: mostly heading, some
+    # tilt, and the two together are the whole rotation
+    about_body_x = frames.quat_from_rotvec(np.array([np.radians(3.0), 0.0, 0.0]))
+    q_est = frames.quat_multiply(q_true, np.broadcast_to(about_body_x, q_true.shape))
+    e = evaluation.evaluate('x', t_ns, q_est, ok(200), t_ns, q_true, tolerance_ns=0)
+    assert 2.9 < e.table['heading']['rms'] < 3.0
+    assert 0.0 < e.table['tilt']['rms'] < 1.0
+    np.testing.assert_allclose(np.cos(np.radians(e.rotation_deg) / 2),
+                               np.cos(np.radians(e.heading_deg) / 2)
+                               * np.cos(np.radians(e.tilt_deg) / 2), atol=1e-9)
+
+
+def test_a_report_written_before_the_heading_score_still_prints():
+    """Check that a report.json without 'heading' prints '-' in its column, not an error."""
+    t_ns, q_true, q_est = trajectory(100, roll_offset=1.0)
+    e = evaluation.evaluate('old', t_ns, q_est, ok(100), t_ns, q_true, tolerance_ns=0)
+    doc = report.report_dict([e], meta={})
+    for ev in doc['evaluations']:
+        del ev['table']['heading']
+    lines = report.format_table(doc).splitlines()
+    assert lines[2].split() == ['old', '1.0000', '0.0000', '1.0000', '100', '-', '-', '-']
+    assert [line.split()[1] for line in lines[6:]] == ['roll', 'pitch', 'tilt', 'yaw',
+                                                       'rotation']
 
 
 def test_uncovered_truth_samples_are_grouped_into_gaps():

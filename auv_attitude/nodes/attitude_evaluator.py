@@ -18,14 +18,17 @@ Subscribes (relative names, so a namespace or a remap moves them):
 Estimates are matched to the truth on ``header.stamp`` (never on arrival time), exactly or,
 with ``match_tolerance`` > 0, by interpolating between the two truth samples around the stamp,
 and scored by :mod:`auv_attitude.core.analysis.evaluation` (the paper's roll phi and pitch theta,
-wrapped errors, tilt error, RMS overall and per phase: the Monte Carlo's metric code).
+wrapped errors, tilt error, RMS overall and per phase: the Monte Carlo's metric code; beside them
+the heading error, BROAD's ``2·atan(|d_z / d_w|)`` of ``d = q_est ⊗ q_true⁻¹``, the score of an
+estimator with a magnetometer, and the gyro-propagated yaw's error without one).
 
 Publishes, every ``rms_period`` seconds (steady clock, so it runs on with a stopped sim clock):
 
 * ``evaluation/<name>/rms`` (geometry_msgs/Vector3Stamped): running RMS so far of the stream
   ``<name>``, x = roll, y = pitch, z = tilt error, deg; stamp = the last scored estimate.
   Nothing is published before the first scored sample (never NaN).
-* ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): message counts per stream.
+* ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): message counts per stream and the running
+  RMS (``rms_roll_deg``, ``rms_pitch_deg``, ``rms_tilt_deg``, ``rms_heading_deg``).
 
 Service ``~/write_report`` (std_srvs/Trigger): end the run now and write the report (any time;
 once the report exists it is rewritten with the current late counts).
@@ -58,7 +61,7 @@ import re
 import sys
 import time
 
-from auv_attitude.core.analysis import evaluation
+from auv_attitude.core.analysis import broad_metrics, evaluation
 from auv_attitude.core.params import ConfigError, from_mapping
 from auv_attitude.report import evaluation_report as report
 from auv_attitude.ros import convert, graph
@@ -286,7 +289,8 @@ class AttitudeEvaluator(NamedRefusals, Node):
                                                      tolerance_ns=self.tolerance_ns)
             if np.any(matched):
                 _, _, err, tilt = evaluation.attitude_errors(pq[matched], q_true[matched])
-                s.running.add(err[:, 0], err[:, 1], tilt)
+                heading = broad_metrics.errors_deg(pq[matched], q_true[matched])[1]
+                s.running.add(err[:, 0], err[:, 1], tilt, heading)
                 s.last_scored = max(int(np.max(pt[matched])),
                                     s.last_scored if s.last_scored is not None else 0)
             # Keep what the truth may still reach; the rest stays unmatched (the report
@@ -327,6 +331,8 @@ class AttitudeEvaluator(NamedRefusals, Node):
                 r, p, t = s.running.value
                 values.update({'rms_roll_deg': f'{r:.4f}', 'rms_pitch_deg': f'{p:.4f}',
                                'rms_tilt_deg': f'{t:.4f}'})
+                if s.running.heading_count:
+                    values['rms_heading_deg'] = f'{s.running.heading:.4f}'
             found = []
             if s.name in final:
                 values.update({f'report_{k}': v for k, v in final[s.name].items()})
@@ -397,7 +403,9 @@ class AttitudeEvaluator(NamedRefusals, Node):
             'expected_per_stream': self.expected,
             'match_tolerance_s': p.match_tolerance,
             'time_origin': p.time_origin,
-            'convention': 'paper: NED/FRD Euler ZYX roll phi, pitch theta; wrapped errors, deg',
+            'convention': ('paper: NED/FRD Euler ZYX roll phi, pitch theta; wrapped errors, '
+                           "deg; heading: BROAD's 2 atan(|d_z / d_w|) of d = q_est q_true^-1, "
+                           'deg'),
         }
 
     def _state(self) -> tuple:

@@ -8,11 +8,11 @@ Written by the ``attitude_evaluator`` node, the pipeline runner and the offline 
 :class:`auv_attitude.core.analysis.evaluation.Evaluation` objects; free of ROS.  Angles are the
 paper's (roll phi, pitch theta, NED/FRD Euler ZYX), errors wrapped, in degrees.  The main table
 has the shape of the paper's Table 2 (RMS roll and pitch per estimator) with the tilt error
-beside it and the paper's numbers where the estimate's name is one of its methods; then the
-RMS per phase; then the message counts, with a WARNING line when anything was unmatched, lost
-or late.  Every file is written atomically (temporary file, then rename:
-:mod:`auv_attitude.core.files`) and ``report.json`` last, so its presence means the report is
-complete.
+and the heading error (BROAD's, see :mod:`auv_attitude.core.analysis.evaluation`) beside it and
+the paper's numbers where the estimate's name is one of its methods; then the RMS per phase;
+then the message counts, with a WARNING line when anything was unmatched, lost or late.
+Every file is written atomically (temporary file, then rename: :mod:`auv_attitude.core.files`)
+and ``report.json`` last, so its presence means the report is complete.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from auv_attitude.report import plots as plotting
 REPORT_JSON = 'report.json'
 REPORT_MD = 'report.md'
 FORMAT = 'auv_attitude.evaluation/1'
-PHASE_AXES = ('roll', 'pitch', 'tilt', 'yaw', 'rotation')
+PHASE_AXES = ('roll', 'pitch', 'tilt', 'heading', 'yaw', 'rotation')
 COUNT_COLUMNS = ('received', 'matched', 'unmatched', 'no_estimate', 'invalid', 'duplicates',
                  'late', 'truth_received', 'truth_expected', 'lost_truth', 'lost_estimates')
 
@@ -46,6 +46,11 @@ def _count(x: Any) -> str:
     return '?' if x is None else str(x)
 
 
+def _rms(table: Mapping[str, Any], axis: str) -> Any:
+    """Return the overall RMS of one axis, None when the table has none (an older report)."""
+    return table.get(axis, {}).get('rms')
+
+
 def _paper(name: str, axis: str) -> str:
     value = PAPER_TABLE2.get(name, {}).get(axis)
     return '-' if value is None else f'{value:.4f}'
@@ -54,8 +59,9 @@ def _paper(name: str, axis: str) -> str:
 def _phase_header() -> str:
     return ('RMS per phase (deg, s since the time origin): ' + ', '.join(
         f'{k} [{lo:g}, {hi:g})' for k, (lo, hi) in metrics.PHASES.items())
-        + '; yaw is gyro-propagated (unobservable without a magnetometer), rotation the '
-        'angle of the whole rotation error')
+        + "; heading is BROAD's heading error (the error's rotation about the vertical), yaw "
+        'the wrapped Euler yaw error: both gyro-propagated without a magnetometer '
+        '(unobservable); rotation the angle of the whole rotation error')
 
 
 def warnings_of(evaluations: Iterable[Evaluation],
@@ -97,19 +103,25 @@ def format_table(evaluations: list[Evaluation] | Mapping[str, Any]) -> str:
     """
     Return the text table of a report: RMS per estimate, then per phase.
 
+    The heading column comes last, after the paper's, so the columns before it keep the places
+    they had before the heading was scored (a script that reads the matched count, the fifth
+    word of a row, still finds it).
+
     :param evaluations: the scored streams in row order, or a report read by
         :func:`load_report` (its null values print as '-').
     :return: multi-line text (no trailing newline).
     """
     rows = _rows(evaluations)
     lines = ['RMS attitude error (deg), paper convention (roll phi, pitch theta; tilt = angle '
-             'of the vertical); [paper Table 2, 500 runs] where the name is one of its methods',
+             "of the vertical; heading = BROAD's heading error, unobservable without a "
+             'magnetometer); [paper Table 2, 500 runs] where the name is one of its methods',
              f'{"estimate":16}{"roll":>10}{"pitch":>10}{"tilt":>10}{"matched":>9}'
-             f'{"paper roll":>12}{"paper pitch":>12}']
+             f'{"paper roll":>12}{"paper pitch":>12}{"heading":>10}']
     for name, tab, counts in rows:
         lines.append(f'{name:16}{_fmt(tab["roll"]["rms"], 10)}{_fmt(tab["pitch"]["rms"], 10)}'
                      f'{_fmt(tab["tilt"]["rms"], 10)}{_count(counts.get("matched")):>9}'
-                     f'{_paper(name, "roll"):>12}{_paper(name, "pitch"):>12}')
+                     f'{_paper(name, "roll"):>12}{_paper(name, "pitch"):>12}'
+                     f'{_fmt(_rms(tab, "heading"), 10)}')
     lines += ['', _phase_header(),
               f'{"estimate":16}{"axis":9}' + ''.join(f'{n:>11}' for n in metrics.PHASES)
               + f'{"all":>11}']
@@ -136,15 +148,18 @@ def format_markdown(evaluations: list[Evaluation], meta: Mapping[str, Any]) -> s
     lines += [f'- {k}: {v}' for k, v in meta.items()]
     lines += ['', '## RMS attitude error (deg)', '',
               'Paper convention (roll phi, pitch theta, NED/FRD Euler ZYX), wrapped errors; '
-              'tilt is the angle between the estimated and the true vertical.  The paper '
+              'tilt is the angle between the estimated and the true vertical; heading is '
+              "BROAD's heading error, 2 atan(|d_z / d_w|) of d = q_est q_true^-1 in the world "
+              'frame (the gyro-propagated yaw without a magnetometer: unobservable).  The paper '
               'columns are its Table 2 (500 runs) where the estimate is one of its methods.', '',
-              '| estimate | roll RMS [deg] | pitch RMS [deg] | tilt RMS [deg] | matched '
-              '| paper roll | paper pitch |',
-              '|---|---:|---:|---:|---:|---:|---:|']
+              '| estimate | roll RMS [deg] | pitch RMS [deg] | tilt RMS [deg] '
+              '| heading RMS [deg] | matched | paper roll | paper pitch |',
+              '|---|---:|---:|---:|---:|---:|---:|---:|']
     for e in evaluations:
         tab = e.table
         lines.append(f'| {e.name} | {_fmt(tab["roll"]["rms"])} | {_fmt(tab["pitch"]["rms"])} '
-                     f'| {_fmt(tab["tilt"]["rms"])} | {e.counts["matched"]} '
+                     f'| {_fmt(tab["tilt"]["rms"])} | {_fmt(_rms(tab, "heading"))} '
+                     f'| {e.counts["matched"]} '
                      f'| {_paper(e.name, "roll")} | {_paper(e.name, "pitch")} |')
     lines += ['', f'## {_phase_header()}', '',
               '| estimate | axis | ' + ' | '.join(metrics.PHASES) + ' | all | max abs |',

@@ -98,9 +98,9 @@ def score(q_est: np.ndarray, q_ref: np.ndarray, movement: np.ndarray,
     :param movement: (N,) bool, BROAD's movement mask.
     :param est_valid: (N,) bool, whether each estimate exists (default: all).
     :return: {'inclination_rmse_deg', 'heading_rmse_deg', 'total_rmse_deg' (the 9D error),
-        'inclination_max_deg', 'heading_max_deg', 'samples' (scored), 'movement' (movement samples), 'no_truth' (movement samples
-        without truth), 'missing' (movement samples with truth but no estimate)}; the RMS
-        values are NaN when no sample is scored.
+        'inclination_max_deg', 'heading_max_deg', 'samples' (scored), 'movement' (movement
+        samples), 'no_truth' (movement samples without truth), 'missing' (movement samples
+        with truth but no estimate)}; the RMS values are NaN when no sample is scored.
     """
     q_est = np.asarray(q_est, dtype=float).reshape(-1, 4)
     q_ref = np.asarray(q_ref, dtype=float).reshape(-1, 4)

@@ -10,7 +10,13 @@ world ENU, xyzw) with integer nanosecond stamps; they are matched on the stamp (
 measurement time, never the arrival time), converted to the paper's convention (NED/FRD, Euler
 ZYX roll phi, pitch theta) and scored with :mod:`auv_attitude.core.analysis.metrics`, the metric
 code of
-the Monte Carlo: wrapped Euler errors, the tilt error, the RMS overall and per phase.
+the Monte Carlo: wrapped Euler errors, the tilt error, the RMS overall and per phase.  The
+heading error is BROAD's (:func:`auv_attitude.core.analysis.broad_metrics.errors_deg`:
+``2·atan(|d_z / d_w|)`` of ``d = q_est ⊗ q_true⁻¹`` in the world frame, the rotation about the
+vertical that the error holds), the one ``auv-attitude realdata`` scores: unlike the Euler yaw
+error it is defined at any pitch (the Euler yaw is not near +-90 deg) and it is 0 for an error
+that only tilts.  Without a magnetometer the heading is the gyro's integral
+(unobservable); with one (``use_mag``) it is what the magnetometer makes observable.
 
 Every sample is accounted for.  Of the ``received`` estimate messages each is exactly one of:
 ``matched`` (scored), ``unmatched`` (no truth at its stamp), ``no_estimate`` (the estimator
@@ -26,7 +32,7 @@ import dataclasses
 import warnings
 
 from auv_attitude.core import frames
-from auv_attitude.core.analysis import metrics
+from auv_attitude.core.analysis import broad_metrics, metrics
 import numpy as np
 
 #: Count names whose non-zero value means the run did not score every sample.
@@ -189,7 +195,8 @@ def _angle_summary(t: np.ndarray, x: np.ndarray) -> dict:
 
 
 def score_table(t: np.ndarray, err_deg: np.ndarray, tilt_deg: np.ndarray,
-                rotation_deg: np.ndarray | None = None) -> dict:
+                rotation_deg: np.ndarray | None = None,
+                heading_deg: np.ndarray | None = None) -> dict:
     """
     Summarise one stream's errors with the Monte Carlo's metric (one run).
 
@@ -198,9 +205,12 @@ def score_table(t: np.ndarray, err_deg: np.ndarray, tilt_deg: np.ndarray,
     :param tilt_deg: (M,) tilt errors, deg.
     :param rotation_deg: (M,) whole-rotation errors, deg (:func:`metrics.rotation_error_deg`);
         None leaves 'rotation' out.
+    :param heading_deg: (M,) BROAD heading errors, deg, in [0, 180]
+        (:func:`auv_attitude.core.analysis.broad_metrics.errors_deg`); None leaves 'heading' out.
     :return: {'roll': ..., 'pitch': ...} as :func:`metrics.rms_table` (R = 1), plus 'tilt',
-        'yaw' (unobservable without a magnetometer: reported, not scored by the paper) and
-        'rotation', each {'rms', 'phases', 'max_abs'}; NaN where there are no samples.
+        'yaw' (the wrapped Euler yaw error), 'heading' and 'rotation' (both unobservable
+        without a magnetometer: reported, not scored by the paper), each {'rms', 'phases',
+        'max_abs'}; NaN where there are no samples.
     """
     t = np.asarray(t, dtype=float).reshape(-1)
     err = np.asarray(err_deg, dtype=float).reshape(-1, 3)
@@ -213,6 +223,9 @@ def score_table(t: np.ndarray, err_deg: np.ndarray, tilt_deg: np.ndarray,
             table = metrics.rms_table(t, err[None, :, :2])
         table['tilt'] = _angle_summary(t, tilt)
         table['yaw'] = _angle_summary(t, err[:, 2])
+        if heading_deg is not None:
+            table['heading'] = _angle_summary(
+                t, np.asarray(heading_deg, dtype=float).reshape(-1))
         if rotation_deg is not None:
             table['rotation'] = _angle_summary(
                 t, np.asarray(rotation_deg, dtype=float).reshape(-1))
@@ -241,10 +254,12 @@ class Evaluation:
     ``t`` (M,) s since the time origin of the matched samples, in stamp order;
     ``euler_est_deg`` and ``euler_true_deg`` (M, 3) roll phi, pitch theta, yaw psi, deg, the
     paper's NED/FRD ZYX convention; ``err_deg`` (M, 3) estimate minus truth wrapped to
-    [-180, 180) deg; ``tilt_deg`` (M,) deg; ``table`` from :func:`score_table`; ``counts``:
-    received, matched, unmatched, no_estimate, invalid, duplicates (estimate_duplicates +
-    truth_duplicates), late, truth_received, truth_invalid, truth_late, truth_expected (None
-    if unknown), lost_truth and lost_estimates (None when the expected number is unknown);
+    [-180, 180) deg; ``tilt_deg`` (M,) deg; ``heading_deg`` (M,) BROAD's heading error, deg, in
+    [0, 180]; ``rotation_deg`` (M,) the angle of the whole error rotation, deg; ``table``
+    from :func:`score_table`; ``counts``: received, matched, unmatched, no_estimate, invalid,
+    duplicates (estimate_duplicates + truth_duplicates), late, truth_received, truth_invalid,
+    truth_late, truth_expected (None if unknown), lost_truth and lost_estimates (None when
+    the expected number is unknown);
     ``origin_ns`` the time origin, ns.
     """
 
@@ -259,6 +274,7 @@ class Evaluation:
     origin_ns: int = 0
     gaps: list = dataclasses.field(default_factory=list)
     rotation_deg: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    heading_deg: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
 
     @property
     def problems(self) -> list[str]:
@@ -318,9 +334,10 @@ def evaluate(name: str, est_t_ns, q_est_enu_flu, est_valid, truth_t_ns, truth_q_
         euler_est, euler_true, err, tilt = attitude_errors(q_est[usable][matched],
                                                            q_true[matched])
         rotation = metrics.rotation_error_deg(q_est[usable][matched], q_true[matched])
+        heading = broad_metrics.errors_deg(q_est[usable][matched], q_true[matched])[1]
     else:
         euler_est = euler_true = err = np.zeros((0, 3))
-        tilt = rotation = np.zeros(0)
+        tilt = rotation = heading = np.zeros(0)
 
     uncovered, spans = uncovered_spans(t_truth, est_t, tolerance_ns=int(tolerance_ns))
     unique_truth = t_truth.size + truth_invalid
@@ -348,26 +365,37 @@ def evaluate(name: str, est_t_ns, q_est_enu_flu, est_valid, truth_t_ns, truth_q_
     }
     gaps = [((a - int(origin_ns)) / 1e9, (b - int(origin_ns)) / 1e9) for a, b in spans]
     return Evaluation(name=name, t=t, euler_est_deg=euler_est, euler_true_deg=euler_true,
-                      err_deg=err, tilt_deg=tilt, table=score_table(t, err, tilt, rotation),
+                      err_deg=err, tilt_deg=tilt,
+                      table=score_table(t, err, tilt, rotation, heading),
                       counts=counts, origin_ns=int(origin_ns),
-                      gaps=gaps if expected_estimates else [], rotation_deg=rotation)
+                      gaps=gaps if expected_estimates else [], rotation_deg=rotation,
+                      heading_deg=heading)
 
 
 class RunningRms:
-    """Running RMS of roll, pitch and tilt errors, updated sample by sample (O(1) each)."""
+    """Running RMS of roll, pitch, tilt (and heading) errors, updated sample by sample."""
 
     def __init__(self) -> None:
         self.count = 0
         self._sum_sq = np.zeros(3)
+        self.heading_count = 0
+        self._heading_sum_sq = 0.0
 
-    def add(self, err_roll_deg, err_pitch_deg, tilt_deg) -> None:
+    def add(self, err_roll_deg, err_pitch_deg, tilt_deg, heading_deg=None) -> None:
         """
         Add samples; a sample with any non-finite value is ignored.
 
         :param err_roll_deg: scalar or (K,) wrapped roll errors, deg.
         :param err_pitch_deg: scalar or (K,) wrapped pitch errors, deg.
         :param tilt_deg: scalar or (K,) tilt errors, deg.
+        :param heading_deg: scalar or (K,) BROAD heading errors, deg (None: not counted);
+            a non-finite one is ignored on its own.
         """
+        if heading_deg is not None:
+            h = np.atleast_1d(np.asarray(heading_deg, dtype=float)).reshape(-1)
+            h = h[np.isfinite(h)]
+            self._heading_sum_sq += float(np.sum(np.square(h)))
+            self.heading_count += int(h.size)
         e = np.stack(np.broadcast_arrays(np.atleast_1d(np.asarray(err_roll_deg, dtype=float)),
                                          np.atleast_1d(np.asarray(err_pitch_deg, dtype=float)),
                                          np.atleast_1d(np.asarray(tilt_deg, dtype=float))),
@@ -383,3 +411,10 @@ class RunningRms:
             return (float('nan'),) * 3
         r, p, t = np.sqrt(self._sum_sq / self.count)
         return float(r), float(p), float(t)
+
+    @property
+    def heading(self) -> float:
+        """Return the heading RMS so far, deg; NaN before the first heading sample."""
+        if self.heading_count == 0:
+            return float('nan')
+        return float(np.sqrt(self._heading_sum_sq / self.heading_count))
