@@ -21,9 +21,22 @@ Beside them, public filters that start on their own from the first samples, when
 defaults, and its offline variant), Madgwick (``ahrs``, gain 0.033) and Mahony (``ahrs``,
 defaults), and x-io Fusion (``imufusion``, with its gyroscope offset correction).  All estimates
 are sensor -> a z-up world frame; BROAD's inclination error is blind to heading, so each filter's
-own heading reference does not matter.  Scores:
+own heading reference does not matter for the 6D rows.  Scores:
 :func:`auv_attitude.core.analysis.broad_metrics.score`
 (inclination RMSE over the scored truth instants, heading RMSE beside it).
+
+**9D.**  A recording with a magnetometer (``ImuLog.mag_flu``, tesla, body FLU, NaN rows where no
+magnetometer sample belongs to the IMU sample) gets a second run of each method and start with
+``use_mag: true`` (the magnetometer-aided heading, labelled ``<method> 9D (<start>)``), and the
+peers' 9D estimates: VQF 9D (online, defaults, and offline), Madgwick MARG (``ahrs``, the same
+gain) and Fusion with the magnetometer (its magnetic rejection at x-io's example value,
+:data:`FUSION_MAG_REJECTION_DEG`).  Their heading is scored with no alignment: every 9D
+estimate is taken in ENU with north from the magnetic field (the package's own output frame
+with ``mag_declination_deg: 0``; VQF's earth frame; Madgwick's and Fusion's NWU turned by
++90 deg about up), and BROAD's truth is ENU with north from the magnetic field.  Magnetometer
+rows without a sample are given to the peers as they take "no sample" (VQF and ahrs: a zero
+vector, which they skip; Fusion: its update without magnetometer).  The tables give 9D rows'
+heading and total error (``2·acos|d_w|``) beside their inclination.
 
 **What is scored.**  Every estimate is taken at the truth instants
 (:func:`auv_attitude.core.analysis.broad_metrics.estimates_at`: the estimate of the sample at
@@ -36,8 +49,9 @@ columns are filled on some rows only (e.g. a reference INS at 1 Hz beside a 100 
 in 100; the other rows' truth cells empty or ``nan``).  A truth row with some but not all of
 its four cells filled is skipped and counted (``truth_incomplete``).
 
-Output in ``--out``: ``results.json`` (every score and count), ``results.md`` (the tables) and
-``<trial>_inclination.png`` (a bar chart per trial).
+Output in ``--out``: ``results.json`` (every score and count), ``results.md`` (the tables),
+``<trial>_inclination.png`` (a bar chart per trial) and, for a trial with 9D estimates,
+``<trial>_heading.png`` (their heading RMSE).
 """
 
 from __future__ import annotations
@@ -78,17 +92,55 @@ FUSION_GAIN = 0.5
 FUSION_ACCEL_REJECTION_DEG = 10.0
 FUSION_REJECTION_TIMEOUT_S = 5.0
 FUSION_GYRO_RANGE_DPS = 2000.0
+#: Fusion's magnetic rejection in the 9D row, deg: x-io's advanced example value (imufusion's
+#: own default, 0, turns the rejection off).
+FUSION_MAG_REJECTION_DEG = 10.0
+#: Madgwick's and Fusion's world frame is NWU (x north, y west, z up); this turns it into ENU
+#: (+90 deg about up: q_enu = Q_NWU_TO_ENU * q_nwu), xyzw.
+Q_NWU_TO_ENU = np.array([0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5)])
 STANDARD_GRAVITY = 9.80665
 SCORE_FROM_S = broad_metrics.SCORE_FROM_S
 
 
 @dataclasses.dataclass(frozen=True)
 class Peer:
-    """A public filter: its label, the module it needs and a function log -> q (N, 4) xyzw."""
+    """
+    A public filter: its label, the module it needs and a function log -> q (N, 4) xyzw.
+
+    ``mag``: a 9D filter (uses ``log.mag_flu``; run only on a recording with a magnetometer,
+    its estimate in ENU with north from the field).
+    """
 
     label: str
     module: str
     run: Callable[[ImuLog], np.ndarray]
+    mag: bool = False
+
+
+def magnetometer(log: ImuLog) -> np.ndarray | None:
+    """
+    Return a recording's magnetometer, (N, 3) tesla FLU with NaN rows, or None without one.
+
+    :param log: the recording.
+    :return: the readings when at least one row is finite, else None.
+    """
+    mag = getattr(log, 'mag_flu', None)
+    if mag is None:
+        return None
+    mag = np.asarray(mag, dtype=float)
+    return mag if np.all(np.isfinite(mag), axis=1).any() else None
+
+
+def _mag_or_zero(log: ImuLog, scale: float) -> np.ndarray:
+    """Return the magnetometer times ``scale``, zero rows where it has no sample."""
+    mag = magnetometer(log) * scale
+    mag[~np.all(np.isfinite(mag), axis=1)] = 0.0
+    return np.ascontiguousarray(mag)
+
+
+def _nwu_to_enu(q_xyzw: np.ndarray) -> np.ndarray:
+    from auv_attitude.core import frames
+    return frames.quat_multiply(np.broadcast_to(Q_NWU_TO_ENU, q_xyzw.shape), q_xyzw)
 
 
 def _rate(log: ImuLog) -> float:
@@ -116,10 +168,32 @@ def _vqf_offline(log: ImuLog) -> np.ndarray:
     return _xyzw(out['quat6D'])
 
 
+def _vqf_online_9d(log: ImuLog) -> np.ndarray:
+    import vqf
+    f = vqf.VQF(1.0 / _rate(log))
+    out = f.updateBatch(np.ascontiguousarray(log.omega_flu), np.ascontiguousarray(log.f_flu),
+                        _mag_or_zero(log, 1e6))
+    return _xyzw(out['quat9D'])
+
+
+def _vqf_offline_9d(log: ImuLog) -> np.ndarray:
+    import vqf
+    out = vqf.offlineVQF(np.ascontiguousarray(log.omega_flu), np.ascontiguousarray(log.f_flu),
+                         _mag_or_zero(log, 1e6), 1.0 / _rate(log))
+    return _xyzw(out['quat9D'])
+
+
 def _madgwick(log: ImuLog) -> np.ndarray:
     from ahrs.filters import Madgwick
     f = Madgwick(gyr=log.omega_flu, acc=log.f_flu, frequency=_rate(log), gain=MADGWICK_GAIN)
     return _xyzw(f.Q)
+
+
+def _madgwick_marg(log: ImuLog) -> np.ndarray:
+    from ahrs.filters import Madgwick
+    f = Madgwick(gyr=log.omega_flu, acc=log.f_flu, mag=_mag_or_zero(log, 1e9),  # ahrs: nT
+                 frequency=_rate(log), gain=MADGWICK_GAIN)
+    return _nwu_to_enu(_xyzw(f.Q))
 
 
 def _mahony(log: ImuLog) -> np.ndarray:
@@ -128,24 +202,38 @@ def _mahony(log: ImuLog) -> np.ndarray:
     return _xyzw(f.Q)
 
 
-def _fusion(log: ImuLog) -> np.ndarray:
+def _fusion(log: ImuLog, *, use_mag: bool = False) -> np.ndarray:
     import imufusion
     rate = _rate(log)
     ahrs = imufusion.Ahrs()
-    ahrs.set_settings(imufusion.AhrsSettings(
-        sample_rate=rate, convention=imufusion.CONVENTION_ENU, gain=FUSION_GAIN,
-        gyroscope_range=FUSION_GYRO_RANGE_DPS,
-        acceleration_rejection=FUSION_ACCEL_REJECTION_DEG, magnetic_rejection=0.0,
-        rejection_timeout=round(FUSION_REJECTION_TIMEOUT_S * rate)))
+    # Fusion's NWU (its default), set explicitly: the constructor of imufusion's settings does
+    # not take its convention keyword (the attribute keeps 0, NWU), the attribute does.
+    settings = imufusion.AhrsSettings(
+        sample_rate=rate, gain=FUSION_GAIN, gyroscope_range=FUSION_GYRO_RANGE_DPS,
+        acceleration_rejection=FUSION_ACCEL_REJECTION_DEG,
+        magnetic_rejection=FUSION_MAG_REJECTION_DEG if use_mag else 0.0,
+        rejection_timeout=round(FUSION_REJECTION_TIMEOUT_S * rate))
+    settings.convention = imufusion.CONVENTION_NWU
+    ahrs.set_settings(settings)
     bias = imufusion.Bias()
     bias.set_settings(imufusion.BiasSettings(sample_rate=rate))
     gyro_dps = np.degrees(log.omega_flu)
     accel_g = log.f_flu / STANDARD_GRAVITY
+    mag_ut = magnetometer(log) * 1e6 if use_mag else None
+    has_mag = (np.all(np.isfinite(mag_ut), axis=1) if use_mag
+               else np.zeros(len(log), dtype=bool))
     q = np.empty((len(log), 4))
     for k in range(len(log)):
-        ahrs.update_no_magnetometer(bias.update(gyro_dps[k]), accel_g[k])
+        if has_mag[k]:
+            ahrs.update(bias.update(gyro_dps[k]), accel_g[k], mag_ut[k])
+        else:
+            ahrs.update_no_magnetometer(bias.update(gyro_dps[k]), accel_g[k])
         q[k] = ahrs.get_quaternion()
-    return _xyzw(q)
+    return _nwu_to_enu(_xyzw(q))
+
+
+def _fusion_mag(log: ImuLog) -> np.ndarray:
+    return _fusion(log, use_mag=True)
 
 
 PEERS = (
@@ -154,6 +242,11 @@ PEERS = (
     Peer(f'Madgwick (ahrs, gain {MADGWICK_GAIN:g})', 'ahrs', _madgwick),
     Peer('Mahony (ahrs)', 'ahrs', _mahony),
     Peer('Fusion (imufusion)', 'imufusion', _fusion),
+    Peer('VQF 9D', 'vqf', _vqf_online_9d, mag=True),
+    Peer('VQF offline 9D', 'vqf', _vqf_offline_9d, mag=True),
+    Peer(f'Madgwick MARG (ahrs, gain {MADGWICK_GAIN:g}) 9D', 'ahrs', _madgwick_marg, mag=True),
+    Peer(f'Fusion (imufusion, magnetic rejection {FUSION_MAG_REJECTION_DEG:g} deg) 9D',
+         'imufusion', _fusion_mag, mag=True),
 )
 
 
@@ -213,6 +306,9 @@ def run_package(log: ImuLog, params: estimators.EstimatorParams,
     """
     Run one method over a recording sample by sample, as ``auv-attitude replay`` does.
 
+    With ``params.use_mag`` each sample takes the recording's magnetometer row (None where it
+    has none, or where the recording has no magnetometer).
+
     :param log: the recording.
     :param params: estimator parameters.
     :param guard: input-check thresholds.
@@ -223,8 +319,13 @@ def run_package(log: ImuLog, params: estimators.EstimatorParams,
     q = np.full((n, 4), np.nan)
     valid = np.zeros(n, dtype=bool)
     t, f, w = log.t_ns.tolist(), log.f_flu, log.omega_flu
+    mag = magnetometer(log) if params.use_mag else None
+    if mag is None:
+        fields = [None] * n
+    else:  # a row without a magnetometer sample is None, as the stream takes it
+        fields = [row if ok else None for row, ok in zip(mag, np.all(np.isfinite(mag), axis=1))]
     for k in range(n):
-        res = stream.process(t[k], f[k], w[k])
+        res = stream.process(t[k], f[k], w[k], mag_flu=fields[k])
         if res is not None and res.valid:
             q[k] = res.q_enu_flu
             valid[k] = True
@@ -277,8 +378,9 @@ def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None 
     :return: {'trial', 'source', 'info', 'samples', 'rate_hz', 'movement' (samples selected),
         'movement_mask', 'truth_missing', 'truth_instants', 'truth_incomplete',
         'scored_instants', 'score_from_s', 'scored' (the sentence of :func:`scored_samples`),
-        'scores': {label: broad_metrics.score(...)}}; a score's 'samples' counts the truth
-        instants it was scored on.
+        'mag_samples' (IMU samples with a magnetometer reading), 'nine_d' (the labels of the
+        9D estimates), 'scores': {label: broad_metrics.score(...)}}; a score's 'samples' counts
+        the truth instants it was scored on.
     :raises auv_attitude.apps.imu_log.LogError: a bad recording.
     :raises ValueError: a recording without truth, or whose scored span holds no truth.
     """
@@ -311,6 +413,10 @@ def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None 
     say = progress or (lambda text: None)
     rows = [(method, mode, {}, f'{method} ({mode})') for mode in MODES for method in methods]
     rows += [row for row in EXTRA_ROWS if row[0] in methods]
+    mag = magnetometer(log)
+    if mag is not None:
+        rows += [(method, mode, {'use_mag': True}, f'{method} 9D ({mode})')
+                 for mode in MODES for method in methods]
     scores = {}
     for method, mode, extra, label in rows:
         params, guard = estimator_config(method, mode=mode, log=log,
@@ -322,13 +428,17 @@ def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None 
     if peers:
         gone = set(missing_peers())
         for peer in PEERS:
-            if peer.module in gone:
+            if peer.module in gone or (peer.mag and mag is None):
                 continue
             q, valid = at_truth(peer.run(log))
             scores[peer.label] = broad_metrics.score(q, log.q_enu_flu, movement, valid)
             say(f'{trial_name(path)}: {peer.label}: {_fmt(scores[peer.label])}')
+    nine_d = [label for _, _, extra, label in rows if extra.get('use_mag')]
+    nine_d += [p.label for p in PEERS if p.mag and p.label in scores]
     return {'trial': trial_name(path), 'source': str(path), 'info': log.info,
             'samples': len(log), 'rate_hz': _rate(log),
+            'mag_samples': 0 if mag is None else int(np.all(np.isfinite(mag), axis=1).sum()),
+            'nine_d': nine_d,
             'movement': int(movement.sum()), 'movement_mask': log.movement is not None,
             'truth_missing': log.truth_missing, 'truth_instants': int(complete.sum()),
             'truth_incomplete': incomplete, 'scored_instants': int((movement & complete).sum()),
@@ -340,7 +450,7 @@ def _fmt(s: dict) -> str:
     if not s['samples']:
         return 'no estimate at the scored truth instants'
     text = (f'inclination {s["inclination_rmse_deg"]:.2f} deg, heading '
-            f'{s["heading_rmse_deg"]:.2f} deg')
+            f'{s["heading_rmse_deg"]:.2f} deg, total {s["total_rmse_deg"]:.2f} deg')
     if s['missing']:
         text += (f' ({s["missing"]} of {s["movement"] - s["no_truth"]} truth instants without '
                  'estimate)')
@@ -379,7 +489,10 @@ def mean_score(results: list, label: str, key: str) -> float:
 def format_markdown(results: list, *, missing: list | None = None,
                     command: str = '', commit: str = '') -> str:
     """
-    Return the tables (inclination RMSE, then heading RMSE) as Markdown.
+    Return the tables as Markdown.
+
+    The tables: the inclination RMSE of every estimate; with 9D estimates their heading RMSE
+    and total error RMSE; the 6D estimates' heading RMSE (for reference).
 
     :param results: as returned by :func:`score_recording`.
     :param missing: peer modules that were not installed.
@@ -393,13 +506,24 @@ def format_markdown(results: list, *, missing: list | None = None,
     if commit:
         lines += [f'Measured at commit `{commit}`.', '']
     names = [r['trial'] for r in results]
-    for key, title in (('inclination_rmse_deg', 'Inclination RMSE over the scored truth '
-                        "instants (see Scored below), deg (BROAD's score)"),
-                       ('heading_rmse_deg', 'Heading RMSE over the scored truth instants, deg '
-                        '(6D: heading is unobservable; for reference)')):
+    labels = labels_of(results)
+    nine_d = {label for r in results for label in r.get('nine_d', ())}
+    tables = [('inclination_rmse_deg', 'Inclination RMSE over the scored truth instants (see '
+               "Scored below), deg (BROAD's score)", labels)]
+    if nine_d:
+        rows_9d = [label for label in labels if label in nine_d]
+        tables += [('heading_rmse_deg', '9D (with the magnetometer): heading RMSE over the '
+                    'scored truth instants, deg (2 atan(|d_z / d_w|); the truth is ENU with '
+                    'north from the magnetic field, so no alignment)', rows_9d),
+                   ('total_rmse_deg', '9D: total error RMSE (the angle of the whole error '
+                    'rotation, 2 acos|d_w|), deg', rows_9d)]
+    tables.append(('heading_rmse_deg', 'Heading RMSE of the 6D estimates over the scored '
+                   'truth instants, deg (without a magnetometer heading is unobservable; for '
+                   'reference)', [label for label in labels if label not in nine_d]))
+    for key, title, rows in tables:
         lines += [f'{title}:', '', '| estimator | ' + ' | '.join(names) + ' | mean |',
                   '|---|' + '---|' * (len(names) + 1)]
-        for label in labels_of(results):
+        for label in rows:
             cells = [_cell(r['scores'][label], key) if label in r['scores'] else '-'
                      for r in results]
             mean = mean_score(results, label, key)
@@ -426,6 +550,7 @@ def format_markdown(results: list, *, missing: list | None = None,
     lines.append('Samples: ' + '; '.join(
         f'{r["trial"]} {r["samples"]} at {r["rate_hz"]:.3f} Hz, {r["movement"]} selected, '
         f'{r["truth_missing"]} without truth'
+        + (f', {r["mag_samples"]} with a magnetometer reading' if r.get('mag_samples') else '')
         + (f' ({r["truth_incomplete"]} truth rows incomplete, skipped)'
            if r.get('truth_incomplete') else '') for r in results) + '.')
     if missing:
@@ -433,18 +558,21 @@ def format_markdown(results: list, *, missing: list | None = None,
     return '\n'.join(lines) + '\n'
 
 
-def figure_trial(result: dict, path: Path) -> Path:
+def figure_trial(result: dict, path: Path, *, heading: bool = False) -> Path:
     """
-    Write a bar chart of one trial's inclination RMSE per estimator.
+    Write a bar chart of one trial's inclination RMSE per estimator (or the 9D heading RMSE).
 
     :param result: one entry of :func:`score_recording`.
     :param path: the PNG to write.
+    :param heading: chart the heading RMSE of the 9D estimates instead.
     :return: the path.
     """
     from auv_attitude.report import plots
     plt = plots.plt
-    labels = list(result['scores'])
-    inc = [result['scores'][k]['inclination_rmse_deg'] for k in labels]
+    key, what = (('heading_rmse_deg', 'heading') if heading
+                 else ('inclination_rmse_deg', 'inclination'))
+    labels = [k for k in result['scores'] if not heading or k in result.get('nine_d', ())]
+    inc = [result['scores'][k][key] for k in labels]
     colors = ['tab:blue' if k.endswith(f'({MODE_ACCEL_WINDOW})') else 'tab:cyan'
               if k.endswith(f'({MODE_TRUE_START})') else 'tab:gray' for k in labels]
     fig, ax = plt.subplots(figsize=(8.0, 0.35 * len(labels) + 1.5))
@@ -460,9 +588,9 @@ def figure_trial(result: dict, path: Path) -> Path:
         ax.text(left if math.isnan(v) else v, yi,
                 ' n/a: no estimate' if math.isnan(v) else f' {v:.2f}', va='center',
                 fontsize=8)
-    ax.set_xlabel('inclination RMSE over the scored truth instants, deg')
-    ax.set_title(f'{result["trial"]}: BROAD score\n(blue: accel_window, cyan: true start, '
-                 'gray: public filters)', fontsize=9)
+    ax.set_xlabel(f'{what} RMSE over the scored truth instants, deg')
+    ax.set_title(f'{result["trial"]}: BROAD {what} error' + (' (9D estimates)' if heading else '')
+                 + '\n(blue: accel_window, cyan: true start, gray: public filters)', fontsize=9)
     ax.grid(axis='x', alpha=0.4)
     fig.tight_layout()
     return plots.save_figure(fig, path)
@@ -496,8 +624,8 @@ def write_outputs(results: list, out: Path, *, command: str = '',
     commit = git_commit()
     doc = {'command': command, 'commit': commit,
            'date': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
-           'metric': 'BROAD inclination/heading error of d = q_e * q_o^-1 (world frame), RMS '
-                     'over the scored truth instants (each trial says which), deg',
+           'metric': 'BROAD inclination/heading/total error of d = q_e * q_o^-1 (world frame), '
+                     'RMS over the scored truth instants (each trial says which), deg',
            'missing_peers': missing or [], 'trials': results}
     written = [out / 'results.json', out / 'results.md']
     written[0].write_text(json.dumps(doc, indent=2, allow_nan=True) + '\n', encoding='utf-8')
@@ -506,4 +634,6 @@ def write_outputs(results: list, out: Path, *, command: str = '',
     if plots:
         for r in results:
             written.append(figure_trial(r, out / f'{r["trial"]}_inclination.png'))
+            if r.get('nine_d'):
+                written.append(figure_trial(r, out / f'{r["trial"]}_heading.png', heading=True))
     return written

@@ -19,6 +19,7 @@ import sys
 from auv_attitude.apps.outputs import OutputError
 from auv_attitude.cli.bench import add_parser as add_bench
 from auv_attitude.cli.calibrate import add_parser as add_calibrate
+from auv_attitude.cli.calibrate_mag import add_parser as add_calibrate_mag
 from auv_attitude.cli.import_log import add_parser as add_import
 from auv_attitude.cli.montecarlo import add_parser as add_montecarlo
 from auv_attitude.cli.options import count_word
@@ -33,7 +34,7 @@ from auv_attitude.core.params import ConfigError
 
 #: The ``add_parser`` of each subcommand module, in the order of the parser's list.
 SUBCOMMANDS = (add_run, add_replay, add_plot, add_montecarlo, add_bench, add_sweep, add_import,
-               add_recover, add_realdata, add_calibrate)
+               add_recover, add_realdata, add_calibrate, add_calibrate_mag)
 
 #: The top-level help.
 DESCRIPTION = f"""\
@@ -50,6 +51,7 @@ estimators, the paper's Table 2 and Figs. 5-10
 ``auv-attitude realdata``   every method and public peers scored on real recordings, BROAD's way
 ``auv-attitude recover``    a killed recording copied into a finished bag (marked incomplete)
 ``auv-attitude calibrate``  a sensor profile (noise, bias instability, biases) from a rest record
+``auv-attitude calibrate-mag`` the magnetometer's hard and soft iron from a record that turns
 
 Exit codes: 0 done; 2 a usage error, a refused path or a bad input, reported in one line
 before any work; 1 a failure while working; ``run`` also 3 (it completed but lost or could not
