@@ -34,9 +34,11 @@ gain) and Fusion with the magnetometer (its magnetic rejection at x-io's example
 estimate is taken in ENU with north from the magnetic field (the package's own output frame
 with ``mag_declination_deg: 0``; VQF's earth frame; Madgwick's and Fusion's NWU turned by
 +90 deg about up), and BROAD's truth is ENU with north from the magnetic field.  Magnetometer
-rows without a sample are given to the peers as they take "no sample" (VQF and ahrs: a zero
-vector, which they skip; Fusion: its update without magnetometer).  The tables give 9D rows'
-heading and total error (``2·acos|d_w|``) beside their inclination.
+rows without a sample (a magnetometer slower than the IMU) are given to online VQF and ahrs as
+a zero vector, which they skip; offline VQF does not skip a zero row, and Fusion's update
+without magnetometer resets its heading while it initialises (on a simulated field on one
+sample in four they ended 10.5 and 60 deg off), so these two get the last reading held.  The
+tables give 9D rows' heading and total error (``2·acos|d_w|``) beside their inclination.
 
 **What is scored.**  Every estimate is taken at the truth instants
 (:func:`auv_attitude.core.analysis.broad_metrics.estimates_at`: the estimate of the sample at
@@ -138,6 +140,15 @@ def _mag_or_zero(log: ImuLog, scale: float) -> np.ndarray:
     return np.ascontiguousarray(mag)
 
 
+def _mag_held(log: ImuLog, scale: float) -> np.ndarray:
+    """Return the magnetometer times ``scale``, each row without a sample the last reading."""
+    mag = magnetometer(log) * scale
+    have = np.all(np.isfinite(mag), axis=1)
+    last = np.maximum.accumulate(np.where(have, np.arange(len(mag)), -1))
+    last[last < 0] = np.flatnonzero(have)[0]  # before the first reading: the first
+    return np.ascontiguousarray(mag[last])
+
+
 def _nwu_to_enu(q_xyzw: np.ndarray) -> np.ndarray:
     from auv_attitude.core import frames
     return frames.quat_multiply(np.broadcast_to(Q_NWU_TO_ENU, q_xyzw.shape), q_xyzw)
@@ -179,7 +190,7 @@ def _vqf_online_9d(log: ImuLog) -> np.ndarray:
 def _vqf_offline_9d(log: ImuLog) -> np.ndarray:
     import vqf
     out = vqf.offlineVQF(np.ascontiguousarray(log.omega_flu), np.ascontiguousarray(log.f_flu),
-                         _mag_or_zero(log, 1e6), 1.0 / _rate(log))
+                         _mag_held(log, 1e6), 1.0 / _rate(log))
     return _xyzw(out['quat9D'])
 
 
@@ -219,12 +230,10 @@ def _fusion(log: ImuLog, *, use_mag: bool = False) -> np.ndarray:
     bias.set_settings(imufusion.BiasSettings(sample_rate=rate))
     gyro_dps = np.degrees(log.omega_flu)
     accel_g = log.f_flu / STANDARD_GRAVITY
-    mag_ut = magnetometer(log) * 1e6 if use_mag else None
-    has_mag = (np.all(np.isfinite(mag_ut), axis=1) if use_mag
-               else np.zeros(len(log), dtype=bool))
+    mag_ut = _mag_held(log, 1e6) if use_mag else None
     q = np.empty((len(log), 4))
     for k in range(len(log)):
-        if has_mag[k]:
+        if use_mag:
             ahrs.update(bias.update(gyro_dps[k]), accel_g[k], mag_ut[k])
         else:
             ahrs.update_no_magnetometer(bias.update(gyro_dps[k]), accel_g[k])
