@@ -122,3 +122,22 @@ def test_the_nwu_to_enu_turn_is_a_quarter_turn_about_up():
     got = realdata._nwu_to_enu(np.array([[0.0, 0.0, 0.0, 1.0]]))
     _, heading, total = broad_metrics.errors_deg(got, north_enu[None])
     assert heading[0] == pytest.approx(0.0, abs=1e-9) and total[0] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_the_package_9d_rows_find_the_heading_that_6d_cannot(tmp_path, with_mag):
+    """
+    Check the 9D rows of a method: use_mag fed with the magnetometer, each sample its row.
+
+    From accel_window (yaw 0 in ENU: facing east) the 6D heading stays 30 deg off (the
+    simulated IMU faces 30 deg left of east); the 9D run finds it from the field, with its tilt
+    no worse than the 6D run's.
+    """
+    rec = tmp_path / 'sim.csv'
+    write_csv(rec, every=2)
+    result = realdata.score_recording(rec, methods=('improved',), peers=False)
+    six, nine = (result['scores'][f'improved{d} (accel_window)'] for d in ('', ' 9D'))
+    assert six['heading_rmse_deg'] > 25.0
+    assert nine['heading_rmse_deg'] < 2.0
+    assert nine['inclination_rmse_deg'] <= six['inclination_rmse_deg'] + 0.05
+    assert result['nine_d'] == ['improved 9D (accel_window)', 'improved 9D (true start)']
+    assert result['scores']['improved 9D (true start)']['heading_rmse_deg'] < 2.0
