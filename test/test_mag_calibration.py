@@ -53,8 +53,26 @@ def test_units_do_not_matter():
 def test_a_field_that_changed_during_the_turns_shows_in_the_residual():
     """A disturbance of 5 uT on a tenth of the record: the residual says so (> 10x the noise)."""
     m, _ = record(seed=7)
+    assert fit_ellipsoid(m, field_norm=B).warnings == []
     m[:60] += np.array([5.0, -3.0, 2.0])
     assert fit_ellipsoid(m, field_norm=B).residual_rms > 1.0
+    m[:150] += np.array([15.0, -10.0, 8.0])  # a magnet beside it for a quarter of the turns
+    (warning,) = fit_ellipsoid(m, field_norm=B).warnings
+    assert 'the field changed during the turns' in warning
+
+
+def test_a_record_of_a_cap_of_the_sphere_is_refused_not_fitted_anywhere():
+    """Tilts within 35 deg of level, any yaw: the centre is not determined; refused."""
+    rng = np.random.default_rng(10)
+    n = 800
+    tilt = np.radians(rng.uniform(0.0, 35.0, n))
+    azimuth = rng.uniform(0.0, 2.0 * np.pi, n)
+    # the field's direction in the sensor stays within 35 deg of one direction
+    b = B * np.column_stack([np.sin(tilt) * np.cos(azimuth), np.sin(tilt) * np.sin(azimuth),
+                             np.cos(tilt)])
+    m = b @ SOFT.T + HARD + rng.normal(0.0, 0.3, (n, 3))
+    with pytest.raises(MagCalibrationError, match='do not determine|too few directions'):
+        fit_ellipsoid(m)
 
 
 def test_records_that_cannot_give_a_fit_are_refused_with_the_reason():

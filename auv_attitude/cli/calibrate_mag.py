@@ -88,6 +88,7 @@ def parameters_text(cal, command: str, source: str) -> str:
             f'{MIN_COVERAGE:g}; about 0.58 over the sphere)',
             f'readings: {cal.readings}',
             'Method and limits: docs/SENSORS.md (magnetometer calibration).']
+    head += [f'warning: {w}' for w in cal.warnings]
     lines = [f'# {h}' for h in head] + ['/**:', '  ros__parameters:']
     for axis, value in zip('xyz', cal.hard_iron):
         lines.append(f'    mag_bias_{axis}: {_num(value)}')
@@ -142,6 +143,8 @@ def cmd_calibrate_mag(args) -> int:
           f' %); coverage {cal.coverage:.3f}')
     print('  soft iron: ' + '; '.join(' '.join(f'{v:.4f}' for v in row)
                                       for row in cal.soft_iron))
+    for text in cal.warnings:
+        print(f'  warning: {text}')
     if plot is not None:
         from auv_attitude.report.mag_calibration_plot import figure_mag_calibration
         figure_mag_calibration(mag, cal, plot, command)

@@ -23,7 +23,15 @@ The residual (the RMS of ``|W (m - h)| - B``) says how well an ellipsoid describ
 noise, a field that changed during the turns (a disturbance, a steel structure approached), or
 too few attitudes.  ``coverage`` (the smallest over the three axes of the spread of the unit
 directions, 0 for readings along one line, about 0.58 for the whole sphere) says whether the
-turns were enough: the fit of a record that covers one plane is not determined.
+turns were enough: the fit of a record that covers one plane is not determined.  It is checked
+twice: on the readings about their mean before the fit (a line or a circle leaves the quadric
+undetermined), and on the corrected readings, the directions about the fitted centre, after it.
+A record that covers only a cap of the sphere (a sensor tilted a little about level, say)
+passes the first check but leaves the fit free to put a small ellipsoid's centre anywhere
+behind the cap: that shows as semi-axes far apart, so a fit whose longest semi-axis exceeds
+:data:`MAX_AXIS_RATIO` times its shortest is refused too (no magnetometer's soft iron distorts
+the field 2:1; BROAD's translation trials 11 and 25, which hardly turn, fit 5.7:1 with a field
+norm of 5 uT against the 44 uT their readings have).
 """
 
 from __future__ import annotations
@@ -37,6 +45,13 @@ import numpy as np
 MIN_COVERAGE = 0.15
 #: The fewest readings of a fit (nine unknowns, and enough to average the noise).
 MIN_READINGS = 50
+#: The largest ratio of the fitted ellipsoid's longest to shortest semi-axis; beyond it the fit
+#: is taken as undetermined by the readings, not as an iron (see the module docstring).
+MAX_AXIS_RATIO = 2.0
+#: The largest residual, as a fraction of the field norm, of a fit without warning: above it the
+#: field changed during the turns (BROAD's trials 28 and 29, a magnet beside the IMU: 11 % and
+#: 9 %; their undisturbed trials 02 and 07: 1.7 % and 1.9 %).
+MAX_RELATIVE_RESIDUAL = 0.05
 
 
 class MagCalibrationError(ValueError):
@@ -51,8 +66,18 @@ class MagCalibration:
     soft_iron: np.ndarray  # (3, 3) symmetric correction
     field_norm: float  # the norm the corrected readings have
     residual_rms: float  # RMS of |corrected| - field_norm, the readings' unit
-    coverage: float  # smallest spread of the reading directions over the three axes
+    coverage: float  # smallest spread of the corrected directions over the three axes
     readings: int  # readings fitted
+
+    @property
+    def warnings(self) -> list[str]:
+        """Return what makes the calibration doubtful (empty when nothing does)."""
+        rel = self.residual_rms / self.field_norm
+        if rel <= MAX_RELATIVE_RESIDUAL:
+            return []
+        return [f'the residual is {100.0 * rel:.1f} % of the field norm (above '
+                f'{100.0 * MAX_RELATIVE_RESIDUAL:g} %): the field changed during the turns (a '
+                'magnet, steel or a current nearby?); record again away from it']
 
     def apply(self, m: np.ndarray) -> np.ndarray:
         """Return the corrected readings of (..., 3) raw readings."""
@@ -84,8 +109,9 @@ def fit_ellipsoid(m: np.ndarray, field_norm: float | None = None) -> MagCalibrat
     :param field_norm: the local field's norm in the readings' unit (None: the geometric mean
         of the fitted ellipsoid's semi-axes).
     :return: the calibration.
-    :raises MagCalibrationError: too few finite readings, too little coverage, or readings on
-        no ellipsoid (the fitted quadric is not one).
+    :raises MagCalibrationError: too few finite readings, too little coverage (before or after
+        the fit), readings on no ellipsoid (the fitted quadric is not one), or an ellipsoid the
+        readings do not determine (semi-axes more than :data:`MAX_AXIS_RATIO` apart).
     """
     m = np.asarray(m, dtype=float)
     if m.ndim != 2 or m.shape[1] != 3:
@@ -125,6 +151,12 @@ def fit_ellipsoid(m: np.ndarray, field_norm: float | None = None) -> MagCalibrat
         raise MagCalibrationError('the readings lie on no ellipsoid (the fitted quadric is not '
                                   'one): a field that changed during the turns?')
     semi_axes = scale / np.sqrt(evals)  # in the readings' unit
+    ratio = float(semi_axes.max() / semi_axes.min())
+    if ratio > MAX_AXIS_RATIO:
+        raise MagCalibrationError(
+            f'the readings do not determine the ellipsoid (its semi-axes come out {ratio:.2f}:1, '
+            f'at most {MAX_AXIS_RATIO:g}:1 is a magnetometer; the record covers too small a part '
+            'of the sphere): turn the sensor about every axis')
     norm = float(np.exp(np.mean(np.log(semi_axes)))) if field_norm is None else float(field_norm)
     if not (np.isfinite(norm) and norm > 0.0):
         raise MagCalibrationError(f'field_norm is {field_norm!r}, expected a positive number')
@@ -132,6 +164,11 @@ def fit_ellipsoid(m: np.ndarray, field_norm: float | None = None) -> MagCalibrat
     soft = norm * (evecs * (np.sqrt(evals) / scale)) @ evecs.T
     hard = centre0 + scale * centre
     corrected = (m - hard) @ soft.T
+    spread = coverage(corrected)  # the directions about the fitted centre
+    if spread < MIN_COVERAGE:
+        raise MagCalibrationError(
+            f'the readings cover too few directions about the fitted centre (coverage '
+            f'{spread:.3f}, at least {MIN_COVERAGE} is needed): turn the sensor about every axis')
     resid = np.linalg.norm(corrected, axis=1) - norm
     return MagCalibration(hard_iron=hard, soft_iron=soft, field_norm=norm,
                           residual_rms=float(np.sqrt(np.mean(resid ** 2))), coverage=spread,
