@@ -7,8 +7,9 @@
 Each recording runs through the replay path and the installed public filters (vqf, ahrs,
 imufusion) and is scored BROAD's way, the inclination RMSE at the truth instants (BROAD's
 movement samples; from ``--score-from`` on where the recording has no movement mask, e.g. a
-CSV whose truth is sparse; :mod:`auv_attitude.apps.realdata`); the Markdown table goes to
-stdout, OUT gets results.md, results.json and a bar chart per trial.
+CSV whose truth is sparse; :mod:`auv_attitude.apps.realdata`), and with a magnetometer the 9D
+rows' heading RMSE; the Markdown table goes to stdout, OUT gets results.md, results.json and a
+bar chart per trial.
 """
 
 from __future__ import annotations
@@ -72,8 +73,10 @@ def add_parser(sub) -> None:
                                     'first attitude) and the installed public filters (vqf, '
                                     'ahrs, imufusion) on each recording; score the inclination '
                                     'RMSE over the movement samples (heading RMSE beside it); '
-                                    'write OUT/results.md, OUT/results.json and a bar chart '
-                                    'per trial.')
+                                    'a recording with a magnetometer also gets each method with '
+                                    "use_mag and the peers' 9D estimates, scored on heading "
+                                    'and total error too; write OUT/results.md, OUT/results.json '
+                                    'and a bar chart per trial.')
     rd.add_argument('trials', type=Path, nargs='+',
                     help='BROAD HDF5 files, CSVs or bags made by import (one or more, '
                          'required)')
