@@ -20,6 +20,8 @@ import numpy as np
 #: Phases of the launch (s since IMU power-on), as the paper describes Fig. 8.
 PHASES = {'transient': (0.0, 4.0), 'blending': (4.0, 6.0), 'steady': (6.0, np.inf)}
 AXES = ('roll', 'pitch')
+#: The columns of an Euler error array (roll, pitch, yaw): what :func:`rms_table` may summarise.
+EULER_AXES = ('roll', 'pitch', 'yaw')
 
 
 def euler_error_deg(euler_est: np.ndarray, euler_true: np.ndarray) -> np.ndarray:
@@ -75,32 +77,42 @@ def rms(x: np.ndarray, axis=None) -> np.ndarray:
     return np.sqrt(np.nanmean(np.square(x), axis=axis))
 
 
-def rms_table(t: np.ndarray, err_deg: np.ndarray) -> dict:
+def error_stats(t: np.ndarray, e: np.ndarray) -> dict:
     """
-    Summarise roll and pitch errors of R runs: overall, per phase, spread across runs.
+    Summarise one wrapped error of R runs: overall, per phase, spread across runs.
+
+    :param t: (S,) s since IMU power-on.
+    :param e: (R, S) wrapped error, deg (NaN: no estimate).
+    :return: {rms (all runs and samples), phases ({name: rms}), run_rms_mean, run_rms_std,
+        run_rms_p95, max_abs}.
+    """
+    t = np.asarray(t)
+    e = np.asarray(e)
+    per_run = rms(e, axis=1)
+    phases = {}
+    for name, (lo, hi) in PHASES.items():
+        sel = (t >= lo) & (t < hi)
+        phases[name] = float(rms(e[:, sel])) if sel.any() else float('nan')
+    return {
+        'rms': float(rms(e)),
+        'phases': phases,
+        'run_rms_mean': float(np.nanmean(per_run)),
+        'run_rms_std': float(np.nanstd(per_run)),
+        'run_rms_p95': float(np.nanpercentile(per_run, 95)),
+        'max_abs': float(np.nanmax(np.abs(e))),
+    }
+
+
+def rms_table(t: np.ndarray, err_deg: np.ndarray, *, axes: tuple = AXES) -> dict:
+    """
+    Summarise roll and pitch (or other) errors of R runs with :func:`error_stats`.
 
     :param t: (S,) s since IMU power-on.
     :param err_deg: (R, S, 2 or 3) wrapped errors, deg (roll, pitch[, yaw]).
-    :return: {'roll': {...}, 'pitch': {...}} each with rms (all runs and samples),
-        phases ({name: rms}), run_rms_mean, run_rms_std, run_rms_p95,
+    :param axes: the columns summarised, names of :data:`EULER_AXES` (default roll, pitch).
+    :return: {'roll': {...}, 'pitch': {...}} (one entry per axis) each with rms (all runs and
+        samples), phases ({name: rms}), run_rms_mean, run_rms_std, run_rms_p95,
         max_abs.
     """
-    t = np.asarray(t)
     err = np.asarray(err_deg)
-    out = {}
-    for i, axis in enumerate(AXES):
-        e = err[..., i]
-        per_run = rms(e, axis=1)
-        phases = {}
-        for name, (lo, hi) in PHASES.items():
-            sel = (t >= lo) & (t < hi)
-            phases[name] = float(rms(e[:, sel])) if sel.any() else float('nan')
-        out[axis] = {
-            'rms': float(rms(e)),
-            'phases': phases,
-            'run_rms_mean': float(np.nanmean(per_run)),
-            'run_rms_std': float(np.nanstd(per_run)),
-            'run_rms_p95': float(np.nanpercentile(per_run, 95)),
-            'max_abs': float(np.nanmax(np.abs(e))),
-        }
-    return out
+    return {axis: error_stats(t, err[..., EULER_AXES.index(axis)]) for axis in axes}
