@@ -33,8 +33,9 @@ The start-up yaw (``start_yaw``): ``zero`` starts the published yaw at 0 in ``wo
 as imu_tools does without a magnetometer (ENU: facing east); ``init_yaw_deg`` starts at the
 heading given there (NED yaw, clockwise from north: a launcher knows its tube's);
 ``auto`` (the default) takes ``init_yaw_deg`` in ``init_mode: launcher`` and ``zero`` in
-``init_mode: accel_window``.  Roll and pitch never depend on it; yaw is unobservable to
-these estimators and follows the gyro from there.
+``init_mode: accel_window``.  Roll and pitch never depend on it; without the magnetometer
+(``use_mag``) yaw is unobservable and follows the gyro from there; with it the first field
+measurement of an ``accel_window`` start sets the heading (core/estimation/heading.py).
 """
 
 from __future__ import annotations
