@@ -161,6 +161,7 @@ def test_a_sample_is_used_once_and_a_stopped_magnetometer_goes_stale():
     assert np.array_equal(pairer.take(5 * MS), EARTH)
     assert pairer.take(10 * MS) is None  # used already
     pairer.add(20 * MS, EARTH * 2)
+    assert pairer.holds(15 * MS) and pairer.holds(20 * MS) and not pairer.holds(21 * MS)
     assert pairer.take(15 * MS) is None  # stamped after this IMU sample: held
     assert pairer.take(100 * MS) is None  # 80 ms old: stale
     assert pairer.counts == {'paired': 1, 'stale': 1, 'superseded': 0}

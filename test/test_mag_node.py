@@ -75,18 +75,21 @@ def test_with_use_mag_bad_magnetometer_messages_are_counted_by_reason(client, tm
         for k in range(100):  # a magnetometer at 50 Hz beside the 100 Hz IMU, 45 messages
             if k % 2 == 0 and k < 90:
                 client.send_mag(k, bad.get(k, EARTH_FLU))
-                client.spin_for(0.002)  # the magnetometer's message before its IMU sample's
             client.send(1)
+            client.spin_for(0.01)  # about real time: the topics' delivery lags stay below 50 ms
         client.spin_until(lambda: len(client.out) == 100, group, 'estimator', 'not estimated')
-        client.spin_until(lambda: client.values(FQN).get('accepted') == '100', group,
-                          'estimator', 'no diagnostics after the samples')
+        # The topics are not ordered between them: the last magnetometer message may be counted
+        # after the last IMU sample.
+        client.spin_until(lambda: (client.values(FQN).get('accepted'),
+                                   client.values(FQN).get('mag_accepted')) == ('100', '42'),
+                          group, 'estimator', 'no diagnostics after the samples')
         values = client.values(FQN)
         assert (values['mag_nonfinite'], values['mag_zero_norm'], values['mag_saturated']) == (
             '1', '1', '1'), values
-        assert values['mag_accepted'] == '42', values
         paired = int(values['mag_paired'])
-        assert paired + int(values['mag_stale']) + int(values['mag_superseded']) == 42, values
-        assert paired >= 35, values  # a loaded machine may deliver a few late: stale
+        # Every one paired, stale or superseded, but one that came after the last IMU sample.
+        assert paired + int(values['mag_stale']) + int(values['mag_superseded']) >= 41, values
+        assert paired >= 40, values  # a loaded machine may deliver one or two late: stale
         status = next(s for arr in reversed(client.diag) for s in arr.status
                       if s.name == f'{FQN}: attitude estimator')
         assert 'magnetometer samples rejected' in status.message

@@ -28,8 +28,9 @@ The magnetometer (``use_mag: true``; :mod:`auv_attitude.core.estimation.mag_inpu
 ``imu/mag`` message is checked (non-finite, zero, saturated at ``mag_range``, repeated or
 backwards stamps: rejected; above 1 mT: flagged), corrected (``mag_bias_x/y/z``,
 ``mag_soft_iron``) and held; each IMU sample takes the newest unused one stamped at or before
-it, no older than ``mag_max_age``.  What is queued on ``imu/mag`` is taken before each batch
-of IMU messages, so a node catching up pairs by stamp, not by arrival.  The counters are in
+it, no older than ``mag_max_age``.  What is queued on ``imu/mag`` is taken before each IMU
+sample that the samples held do not reach, so a node catching up on a backlog pairs by stamp,
+not by arrival (``low_cpu``: only then, by the input thread).  The counters are in
 the diagnostics and the closing line as ``mag_<name>``.  Without ``use_mag`` nothing is
 subscribed on ``imu/mag``.
 
@@ -103,7 +104,7 @@ from auv_attitude.ros.estimates import TF
 from auv_attitude.ros.node_params import check_frames, check_imu_tools, DO_BIAS_ESTIMATION
 from auv_attitude.ros.node_params import ESTIMATOR_NODE_DEFAULTS, EstimatorNodeParams
 from auv_attitude.ros.node_params import FrameParams, IMU_TOOLS_ONLY, ImuToolsParams
-from auv_attitude.ros.periodic import PeriodicInput
+from auv_attitude.ros.periodic import NotWaited, PeriodicInput
 from auv_attitude.ros.qos import input_qos, output_qos, overridable
 from auv_attitude.ros.queued import handle_queued, take_queued
 from auv_attitude.ros.waits import parse_wait_for, SubscriberWait
@@ -266,8 +267,11 @@ class EstimatorNode(NamedRefusals):
         self._wait_timer.cancel()
         np_ = self.node_params
         if self.boundary.mag is not None:
-            self.mag_sub = self.create_subscription(MagneticField, graph.IMU_MAG.name,
-                                                    self._on_mag, self._mag_qos)
+            # low_cpu: taken only by the input thread, before each IMU sample (never waited on)
+            low_cpu = np_.input_mode == 'low_cpu'
+            self.mag_sub = self.create_subscription(
+                MagneticField, graph.IMU_MAG.name, self._on_mag, self._mag_qos,
+                callback_group=NotWaited() if low_cpu else None)
         if np_.input_mode == 'low_cpu':
             self.input = PeriodicInput(self, graph.ESTIMATOR_INPUT.name, self._input_qos,
                                        period=np_.period, max_batch=np_.max_batch)
@@ -358,9 +362,6 @@ class EstimatorNode(NamedRefusals):
         it also notes the node clock then, the arrival time of the stamp-delay check.
         """
         self.batch_now_ns = self.get_clock().now().nanoseconds
-        if self.mag_sub is not None:  # the magnetometer's queue first: pairing by stamp
-            while (msg := take_queued(self.mag_sub)) is not None:
-                self.boundary.add_mag(msg)
         topics = [name for name, pub in self.pubs.items() if pub.get_subscription_count() > 0]
         if self.pub_tf is not None and self.pub_tf.get_subscription_count() > 0:
             topics.append(TF)
@@ -418,6 +419,11 @@ class EstimatorNode(NamedRefusals):
         :return: the StreamResult, or None when the sample was skipped (counted).
         """
         self.input_status.tick(self.batch_now_ns, t_ns)
+        if self.mag_sub is not None and not self.boundary.mag.pairer.holds(t_ns):
+            # What is queued on imu/mag first: a node catching up on a backlog of IMU
+            # messages pairs by stamp, not by arrival.
+            while (msg := take_queued(self.mag_sub)) is not None:
+                self._add_mag(msg)
         res = self.boundary.process(t_ns, f_flu, w_flu)
         if res is None:
             self.get_logger().warning(

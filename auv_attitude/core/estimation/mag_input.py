@@ -293,6 +293,15 @@ class MagPairer:
         self.counts['superseded'] += len(self._pending)
         self._pending.clear()
 
+    def holds(self, t_ns: int) -> bool:
+        """
+        Return whether a sample held is stamped at or after ``t_ns``.
+
+        Then every sample up to ``t_ns`` has been added (stamps increase): the caller need not
+        look for more before :meth:`take` at ``t_ns``.
+        """
+        return bool(self._pending) and self._pending[-1][0] >= t_ns
+
     def take(self, t_ns: int) -> np.ndarray | None:
         """
         Return the magnetometer sample of the IMU sample stamped ``t_ns``, or None.
