@@ -266,6 +266,8 @@ def run_pipeline(run_dir: Path, source: Source, *, methods=METHODS,
                 group.start(f'estimator_{m}', node_command('attitude_estimator') + [
                     '--ros-args', '-r', f'__ns:=/{m}',
                     '-r', f'{graph.ESTIMATOR_INPUT.name}:={graph.ESTIMATOR_INPUT.absolute()}',
+                    # The magnetometer beside it (read with use_mag only).
+                    '-r', f'{graph.IMU_MAG.name}:={graph.IMU_MAG.absolute()}',
                     '--params-file', str(estimator_config), '--params-file', str(est_cfg),
                     '-p', f'method:={m}'])
             bad = _wait_in_graph(group, probe, expected, START_TIMEOUT)
