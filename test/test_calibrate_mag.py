@@ -5,6 +5,7 @@
 
 import csv
 
+from auv_attitude.apps import imu_log
 from auv_attitude.cli import calibrate_mag, command as cli
 from auv_attitude.core import frames
 from auv_attitude.core.params import load_parameter_file
@@ -50,28 +51,26 @@ def write_record(path, *, only_yaw=False, n=4000, noise_ut=0.1, with_mag=True):
     return b_body
 
 
-def csv_magnetometer(path, **_):
-    """Read the mag_x..z columns of a CSV (tesla): the test's own reader of the recording."""
+def csv_magnetometer(path):
+    """Read the mag_x..z columns of a CSV (tesla) with numpy, apart from the package's reader."""
     with open(path) as fh:
         header = fh.readline().strip().split(',')
-    if 'mag_x' not in header:
-        from auv_attitude.apps.imu_log import LogError
-        raise LogError(f'{path}: no magnetometer reading')
     data = np.loadtxt(path, delimiter=',', skiprows=1)
     return data[:, [header.index(c) for c in ('mag_x', 'mag_y', 'mag_z')]]
 
 
-@pytest.fixture
-def reader(monkeypatch):
-    """Read the magnetometer with the test's CSV reader."""
-    monkeypatch.setattr(calibrate_mag, 'read_magnetometer', csv_magnetometer)
-
-
+@pytest.mark.parametrize('kind', ['csv', 'bag'])
 def test_the_command_recovers_the_known_iron_and_writes_the_node_parameters(
-        tmp_path, capsys, reader):
+        tmp_path, capsys, kind):
     """Check the parameter file: hard iron, soft iron, comments; the plot beside it."""
     rec = tmp_path / 'turns.csv'
     write_record(rec)
+    m = csv_magnetometer(rec)
+    if kind == 'bag':  # the same record imported: read back from its imu/mag
+        bag = tmp_path / 'turns'
+        imu_log.write_bag(imu_log.read_log(rec), bag)
+        rec = bag
+    np.testing.assert_allclose(calibrate_mag.read_magnetometer(rec), m, rtol=1e-12)
     out = tmp_path / 'mag.yaml'
     assert cli.main(['calibrate-mag', str(rec), '--out', str(out),
                      '--field-norm-ut', f'{B_UT:g}']) == 0
@@ -88,14 +87,13 @@ def test_the_command_recovers_the_known_iron_and_writes_the_node_parameters(
     for word in ('residual', 'field norm', 'coverage', 'readings: 4000', 'calibrate-mag'):
         assert word in text, word
     # the readings corrected with the written parameters have the field's norm
-    m = csv_magnetometer(rec)
     corrected = (m - hard_t) @ soft.T
     assert np.abs(np.linalg.norm(corrected, axis=1) * 1e6 - B_UT).max() < 0.6
     plot = out.with_suffix('.png')
     assert plot.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and plot.stat().st_size > 20_000
 
 
-def test_an_existing_output_is_kept_without_force(tmp_path, capsys, reader):
+def test_an_existing_output_is_kept_without_force(tmp_path, capsys):
     """Check that --out is never overwritten without --force (one line, exit 2)."""
     rec = tmp_path / 'turns.csv'
     write_record(rec, n=1500)
@@ -109,7 +107,7 @@ def test_an_existing_output_is_kept_without_force(tmp_path, capsys, reader):
     assert 'mag_soft_iron' in out.read_text() and not out.with_suffix('.png').exists()
 
 
-def test_a_record_turned_about_one_axis_is_refused_in_one_line(tmp_path, capsys, reader):
+def test_a_record_turned_about_one_axis_is_refused_in_one_line(tmp_path, capsys):
     """Check the refusal of a record without enough directions; nothing is written."""
     rec = tmp_path / 'table.csv'
     write_record(rec, only_yaw=True, n=1500)
@@ -120,7 +118,7 @@ def test_a_record_turned_about_one_axis_is_refused_in_one_line(tmp_path, capsys,
     assert not out.exists() and not out.with_suffix('.png').exists()
 
 
-def test_a_record_without_magnetometer_is_refused_in_one_line(tmp_path, capsys, reader):
+def test_a_record_without_magnetometer_is_refused_in_one_line(tmp_path, capsys):
     """Check the refusal of a recording that has no magnetometer reading."""
     rec = tmp_path / 'imu.csv'
     write_record(rec, n=200, with_mag=False)

@@ -42,44 +42,24 @@ def simulated(n=6000, seed=2):
     return (np.round(t * 1e9).astype(np.int64), w_meas, f_meas, m_meas, q, ~rest)
 
 
-def write_csv(path, every=1, with_mag=True):
-    """
-    Write the simulated recording as an import CSV, the field on one row in ``every``.
-
-    The field goes beside it (``<name>.mag.npy``, NaN rows without a reading), read by the
-    ``with_mag`` fixture.
-    """
+def write_csv(path, every=1, with_mag=True, hard_iron=(0.0, 0.0, 0.0)):
+    """Write the simulated recording as an import CSV, the field on one row in ``every``."""
     t_ns, w, f, m, q, movement = simulated()
+    m = m + np.asarray(hard_iron)
     with open(path, 'w', newline='') as fh:
         out = csv.writer(fh)
         out.writerow(['time', 'gyro_x', 'gyro_y', 'gyro_z', 'accel_x', 'accel_y', 'accel_z',
-                      'q_w', 'q_x', 'q_y', 'q_z', 'movement'])
+                      'q_w', 'q_x', 'q_y', 'q_z', 'movement']
+                     + list(imu_log.CSV_MAG) * with_mag)
         for k in range(len(t_ns)):
+            mag = [f'{v:.9e}' for v in m[k]] if k % every == 0 else ['', '', '']
             out.writerow([f'{t_ns[k] / 1e9:.6f}', *w[k], *f[k], q[k, 3], *q[k, :3],
-                          int(movement[k])])
-    if with_mag:
-        m = m.copy()
-        m[np.arange(len(m)) % every != 0] = np.nan
-        np.save(path.with_suffix('.mag.npy'), m)
+                          int(movement[k])] + mag * with_mag)
     return m
 
 
-@pytest.fixture
-def with_mag(monkeypatch):
-    """Give the recordings their magnetometer: the test's own reader of the mag columns."""
-    read = imu_log.read_log
-
-    def read_with_mag(path, **kw):
-        log = read(path, **kw)
-        side = path.with_suffix('.mag.npy')
-        if side.exists():
-            log.mag_flu = np.load(side)
-        return log
-    monkeypatch.setattr(realdata, 'read_log', read_with_mag)
-
-
 @pytest.mark.parametrize('every', [1, 4])
-def test_the_peers_9d_headings_are_scored_in_enu_without_alignment(tmp_path, with_mag, every):
+def test_the_peers_9d_headings_are_scored_in_enu_without_alignment(tmp_path, every):
     """
     Check every 9D peer's heading on a simulated IMU whose world is ENU with magnetic north.
 
@@ -105,7 +85,7 @@ def test_the_peers_9d_headings_are_scored_in_enu_without_alignment(tmp_path, wit
     assert '9D: total error RMSE' in md and 'Heading RMSE of the 6D estimates' in md
 
 
-def test_without_magnetometer_no_9d_row_and_the_tables_are_as_before(tmp_path, with_mag):
+def test_without_magnetometer_no_9d_row_and_the_tables_are_as_before(tmp_path):
     """Check that a recording without magnetometer gets no 9D row and no 9D table."""
     rec = tmp_path / 'sim.csv'
     write_csv(rec, with_mag=False)
@@ -116,6 +96,23 @@ def test_without_magnetometer_no_9d_row_and_the_tables_are_as_before(tmp_path, w
     assert '9D' not in md and 'Heading RMSE of the 6D estimates' in md
 
 
+def test_the_estimator_files_iron_calibration_is_applied_as_the_node_applies_it(tmp_path,
+                                                                                monkeypatch):
+    """Check mag_bias_x/y/z of the parameters: a 30 uT hard iron turns the heading off, undone."""
+    hard = np.array([30e-6, -10e-6, 5e-6])
+    rec = tmp_path / 'sim.csv'
+    write_csv(rec, hard_iron=hard)
+    monkeypatch.setattr(realdata, 'PEERS', tuple(p for p in realdata.PEERS
+                                                 if p.label == 'VQF 9D'))
+    raw = realdata.score_recording(rec, methods=(), peers=True)
+    fixed = realdata.score_recording(rec, methods=(), peers=True, overrides={
+        'mag_bias_x': float(hard[0]), 'mag_bias_y': float(hard[1]), 'mag_bias_z': float(hard[2])})
+    assert raw['scores']['VQF 9D']['heading_rmse_deg'] > 10.0
+    assert fixed['scores']['VQF 9D']['heading_rmse_deg'] < 1.0
+    log = realdata.calibrated(imu_log.read_log(rec), overrides={'mag_bias_x': float(hard[0])})
+    np.testing.assert_allclose(log.mag_flu[:, 0], imu_log.read_log(rec).mag_flu[:, 0] - hard[0])
+
+
 def test_the_nwu_to_enu_turn_is_a_quarter_turn_about_up():
     """Check the fixed turn: a body facing north in NWU (identity) faces north in ENU."""
     north_enu = frames.quat_from_rotvec(np.radians([0.0, 0.0, 90.0]))
@@ -124,7 +121,7 @@ def test_the_nwu_to_enu_turn_is_a_quarter_turn_about_up():
     assert heading[0] == pytest.approx(0.0, abs=1e-9) and total[0] == pytest.approx(0.0, abs=1e-6)
 
 
-def test_the_package_9d_rows_find_the_heading_that_6d_cannot(tmp_path, with_mag):
+def test_the_package_9d_rows_find_the_heading_that_6d_cannot(tmp_path):
     """
     Check the 9D rows of a method: use_mag fed with the magnetometer, each sample its row.
 

@@ -26,7 +26,9 @@ own heading reference does not matter for the 6D rows.  Scores:
 (inclination RMSE over the scored truth instants, heading RMSE beside it).
 
 **9D.**  A recording with a magnetometer (``ImuLog.mag_flu``, tesla, body FLU, NaN rows where no
-magnetometer sample belongs to the IMU sample) gets a second run of each method and start with
+magnetometer sample belongs to the IMU sample), corrected by the estimator file's
+``mag_bias_x/y/z`` and ``mag_soft_iron`` as the node corrects it (:func:`calibrated`; none by
+default), gets a second run of each method and start with
 ``use_mag: true`` (the magnetometer-aided heading, labelled ``<method> 9D (<start>)``), and the
 peers' 9D estimates: VQF 9D (online, defaults, and offline), Madgwick MARG (``ahrs``, the same
 gain) and Fusion with the magnetometer (its magnetic rejection at x-io's example value,
@@ -126,10 +128,9 @@ def magnetometer(log: ImuLog) -> np.ndarray | None:
     :param log: the recording.
     :return: the readings when at least one row is finite, else None.
     """
-    mag = getattr(log, 'mag_flu', None)
-    if mag is None:
+    if log.mag_flu is None:
         return None
-    mag = np.asarray(mag, dtype=float)
+    mag = np.asarray(log.mag_flu, dtype=float)
     return mag if np.all(np.isfinite(mag), axis=1).any() else None
 
 
@@ -270,6 +271,38 @@ def missing_peers() -> list[str]:
     return out
 
 
+def _flat_config(overrides: dict | None, config: Path | None) -> dict:
+    """Return the flat parameters of the estimator file (default: the shipped one), overridden."""
+    from auv_attitude.apps.runner import config_file
+    flat = load_parameter_file(config or config_file('attitude_estimator.yaml'),
+                               'attitude_estimator')
+    flat.update(overrides or {})
+    return flat
+
+
+def calibrated(log: ImuLog, *, overrides: dict | None = None,
+               config: Path | None = None) -> ImuLog:
+    """
+    Return the recording with its magnetometer corrected as the node corrects it.
+
+    The estimator file's (and the overrides') ``mag_bias_x/y/z`` and ``mag_soft_iron``
+    (:class:`auv_attitude.core.estimation.mag_input.MagInputParams`; identity by default) are
+    applied to every reading (:func:`auv_attitude.core.estimation.mag_input.correct`); rows
+    without a reading stay NaN.  A recording without magnetometer is returned as it is.
+
+    :param log: the recording (``mag_flu`` raw, as read).
+    :param overrides: flat parameter overrides.
+    :param config: attitude_estimator parameter file (default: the shipped one).
+    :return: the recording, ``mag_flu`` calibrated.
+    """
+    if magnetometer(log) is None:
+        return log
+    from auv_attitude.core.estimation.mag_input import correct
+    from auv_attitude.ros.node_params import mag_file_params
+    cal = mag_file_params(_flat_config(overrides, config))
+    return dataclasses.replace(log, mag_flu=correct(log.mag_flu, cal.hard_iron, cal.soft_iron))
+
+
 def estimator_config(method: str, *, mode: str, log: ImuLog, overrides: dict | None = None,
                      config: Path | None = None) -> tuple[estimators.EstimatorParams,
                                                           GuardParams]:
@@ -284,10 +317,7 @@ def estimator_config(method: str, *, mode: str, log: ImuLog, overrides: dict | N
     :return: (estimator parameters, input-guard parameters).
     :raises ValueError: ``true start`` on a recording without truth.
     """
-    from auv_attitude.apps.runner import config_file
-    flat = load_parameter_file(config or config_file('attitude_estimator.yaml'),
-                               'attitude_estimator')
-    flat.update(overrides or {})
+    flat = _flat_config(overrides, config)
     flat['method'] = method
     if mode == MODE_ACCEL_WINDOW:
         flat['init_mode'] = 'accel_window'
@@ -393,7 +423,7 @@ def score_recording(path, *, methods=estimators.METHODS, overrides: dict | None 
     :raises auv_attitude.apps.imu_log.LogError: a bad recording.
     :raises ValueError: a recording without truth, or whose scored span holds no truth.
     """
-    log = read_log(path)
+    log = calibrated(read_log(path), overrides=overrides, config=config)
     if log.q_enu_flu is None:
         raise ValueError(f'{path}: no truth quaternion: nothing to score against')
     finite = np.isfinite(log.q_enu_flu)

@@ -49,13 +49,14 @@ def read_magnetometer(path, *, imu_topic: str = graph.IMU_RAW.absolute(),
     """
     from auv_attitude.apps import imu_log
     log = imu_log.open_log(path, imu_topic=imu_topic, finite=False).window(start, end).read()
-    mag = getattr(log, 'mag_flu', None)
+    mag = log.mag_flu
     finite = (np.zeros(0, dtype=bool) if mag is None
               else np.all(np.isfinite(np.asarray(mag, dtype=float)), axis=1))
     if not finite.any():
-        raise imu_log.LogError(f'{path}: no magnetometer reading (a bag needs its '
-                               'sensor_msgs/MagneticField topic, a CSV the columns mag_x, '
-                               'mag_y, mag_z, a BROAD trial imu_mag)')
+        raise imu_log.LogError(f'{path}: no magnetometer reading (a bag needs '
+                               f'{graph.IMU_MAG.absolute()}, a CSV the columns '
+                               f'{", ".join(imu_log.CSV_MAG)}, a BROAD trial '
+                               f'{imu_log.BROAD_MAG})')
     return np.asarray(mag, dtype=float)[finite]
 
 
