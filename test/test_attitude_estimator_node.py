@@ -87,8 +87,11 @@ def feed(samples, overrides, *, after=None, settle=0.5, expect=None):
             executor.spin_once(timeout_sec=0.01)
             if len(out['imu/data']) != count:
                 count, quiet = len(out['imu/data']), time.monotonic()
-        end = time.monotonic() + 1.2
-        while time.monotonic() < end and not out['/diagnostics']:
+        # A diagnostics message published after the last output (a loaded machine may have
+        # sent the last one before the node had read everything).
+        seen = len(out['/diagnostics'])
+        end = time.monotonic() + 2.5
+        while time.monotonic() < end and len(out['/diagnostics']) <= seen:
             executor.spin_once(timeout_sec=0.05)
         return node, out
 

@@ -26,5 +26,3 @@
     # the accelerometer's turn-on bias and misalignment of the unit: not described
     sensor_accel_bias: 0.0               # m/s^2
     sensor_accel_misalignment: 0.0       # rad
-    # consumer MEMS magnetometers (AK09916, LIS3MDL, BMM150): 0.3-0.6 uT RMS at 100 Hz
-    sensor_mag_noise: 0.4e-6             # T

@@ -21,5 +21,3 @@
     # the accelerometer's turn-on bias and misalignment of the unit: not described
     sensor_accel_bias: 0.0               # m/s^2
     sensor_accel_misalignment: 0.0       # rad
-    # a navigation-grade fluxgate beside a FOG unit: about 10 nT RMS
-    sensor_mag_noise: 0.01e-6            # T

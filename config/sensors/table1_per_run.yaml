@@ -24,5 +24,3 @@
     # Table 1 accelerometer misalignment 10 mrad (estimated); its 300 ppm scale factor is left
     # out (a tilt error below 0.02 deg)
     sensor_accel_misalignment: 0.01      # rad
-    # the paper has no magnetometer: a consumer MEMS one, 0.4 uT RMS
-    sensor_mag_noise: 0.4e-6             # T

@@ -266,10 +266,11 @@ COMMON_TUNABLE = ('maneuver_gyro_below', 'maneuver_accel_above', 'init_attitude_
                   'covariance_disturbance_time', 'covariance_lever_arm', 'gyro_bias_limit'
                   ) + tuple(f.name for f in dataclasses.fields(CommonParams)
                             if f.name.startswith(('sensor_', 'mag_')))
-#: The sensor figures (a profile sets them, :func:`auv_attitude.core.estimation.estimators.
-#: load_profile`).
+#: The IMU's figures (a profile sets them, :func:`auv_attitude.core.estimation.estimators.
+#: load_profile`); the magnetometer's (``sensor_mag_*``, docs/HEADING.md) are set beside
+#: ``use_mag``.
 SENSOR_FIELDS = tuple(f.name for f in dataclasses.fields(CommonParams)
-                      if f.name.startswith('sensor_'))
+                      if f.name.startswith('sensor_') and not f.name.startswith('sensor_mag_'))
 
 #: What the kernel derives from the declaration into the parameter vector, after the common
 #: fields: the method's code, where its state keeps the gyro bias and the Kalman covariance
