@@ -17,8 +17,8 @@ from pathlib import Path
 import shlex
 import sys
 
-from auv_attitude.apps.outputs import check_output, input_paths, OutputError
-from auv_attitude.cli.options import add_window, SECONDS
+from auv_attitude.apps.outputs import input_paths
+from auv_attitude.cli.options import add_window, file_and_plot_outputs, SECONDS
 from auv_attitude.core.estimation.common import STANDARD_GRAVITY
 from auv_attitude.ros import graph
 
@@ -56,15 +56,7 @@ def cmd_calibrate(args) -> int:
     """Compute a sensor profile from a rest recording; write it (and its Allan plot)."""
     from auv_attitude.apps import calibrate, imu_log
     inputs = input_paths(args.file)
-    out = check_output('--out', args.out, kind='file', inputs=inputs, force=args.force)
-    plot = None if args.no_plot else out.with_suffix('.png')
-    if plot is not None:
-        if plot == out:
-            raise OutputError(f'--out {out}: the plot is written beside the profile as '
-                              f'{plot.name}; name the profile .yaml (or pass --no-plot)')
-        check_output("--out's plot", plot, kind='file', inputs=inputs, force=args.force)
-    if args.start is not None and args.end is not None and args.end <= args.start:
-        raise OutputError(f'--end {args.end:g} is not after --start {args.start:g}')
+    out, plot = file_and_plot_outputs(args, inputs, 'the profile', 'the profile')
     try:
         log = calibrate.read_rest(args.file, imu_topic=args.imu_topic, start=args.start,
                                   end=args.end)

@@ -25,8 +25,8 @@ from pathlib import Path
 import shlex
 import sys
 
-from auv_attitude.apps.outputs import check_output, input_paths, OutputError
-from auv_attitude.cli.options import add_window, SECONDS
+from auv_attitude.apps.outputs import input_paths
+from auv_attitude.cli.options import add_window, file_and_plot_outputs, SECONDS
 from auv_attitude.ros import graph
 import numpy as np
 
@@ -115,15 +115,7 @@ def cmd_calibrate_mag(args) -> int:
     from auv_attitude.apps import imu_log
     from auv_attitude.core.analysis import mag_calibration
     inputs = input_paths(args.file)
-    out = check_output('--out', args.out, kind='file', inputs=inputs, force=args.force)
-    plot = None if args.no_plot else out.with_suffix('.png')
-    if plot is not None:
-        if plot == out:
-            raise OutputError(f'--out {out}: the plot is written beside the parameters as '
-                              f'{plot.name}; name the parameter file .yaml (or pass --no-plot)')
-        check_output("--out's plot", plot, kind='file', inputs=inputs, force=args.force)
-    if args.start is not None and args.end is not None and args.end <= args.start:
-        raise OutputError(f'--end {args.end:g} is not after --start {args.start:g}')
+    out, plot = file_and_plot_outputs(args, inputs, 'the parameters', 'the parameter file')
     norm = None if args.field_norm_ut is None else args.field_norm_ut * T_PER_UT
     try:
         mag = read_magnetometer(args.file, imu_topic=args.imu_topic, start=args.start,

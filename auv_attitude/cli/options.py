@@ -162,6 +162,29 @@ def add_window(parser, what: str) -> None:
                         help='keep samples before this time, s (default: to the last sample)')
 
 
+def file_and_plot_outputs(args, inputs, what: str, name: str):
+    """
+    Check a calibration's ``--out`` file, the plot beside it, and its ``--start``/``--end``.
+
+    :param args: parsed ``--out``, ``--force``, ``--no-plot``, ``--start``, ``--end``.
+    :param inputs: the input paths (never overwritten).
+    :param what: what ``--out`` holds, in the message: 'the profile', 'the parameters'.
+    :param name: what to name .yaml, in the message: 'the profile', 'the parameter file'.
+    :return: (the output path, the plot's path or None).
+    :raises OutputError: in one line.
+    """
+    out = check_output('--out', args.out, kind='file', inputs=inputs, force=args.force)
+    plot = None if args.no_plot else out.with_suffix('.png')
+    if plot is not None:
+        if plot == out:
+            raise OutputError(f'--out {out}: the plot is written beside {what} as '
+                              f'{plot.name}; name {name} .yaml (or pass --no-plot)')
+        check_output("--out's plot", plot, kind='file', inputs=inputs, force=args.force)
+    if args.start is not None and args.end is not None and args.end <= args.start:
+        raise OutputError(f'--end {args.end:g} is not after --start {args.start:g}')
+    return out, plot
+
+
 def add_timeout(parser) -> None:
     """Add ``--timeout``: the wall time after which a ROS run gives up (default 600 s)."""
     parser.add_argument('--timeout', type=SECONDS, default=600.0,
